@@ -1,0 +1,1 @@
+//! An example content-source plugin written in Rust.

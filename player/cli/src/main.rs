@@ -1,0 +1,3 @@
+//! The facekit command.
+
+fn main() {}

@@ -1,0 +1,104 @@
+//! The `FapSource` trait: what the player pulls FAP frames from.
+//!
+//! In-tree sources (the .fap/.fba decoder, scripted sequences) implement it
+//! directly; dynamically loaded plugins are wrapped into it by
+//! `fap-plugin-host`. This crate has no dynamic loading, so the player that
+//! depends on it builds for `wasm32-unknown-unknown`.
+
+use std::path::PathBuf;
+
+pub use fat::FapFrame;
+
+/// What a source says about its stream before the first frame.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StreamInfo {
+    /// Frame rate as a rational, `fps_num / fps_den` frames per second.
+    pub fps_num: u32,
+    pub fps_den: u32,
+    /// Length of the stream in microseconds, when known.
+    pub duration_us: Option<i64>,
+}
+
+impl StreamInfo {
+    /// Frames per second as a float.
+    pub fn fps(&self) -> f64 {
+        f64::from(self.fps_num) / f64::from(self.fps_den.max(1))
+    }
+}
+
+/// Sound that goes with the animation.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Audio {
+    /// A WAV file on disk.
+    WavPath(PathBuf),
+    /// Interleaved 16-bit PCM.
+    Pcm {
+        sample_rate: u32,
+        channels: u16,
+        samples: Vec<i16>,
+    },
+}
+
+/// The answer to one [`FapSource::pull`].
+#[derive(Clone, Debug, PartialEq)]
+pub enum Pull {
+    /// The next frame, in presentation order.
+    Frame(FapFrame),
+    /// No frame yet (a live source); ask again later.
+    Pending,
+    /// The stream is over.
+    End,
+}
+
+/// Why a source failed.
+#[derive(Debug, thiserror::Error)]
+pub enum SourceError {
+    /// The source cannot do this (for example seeking in a live stream).
+    #[error("{0} is not supported by this source")]
+    Unsupported(&'static str),
+    /// The configuration given to the source is wrong.
+    #[error("invalid configuration: {0}")]
+    InvalidConfig(String),
+    /// Reading the source's input failed.
+    #[error("I/O error: {0}")]
+    Io(#[from] std::io::Error),
+    /// The source's input is malformed, or the source failed otherwise.
+    #[error("{0}")]
+    Failed(String),
+}
+
+/// A stream of FAP frames: files, text-to-speech, speech synchronisation,
+/// tracking, procedural sequences.
+pub trait FapSource: Send {
+    /// Frame rate and duration.
+    fn info(&self) -> StreamInfo;
+
+    /// The next frame, `Pending` or `End`.
+    fn pull(&mut self) -> Result<Pull, SourceError>;
+
+    /// Moves so that the next frame pulled is the first at or after `time_us`.
+    fn seek(&mut self, time_us: i64) -> Result<(), SourceError> {
+        let _ = time_us;
+        Err(SourceError::Unsupported("seeking"))
+    }
+
+    /// Sound to play along, if the source has any.
+    fn audio(&mut self) -> Result<Option<Audio>, SourceError> {
+        Ok(None)
+    }
+}
+
+impl<S: FapSource + ?Sized> FapSource for Box<S> {
+    fn info(&self) -> StreamInfo {
+        (**self).info()
+    }
+    fn pull(&mut self) -> Result<Pull, SourceError> {
+        (**self).pull()
+    }
+    fn seek(&mut self, time_us: i64) -> Result<(), SourceError> {
+        (**self).seek(time_us)
+    }
+    fn audio(&mut self) -> Result<Option<Audio>, SourceError> {
+        (**self).audio()
+    }
+}

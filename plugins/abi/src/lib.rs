@@ -1,0 +1,1 @@
+//! The C ABI of facekit content-source plugins.

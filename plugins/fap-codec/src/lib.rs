@@ -1,0 +1,1 @@
+//! MPEG-4 FAP text files (.fap) and the FBA bitstream (.fba) codec.

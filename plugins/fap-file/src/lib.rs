@@ -1,0 +1,1 @@
+//! The fap-file content-source plugin: plays .fap and .fba files.

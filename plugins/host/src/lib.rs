@@ -1,0 +1,1 @@
+//! Loads facekit content-source plugins (libloading) as FapSource values.

@@ -1,0 +1,1 @@
+//! SDK for writing facekit content-source plugins in Rust.

@@ -1,0 +1,1 @@
+//! Conformance runners over the shared corpus.
