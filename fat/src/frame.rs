@@ -1,6 +1,9 @@
 //! One frame of Facial Animation Parameters.
 
 use serde::{Deserialize, Serialize};
+use thiserror::Error;
+
+use crate::fap;
 
 /// The number of FAPs in MPEG-4 FBA: FAP 1 (viseme), FAP 2 (expression) and
 /// the 66 low-level FAPs 3..=68.
@@ -26,7 +29,10 @@ impl FapMask {
     /// # Panics
     /// If `fap` is not in 1..=68: that is a programming error, not bad input.
     pub fn set(&mut self, fap: usize, present: bool) {
-        assert!((1..=FAP_COUNT).contains(&fap), "FAP number {fap} is not in 1..=68");
+        assert!(
+            (1..=FAP_COUNT).contains(&fap),
+            "FAP number {fap} is not in 1..=68"
+        );
         if present {
             self.0 |= 1u128 << (fap - 1);
         } else {
@@ -111,9 +117,217 @@ impl FapFrame {
     /// # Panics
     /// If `fap` is not in 3..=68.
     pub fn set(&mut self, fap: usize, value: f32) {
-        assert!((3..=FAP_COUNT).contains(&fap), "low-level FAP number {fap} is not in 3..=68");
+        assert!(
+            (3..=FAP_COUNT).contains(&fap),
+            "low-level FAP number {fap} is not in 3..=68"
+        );
         self.values[fap - 1] = value;
         self.mask.set(fap, true);
+    }
+}
+
+/// How strictly [`FapFrame::validate_with`] checks low-level FAP values.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
+pub enum RangeCheck {
+    /// Values the FBA bitstream can carry at all: ±1860 quantiser steps
+    /// ([`fap::FapInfo::codable_range`]); unidirectional FAPs ≥ 0.
+    #[default]
+    Codable,
+    /// The default intra ranges of the standard's table
+    /// ([`fap::FapInfo::default_intra_range`]). Real animations exceed these
+    /// (encoders send new ranges), so this is a lint, not a rule.
+    DefaultIntra,
+}
+
+/// Why a [`FapFrame`] is not a valid frame.
+#[derive(Clone, Debug, PartialEq, Error)]
+pub enum FrameError {
+    #[error("the FAP mask has bits set beyond FAP 68 ({0:#x})")]
+    MaskBeyond68(u128),
+    #[error("FAP {fap} ({name}) is {value}, which is not a finite number")]
+    NotFinite {
+        fap: usize,
+        name: &'static str,
+        value: f32,
+    },
+    #[error("FAP {fap} ({name}) is {value}, outside its range {min}..={max}")]
+    OutOfRange {
+        fap: usize,
+        name: &'static str,
+        value: f32,
+        min: f32,
+        max: f32,
+    },
+    #[error("viseme_{field} is {value}, but visemes are 0..=14")]
+    VisemeSelect { field: &'static str, value: u8 },
+    #[error("viseme_blend is {0}, but it is 0..=63")]
+    VisemeBlend(u8),
+    #[error("expression_{field} is {value}, but expressions are 0..=6")]
+    ExpressionSelect { field: &'static str, value: u8 },
+    #[error("expression_{field} is {value}, but intensities are 0..=63")]
+    ExpressionIntensity { field: &'static str, value: u8 },
+}
+
+impl FapFrame {
+    /// Checks the FAPs this frame carries with [`RangeCheck::Codable`].
+    pub fn validate(&self) -> Result<(), FrameError> {
+        self.validate_with(RangeCheck::Codable)
+    }
+
+    /// Checks the FAPs this frame carries (those not in the mask are not
+    /// looked at): low-level values finite and within `check`'s range,
+    /// viseme selects ≤ 14 and blend ≤ 63, expression selects ≤ 6 and
+    /// intensities ≤ 63.
+    pub fn validate_with(&self, check: RangeCheck) -> Result<(), FrameError> {
+        if self.mask.0 & !FapMask::ALL.0 != 0 {
+            return Err(FrameError::MaskBeyond68(self.mask.0));
+        }
+        if self.mask.contains(1) {
+            let v = self.viseme;
+            for (field, value) in [("select1", v.select1), ("select2", v.select2)] {
+                if value > crate::viseme::MAX {
+                    return Err(FrameError::VisemeSelect { field, value });
+                }
+            }
+            if v.blend > 63 {
+                return Err(FrameError::VisemeBlend(v.blend));
+            }
+        }
+        if self.mask.contains(2) {
+            let e = self.expression;
+            for (field, value) in [("select1", e.select1), ("select2", e.select2)] {
+                if value > crate::expression::MAX {
+                    return Err(FrameError::ExpressionSelect { field, value });
+                }
+            }
+            for (field, value) in [("intensity1", e.intensity1), ("intensity2", e.intensity2)] {
+                if value > 63 {
+                    return Err(FrameError::ExpressionIntensity { field, value });
+                }
+            }
+        }
+        for n in self.mask.iter().filter(|&n| n >= 3) {
+            let info = &fap::FAPS[n - 1];
+            let value = self.values[n - 1];
+            if !value.is_finite() {
+                return Err(FrameError::NotFinite {
+                    fap: n,
+                    name: info.name,
+                    value,
+                });
+            }
+            let (min, max) = match check {
+                RangeCheck::Codable => info.codable_range(),
+                RangeCheck::DefaultIntra => info.default_intra_range(),
+            };
+            if !(min..=max).contains(&value) {
+                return Err(FrameError::OutOfRange {
+                    fap: n,
+                    name: info.name,
+                    value,
+                    min,
+                    max,
+                });
+            }
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn valid_frames_pass() {
+        let mut f = FapFrame::default();
+        f.set(3, 500.0);
+        f.set(48, -20_000.0);
+        f.mask.set(1, true);
+        f.viseme = Viseme {
+            select1: 14,
+            select2: 0,
+            blend: 63,
+            def: false,
+        };
+        f.mask.set(2, true);
+        f.expression = Expression {
+            select1: 6,
+            intensity1: 63,
+            select2: 1,
+            intensity2: 0,
+            ..Expression::default()
+        };
+        assert_eq!(f.validate(), Ok(()));
+        assert_eq!(f.validate_with(RangeCheck::DefaultIntra), Ok(()));
+    }
+
+    #[test]
+    fn each_fault_is_named() {
+        let mut f = FapFrame::default();
+        f.set(3, -1.0);
+        assert!(matches!(
+            f.validate(),
+            Err(FrameError::OutOfRange {
+                fap: 3,
+                name: "open_jaw",
+                ..
+            })
+        ));
+        f.set(3, f32::NAN);
+        assert!(matches!(
+            f.validate(),
+            Err(FrameError::NotFinite { fap: 3, .. })
+        ));
+        // Unmasked values are not looked at.
+        f.mask.set(3, false);
+        assert_eq!(f.validate(), Ok(()));
+        f.set(4, 1300.0);
+        assert_eq!(f.validate(), Ok(()));
+        assert!(matches!(
+            f.validate_with(RangeCheck::DefaultIntra),
+            Err(FrameError::OutOfRange { fap: 4, .. })
+        ));
+
+        let mut f = FapFrame::default();
+        f.mask.set(1, true);
+        f.viseme.select2 = 15;
+        assert_eq!(
+            f.validate(),
+            Err(FrameError::VisemeSelect {
+                field: "select2",
+                value: 15
+            })
+        );
+        f.viseme.select2 = 0;
+        f.viseme.blend = 64;
+        assert_eq!(f.validate(), Err(FrameError::VisemeBlend(64)));
+
+        let mut f = FapFrame::default();
+        f.mask.set(2, true);
+        f.expression.select1 = 7;
+        assert_eq!(
+            f.validate(),
+            Err(FrameError::ExpressionSelect {
+                field: "select1",
+                value: 7
+            })
+        );
+        f.expression.select1 = 0;
+        f.expression.intensity2 = 100;
+        assert_eq!(
+            f.validate(),
+            Err(FrameError::ExpressionIntensity {
+                field: "intensity2",
+                value: 100
+            })
+        );
+
+        let f = FapFrame {
+            mask: FapMask(1 << 70),
+            ..FapFrame::default()
+        };
+        assert!(matches!(f.validate(), Err(FrameError::MaskBeyond68(_))));
     }
 }
 

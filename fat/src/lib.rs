@@ -6,12 +6,41 @@
 //!
 //! This crate does no I/O beyond parsing what it is given, and has no clocks,
 //! plugins or rendering, so it builds for `wasm32-unknown-unknown`.
+//!
+//! The standard's tables are in [`fap`] (the 68 FAPs, their groups and units),
+//! [`feature_points`] (the 84 feature points), [`viseme`] and [`expression`].
+//!
+//! ```
+//! use fat::fap::{self, FapuKind};
+//! use fat::{FapFrame, Fapu};
+//!
+//! let open_jaw = fap::by_name("open_jaw").unwrap();
+//! assert_eq!((open_jaw.number, open_jaw.unit), (3, Some(FapuKind::MNS)));
+//! assert_eq!(open_jaw.feature_points[0].to_string(), "2.1");
+//!
+//! // One MNS is the mouth-nose separation over 1024.
+//! let fapu = Fapu { irisd0: 0.1, es0: 0.6, ens0: 0.4, mns0: 0.3, mw0: 0.5 };
+//! assert_eq!(fapu.unit(FapuKind::MNS), 0.3 / 1024.0);
+//!
+//! let mut frame = FapFrame::default();
+//! frame.set(3, 512.0);
+//! assert!(frame.validate().is_ok());
+//! frame.set(3, -1.0); // open_jaw is unidirectional
+//! assert!(frame.validate().is_err());
+//! ```
 
+pub mod expression;
+pub mod fap;
+pub mod fapu;
+pub mod feature_points;
 pub mod frame;
 pub mod model;
+pub mod viseme;
 
-pub use frame::{Expression, FapFrame, FapMask, Viseme, FAP_COUNT};
+pub use fap::{FapInfo, FapuKind};
+pub use fapu::FapuError;
+pub use frame::{Expression, FAP_COUNT, FapFrame, FapMask, FrameError, RangeCheck, Viseme};
 pub use model::{
-    Deformation, FaceAnimationTable, FaceModel, FatTarget, Fapu, Fdp, FeaturePoint, FeaturePointBinding,
-    Material, Mesh, MeshTable, Transform, TransformRole, TransformTable,
+    Deformation, FaceAnimationTable, FaceModel, Fapu, FatTarget, Fdp, FeaturePoint,
+    FeaturePointBinding, Material, Mesh, MeshTable, Transform, TransformRole, TransformTable,
 };
