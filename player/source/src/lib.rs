@@ -40,6 +40,9 @@ pub enum Audio {
 }
 
 /// The answer to one [`FapSource::pull`].
+// A frame is pulled 25-60 times a second and moved straight into the engine;
+// boxing it would cost an allocation per frame to save stack bytes.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Pull {
     /// The next frame, in presentation order.
