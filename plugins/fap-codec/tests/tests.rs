@@ -1,0 +1,5 @@
+//! Integration tests of fap-codec: the .fap reader and writer, the FBA
+//! bitstream, the corpus.
+
+mod common;
+mod text;
