@@ -1,0 +1,940 @@
+//! The engine: FAP values in, deformed meshes and transform matrices out.
+//!
+//! See the crate documentation for the blending rule; this module keeps it.
+
+use fat::{FaceModel, FatTarget, FeaturePoint, FeaturePointBinding, TransformRole};
+use glam::{Mat4, Quat, Vec3};
+
+use crate::eval::interval;
+use crate::state::{EXPRESSION_COUNT, FapState, VISEME_COUNT};
+
+/// The angle unit of FAPs 23-26 and 48-50: 1e-5 radian.
+pub const AU: f32 = 1e-5;
+
+/// Vertices deformed as one piece of work. Both the single-threaded and the
+/// rayon path cut meshes at the same places, and each vertex's sum is formed
+/// in the same order whatever the cut, so the two are bit-identical.
+const VERTEX_CHUNK: usize = 2048;
+const TRIANGLE_CHUNK: usize = 4096;
+
+/// Why a model cannot be played.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum EngineError {
+    /// Something in the model is inconsistent; `path` says where
+    /// (for example `fats[3].meshes[0].vertices[7]`).
+    #[error("invalid face model at {path}: {problem}")]
+    InvalidModel { path: String, problem: String },
+}
+
+fn invalid(path: impl Into<String>, problem: impl Into<String>) -> EngineError {
+    EngineError::InvalidModel {
+        path: path.into(),
+        problem: problem.into(),
+    }
+}
+
+/// How to spread one evaluation over threads. Both give bit-identical
+/// results.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Threads {
+    /// Everything on the calling thread.
+    Single,
+    /// Vertex and triangle ranges on rayon's pool. Without the `parallel`
+    /// feature this is the same as `Single`.
+    Parallel,
+}
+
+impl Default for Threads {
+    /// `Parallel` when the `parallel` feature is on, otherwise `Single`.
+    fn default() -> Self {
+        if cfg!(feature = "parallel") {
+            Threads::Parallel
+        } else {
+            Threads::Single
+        }
+    }
+}
+
+/// What a table's variable is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Slot {
+    /// Low-level FAP n (3..=68): the variable is the FAP value.
+    Low(usize),
+    /// Viseme v (1..=14): the variable is 63 x its weight.
+    Viseme(usize),
+    /// Expression e (1..=6): the variable is 63 x its intensity.
+    Expression(usize),
+}
+
+impl Slot {
+    fn from_target(target: FatTarget, path: &str) -> Result<Slot, EngineError> {
+        match target {
+            FatTarget::LowLevel(n) if (3..=68).contains(&n) => Ok(Slot::Low(usize::from(n))),
+            FatTarget::Viseme(v) if (1..VISEME_COUNT as u8).contains(&v) => {
+                Ok(Slot::Viseme(usize::from(v)))
+            }
+            FatTarget::Expression(e) if (1..EXPRESSION_COUNT as u8).contains(&e) => {
+                Ok(Slot::Expression(usize::from(e)))
+            }
+            other => Err(invalid(
+                format!("{path}.target"),
+                format!(
+                    "{other:?} is outside the standard's range (FAP 3..=68, viseme 1..=14, expression 1..=6)"
+                ),
+            )),
+        }
+    }
+
+    /// The table's variable in `state`, and the factor the high-level rule
+    /// puts on the table's result.
+    fn variable(self, state: &FapState, high_factor: f32) -> (f32, f32) {
+        match self {
+            Slot::Low(n) => (state.low[n - 1], 1.0),
+            Slot::Viseme(v) => (state.visemes[v] * 63.0, high_factor),
+            Slot::Expression(e) => (state.expressions[e] * 63.0, high_factor),
+        }
+    }
+}
+
+/// One mesh table, flattened: displacements border-major, as in
+/// [`fat::MeshTable`], so a frame reads two contiguous runs.
+#[derive(Clone, Debug)]
+struct MeshTablePlan {
+    slot: Slot,
+    borders: Vec<f32>,
+    /// Index of the border 0, whose displacements are zero and never read.
+    zero: usize,
+    vertices: Vec<u32>,
+    displacements: Vec<Vec3>,
+}
+
+#[derive(Clone, Debug)]
+struct MeshPlan {
+    neutral: Vec<Vec3>,
+    triangles: Vec<[u32; 3]>,
+    tables: Vec<MeshTablePlan>,
+    /// Triangles around each vertex, ascending (CSR): vertex `v`'s are
+    /// `vertex_triangles[vertex_offsets[v]..vertex_offsets[v + 1]]`. Summing
+    /// in this fixed order keeps normals independent of threading.
+    vertex_offsets: Vec<u32>,
+    vertex_triangles: Vec<u32>,
+    /// Used where a deformed vertex has no area around it.
+    fallback_normals: Vec<Vec3>,
+}
+
+#[derive(Clone, Debug)]
+struct TransformTablePlan {
+    slot: Slot,
+    borders: Vec<f32>,
+    /// Per border: unit axis and angle.
+    rotations: Vec<(Vec3, f32)>,
+    translations: Vec<Vec3>,
+    scales: Vec<Vec3>,
+}
+
+#[derive(Clone, Debug)]
+struct TransformPlan {
+    parent: Option<usize>,
+    translation: Vec3,
+    rotation: Quat,
+    scale: Vec3,
+    center: Vec3,
+    tables: Vec<TransformTablePlan>,
+    /// Standard eyeball motion when the model has no FAT for it:
+    /// (yaw FAP, pitch FAP, thrust FAP, ES in model units per FAP count).
+    eyeball: Option<EyeballStd>,
+    /// Standard head rotation about 7.1 (given in the parent's frame).
+    head_pivot: Option<Vec3>,
+}
+
+#[derive(Clone, Copy, Debug)]
+struct EyeballStd {
+    yaw: Option<usize>,
+    pitch: Option<usize>,
+    thrust: Option<(usize, f32)>,
+}
+
+/// Which of FAPs 48, 49, 50 get the standard rotation (no FAT for them).
+#[derive(Clone, Copy, Debug)]
+struct HeadStd {
+    pitch: bool,
+    yaw: bool,
+    roll: bool,
+}
+
+/// A face prepared for playing: per-target tables flattened for fast
+/// evaluation, plus everything needed for normals and transforms.
+///
+/// Build it once with [`Engine::new`]; evaluate any number of [`FapState`]s
+/// with [`Engine::evaluate`] into a [`DeformedFace`] from
+/// [`Engine::new_output`]. An `Engine` is immutable while evaluating, so one
+/// engine serves many threads.
+#[derive(Clone, Debug)]
+pub struct Engine {
+    meshes: Vec<MeshPlan>,
+    mesh_parents: Vec<Option<usize>>,
+    transforms: Vec<TransformPlan>,
+    head_std: HeadStd,
+    /// Feature point 7.1 in model coordinates.
+    head_pivot: Vec3,
+    /// `true` when no transform has the Head role: the standard head
+    /// rotation then moves every root mesh and root transform.
+    implicit_head: bool,
+}
+
+/// One evaluated frame: deformed meshes and world matrices.
+#[derive(Clone, Debug, PartialEq)]
+pub struct DeformedFace {
+    /// One per model mesh, in the model's order.
+    pub meshes: Vec<DeformedMesh>,
+    /// World matrix of each model transform, in the model's order.
+    pub transforms: Vec<Mat4>,
+    /// World matrix of each mesh: its parent transform's, or for a mesh with
+    /// no parent the implicit head rotation (identity when the model has a
+    /// Head transform).
+    pub mesh_world: Vec<Mat4>,
+    /// The standard head rotation about 7.1 in model coordinates; it is
+    /// already inside `transforms` and `mesh_world` where it applies.
+    pub head: Mat4,
+}
+
+/// A deformed mesh, in the mesh's own coordinates (before `mesh_world`).
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct DeformedMesh {
+    pub positions: Vec<Vec3>,
+    /// Unit, area-weighted vertex normals of the deformed surface.
+    pub normals: Vec<Vec3>,
+    face_normals: Vec<Vec3>,
+}
+
+impl DeformedFace {
+    /// Mesh `mesh`'s deformed positions in model (world) coordinates.
+    pub fn world_positions(&self, mesh: usize) -> Vec<Vec3> {
+        let m = self.mesh_world[mesh];
+        self.meshes[mesh]
+            .positions
+            .iter()
+            .map(|&p| m.transform_point3(p))
+            .collect()
+    }
+
+    /// Mesh `mesh`'s normals in model (world) coordinates, unit length.
+    pub fn world_normals(&self, mesh: usize) -> Vec<Vec3> {
+        let m = self.mesh_world[mesh].inverse().transpose();
+        self.meshes[mesh]
+            .normals
+            .iter()
+            .map(|&n| m.transform_vector3(n).normalize_or_zero())
+            .collect()
+    }
+}
+
+/// One active mesh table for a frame: which border blocks to read and with
+/// what weights (block of the border 0 never read).
+#[derive(Clone, Copy, Debug)]
+struct Active {
+    table: usize,
+    a: Option<(usize, f32)>,
+    b: Option<(usize, f32)>,
+}
+
+impl Engine {
+    /// Prepares `model` for playing. Checks every index the model holds, so
+    /// evaluation never fails.
+    pub fn new(model: &FaceModel) -> Result<Engine, EngineError> {
+        let defined: std::collections::BTreeSet<u8> = model
+            .fats
+            .iter()
+            .filter_map(|f| match f.target {
+                FatTarget::LowLevel(n) => Some(n),
+                _ => None,
+            })
+            .collect();
+
+        let mut meshes = Vec::with_capacity(model.meshes.len());
+        for (mi, mesh) in model.meshes.iter().enumerate() {
+            let n = mesh.positions.len();
+            if n > u32::MAX as usize {
+                return Err(invalid(format!("meshes[{mi}]"), "more than 2^32 vertices"));
+            }
+            for (ti, tri) in mesh.triangles.iter().enumerate() {
+                if let Some(&bad) = tri.iter().find(|&&i| i as usize >= n) {
+                    return Err(invalid(
+                        format!("meshes[{mi}].triangles[{ti}]"),
+                        format!(
+                            "vertex {bad} is out of range (mesh \"{}\" has {n} vertices)",
+                            mesh.name
+                        ),
+                    ));
+                }
+            }
+            if let Some(p) = mesh.parent
+                && p >= model.transforms.len()
+            {
+                return Err(invalid(
+                    format!("meshes[{mi}].parent"),
+                    format!("transform {p} does not exist"),
+                ));
+            }
+            let (vertex_offsets, vertex_triangles) = vertex_triangle_lists(n, &mesh.triangles);
+            let mut plan = MeshPlan {
+                neutral: mesh.positions.clone(),
+                triangles: mesh.triangles.clone(),
+                tables: Vec::new(),
+                vertex_offsets,
+                vertex_triangles,
+                fallback_normals: Vec::new(),
+            };
+            let mut face = vec![Vec3::ZERO; plan.triangles.len()];
+            let mut normals = vec![Vec3::ZERO; n];
+            let given = if mesh.normals.len() == n {
+                &mesh.normals[..]
+            } else {
+                &[]
+            };
+            plan.fallback_normals = vec![Vec3::Z; n];
+            compute_normals(
+                &plan,
+                &plan.neutral,
+                &mut face,
+                &mut normals,
+                Threads::Single,
+            );
+            // Where the surface has no area, a given normal beats the guess.
+            plan.fallback_normals = (0..n)
+                .map(|i| {
+                    given
+                        .get(i)
+                        .and_then(|g| g.try_normalize())
+                        .unwrap_or(normals[i])
+                })
+                .collect();
+            meshes.push(plan);
+        }
+
+        for (fi, fat) in model.fats.iter().enumerate() {
+            let path = format!("fats[{fi}]");
+            let slot = Slot::from_target(fat.target, &path)?;
+            for (ti, t) in fat.meshes.iter().enumerate() {
+                let path = format!("{path}.meshes[{ti}]");
+                let Some(mesh) = meshes.get_mut(t.mesh) else {
+                    return Err(invalid(
+                        format!("{path}.mesh"),
+                        format!("mesh {} does not exist", t.mesh),
+                    ));
+                };
+                let zero = check_borders(&t.borders, &path)?;
+                let n = mesh.neutral.len();
+                for (k, w) in t.vertices.windows(2).enumerate() {
+                    if w[0] >= w[1] {
+                        return Err(invalid(
+                            format!("{path}.vertices[{}]", k + 1),
+                            "vertices must be ascending and unique",
+                        ));
+                    }
+                }
+                if let Some(&last) = t.vertices.last()
+                    && last as usize >= n
+                {
+                    return Err(invalid(
+                        format!("{path}.vertices"),
+                        format!("vertex {last} is out of range (the mesh has {n} vertices)"),
+                    ));
+                }
+                let want = t.borders.len() * t.vertices.len();
+                if t.displacements.len() != want {
+                    return Err(invalid(
+                        format!("{path}.displacements"),
+                        format!(
+                            "expected {want} displacements ({} borders x {} vertices), found {}",
+                            t.borders.len(),
+                            t.vertices.len(),
+                            t.displacements.len()
+                        ),
+                    ));
+                }
+                if t.vertices.is_empty() || t.borders.len() < 2 {
+                    continue;
+                }
+                mesh.tables.push(MeshTablePlan {
+                    slot,
+                    borders: t.borders.clone(),
+                    zero,
+                    vertices: t.vertices.clone(),
+                    displacements: t.displacements.clone(),
+                });
+            }
+        }
+
+        let mut transforms: Vec<TransformPlan> = Vec::with_capacity(model.transforms.len());
+        for (i, t) in model.transforms.iter().enumerate() {
+            if let Some(p) = t.parent
+                && p >= i
+            {
+                return Err(invalid(
+                    format!("transforms[{i}].parent"),
+                    format!("parent {p} does not come before its child"),
+                ));
+            }
+            transforms.push(TransformPlan {
+                parent: t.parent,
+                translation: t.translation,
+                rotation: axis_angle(t.rotation),
+                scale: t.scale,
+                center: t.center,
+                tables: Vec::new(),
+                eyeball: None,
+                head_pivot: None,
+            });
+        }
+        for (fi, fat) in model.fats.iter().enumerate() {
+            let path = format!("fats[{fi}]");
+            let slot = Slot::from_target(fat.target, &path)?;
+            for (ti, t) in fat.transforms.iter().enumerate() {
+                let path = format!("{path}.transforms[{ti}]");
+                let Some(plan) = transforms.get_mut(t.transform) else {
+                    return Err(invalid(
+                        format!("{path}.transform"),
+                        format!("transform {} does not exist", t.transform),
+                    ));
+                };
+                check_borders(&t.borders, &path)?;
+                let nb = t.borders.len();
+                for (name, len) in [
+                    ("rotations", t.rotations.len()),
+                    ("translations", t.translations.len()),
+                    ("scales", t.scales.len()),
+                ] {
+                    if len != 0 && len != nb {
+                        return Err(invalid(
+                            format!("{path}.{name}"),
+                            format!("expected 0 or {nb} values (one per border), found {len}"),
+                        ));
+                    }
+                }
+                if nb < 2 {
+                    continue;
+                }
+                plan.tables.push(TransformTablePlan {
+                    slot,
+                    borders: t.borders.clone(),
+                    rotations: t.rotations.iter().map(|&r| unit_axis_angle(r)).collect(),
+                    translations: t.translations.clone(),
+                    scales: t.scales.clone(),
+                });
+            }
+        }
+
+        let neutral_world = neutral_world_matrices(&transforms);
+        let head_pivot = head_pivot(model, &neutral_world);
+        let std_fap = |n: u8| !defined.contains(&n);
+        let es = fapu_es(model);
+        let mut has_head = false;
+        for (t, plan) in model.transforms.iter().zip(transforms.iter_mut()) {
+            let eye = match t.role {
+                TransformRole::LeftEye => Some((23u8, 25u8, 27u8)),
+                TransformRole::RightEye => Some((24, 26, 28)),
+                _ => None,
+            };
+            if let Some((yaw, pitch, thrust)) = eye {
+                plan.eyeball = Some(EyeballStd {
+                    yaw: std_fap(yaw).then_some(usize::from(yaw)),
+                    pitch: std_fap(pitch).then_some(usize::from(pitch)),
+                    thrust: es
+                        .filter(|_| std_fap(thrust))
+                        .map(|es| (usize::from(thrust), es)),
+                });
+            }
+            if t.role == TransformRole::Head && !has_head {
+                has_head = true;
+                let parent_world = plan.parent.map_or(Mat4::IDENTITY, |p| neutral_world[p]);
+                plan.head_pivot = Some(parent_world.inverse().transform_point3(head_pivot));
+            }
+        }
+
+        Ok(Engine {
+            meshes,
+            mesh_parents: model.meshes.iter().map(|m| m.parent).collect(),
+            transforms,
+            head_std: HeadStd {
+                pitch: std_fap(48),
+                yaw: std_fap(49),
+                roll: std_fap(50),
+            },
+            head_pivot,
+            implicit_head: !has_head,
+        })
+    }
+
+    /// A [`DeformedFace`] sized for this engine, holding the neutral face.
+    pub fn new_output(&self) -> DeformedFace {
+        let mut out = DeformedFace {
+            meshes: self
+                .meshes
+                .iter()
+                .map(|m| DeformedMesh {
+                    positions: m.neutral.clone(),
+                    normals: m.fallback_normals.clone(),
+                    face_normals: vec![Vec3::ZERO; m.triangles.len()],
+                })
+                .collect(),
+            transforms: vec![Mat4::IDENTITY; self.transforms.len()],
+            mesh_world: vec![Mat4::IDENTITY; self.meshes.len()],
+            head: Mat4::IDENTITY,
+        };
+        self.transforms_into(&FapState::default(), &mut out);
+        out
+    }
+
+    /// Number of vertices of mesh `mesh`.
+    pub fn vertex_count(&self, mesh: usize) -> usize {
+        self.meshes[mesh].neutral.len()
+    }
+
+    /// Feature point 7.1, the centre of head rotation, in model coordinates
+    /// (estimated when the FDP lacks it: see the crate documentation).
+    pub fn head_pivot(&self) -> Vec3 {
+        self.head_pivot
+    }
+
+    /// Evaluates `state` into `out` (from [`Engine::new_output`]): deformed
+    /// positions, normals and world matrices, with the default [`Threads`].
+    pub fn evaluate(&self, state: &FapState, out: &mut DeformedFace) {
+        self.evaluate_with(state, out, Threads::default());
+    }
+
+    /// [`Engine::evaluate`] with a choice of threading; every choice gives
+    /// the same bits.
+    pub fn evaluate_with(&self, state: &FapState, out: &mut DeformedFace, threads: Threads) {
+        self.deform(state, out, threads);
+        self.update_normals(out, threads);
+        self.transforms_into(state, out);
+    }
+
+    /// Only the vertex positions of [`Engine::evaluate_with`] (normals and
+    /// matrices are left as they were). For measuring and for callers that
+    /// compute their own normals.
+    pub fn deform(&self, state: &FapState, out: &mut DeformedFace, threads: Threads) {
+        self.ensure_shape(out);
+        let high = high_level_factor(state);
+        let mut active = Vec::new();
+        for (plan, dm) in self.meshes.iter().zip(out.meshes.iter_mut()) {
+            active.clear();
+            for (ti, t) in plan.tables.iter().enumerate() {
+                let (x, factor) = t.slot.variable(state, high);
+                if x == 0.0 || factor == 0.0 {
+                    continue;
+                }
+                let Some((i, s)) = interval(&t.borders, x) else {
+                    continue;
+                };
+                let block = |k: usize, w: f32| (k != t.zero && w != 0.0).then_some((k, w * factor));
+                let a = block(i, 1.0 - s);
+                let b = block(i + 1, s);
+                if a.is_some() || b.is_some() {
+                    active.push(Active { table: ti, a, b });
+                }
+            }
+            let work = |(ci, chunk): (usize, &mut [Vec3])| {
+                deform_chunk(plan, &active, ci * VERTEX_CHUNK, chunk)
+            };
+            match threads {
+                #[cfg(feature = "parallel")]
+                Threads::Parallel => {
+                    use rayon::prelude::*;
+                    dm.positions
+                        .par_chunks_mut(VERTEX_CHUNK)
+                        .enumerate()
+                        .for_each(work);
+                }
+                _ => dm
+                    .positions
+                    .chunks_mut(VERTEX_CHUNK)
+                    .enumerate()
+                    .for_each(work),
+            }
+        }
+    }
+
+    /// Recomputes `out`'s normals from its positions: unit, area-weighted
+    /// sums of the normals of the triangles around each vertex.
+    pub fn update_normals(&self, out: &mut DeformedFace, threads: Threads) {
+        self.ensure_shape(out);
+        for (plan, dm) in self.meshes.iter().zip(out.meshes.iter_mut()) {
+            compute_normals(
+                plan,
+                &dm.positions,
+                &mut dm.face_normals,
+                &mut dm.normals,
+                threads,
+            );
+        }
+    }
+
+    /// Bytes of FAT data one [`Engine::deform`] of `state` reads: vertex
+    /// indices and the displacement runs of every active table. The
+    /// neutral positions copied and the positions written come on top.
+    pub fn fat_bytes_touched(&self, state: &FapState) -> usize {
+        let high = high_level_factor(state);
+        let mut bytes = 0;
+        for plan in &self.meshes {
+            for t in &plan.tables {
+                let (x, factor) = t.slot.variable(state, high);
+                if x == 0.0 || factor == 0.0 {
+                    continue;
+                }
+                let Some((i, s)) = interval(&t.borders, x) else {
+                    continue;
+                };
+                let blocks =
+                    usize::from(i != t.zero && s != 1.0) + usize::from(i + 1 != t.zero && s != 0.0);
+                if blocks > 0 {
+                    bytes += t.vertices.len() * (size_of::<u32>() + blocks * size_of::<Vec3>());
+                }
+            }
+        }
+        bytes
+    }
+
+    fn ensure_shape(&self, out: &mut DeformedFace) {
+        let ok = out.meshes.len() == self.meshes.len()
+            && out.transforms.len() == self.transforms.len()
+            && self.meshes.iter().zip(&out.meshes).all(|(p, d)| {
+                d.positions.len() == p.neutral.len()
+                    && d.normals.len() == p.neutral.len()
+                    && d.face_normals.len() == p.triangles.len()
+            });
+        if !ok {
+            *out = self.new_output();
+        }
+    }
+
+    fn transforms_into(&self, state: &FapState, out: &mut DeformedFace) {
+        let high = high_level_factor(state);
+        let s = &self.head_std;
+        let head_rot = {
+            let angle = |on: bool, fap: usize| if on { state.fap(fap) * AU } else { 0.0 };
+            Quat::from_rotation_y(angle(s.yaw, 49))
+                * Quat::from_rotation_x(angle(s.pitch, 48))
+                * Quat::from_rotation_z(angle(s.roll, 50))
+        };
+        let about = |pivot: Vec3| {
+            Mat4::from_translation(pivot)
+                * Mat4::from_quat(head_rot)
+                * Mat4::from_translation(-pivot)
+        };
+        out.head = about(self.head_pivot);
+        let root = if self.implicit_head {
+            out.head
+        } else {
+            Mat4::IDENTITY
+        };
+
+        for (i, t) in self.transforms.iter().enumerate() {
+            let mut rotation = Quat::IDENTITY;
+            let mut translation = t.translation;
+            let mut scale = t.scale;
+            if let Some(eye) = t.eyeball {
+                let angle = |fap: Option<usize>| fap.map_or(0.0, |f| state.fap(f) * AU);
+                rotation =
+                    Quat::from_rotation_y(angle(eye.yaw)) * Quat::from_rotation_x(angle(eye.pitch));
+                if let Some((fap, es)) = eye.thrust {
+                    translation.z += state.fap(fap) * es;
+                }
+            }
+            for table in &t.tables {
+                let (x, factor) = table.slot.variable(state, high);
+                if x == 0.0 || factor == 0.0 {
+                    continue;
+                }
+                let Some((k, u)) = interval(&table.borders, x) else {
+                    continue;
+                };
+                if !table.rotations.is_empty() {
+                    let (axis, angle) = rotation_at(&table.rotations, k, u);
+                    rotation *= Quat::from_axis_angle(axis, angle * factor);
+                }
+                if !table.translations.is_empty() {
+                    let d = table.translations[k] * (1.0 - u) + table.translations[k + 1] * u;
+                    translation += d * factor;
+                }
+                if !table.scales.is_empty() {
+                    let f = table.scales[k] * (1.0 - u) + table.scales[k + 1] * u;
+                    scale *= Vec3::ONE + (f - Vec3::ONE) * factor;
+                }
+            }
+            let mut local = Mat4::from_translation(translation + t.center)
+                * Mat4::from_quat(rotation * t.rotation)
+                * Mat4::from_scale(scale)
+                * Mat4::from_translation(-t.center);
+            if let Some(pivot) = t.head_pivot {
+                local = about(pivot) * local;
+            }
+            out.transforms[i] = match t.parent {
+                Some(p) => out.transforms[p] * local,
+                None => root * local,
+            };
+        }
+        for (w, parent) in out.mesh_world.iter_mut().zip(&self.mesh_parents) {
+            *w = parent.map_or(root, |p| out.transforms[p]);
+        }
+    }
+}
+
+/// The factor on every viseme and expression table: the high-level
+/// movements are averaged when both a viseme and an expression are active.
+fn high_level_factor(state: &FapState) -> f32 {
+    if state.viseme_active() && state.expression_active() {
+        0.5
+    } else {
+        1.0
+    }
+}
+
+fn deform_chunk(plan: &MeshPlan, active: &[Active], start: usize, out: &mut [Vec3]) {
+    let end = start + out.len();
+    out.copy_from_slice(&plan.neutral[start..end]);
+    for act in active {
+        let t = &plan.tables[act.table];
+        let lo = t.vertices.partition_point(|&v| (v as usize) < start);
+        let hi = lo + t.vertices[lo..].partition_point(|&v| (v as usize) < end);
+        if lo == hi {
+            continue;
+        }
+        let n = t.vertices.len();
+        let idx = &t.vertices[lo..hi];
+        let run = |k: usize| &t.displacements[k * n + lo..k * n + hi];
+        match (act.a, act.b) {
+            (Some((ka, wa)), Some((kb, wb))) => {
+                for ((&v, &da), &db) in idx.iter().zip(run(ka)).zip(run(kb)) {
+                    out[v as usize - start] += da * wa + db * wb;
+                }
+            }
+            (Some((k, w)), None) | (None, Some((k, w))) => {
+                for (&v, &d) in idx.iter().zip(run(k)) {
+                    out[v as usize - start] += d * w;
+                }
+            }
+            (None, None) => {}
+        }
+    }
+}
+
+fn compute_normals(
+    plan: &MeshPlan,
+    positions: &[Vec3],
+    face: &mut [Vec3],
+    normals: &mut [Vec3],
+    threads: Threads,
+) {
+    let faces = |(ci, chunk): (usize, &mut [Vec3])| {
+        let base = ci * TRIANGLE_CHUNK;
+        for (j, n) in chunk.iter_mut().enumerate() {
+            let [a, b, c] = plan.triangles[base + j];
+            let (a, b, c) = (
+                positions[a as usize],
+                positions[b as usize],
+                positions[c as usize],
+            );
+            // The cross product's length is twice the area: the weight.
+            *n = (b - a).cross(c - a);
+        }
+    };
+    let face_ro: &[Vec3];
+    match threads {
+        #[cfg(feature = "parallel")]
+        Threads::Parallel => {
+            use rayon::prelude::*;
+            face.par_chunks_mut(TRIANGLE_CHUNK)
+                .enumerate()
+                .for_each(faces);
+        }
+        _ => face.chunks_mut(TRIANGLE_CHUNK).enumerate().for_each(faces),
+    }
+    face_ro = face;
+    let gather = |(ci, chunk): (usize, &mut [Vec3])| {
+        let base = ci * VERTEX_CHUNK;
+        for (j, n) in chunk.iter_mut().enumerate() {
+            let v = base + j;
+            let (s, e) = (
+                plan.vertex_offsets[v] as usize,
+                plan.vertex_offsets[v + 1] as usize,
+            );
+            let mut sum = Vec3::ZERO;
+            for &t in &plan.vertex_triangles[s..e] {
+                sum += face_ro[t as usize];
+            }
+            *n = sum
+                .try_normalize()
+                .unwrap_or_else(|| plan.fallback_normals.get(v).copied().unwrap_or(Vec3::Z));
+        }
+    };
+    match threads {
+        #[cfg(feature = "parallel")]
+        Threads::Parallel => {
+            use rayon::prelude::*;
+            normals
+                .par_chunks_mut(VERTEX_CHUNK)
+                .enumerate()
+                .for_each(gather);
+        }
+        _ => normals
+            .chunks_mut(VERTEX_CHUNK)
+            .enumerate()
+            .for_each(gather),
+    }
+}
+
+fn vertex_triangle_lists(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32>) {
+    let mut counts = vec![0u32; n + 1];
+    for tri in triangles {
+        for &v in tri {
+            counts[v as usize + 1] += 1;
+        }
+    }
+    for i in 0..n {
+        counts[i + 1] += counts[i];
+    }
+    let mut fill = counts.clone();
+    let mut list = vec![0u32; counts[n] as usize];
+    for (ti, tri) in triangles.iter().enumerate() {
+        for &v in tri {
+            list[fill[v as usize] as usize] = ti as u32;
+            fill[v as usize] += 1;
+        }
+    }
+    (counts, list)
+}
+
+/// Checks interval borders and returns the index of the border 0.
+fn check_borders(borders: &[f32], path: &str) -> Result<usize, EngineError> {
+    if let Some(k) = borders.iter().position(|b| !b.is_finite()) {
+        return Err(invalid(
+            format!("{path}.borders[{k}]"),
+            "border is not a finite number",
+        ));
+    }
+    for (k, w) in borders.windows(2).enumerate() {
+        if w[0] >= w[1] {
+            return Err(invalid(
+                format!("{path}.borders[{}]", k + 1),
+                "borders must be strictly increasing",
+            ));
+        }
+    }
+    borders
+        .iter()
+        .position(|&b| b == 0.0)
+        .ok_or_else(|| invalid(format!("{path}.borders"), "the borders must include 0"))
+}
+
+fn unit_axis_angle(r: [f32; 4]) -> (Vec3, f32) {
+    let axis = Vec3::new(r[0], r[1], r[2]);
+    match axis.try_normalize() {
+        Some(a) => (a, r[3]),
+        None => (Vec3::Z, 0.0),
+    }
+}
+
+fn axis_angle(r: [f32; 4]) -> Quat {
+    let (axis, angle) = unit_axis_angle(r);
+    Quat::from_axis_angle(axis, angle)
+}
+
+/// The rotation of a transform table at `(k, u)`. When the two borders
+/// share an axis (or one of them is no rotation) the angle is linear in the
+/// variable, which keeps angles beyond half a turn and extrapolates exactly;
+/// otherwise the relative rotation is scaled by `u`.
+fn rotation_at(rotations: &[(Vec3, f32)], k: usize, u: f32) -> (Vec3, f32) {
+    let (a0, t0) = rotations[k];
+    let (a1, t1) = rotations[k + 1];
+    if t0 == 0.0 {
+        return (a1, t1 * u);
+    }
+    if t1 == 0.0 {
+        return (a0, t0 * (1.0 - u));
+    }
+    if (a0 - a1).length_squared() < 1e-12 {
+        return (a0, t0 * (1.0 - u) + t1 * u);
+    }
+    let q0 = Quat::from_axis_angle(a0, t0);
+    let q1 = Quat::from_axis_angle(a1, t1);
+    let mut delta = q0.inverse() * q1;
+    if delta.w < 0.0 {
+        delta = -delta;
+    }
+    let (axis, angle) = delta.to_axis_angle();
+    let (axis, angle) = (q0 * Quat::from_axis_angle(axis, angle * u)).to_axis_angle();
+    (axis, angle)
+}
+
+fn neutral_world_matrices(transforms: &[TransformPlan]) -> Vec<Mat4> {
+    let mut world: Vec<Mat4> = Vec::with_capacity(transforms.len());
+    for t in transforms {
+        let local = Mat4::from_translation(t.translation + t.center)
+            * Mat4::from_quat(t.rotation)
+            * Mat4::from_scale(t.scale)
+            * Mat4::from_translation(-t.center);
+        let w = t.parent.map_or(local, |p| world[p] * local);
+        world.push(w);
+    }
+    world
+}
+
+/// Feature point 7.1 in model coordinates, or when the FDP lacks it an
+/// estimate: below the middle of the face, at the bottom of the meshes'
+/// bounding box (where the neck meets the head).
+fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Vec3 {
+    let mesh_world = |m: usize| {
+        model.meshes[m]
+            .parent
+            .map_or(Mat4::IDENTITY, |p| neutral_world[p])
+    };
+    match model.fdp.points.get(&FeaturePoint::new(7, 1)) {
+        Some(FeaturePointBinding::Position(p)) => return *p,
+        Some(FeaturePointBinding::Vertex { mesh, vertex }) => {
+            if let Some(p) = model
+                .meshes
+                .get(*mesh)
+                .and_then(|m| m.positions.get(*vertex as usize))
+            {
+                return mesh_world(*mesh).transform_point3(*p);
+            }
+        }
+        None => {}
+    }
+    let mut min = Vec3::splat(f32::INFINITY);
+    let mut max = Vec3::splat(f32::NEG_INFINITY);
+    for (mi, m) in model.meshes.iter().enumerate() {
+        let w = mesh_world(mi);
+        for &p in &m.positions {
+            let p = w.transform_point3(p);
+            min = min.min(p);
+            max = max.max(p);
+        }
+    }
+    if min.x > max.x {
+        return Vec3::ZERO;
+    }
+    let c = (min + max) * 0.5;
+    Vec3::new(c.x, min.y, c.z)
+}
+
+/// ES (eye separation / 1024) in model units, for the standard eyeball
+/// thrust. Temporary until `fat` computes FAPU itself.
+fn fapu_es(model: &FaceModel) -> Option<f32> {
+    if let Some(f) = model.fapu_override {
+        return Some(f.es0 / 1024.0);
+    }
+    let point = |g, i| match model.fdp.points.get(&FeaturePoint::new(g, i))? {
+        FeaturePointBinding::Position(p) => Some(*p),
+        FeaturePointBinding::Vertex { mesh, vertex } => model
+            .meshes
+            .get(*mesh)?
+            .positions
+            .get(*vertex as usize)
+            .copied(),
+    };
+    let es0 = point(3, 5)?.x - point(3, 6)?.x;
+    (es0 > 0.0).then_some(es0 / 1024.0)
+}

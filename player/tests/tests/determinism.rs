@@ -1,0 +1,148 @@
+//! Same input, same output, bit for bit; rayon or not.
+
+use fat::{FaceAnimationTable, FapFrame, FatTarget, MeshTable, Viseme};
+use glam::Vec3;
+use player::{Engine, FapState, Threads};
+use proptest::prelude::*;
+
+use crate::common::{bits, grid, model};
+
+/// A small deterministic generator, so the test model is the same on every
+/// run without a dependency.
+struct Lcg(u64);
+
+impl Lcg {
+    fn next(&mut self) -> u32 {
+        self.0 = self
+            .0
+            .wrapping_mul(6364136223846793005)
+            .wrapping_add(1442695040888963407);
+        (self.0 >> 33) as u32
+    }
+    fn unit(&mut self) -> f32 {
+        self.next() as f32 / (1u64 << 31) as f32 * 2.0 - 1.0
+    }
+}
+
+/// A 120 x 100 grid (several work chunks) with overlapping regional tables
+/// for every low-level FAP, two visemes and two expressions.
+fn big_engine() -> Engine {
+    let mesh = grid(120, 100);
+    let n = mesh.positions.len() as u32;
+    let mut rng = Lcg(7);
+    let mut fats = Vec::new();
+    let targets = (3..=68u8)
+        .map(FatTarget::LowLevel)
+        .chain([FatTarget::Viseme(1), FatTarget::Viseme(5)])
+        .chain([FatTarget::Expression(1), FatTarget::Expression(3)]);
+    for target in targets {
+        let start = rng.next() % n;
+        let len = 200 + rng.next() % 800;
+        let vertices: Vec<u32> = (start..(start + len).min(n)).collect();
+        let borders = vec![-500.0, 0.0, 300.0, 1000.0];
+        let mut displacements = Vec::new();
+        for k in 0..borders.len() {
+            for _ in &vertices {
+                displacements.push(if k == 1 {
+                    Vec3::ZERO
+                } else {
+                    Vec3::new(rng.unit(), rng.unit(), rng.unit()) * 0.01
+                });
+            }
+        }
+        fats.push(FaceAnimationTable {
+            target,
+            meshes: vec![MeshTable {
+                mesh: 0,
+                borders,
+                vertices,
+                displacements,
+            }],
+            transforms: vec![],
+        });
+    }
+    Engine::new(&model(mesh, fats)).unwrap()
+}
+
+fn busy_state(seed: u64) -> FapState {
+    let mut rng = Lcg(seed);
+    let mut f = FapFrame::default();
+    for fap in 3..=68 {
+        f.set(fap, rng.unit() * 1200.0);
+    }
+    f.mask.set(1, true);
+    f.viseme = Viseme {
+        select1: 1,
+        select2: 5,
+        blend: 40,
+        def: false,
+    };
+    f.mask.set(2, true);
+    f.expression.select1 = 3;
+    f.expression.intensity1 = 50;
+    let mut s = FapState::default();
+    s.apply(&f);
+    s
+}
+
+#[test]
+fn twice_the_same_bits() {
+    let e = big_engine();
+    let s = busy_state(1);
+    let mut a = e.new_output();
+    let mut b = e.new_output();
+    e.evaluate_with(&s, &mut a, Threads::Single);
+    // Evaluate something else in between: no state leaks across frames.
+    e.evaluate_with(&busy_state(2), &mut b, Threads::Single);
+    e.evaluate_with(&s, &mut b, Threads::Single);
+    assert_eq!(bits(&a), bits(&b));
+    assert_ne!(bits(&a), bits(&e.new_output()), "the state moved something");
+}
+
+#[test]
+fn rayon_and_single_thread_give_the_same_bits() {
+    let e = big_engine();
+    for seed in 1..4 {
+        let s = busy_state(seed);
+        let mut single = e.new_output();
+        let mut parallel = e.new_output();
+        e.evaluate_with(&s, &mut single, Threads::Single);
+        e.evaluate_with(&s, &mut parallel, Threads::Parallel);
+        assert_eq!(bits(&single), bits(&parallel), "seed {seed}");
+    }
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn any_state_is_deterministic_across_threading(
+        values in proptest::collection::vec(-2000.0f32..2000.0, 66),
+        blend in 0u8..=63,
+        intensity in 0u8..=63,
+    ) {
+        let e = small_engine();
+        let mut f = FapFrame::default();
+        for (i, v) in values.iter().enumerate() {
+            f.set(i + 3, *v);
+        }
+        f.mask.set(1, true);
+        f.viseme = Viseme { select1: 1, select2: 5, blend, def: false };
+        f.mask.set(2, true);
+        f.expression.select1 = 1;
+        f.expression.intensity1 = intensity;
+        let mut s = FapState::default();
+        s.apply(&f);
+        let mut a = e.new_output();
+        let mut b = e.new_output();
+        e.evaluate_with(&s, &mut a, Threads::Single);
+        e.evaluate_with(&s, &mut b, Threads::Parallel);
+        prop_assert_eq!(bits(&a), bits(&b));
+    }
+}
+
+fn small_engine() -> Engine {
+    use std::sync::OnceLock;
+    static E: OnceLock<Engine> = OnceLock::new();
+    E.get_or_init(big_engine).clone()
+}
