@@ -426,9 +426,10 @@ impl Engine {
         }
 
         let neutral_world = neutral_world_matrices(&transforms);
-        let head_pivot = head_pivot(model, &neutral_world);
+        let head_pivot = head_pivot(model, &neutral_world)?;
         let std_fap = |n: u8| !defined.contains(&n);
-        let es = fapu_es(model);
+        // The standard eyeball thrust is in ES; without FAPU there is none.
+        let es = model.fapu().ok().map(|f| f.unit(fat::FapuKind::ES));
         let mut has_head = false;
         for (t, plan) in model.transforms.iter().zip(transforms.iter_mut()) {
             let eye = match t.role {
@@ -740,7 +741,6 @@ fn compute_normals(
             *n = (b - a).cross(c - a);
         }
     };
-    let face_ro: &[Vec3];
     match threads {
         #[cfg(feature = "parallel")]
         Threads::Parallel => {
@@ -751,7 +751,7 @@ fn compute_normals(
         }
         _ => face.chunks_mut(TRIANGLE_CHUNK).enumerate().for_each(faces),
     }
-    face_ro = face;
+    let face_ro: &[Vec3] = face;
     let gather = |(ci, chunk): (usize, &mut [Vec3])| {
         let base = ci * VERTEX_CHUNK;
         for (j, n) in chunk.iter_mut().enumerate() {
@@ -884,24 +884,19 @@ fn neutral_world_matrices(transforms: &[TransformPlan]) -> Vec<Mat4> {
 /// Feature point 7.1 in model coordinates, or when the FDP lacks it an
 /// estimate: below the middle of the face, at the bottom of the meshes'
 /// bounding box (where the neck meets the head).
-fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Vec3 {
+fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Result<Vec3, EngineError> {
     let mesh_world = |m: usize| {
         model.meshes[m]
             .parent
             .map_or(Mat4::IDENTITY, |p| neutral_world[p])
     };
-    match model.fdp.points.get(&FeaturePoint::new(7, 1)) {
-        Some(FeaturePointBinding::Position(p)) => return *p,
-        Some(FeaturePointBinding::Vertex { mesh, vertex }) => {
-            if let Some(p) = model
-                .meshes
-                .get(*mesh)
-                .and_then(|m| m.positions.get(*vertex as usize))
-            {
-                return mesh_world(*mesh).transform_point3(*p);
-            }
-        }
-        None => {}
+    let point = FeaturePoint::new(7, 1);
+    if let Some(found) = model.feature_point_position(point) {
+        let p = found.map_err(|e| invalid("fdp.points[7.1]", e.to_string()))?;
+        return Ok(match model.fdp.points.get(&point) {
+            Some(FeaturePointBinding::Vertex { mesh, .. }) => mesh_world(*mesh).transform_point3(p),
+            _ => p,
+        });
     }
     let mut min = Vec3::splat(f32::INFINITY);
     let mut max = Vec3::splat(f32::NEG_INFINITY);
@@ -914,27 +909,8 @@ fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Vec3 {
         }
     }
     if min.x > max.x {
-        return Vec3::ZERO;
+        return Ok(Vec3::ZERO);
     }
     let c = (min + max) * 0.5;
-    Vec3::new(c.x, min.y, c.z)
-}
-
-/// ES (eye separation / 1024) in model units, for the standard eyeball
-/// thrust. Temporary until `fat` computes FAPU itself.
-fn fapu_es(model: &FaceModel) -> Option<f32> {
-    if let Some(f) = model.fapu_override {
-        return Some(f.es0 / 1024.0);
-    }
-    let point = |g, i| match model.fdp.points.get(&FeaturePoint::new(g, i))? {
-        FeaturePointBinding::Position(p) => Some(*p),
-        FeaturePointBinding::Vertex { mesh, vertex } => model
-            .meshes
-            .get(*mesh)?
-            .positions
-            .get(*vertex as usize)
-            .copied(),
-    };
-    let es0 = point(3, 5)?.x - point(3, 6)?.x;
-    (es0 > 0.0).then_some(es0 / 1024.0)
+    Ok(Vec3::new(c.x, min.y, c.z))
 }

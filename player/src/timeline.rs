@@ -33,6 +33,8 @@ pub struct OutputFrame {
 }
 
 /// The answer to one [`Timeline::step`].
+// Boxing the frame would cost an allocation per output frame for nothing.
+#[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
     Frame(OutputFrame),
