@@ -29,14 +29,17 @@
 //! assert!(frame.validate().is_err());
 //! ```
 
+pub mod eval;
 pub mod expression;
 pub mod fap;
 pub mod fapu;
 pub mod feature_points;
 pub mod frame;
 pub mod model;
+pub mod validate;
 pub mod viseme;
 
+pub use eval::{Segment, SlopeError, TransformField, TransformValue};
 pub use fap::{FapInfo, FapuKind};
 pub use fapu::FapuError;
 pub use frame::{Expression, FAP_COUNT, FapFrame, FapMask, FrameError, RangeCheck, Viseme};
@@ -44,3 +47,4 @@ pub use model::{
     Deformation, FaceAnimationTable, FaceModel, Fapu, FatTarget, Fdp, FeaturePoint,
     FeaturePointBinding, Material, Mesh, MeshTable, Transform, TransformRole, TransformTable,
 };
+pub use validate::{ModelError, TableKind, TableProblem, TableRef};

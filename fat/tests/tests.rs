@@ -1,0 +1,6 @@
+//! Integration tests of the `fat` crate, one module per area.
+
+mod eval;
+mod strategies;
+mod tables;
+mod validation;
