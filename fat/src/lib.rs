@@ -35,6 +35,7 @@ pub mod fap;
 pub mod fapu;
 pub mod feature_points;
 pub mod frame;
+pub mod import;
 pub mod model;
 pub mod validate;
 pub mod viseme;

@@ -1,0 +1,2 @@
+mod candide3;
+mod corpus;
