@@ -1187,7 +1187,7 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
     }
     metadata.insert("candide3.corrections".to_owned(), corrections.join("\n"));
 
-    Ok(FaceModel {
+    let model = FaceModel {
         name,
         meshes: vec![Mesh {
             name: "candide3".to_owned(),
@@ -1208,7 +1208,8 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
         fats,
         extra_deformations: extra,
         metadata,
-    })
+    };
+    super::checked(model, file)
 }
 
 fn file_stem(file: &str) -> String {

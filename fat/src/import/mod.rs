@@ -17,3 +17,14 @@ mod text;
 
 pub use error::{ImportError, ImportErrorKind, Location};
 pub use text::decode_latin1_or_utf8;
+
+/// The last step of every importer: the model must pass
+/// [`FaceModel::validate`](crate::FaceModel::validate); an importer bug or an
+/// inconsistency it did not catch becomes an error naming the file, not a
+/// model that fails later.
+fn checked(model: crate::FaceModel, file: &str) -> Result<crate::FaceModel, ImportError> {
+    model
+        .validate()
+        .map_err(|e| ImportError::in_file(file, ImportErrorKind::Inconsistent(e.to_string())))?;
+    Ok(model)
+}

@@ -22,7 +22,9 @@ const VARIANT: &str = "faces/candide3/candide3-hunger720-variant.wfm";
 fn load(rel: &str, test: &str) -> Option<FaceModel> {
     let dir = corpus::dir(test)?;
     let bytes = corpus::read(&dir, rel);
-    Some(candide3::import(&bytes, rel).unwrap_or_else(|e| panic!("{e}")))
+    let model = candide3::import(&bytes, rel).unwrap_or_else(|e| panic!("{e}"));
+    model.validate().unwrap_or_else(|e| panic!("{rel}: {e}"));
+    Some(model)
 }
 
 fn table(model: &FaceModel, fap: u8) -> &MeshTable {
@@ -39,9 +41,16 @@ fn table(model: &FaceModel, fap: u8) -> &MeshTable {
 fn at_border(t: &MeshTable, value: f32, vertex: u32) -> Vec3 {
     let k = t.borders.iter().position(|&b| b == value).expect("border");
     match t.vertices.iter().position(|&v| v == vertex) {
-        Some(m) => t.displacements[k * t.vertices.len() + m],
+        Some(m) => t.at_border(k)[m],
         None => Vec3::ZERO,
     }
+}
+
+/// The displacement of `vertex` for the FAP value `v` (fat's evaluation).
+fn at_value(t: &MeshTable, v: f32, vertex: u32) -> Vec3 {
+    t.displacements_at(v)
+        .find(|&(i, _)| i == vertex)
+        .map_or(Vec3::ZERO, |(_, d)| d)
 }
 
 fn close(a: f32, b: f32) -> bool {
@@ -188,12 +197,12 @@ fn candide3_shift_jaw_is_measured_in_mw_not_the_files_mns_tag() {
     assert!(m.metadata["candide3.corrections"].contains("`strecth_l_nose` read as stretch_l_nose"));
 }
 
-/// The point a FAP's table should move: the bound vertex, or for the pupils
-/// (bound to positions) the mean of their iris box.
+/// How far a FAP value moves a feature point: its bound vertex, or for the
+/// pupils (bound to positions) the mean of their iris box.
 fn motion_of(m: &FaceModel, t: &MeshTable, fp: FeaturePoint, value: f32) -> Vec3 {
-    let box_mean = |vs: &[u32; 4]| vs.iter().map(|&v| at_border(t, value, v)).sum::<Vec3>() / 4.0;
+    let box_mean = |vs: &[u32; 4]| vs.iter().map(|&v| at_value(t, value, v)).sum::<Vec3>() / 4.0;
     match m.fdp.points[&fp] {
-        FeaturePointBinding::Vertex { mesh: 0, vertex } => at_border(t, value, vertex),
+        FeaturePointBinding::Vertex { mesh: 0, vertex } => at_value(t, value, vertex),
         FeaturePointBinding::Position(_) if fp == FeaturePoint::new(3, 5) => {
             box_mean(&LEFT_PUPIL_VERTICES)
         }
@@ -251,7 +260,15 @@ fn candide3_every_fap_table_moves_its_feature_point_in_the_standard_direction() 
             "FAP {n} names a feature point"
         );
         for &fp in info.feature_points {
-            let d = motion_of(&m, t, fp, top);
+            // A typical FAP value, inside the default intra range of every FAP.
+            let d = motion_of(&m, t, fp, 300.0);
+            if info.is_bidirectional() {
+                let back = motion_of(&m, t, fp, -300.0);
+                assert!(
+                    (back + d).length() < 1e-7,
+                    "FAP {n}: -300 moves {fp} by {back}, not by -({d})"
+                );
+            }
             assert!(d.length() > 0.0, "FAP {n} {} does not move {fp}", info.name);
             let along = d.normalize().dot(dir);
             if let Some(why) = deviations.get(&n) {
