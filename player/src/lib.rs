@@ -103,6 +103,7 @@
 
 mod engine;
 mod eval;
+pub mod render;
 mod state;
 mod timeline;
 

@@ -12,5 +12,7 @@ mod corpus;
 mod determinism;
 #[path = "tests/geometry.rs"]
 mod geometry;
+#[path = "tests/render.rs"]
+mod render;
 #[path = "tests/timeline.rs"]
 mod timeline;

@@ -1,0 +1,224 @@
+//! The software renderer: deterministic, z-buffered, follows the mesh.
+
+use fat::{FatTarget, Material, Mesh};
+use glam::{Vec2, Vec3};
+use player::render::{Camera, Image, RenderOptions, Renderer, Texture, Textures, contact_sheet};
+use player::{Engine, FapState};
+
+use crate::common::{eval, linear, model};
+
+/// A triangle near the middle of a framing quad far behind it; FAP 3 at
+/// 100 moves the triangle 1 unit to the right.
+fn scene() -> fat::FaceModel {
+    let triangle = Mesh {
+        positions: vec![
+            Vec3::new(-1.0, -1.0, 0.0),
+            Vec3::new(1.0, -1.0, 0.0),
+            Vec3::new(0.0, 1.0, 0.0),
+        ],
+        triangles: vec![[0, 1, 2]],
+        material: Material {
+            diffuse: [1.0, 0.2, 0.2],
+            ..Default::default()
+        },
+        ..Default::default()
+    };
+    // The grey back quad frames the camera (-4..4).
+    let quad = Mesh {
+        positions: vec![
+            Vec3::new(-4.0, -4.0, -1.0),
+            Vec3::new(4.0, -4.0, -1.0),
+            Vec3::new(4.0, 4.0, -1.0),
+            Vec3::new(-4.0, 4.0, -1.0),
+        ],
+        triangles: vec![[0, 1, 2], [0, 2, 3]],
+        ..Default::default()
+    };
+    let right = vec![Vec3::X; 3];
+    let mut m = model(
+        triangle,
+        vec![linear(FatTarget::LowLevel(3), vec![0, 1, 2], 100.0, right)],
+    );
+    m.meshes.push(quad);
+    m
+}
+
+fn options() -> RenderOptions {
+    RenderOptions {
+        width: 80,
+        height: 80,
+        supersampling: 2,
+        ..Default::default()
+    }
+}
+
+fn render(engine: &Engine, renderer: &Renderer, camera: &Camera, fap3: f32) -> Image {
+    let mut s = FapState::default();
+    s.set_fap(3, fap3);
+    renderer.render(&eval(engine, &s), camera, &options())
+}
+
+fn is_red([r, g, _]: [u8; 3]) -> bool {
+    u32::from(r) > 2 * u32::from(g).max(1) && r > 60
+}
+
+/// Mean x of the pixels that are redder than the back quad.
+fn red_centroid(img: &Image) -> f32 {
+    let (mut sum, mut n) = (0.0, 0.0);
+    for y in 0..img.height {
+        for x in 0..img.width {
+            if is_red(img.pixel(x, y)) {
+                sum += x as f32;
+                n += 1.0;
+            }
+        }
+    }
+    assert!(n > 20.0, "the triangle is visible ({n} pixels)");
+    sum / n
+}
+
+#[test]
+fn rendering_is_deterministic() {
+    let m = scene();
+    let e = Engine::new(&m).unwrap();
+    let r = Renderer::new(&m, &Textures::new());
+    let cam = Camera::framing(&e.new_output(), &options());
+    let a = render(&e, &r, &cam, 37.0);
+    let b = render(&e, &r, &cam, 37.0);
+    assert_eq!(a, b);
+    assert_eq!(a.to_png().unwrap(), b.to_png().unwrap());
+}
+
+#[test]
+fn a_moved_triangle_moves_in_the_image() {
+    let m = scene();
+    let e = Engine::new(&m).unwrap();
+    let r = Renderer::new(&m, &Textures::new());
+    let cam = Camera::framing(&e.new_output(), &options());
+    let still = red_centroid(&render(&e, &r, &cam, 0.0));
+    let moved = red_centroid(&render(&e, &r, &cam, 100.0));
+    // The quad spans 8 units over roughly 80 pixels: 1 unit is about 9 px.
+    assert!((39.0..41.0).contains(&still), "centred: {still}");
+    assert!(
+        moved - still > 7.0 && moved - still < 11.0,
+        "{still} -> {moved}"
+    );
+}
+
+#[test]
+fn the_nearer_surface_wins_whatever_the_order() {
+    // The triangle is drawn before the quad behind it, yet stays visible;
+    // pushing it behind the quad (z = -2) hides it.
+    let mut m = scene();
+    let e = Engine::new(&m).unwrap();
+    let r = Renderer::new(&m, &Textures::new());
+    let cam = Camera::framing(&e.new_output(), &options());
+    let front = render(&e, &r, &cam, 0.0);
+    assert!(is_red(front.pixel(40, 42)), "{:?}", front.pixel(40, 42));
+    for p in &mut m.meshes[0].positions {
+        p.z = -2.0;
+    }
+    let e = Engine::new(&m).unwrap();
+    let back = r.render(&eval(&e, &FapState::default()), &cam, &options());
+    assert!(
+        !is_red(back.pixel(40, 42)),
+        "hidden behind the quad: {:?}",
+        back.pixel(40, 42)
+    );
+}
+
+#[test]
+fn shading_follows_the_normals() {
+    // A patch facing the camera is brighter than the same patch turned
+    // away to grazing light.
+    let m = scene();
+    let e = Engine::new(&m).unwrap();
+    let r = Renderer::new(&m, &Textures::new());
+    let cam = Camera::framing(&e.new_output(), &options());
+    let mut face = eval(&e, &FapState::default());
+    let lit = r.render(&face, &cam, &options()).pixel(40, 42);
+    for n in &mut face.meshes[0].normals {
+        *n = Vec3::new(1.0, 0.0, 0.05).normalize();
+    }
+    let grazing = r.render(&face, &cam, &options()).pixel(40, 42);
+    assert!(lit[0] > grazing[0] + 40, "{lit:?} vs {grazing:?}");
+}
+
+fn png_bytes(w: u32, h: u32, rgb: &[u8]) -> Vec<u8> {
+    Image {
+        width: w,
+        height: h,
+        rgb: rgb.to_vec(),
+    }
+    .to_png()
+    .unwrap()
+}
+
+#[test]
+fn textures_are_sampled() {
+    // A 2 x 1 texture: green on the left, blue on the right. The triangle's
+    // texture coordinates all sit in the blue half.
+    let mut m = scene();
+    for mesh in &mut m.meshes {
+        mesh.material = Material {
+            diffuse: [1.0; 3],
+            texture: Some("skin.png".into()),
+            ..Default::default()
+        };
+        mesh.tex_coords = vec![Vec2::new(0.25, 0.5), Vec2::new(0.75, 0.5)];
+    }
+    m.meshes[0].tex_triangles = vec![[1, 1, 1]];
+    m.meshes[1].tex_triangles = vec![[0, 0, 0], [0, 0, 0]];
+    let tex = Texture::from_png("skin.png", &png_bytes(2, 1, &[0, 255, 0, 0, 0, 255])).unwrap();
+    assert_eq!(tex.rgba, [0, 255, 0, 255, 0, 0, 255, 255]);
+    let textures = Textures::from([("skin.png".to_string(), tex)]);
+    let e = Engine::new(&m).unwrap();
+    let r = Renderer::new(&m, &textures);
+    assert!(r.missing_textures().is_empty());
+    let img = r.render(
+        &e.new_output(),
+        &Camera::framing(&e.new_output(), &options()),
+        &options(),
+    );
+    let [r0, g0, b0] = img.pixel(40, 42);
+    assert!(
+        b0 > 100 && g0 < 30 && r0 < 30,
+        "blue triangle: {:?}",
+        [r0, g0, b0]
+    );
+    let [r1, g1, b1] = img.pixel(5, 5);
+    assert!(
+        g1 > 60 && b1 < 30 && r1 < 30,
+        "green quad: {:?}",
+        [r1, g1, b1]
+    );
+    // Without the texture the material's white shows, and the name is reported.
+    let r = Renderer::new(&m, &Textures::new());
+    assert_eq!(r.missing_textures(), ["skin.png"]);
+}
+
+#[test]
+fn bad_texture_bytes_are_an_error() {
+    let err = Texture::from_png("eye.png", b"not a png")
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("eye.png"), "{err}");
+}
+
+#[test]
+fn contact_sheets_lay_frames_in_a_grid() {
+    let frames: Vec<Image> = (0..5)
+        .map(|i| Image::filled(4, 3, [i * 40, 0, 0]))
+        .collect();
+    let sheet = contact_sheet(&frames, 2, 1, [9, 9, 9]).unwrap();
+    assert_eq!((sheet.width, sheet.height), (2 * 4 + 3, 3 * 3 + 4));
+    assert_eq!(sheet.pixel(0, 0), [9, 9, 9]);
+    assert_eq!(sheet.pixel(1, 1), [0, 0, 0]);
+    assert_eq!(sheet.pixel(6, 1), [40, 0, 0]);
+    assert_eq!(sheet.pixel(1, 5), [80, 0, 0]);
+    assert_eq!(sheet.pixel(1, 9), [160, 0, 0]);
+    assert_eq!(sheet.pixel(6, 9), [9, 9, 9], "the sixth cell stays empty");
+    let odd = vec![Image::filled(4, 3, [0; 3]), Image::filled(3, 3, [0; 3])];
+    assert!(contact_sheet(&odd, 2, 1, [0; 3]).is_err());
+    assert!(contact_sheet(&[], 2, 1, [0; 3]).is_err());
+}
