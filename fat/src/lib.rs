@@ -34,6 +34,7 @@ pub mod expression;
 pub mod fap;
 pub mod fapu;
 pub mod feature_points;
+pub mod format;
 pub mod frame;
 pub mod import;
 pub mod model;

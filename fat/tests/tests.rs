@@ -1,6 +1,7 @@
 //! Integration tests of the `fat` crate, one module per area.
 
 mod eval;
+mod format;
 mod import;
 mod strategies;
 mod tables;

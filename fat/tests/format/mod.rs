@@ -1,0 +1,45 @@
+//! The facekit face model file: written files are valid VRML97 (the `vrml97`
+//! crate, a port of X_ITE's parser, accepts them).
+
+pub mod sample;
+mod xite;
+
+use proptest::prelude::*;
+
+/// Parses `text` with the `vrml97` crate and checks it saw what facekit wrote:
+/// no warnings, the six PROTOs, and one root node per root transform, root
+/// mesh, FaceKitModel, FAT and deformation.
+fn vrml97_accepts(text: &str, m: &fat::FaceModel) {
+    let scene = match vrml97::parse_bytes(text.as_bytes(), "file:///model.wrl") {
+        Ok(scene) => scene,
+        Err(e) => panic!("vrml97 rejects the file: {e:?}\n{text}"),
+    };
+    assert!(scene.warnings.is_empty(), "{:?}", scene.warnings);
+    assert_eq!(scene.protos.len(), 6);
+    let roots = m.transforms.iter().filter(|t| t.parent.is_none()).count()
+        + m.meshes.iter().filter(|x| x.parent.is_none()).count()
+        + 1
+        + m.fats.len()
+        + m.extra_deformations.len();
+    assert_eq!(scene.contexts[0].root_nodes.len(), roots);
+}
+
+#[test]
+fn sample_is_valid_vrml97() {
+    let m = sample::sample_face();
+    let text = fat::format::write(&m).unwrap();
+    if std::env::var_os("FAT_PRINT_SAMPLE").is_some() {
+        println!("{text}");
+    }
+    vrml97_accepts(&text, &m);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(24))]
+
+    #[test]
+    fn random_models_are_valid_vrml97(m in crate::strategies::model()) {
+        let text = fat::format::write(&m).unwrap();
+        vrml97_accepts(&text, &m);
+    }
+}
