@@ -1,1 +1,234 @@
-//! VRML97 and X3D classic-encoding parser with a lossless syntax tree, typed fields and writers.
+//! VRML97 (ISO/IEC 14772-1) and X3D classic-encoding (ISO/IEC 19776-2) parser with a lossless
+//! syntax tree, typed fields, scene semantics and two writers.
+//!
+//! This crate knows nothing of faces; `fat` builds face models on top of it.
+//!
+//! # Principal types and functions
+//! - [`parse`]`(text, file) -> Result<`[`Document`]`, `[`ParseError`]`>`: parses text. The
+//!   document is fully checked: the header, the grammar (a pest grammar, `src/vrml.pest`), node
+//!   types (the 54 VRML97 types, PROTO/EXTERNPROTO in scope, X3D types in X3D files), field
+//!   names and value types, DEF/USE (a USE before its DEF is an error), IS, and ROUTEs (both
+//!   ends exist, eventOut -> eventIn, same type).
+//! - [`parse_bytes`]`(bytes, file, &`[`Limits`]`) -> Result<Document, `[`Error`]`>`: the same from
+//!   bytes: gzip (detected by its magic bytes 1f 8b, decompressed up to
+//!   [`Limits::max_decompressed`]), a UTF-8 BOM (kept), UTF-16 with a BOM (decoded).
+//! - [`load`]`(path)`: reads a file with the default limits.
+//! - [`Document`]: the lossless tree. [`Document::write_lossless`] returns the input byte for
+//!   byte; [`Document::set_field`] / [`Document::set_field_text`] rewrite one value and no other
+//!   byte; [`Document::to_pretty`] writes the canonical form; [`Document::same_meaning`] compares
+//!   two documents in meaning (numbers as parsed values).
+//! - Accessors: [`Document::roots`], [`Document::nodes`], [`Document::find_def`] give
+//!   [`NodeView`]s (`type_name`, `def_name`, `fields`, `field(name) -> Option<FieldValue>`,
+//!   `field_or_default`, `child_nodes`, `proto`); [`Document::protos`] gives [`ProtoView`]s;
+//!   [`Document::routes`] gives [`Route`]s. Values are [`FieldValue`]s such as
+//!   `MFVec3f(Vec<[f32; 3]>)`, `MFInt32(Vec<i32>)`, `SFRotation([f32; 4])`,
+//!   `SFNode(Option<NodeId>)`.
+//! - [`Document::scene`] -> [`Scene`]: DEF/USE shared, PROTO instances expanded into standard
+//!   nodes with IS substituted. `Scene: PartialEq` is equality in meaning.
+//! - Errors: [`ParseError`] has `file`, `line`, `column` (1-based, in characters), `offset`,
+//!   `kind`, `found`, `expected`, and displays as `file.wrl:12:5: expected a field name or '}',
+//!   found '['`.
+//!
+//! # Example
+//! ```
+//! use vrml_parser::{parse, FieldValue};
+//!
+//! let text = "#VRML V2.0 utf8\n# a comment\nDEF T Transform { translation 1 2 3 children [ Shape { geometry Box { } } ] }\n";
+//! let mut doc = parse(text, "example.wrl").unwrap();
+//! assert_eq!(doc.write_lossless(), text);
+//!
+//! let t = doc.find_def("T").unwrap();
+//! assert_eq!(t.type_name(), "Transform");
+//! assert_eq!(t.field("translation"), Some(FieldValue::SFVec3f([1.0, 2.0, 3.0])));
+//! assert_eq!(t.field_or_default("scale"), Some(FieldValue::SFVec3f([1.0, 1.0, 1.0])));
+//!
+//! let id = t.id();
+//! doc.set_field(id, "translation", &FieldValue::SFVec3f([0.0, 0.5, 0.0])).unwrap();
+//! assert_eq!(doc.write_lossless(), text.replace("1 2 3", "0 0.5 0"));
+//!
+//! let pretty = parse(&doc.to_pretty(), "pretty.wrl").unwrap();
+//! assert!(pretty.same_meaning(&doc));
+//!
+//! let err = parse("#VRML V2.0 utf8\nTransform { [ }", "bad.wrl").unwrap_err();
+//! assert_eq!((err.line, err.column), (2, 13));
+//! ```
+//!
+//! # Decisions worth knowing
+//! - **Speed**: a bracketed array that starts with a number is one pest token; its numbers are
+//!   checked and counted by a hand-written scanner and decoded only when a value is asked for.
+//!   So a document costs little more than its text.
+//! - **X3D node types**: in `#X3D` files the X3D node types (list in
+//!   [`catalogue::X3D_NODE_NAMES`]) are accepted and their fields typed by the shape of their
+//!   values (numbers -> SFInt32/MFInt32 or SFFloat/MFFloat, strings -> SF/MFString, TRUE/FALSE ->
+//!   SF/MFBool, nodes -> SF/MFNode); VRML97 node types in X3D files keep their VRML97 field types,
+//!   and fields X3D added to them (such as `metadata`) are typed by shape too. ROUTEs to fields
+//!   typed by shape are not type-checked. In VRML97 files X3D types, keywords and statements are
+//!   errors.
+//! - **Bounds**: [`Limits`] caps the input size, the decompressed size, the bracket nesting
+//!   depth (default 256, checked before the grammar runs so no recursion goes deeper) and the
+//!   size of an expanded scene. No input makes the parser panic, hang or overflow its stack.
+//! - **Error positions** follow OpenVRML's test suite where it names one: unknown names point
+//!   at the name, IS/ROUTE/declaration conflicts just past the offending name.
+
+#![warn(missing_docs)]
+
+pub mod catalogue;
+#[allow(clippy::all)]
+mod catalogue_data;
+mod document;
+mod error;
+mod pretty;
+mod scene;
+mod syntax;
+mod types;
+
+pub use document::{
+    Document, Encoding, FieldView, NodeId, NodeStatement, NodeView, ProtoId, ProtoView, Route,
+    Span, Statement,
+};
+pub use error::{Error, ErrorKind, ParseError, line_col};
+pub use scene::{Scene, SceneNode, SceneRoute};
+pub use types::{Access, FieldType, FieldValue, Image, Scalar};
+
+/// Bounds on what one parse may use.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest input accepted, in bytes (compressed size for gzip input). Default 1 GiB.
+    pub max_input: usize,
+    /// Largest decompressed size of gzip input, in bytes. Default 1 GiB.
+    pub max_decompressed: usize,
+    /// Deepest nesting of `{` and `[` (together). Default 256.
+    pub max_depth: usize,
+    /// Most nodes [`Document::scene`] may create when expanding PROTOs. Default 10 million.
+    pub max_scene_nodes: usize,
+}
+
+impl Default for Limits {
+    fn default() -> Limits {
+        Limits {
+            max_input: 1 << 30,
+            max_decompressed: 1 << 30,
+            max_depth: 256,
+            max_scene_nodes: 10_000_000,
+        }
+    }
+}
+
+/// Parses VRML97 or X3D classic text with the default [`Limits`]. `file` is used in errors.
+pub fn parse(text: &str, file: &str) -> Result<Document, ParseError> {
+    syntax::build(text.to_string(), file, &Limits::default())
+}
+
+/// Parses owned text with the given limits (avoids a copy for large inputs).
+pub fn parse_string(text: String, file: &str, limits: &Limits) -> Result<Document, Error> {
+    if text.len() > limits.max_input {
+        return Err(Error::TooLarge {
+            file: file.to_string(),
+            what: "input",
+            limit: limits.max_input,
+        });
+    }
+    Ok(syntax::build(text, file, limits)?)
+}
+
+/// Parses bytes: gzip is detected by its magic bytes and decompressed (bounded by
+/// [`Limits::max_decompressed`]); UTF-8 (with or without BOM) and UTF-16 with a BOM are read.
+pub fn parse_bytes(bytes: &[u8], file: &str, limits: &Limits) -> Result<Document, Error> {
+    if bytes.len() > limits.max_input {
+        return Err(Error::TooLarge {
+            file: file.to_string(),
+            what: "input",
+            limit: limits.max_input,
+        });
+    }
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        let raw = gunzip(bytes, file, limits.max_decompressed)?;
+        return parse_string(decode_text(raw, file)?, file, limits);
+    }
+    parse_string(decode_text(bytes.to_vec(), file)?, file, limits)
+}
+
+/// Reads and parses a file with the default [`Limits`].
+pub fn load(path: impl AsRef<std::path::Path>) -> Result<Document, Error> {
+    load_with(path, &Limits::default())
+}
+
+/// Reads and parses a file with the given limits.
+pub fn load_with(path: impl AsRef<std::path::Path>, limits: &Limits) -> Result<Document, Error> {
+    let path = path.as_ref();
+    let file = path.display().to_string();
+    let io = |source| Error::Io {
+        file: file.clone(),
+        source,
+    };
+    let len = std::fs::metadata(path).map_err(io)?.len();
+    if len > limits.max_input as u64 {
+        return Err(Error::TooLarge {
+            file,
+            what: "input",
+            limit: limits.max_input,
+        });
+    }
+    let bytes = std::fs::read(path).map_err(io)?;
+    if bytes.starts_with(&[0x1f, 0x8b]) {
+        return parse_bytes(&bytes, &file, limits);
+    }
+    parse_string(decode_text(bytes, &file)?, &file, limits)
+}
+
+fn gunzip(bytes: &[u8], file: &str, limit: usize) -> Result<Vec<u8>, Error> {
+    use std::io::Read;
+    let mut out = Vec::new();
+    let mut dec = flate2::read::MultiGzDecoder::new(bytes).take(limit as u64 + 1);
+    dec.read_to_end(&mut out).map_err(|e| Error::Gzip {
+        file: file.to_string(),
+        message: e.to_string(),
+    })?;
+    if out.len() > limit {
+        return Err(Error::TooLarge {
+            file: file.to_string(),
+            what: "decompressed input",
+            limit,
+        });
+    }
+    Ok(out)
+}
+
+fn decode_text(bytes: Vec<u8>, file: &str) -> Result<String, Error> {
+    let utf16 = |le: bool, b: &[u8]| -> Result<String, Error> {
+        let units = b[2..].chunks(2).map(|c| {
+            let pair = [c[0], *c.get(1).unwrap_or(&0)];
+            if le {
+                u16::from_le_bytes(pair)
+            } else {
+                u16::from_be_bytes(pair)
+            }
+        });
+        char::decode_utf16(units)
+            .collect::<Result<String, _>>()
+            .map_err(|_| Error::Encoding {
+                file: file.to_string(),
+                line: 1,
+                column: 1,
+                byte: b[0],
+            })
+    };
+    if bytes.starts_with(&[0xff, 0xfe]) {
+        return utf16(true, &bytes);
+    }
+    if bytes.starts_with(&[0xfe, 0xff]) {
+        return utf16(false, &bytes);
+    }
+    String::from_utf8(bytes).map_err(|e| {
+        let at = e.utf8_error().valid_up_to();
+        let b = e.as_bytes();
+        let valid = std::str::from_utf8(&b[..at]).unwrap_or("");
+        let (line, column) = line_col(valid, at);
+        Error::Encoding {
+            file: file.to_string(),
+            line,
+            column,
+            byte: b[at],
+        }
+    })
+}

@@ -1,0 +1,187 @@
+//! Error types: every error names the file, the line and column (1-based, columns in characters),
+//! what was found and what was expected.
+
+use std::fmt;
+
+/// What kind of problem a [`ParseError`] reports.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum ErrorKind {
+    /// The text does not follow the grammar.
+    Syntax,
+    /// The header line is missing or names a version/encoding this parser does not read.
+    Header,
+    /// A node type that is neither standard nor declared by a PROTO/EXTERNPROTO in scope.
+    UnknownNodeType,
+    /// A field or event name the node type does not have.
+    UnknownField,
+    /// A value that does not match its field's type.
+    TypeMismatch,
+    /// A `USE` (or ROUTE end) naming a node that was not `DEF`ined before, in the same scope.
+    UndefinedName,
+    /// `IS` outside a PROTO body, or an `IS` whose kinds or types do not match.
+    BadIs,
+    /// A ROUTE whose ends do not exist, have the wrong kinds, or whose types differ.
+    BadRoute,
+    /// An interface declaration that is not allowed here or clashes with an earlier one.
+    BadDeclaration,
+    /// A value given for an eventIn or eventOut.
+    ValueForEvent,
+    /// Nesting deeper than [`crate::Limits::max_depth`].
+    TooDeep,
+    /// Statements only valid in X3D (PROFILE, COMPONENT, META, IMPORT, EXPORT) or unknown components.
+    X3d,
+}
+
+/// A problem at a position in a VRML file.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ParseError {
+    /// The file name given to the parser.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, counted in characters.
+    pub column: usize,
+    /// Byte offset into the text.
+    pub offset: usize,
+    /// What kind of problem it is.
+    pub kind: ErrorKind,
+    /// What was found there (a token, quoted, or `end of file`).
+    pub found: String,
+    /// What would have been correct there.
+    pub expected: String,
+}
+
+impl ParseError {
+    /// Makes an error at byte `offset` of `text`, computing line and column.
+    pub fn at(
+        text: &str,
+        file: &str,
+        offset: usize,
+        kind: ErrorKind,
+        expected: impl Into<String>,
+        found: impl Into<String>,
+    ) -> ParseError {
+        let (line, column) = line_col(text, offset);
+        ParseError {
+            file: file.to_string(),
+            line,
+            column,
+            offset,
+            kind,
+            found: found.into(),
+            expected: expected.into(),
+        }
+    }
+}
+
+/// 1-based line and column (in characters) of a byte offset. CR LF, LF and lone CR end lines.
+pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
+    let mut off = offset.min(text.len());
+    while !text.is_char_boundary(off) {
+        off -= 1;
+    }
+    let before = &text.as_bytes()[..off];
+    let lf = memchr::memchr_iter(b'\n', before).count();
+    let lone_cr = memchr::memchr_iter(b'\r', before)
+        .filter(|&i| {
+            before.get(i + 1) != Some(&b'\n')
+                && !(i + 1 == off && text.as_bytes().get(off) == Some(&b'\n'))
+        })
+        .count();
+    let line_start = before
+        .iter()
+        .rposition(|&c| c == b'\n' || c == b'\r')
+        .map_or(0, |p| p + 1);
+    let column = text[line_start..off].chars().count() + 1;
+    (lf + lone_cr + 1, column)
+}
+
+impl fmt::Display for ParseError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: expected {}, found {}",
+            self.file, self.line, self.column, self.expected, self.found
+        )
+    }
+}
+
+impl std::error::Error for ParseError {}
+
+/// Errors of [`crate::parse_bytes`] and [`crate::load`]: reading, decompressing and decoding
+/// come before parsing.
+#[derive(Debug, thiserror::Error)]
+pub enum Error {
+    /// The file could not be read.
+    #[error("{file}: {source}")]
+    Io {
+        /// The path.
+        file: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The input (or its decompressed form) is larger than the limit.
+    #[error("{file}: {what} is larger than the limit of {limit} bytes")]
+    TooLarge {
+        /// The file name.
+        file: String,
+        /// `input` or `decompressed input`.
+        what: &'static str,
+        /// The limit in bytes.
+        limit: usize,
+    },
+    /// The gzip stream is corrupt.
+    #[error("{file}: bad gzip data: {message}")]
+    Gzip {
+        /// The file name.
+        file: String,
+        /// What the decompressor said.
+        message: String,
+    },
+    /// The text is not valid UTF-8 (or UTF-16 with a BOM).
+    #[error("{file}:{line}:{column}: expected UTF-8 text, found invalid byte 0x{byte:02X}")]
+    Encoding {
+        /// The file name.
+        file: String,
+        /// 1-based line of the bad byte.
+        line: usize,
+        /// 1-based column of the bad byte.
+        column: usize,
+        /// The bad byte.
+        byte: u8,
+    },
+    /// The text did not parse.
+    #[error(transparent)]
+    Parse(#[from] ParseError),
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_col_counts_crlf_lf_and_cr() {
+        let t = "ab\r\ncd\ne\rfg";
+        assert_eq!(line_col(t, 0), (1, 1));
+        assert_eq!(line_col(t, 4), (2, 1));
+        assert_eq!(line_col(t, 5), (2, 2));
+        assert_eq!(line_col(t, 7), (3, 1));
+        assert_eq!(line_col(t, 10), (4, 2));
+    }
+
+    #[test]
+    fn display_names_file_line_column() {
+        let e = ParseError::at(
+            "x\n  [",
+            "f.wrl",
+            4,
+            ErrorKind::Syntax,
+            "a field name or '}'",
+            "'['",
+        );
+        assert_eq!(
+            e.to_string(),
+            "f.wrl:2:3: expected a field name or '}', found '['"
+        );
+    }
+}

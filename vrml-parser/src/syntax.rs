@@ -1,0 +1,1734 @@
+//! From text to [`Document`]: header check, depth pre-scan, the pest grammar, and the tree
+//! builder that types every field and checks names, IS, ROUTEs and values.
+
+use std::collections::HashMap;
+
+use pest::Parser;
+use pest::iterators::Pair;
+
+use crate::Limits;
+use crate::catalogue::{self, NodeSpec};
+use crate::document::*;
+use crate::error::{ErrorKind, ParseError};
+use crate::types::{Access, FieldType, FieldValue, NumKind, Scalar};
+
+#[derive(pest_derive::Parser)]
+#[grammar = "vrml.pest"]
+pub(crate) struct VrmlGrammar;
+
+type R<T> = Result<T, ParseError>;
+
+/// Parses a default value from the node table (`"0 0 1 0"`, `"[]"`, `"NULL"`).
+pub(crate) fn parse_default(ty: FieldType, text: &str) -> Option<FieldValue> {
+    if text.is_empty() {
+        return None;
+    }
+    let t = text.trim();
+    match ty.shape().0 {
+        Scalar::Node => Some(FieldValue::from_numbers(ty, &[])),
+        Scalar::Bool => {
+            let v: Vec<bool> = t
+                .trim_matches(|c| c == '[' || c == ']')
+                .split(|c: char| c.is_whitespace() || c == ',')
+                .filter(|s| !s.is_empty())
+                .map(|s| s == "TRUE")
+                .collect();
+            Some(if ty.is_mf() {
+                FieldValue::MFBool(v)
+            } else {
+                FieldValue::SFBool(v[0])
+            })
+        }
+        Scalar::String => {
+            let mut v = Vec::new();
+            let mut rest = t;
+            while let Some(s) = rest.find('"') {
+                let e = rest[s + 1..].find('"')? + s + 1;
+                v.push(rest[s + 1..e].to_string());
+                rest = &rest[e + 1..];
+            }
+            Some(if ty.is_mf() {
+                FieldValue::MFString(v)
+            } else {
+                FieldValue::SFString(v.into_iter().next().unwrap_or_default())
+            })
+        }
+        s => {
+            let inner = t.trim_start_matches('[').trim_end_matches(']');
+            let b = inner.as_bytes();
+            let sc = if matches!(s, Scalar::Int | Scalar::Image) {
+                Scalar::Int
+            } else {
+                Scalar::Double
+            };
+            let nums = crate::types::decode_numbers(b, 0, b.len(), sc);
+            Some(FieldValue::from_numbers(ty, &nums))
+        }
+    }
+}
+
+/// Checks the header line; returns the encoding and the header's span.
+fn check_header(text: &str, file: &str) -> R<(Encoding, Span)> {
+    let start = if text.starts_with('\u{feff}') { 3 } else { 0 };
+    let rest = &text[start..];
+    let end = rest.find(['\n', '\r']).unwrap_or(rest.len());
+    let line = &rest[..end];
+    let span = Span::new(start, start + end);
+    let err = |expected: &str, found: String| {
+        Err(ParseError::at(
+            text,
+            file,
+            start,
+            ErrorKind::Header,
+            expected,
+            found,
+        ))
+    };
+    let words: Vec<&str> = line.split([' ', '\t']).filter(|w| !w.is_empty()).collect();
+    let shown = if line.is_empty() {
+        "an empty first line".to_string()
+    } else {
+        format!("'{}'", truncate(line, 40))
+    };
+    match words.first().copied() {
+        Some("#VRML") => match words.get(1).copied() {
+            Some("V2.0") if words.get(2).copied() == Some("utf8") => Ok((Encoding::Vrml97, span)),
+            Some("V2.0") => err("'#VRML V2.0 utf8' (the encoding 'utf8' is missing)", shown),
+            Some(v) if v.starts_with('V') => err(
+                &format!(
+                    "'#VRML V2.0 utf8' (VRML {} files are not supported)",
+                    &v[1..]
+                ),
+                shown,
+            ),
+            _ => err("'#VRML V2.0 utf8'", shown),
+        },
+        Some("#X3D") => match words.get(1).copied() {
+            Some(v) if v.starts_with("V3.") || v.starts_with("V4.") => {
+                if words.get(2).copied() == Some("utf8") {
+                    Ok((
+                        Encoding::X3d {
+                            version: v[1..].to_string(),
+                        },
+                        span,
+                    ))
+                } else {
+                    err("'#X3D V3.x utf8' (the encoding 'utf8' is missing)", shown)
+                }
+            }
+            Some(v) => err(
+                &format!("'#X3D V3.x utf8' (X3D version {v} is not supported)"),
+                shown,
+            ),
+            None => err("'#X3D V3.x utf8'", shown),
+        },
+        _ => err("a header line '#VRML V2.0 utf8' or '#X3D V3.x utf8'", shown),
+    }
+}
+
+fn truncate(s: &str, n: usize) -> &str {
+    match s.char_indices().nth(n) {
+        Some((i, _)) => &s[..i],
+        None => s,
+    }
+}
+
+/// Refuses nesting deeper than the limit before pest (whose recursion follows the nesting) runs.
+fn check_depth(text: &str, file: &str, limit: usize) -> R<()> {
+    static SPECIAL: [bool; 256] = {
+        let mut t = [false; 256];
+        t[b'{' as usize] = true;
+        t[b'}' as usize] = true;
+        t[b'[' as usize] = true;
+        t[b']' as usize] = true;
+        t[b'"' as usize] = true;
+        t[b'#' as usize] = true;
+        t
+    };
+    let b = text.as_bytes();
+    let n = b.len();
+    let mut i = 0;
+    let mut depth = 0usize;
+    while i < n {
+        let c = b[i];
+        if !SPECIAL[c as usize] {
+            i += 1;
+            continue;
+        }
+        match c {
+            b'{' | b'[' => {
+                depth += 1;
+                if depth > limit {
+                    return Err(ParseError::at(
+                        text,
+                        file,
+                        i,
+                        ErrorKind::TooDeep,
+                        format!("at most {limit} nested brackets"),
+                        format!("'{}' at depth {}", c as char, depth),
+                    ));
+                }
+            }
+            b'}' | b']' => depth = depth.saturating_sub(1),
+            b'"' => {
+                i += 1;
+                while i < n && b[i] != b'"' {
+                    if b[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+            }
+            _ => {
+                while i < n && b[i] != b'\n' && b[i] != b'\r' {
+                    i += 1;
+                }
+            }
+        }
+        i += 1;
+    }
+    Ok(())
+}
+
+fn rule_text(r: &Rule) -> &'static str {
+    match r {
+        Rule::EOI => "end of file",
+        Rule::node | Rule::def_node | Rule::use_node => "a node",
+        Rule::field_item => "a field name",
+        Rule::interface_decl | Rule::access => "an interface declaration",
+        Rule::proto | Rule::kw_PROTO => "PROTO",
+        Rule::externproto | Rule::kw_EXTERNPROTO => "EXTERNPROTO",
+        Rule::route | Rule::kw_ROUTE => "ROUTE",
+        Rule::id | Rule::component_name => "an identifier",
+        Rule::field_value | Rule::num_array | Rule::mf_array | Rule::num_run => "a value",
+        Rule::number => "a number",
+        Rule::string | Rule::string_body => "a string",
+        Rule::bool_value => "TRUE or FALSE",
+        Rule::null_value => "NULL",
+        Rule::is_ref | Rule::kw_IS => "IS",
+        Rule::kw_TO => "TO",
+        Rule::import_stmt | Rule::kw_IMPORT => "IMPORT",
+        Rule::export_stmt | Rule::kw_EXPORT => "EXPORT",
+        Rule::profile_stmt | Rule::kw_PROFILE => "PROFILE",
+        Rule::component_stmt | Rule::kw_COMPONENT => "COMPONENT",
+        Rule::meta_stmt | Rule::kw_META => "META",
+        Rule::unit_stmt | Rule::kw_UNIT => "UNIT",
+        Rule::int_lit => "an integer",
+        Rule::interfaces => "'['",
+        _ => "",
+    }
+}
+
+/// The token at `offset`, for error messages.
+pub(crate) fn found_at(text: &str, offset: usize) -> String {
+    let rest = &text[offset.min(text.len())..];
+    let Some(c) = rest.chars().next() else {
+        return "end of file".to_string();
+    };
+    if "{}[].,\"".contains(c) {
+        return format!("'{c}'");
+    }
+    let end = rest
+        .char_indices()
+        .find(|&(_, ch)| ch.is_whitespace() || "{}[],\"#".contains(ch))
+        .map_or(rest.len(), |(i, _)| i)
+        .max(c.len_utf8());
+    format!("'{}'", truncate(&rest[..end], 30))
+}
+
+fn pest_error(text: &str, file: &str, e: pest::error::Error<Rule>) -> ParseError {
+    let offset = match e.location {
+        pest::error::InputLocation::Pos(p) => p,
+        pest::error::InputLocation::Span((s, _)) => s,
+    };
+    let mut expected: Vec<&str> = match &e.variant {
+        pest::error::ErrorVariant::ParsingError { positives, .. } => positives
+            .iter()
+            .map(rule_text)
+            .filter(|s| !s.is_empty())
+            .collect(),
+        pest::error::ErrorVariant::CustomError { .. } => Vec::new(),
+    };
+    expected.sort_unstable();
+    expected.dedup();
+    // After a node body element pest offers "}" implicitly; say so, as users read it.
+    let mut exp = match expected.len() {
+        0 => "valid VRML".to_string(),
+        1 => expected[0].to_string(),
+        _ => {
+            let last = expected.pop().unwrap_or_default();
+            format!("{} or {}", expected.join(", "), last)
+        }
+    };
+    if exp == "a field name" || exp.contains("a field name") {
+        exp.push_str(" or '}'");
+    }
+    ParseError::at(
+        text,
+        file,
+        offset,
+        ErrorKind::Syntax,
+        exp,
+        found_at(text, offset),
+    )
+}
+
+/// Parses `text` into a [`Document`].
+pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
+    let (encoding, header) = check_header(&text, file)?;
+    check_depth(&text, file, limits.max_depth)?;
+    let pairs = VrmlGrammar::parse(Rule::file, &text).map_err(|e| pest_error(&text, file, e))?;
+    let mut b = Builder {
+        text: &text,
+        file,
+        x3d: matches!(encoding, Encoding::X3d { .. }),
+        nodes: Vec::new(),
+        protos: Vec::new(),
+        routes: Vec::new(),
+        scopes: vec![Scope::default()],
+        profile: None,
+        components: Vec::new(),
+        metas: Vec::new(),
+        depth: 0,
+        max_depth: limits.max_depth,
+    };
+    let mut statements = Vec::new();
+    let file_pair = pairs
+        .into_iter()
+        .next()
+        .expect("pest returns the file rule");
+    for p in file_pair.into_inner() {
+        if p.as_rule() == Rule::body {
+            b.body(p, &mut statements)?;
+        }
+    }
+    b.close_scope()?;
+    let Builder {
+        nodes,
+        protos,
+        routes,
+        profile,
+        components,
+        metas,
+        ..
+    } = b;
+    Ok(Document {
+        file: file.to_string(),
+        limits: limits.clone(),
+        encoding,
+        header,
+        profile,
+        components,
+        metas,
+        statements,
+        nodes,
+        protos,
+        routes,
+        text,
+    })
+}
+
+#[derive(Default)]
+struct Scope {
+    defs: HashMap<String, NodeId>,
+    protos: HashMap<String, ProtoId>,
+    /// The PROTO whose body this scope is (IS is allowed), if any.
+    body_of: Option<ProtoId>,
+    /// The innermost PROTO around this scope (body or field default).
+    in_proto: Option<ProtoId>,
+    /// ROUTEs to check when the scope closes (their nodes may be DEFined later in the scope).
+    routes: Vec<usize>,
+    imported: Vec<String>,
+}
+
+struct Builder<'t> {
+    text: &'t str,
+    file: &'t str,
+    x3d: bool,
+    nodes: Vec<NodeData>,
+    protos: Vec<ProtoData>,
+    routes: Vec<RouteData>,
+    scopes: Vec<Scope>,
+    profile: Option<String>,
+    components: Vec<(String, u32)>,
+    metas: Vec<(String, String)>,
+    depth: usize,
+    max_depth: usize,
+}
+
+fn span_of(p: &Pair<Rule>) -> Span {
+    Span::new(p.as_span().start(), p.as_span().end())
+}
+
+/// One field of the node type being filled: what the type says about a name.
+#[derive(Clone, Copy)]
+struct Slot {
+    access: Access,
+    ty: FieldType,
+}
+
+impl<'t> Builder<'t> {
+    fn err(
+        &self,
+        offset: usize,
+        kind: ErrorKind,
+        expected: impl Into<String>,
+        found: impl Into<String>,
+    ) -> ParseError {
+        ParseError::at(self.text, self.file, offset, kind, expected, found)
+    }
+
+    fn found(&self, offset: usize) -> String {
+        found_at(self.text, offset)
+    }
+
+    fn scope(&mut self) -> &mut Scope {
+        self.scopes.last_mut().expect("a scope is always open")
+    }
+
+    fn body(&mut self, p: Pair<'t, Rule>, out: &mut Vec<Statement>) -> R<()> {
+        let mut seen_statement = false;
+        for item in p.into_inner() {
+            match item.as_rule() {
+                Rule::profile_stmt | Rule::component_stmt | Rule::unit_stmt | Rule::meta_stmt => {
+                    self.x3d_head(item)?
+                }
+                Rule::EOI => {}
+                _ => {
+                    if self.x3d && self.profile.is_none() && !seen_statement {
+                        let at = item.as_span().start();
+                        return Err(self.err(
+                            at,
+                            ErrorKind::X3d,
+                            "a PROFILE statement",
+                            self.found(at),
+                        ));
+                    }
+                    seen_statement = true;
+                    if let Some(s) = self.statement(item)? {
+                        out.push(s);
+                    }
+                }
+            }
+        }
+        if self.x3d && self.profile.is_none() {
+            let at = self.text.len();
+            return Err(self.err(at, ErrorKind::X3d, "a PROFILE statement", "end of file"));
+        }
+        Ok(())
+    }
+
+    fn x3d_head(&mut self, p: Pair<'t, Rule>) -> R<()> {
+        let at = p.as_span().start();
+        if !self.x3d {
+            return Err(self.err(
+                at,
+                ErrorKind::X3d,
+                "a node, PROTO or ROUTE (this is a VRML97 file)",
+                self.found(at),
+            ));
+        }
+        let rule = p.as_rule();
+        let parts: Vec<Pair<Rule>> = p.into_inner().collect();
+        match rule {
+            Rule::profile_stmt => {
+                let name = parts[1].as_str();
+                const PROFILES: &[&str] = &[
+                    "Core",
+                    "Interchange",
+                    "Interactive",
+                    "MPEG-4",
+                    "MPEG4Interactive",
+                    "Immersive",
+                    "Full",
+                    "CADInterchange",
+                    "MedicalInterchange",
+                ];
+                if !PROFILES.contains(&name) {
+                    let o = parts[1].as_span().start();
+                    return Err(self.err(o, ErrorKind::X3d, "a profile name (Core, Interchange, Interactive, MPEG-4, Immersive, Full, CADInterchange, MedicalInterchange)", format!("'{name}'")));
+                }
+                self.profile = Some(name.to_string());
+            }
+            Rule::component_stmt => {
+                let name = parts[1].as_str();
+                let level: u32 = parts
+                    .get(2)
+                    .map_or(Ok(1), |l| l.as_str().parse())
+                    .unwrap_or(u32::MAX);
+                let o = parts[1].as_span().start();
+                match catalogue::component_max_level(name) {
+                    Some(max) if level >= 1 && level <= max => {}
+                    Some(max) => {
+                        return Err(self.err(
+                            o,
+                            ErrorKind::X3d,
+                            format!("a supported component level (1 to {max} for {name})"),
+                            format!("'{name}:{level}'"),
+                        ));
+                    }
+                    None => {
+                        return Err(self.err(
+                            o,
+                            ErrorKind::X3d,
+                            "a known X3D component",
+                            format!("'{name}'"),
+                        ));
+                    }
+                }
+                self.components.push((name.to_string(), level));
+            }
+            Rule::meta_stmt => {
+                let s =
+                    |q: &Pair<Rule>| crate::types::unescape(&q.as_str()[1..q.as_str().len() - 1]);
+                self.metas.push((s(&parts[1]), s(&parts[2])));
+            }
+            _ => {}
+        }
+        Ok(())
+    }
+
+    fn statement(&mut self, p: Pair<'t, Rule>) -> R<Option<Statement>> {
+        Ok(Some(match p.as_rule() {
+            Rule::proto => Statement::Proto(self.proto(p)?),
+            Rule::externproto => Statement::Proto(self.externproto(p)?),
+            Rule::route => Statement::Route(self.route(p)?),
+            Rule::import_stmt | Rule::export_stmt => {
+                Statement::ImportExport(self.import_export(p)?)
+            }
+            Rule::def_node | Rule::use_node | Rule::node => Statement::Node(self.node_stmt(p)?),
+            _ => return Ok(None),
+        }))
+    }
+
+    fn import_export(&mut self, p: Pair<'t, Rule>) -> R<Span> {
+        let at = p.as_span().start();
+        if !self.x3d {
+            return Err(self.err(
+                at,
+                ErrorKind::X3d,
+                "a node, PROTO or ROUTE (IMPORT/EXPORT are X3D)",
+                self.found(at),
+            ));
+        }
+        let sp = span_of(&p);
+        let is_import = p.as_rule() == Rule::import_stmt;
+        let ids: Vec<Pair<Rule>> = p.into_inner().filter(|q| q.as_rule() == Rule::id).collect();
+        if is_import {
+            let local = ids
+                .last()
+                .map(|q| q.as_str().to_string())
+                .unwrap_or_default();
+            let inline = &ids[0];
+            if !self.scope().defs.contains_key(inline.as_str()) {
+                let o = inline.as_span().start();
+                return Err(self.err(
+                    o,
+                    ErrorKind::UndefinedName,
+                    "the DEF name of an Inline",
+                    format!("'{}'", inline.as_str()),
+                ));
+            }
+            self.scope().imported.push(local);
+        } else {
+            if self.scopes.len() > 1 && self.scope().body_of.is_some() {
+                return Err(self.err(
+                    at,
+                    ErrorKind::X3d,
+                    "EXPORT only at the top level of a scene",
+                    "'EXPORT'",
+                ));
+            }
+            let name = &ids[0];
+            if !self.scope().defs.contains_key(name.as_str()) {
+                let o = name.as_span().start();
+                return Err(self.err(
+                    o,
+                    ErrorKind::UndefinedName,
+                    "a DEF name defined before",
+                    format!("'{}'", name.as_str()),
+                ));
+            }
+        }
+        Ok(sp)
+    }
+
+    fn open_scope(&mut self, body_of: Option<ProtoId>, in_proto: Option<ProtoId>) {
+        self.scopes.push(Scope {
+            body_of,
+            in_proto,
+            ..Scope::default()
+        });
+    }
+
+    fn close_scope(&mut self) -> R<()> {
+        let routes = std::mem::take(&mut self.scope().routes);
+        for r in routes {
+            self.check_route(r)?;
+        }
+        if self.scopes.len() > 1 {
+            self.scopes.pop();
+        }
+        Ok(())
+    }
+
+    fn lookup_proto(&self, name: &str) -> Option<ProtoId> {
+        self.scopes
+            .iter()
+            .rev()
+            .find_map(|s| s.protos.get(name).copied())
+    }
+
+    fn node_stmt(&mut self, p: Pair<'t, Rule>) -> R<NodeStatement> {
+        let span = span_of(&p);
+        match p.as_rule() {
+            Rule::use_node => {
+                let id = p.into_inner().nth(1).expect("grammar: USE id");
+                let name = id.as_str();
+                match self.scopes.last().and_then(|s| s.defs.get(name)) {
+                    Some(&n) => Ok(NodeStatement {
+                        node: n,
+                        is_use: true,
+                        span,
+                    }),
+                    None => Err(self.err(
+                        id.as_span().start(),
+                        ErrorKind::UndefinedName,
+                        "the name of a node DEFined before in this scope",
+                        format!("'{name}'"),
+                    )),
+                }
+            }
+            Rule::def_node => {
+                let mut it = p.into_inner();
+                let _kw = it.next();
+                let name = it.next().expect("grammar: DEF id").as_str().to_string();
+                let node = it.next().expect("grammar: DEF id node");
+                let id = self.node(node, Some(name), span.start)?;
+                Ok(NodeStatement {
+                    node: id,
+                    is_use: false,
+                    span,
+                })
+            }
+            _ => {
+                let id = self.node(p, None, span.start)?;
+                Ok(NodeStatement {
+                    node: id,
+                    is_use: false,
+                    span,
+                })
+            }
+        }
+    }
+
+    fn node(&mut self, p: Pair<'t, Rule>, def: Option<String>, start: usize) -> R<NodeId> {
+        let span = Span::new(start, p.as_span().end());
+        let mut it = p.into_inner();
+        let tp = it.next().expect("grammar: node type");
+        let type_name = tp.as_str().to_string();
+        let type_span = span_of(&tp);
+        self.depth += 1;
+        if self.depth > self.max_depth {
+            return Err(self.err(
+                start,
+                ErrorKind::TooDeep,
+                format!("nodes nested at most {} deep", self.max_depth),
+                self.found(start),
+            ));
+        }
+        let class = if let Some(pid) = self.lookup_proto(&type_name) {
+            NodeClass::Proto(pid)
+        } else if let Some(spec) = catalogue::vrml97_node(&type_name) {
+            NodeClass::Standard(spec)
+        } else if self.x3d && catalogue::is_x3d_node(&type_name) {
+            NodeClass::X3d
+        } else {
+            return Err(self.err(
+                type_span.start,
+                ErrorKind::UnknownNodeType,
+                if self.x3d {
+                    "a node type of VRML97 or X3D, or a PROTO declared before"
+                } else {
+                    "a VRML97 node type or a PROTO declared before"
+                },
+                format!("'{type_name}'"),
+            ));
+        };
+        let id = NodeId(self.nodes.len() as u32);
+        let in_proto = self.scopes.last().and_then(|s| s.in_proto);
+        self.nodes.push(NodeData {
+            type_name,
+            type_span,
+            def: def.clone(),
+            span,
+            class,
+            fields: Vec::new(),
+            in_proto,
+        });
+        // The name is bound before the body so that a Script can USE itself (OpenVRML
+        // self-referential-script.wrl) and a ROUTE inside the node can name it.
+        if let Some(d) = def {
+            self.scope().defs.insert(d, id);
+        }
+        let is_script = matches!(class, NodeClass::Standard(s) if s.name == "Script")
+            || (self.x3d
+                && matches!(
+                    self.nodes[id.0 as usize].type_name.as_str(),
+                    "ComposedShader" | "PackagedShader" | "ShaderProgram"
+                ));
+        let mut fields: Vec<FieldItem> = Vec::new();
+        let mut prev_end = tp.as_span().end();
+        for item in it {
+            let item_start = item.as_span().start();
+            let item_end = item.as_span().end();
+            match item.as_rule() {
+                Rule::proto => {
+                    self.proto(item)?;
+                }
+                Rule::externproto => {
+                    self.externproto(item)?;
+                }
+                Rule::route => {
+                    self.route(item)?;
+                }
+                Rule::import_stmt | Rule::export_stmt => {
+                    self.import_export(item)?;
+                }
+                Rule::interface_decl => {
+                    if !is_script {
+                        return Err(self.err(
+                            item_start,
+                            ErrorKind::BadDeclaration,
+                            "a field name or '}' (only Script declares fields)",
+                            self.found(item_start),
+                        ));
+                    }
+                    let decl = self.interface_decl(
+                        item,
+                        DeclSite::Script {
+                            prev_end: brace_end(self.text, prev_end),
+                        },
+                    )?;
+                    if fields.iter().any(|f| f.name == decl.name)
+                        || class_slot(&class, &self.protos, &decl.name).is_some()
+                    {
+                        return Err(self.err(
+                            decl.name_span.end,
+                            ErrorKind::BadDeclaration,
+                            "a name not declared before in this Script",
+                            format!("'{}'", decl.name),
+                        ));
+                    }
+                    fields.push(decl);
+                }
+                Rule::field_item => {
+                    let f = self.field_item(item, &class, &fields)?;
+                    fields.push(f);
+                }
+                _ => {}
+            }
+            prev_end = item_end;
+        }
+        self.depth -= 1;
+        self.nodes[id.0 as usize].fields = fields;
+        Ok(id)
+    }
+
+    /// What the node type (or an earlier Script declaration) says about `name`.
+    fn slot(&self, class: &NodeClass, decls: &[FieldItem], name: &str) -> Option<Slot> {
+        let direct = |name: &str| {
+            class_slot(class, &self.protos, name).or_else(|| {
+                decls
+                    .iter()
+                    .find(|d| d.declared && d.name == name)
+                    .map(|d| Slot {
+                        access: d.access,
+                        ty: d.ty,
+                    })
+            })
+        };
+        if let Some(s) = direct(name) {
+            return Some(s);
+        }
+        // An exposedField `x` also answers to `set_x` (eventIn) and `x_changed` (eventOut).
+        if let Some(base) = name.strip_prefix("set_")
+            && let Some(s) = direct(base).filter(|s| s.access == Access::ExposedField)
+        {
+            return Some(Slot {
+                access: Access::EventIn,
+                ty: s.ty,
+            });
+        }
+        if let Some(base) = name.strip_suffix("_changed")
+            && let Some(s) = direct(base).filter(|s| s.access == Access::ExposedField)
+        {
+            return Some(Slot {
+                access: Access::EventOut,
+                ty: s.ty,
+            });
+        }
+        None
+    }
+
+    fn field_item(
+        &mut self,
+        p: Pair<'t, Rule>,
+        class: &NodeClass,
+        decls: &[FieldItem],
+    ) -> R<FieldItem> {
+        let span = span_of(&p);
+        let mut it = p.into_inner();
+        let name_p = it.next().expect("grammar: field name");
+        let name = name_p.as_str().to_string();
+        let name_span = span_of(&name_p);
+        let vp = it.next().expect("grammar: field value or IS");
+        let slot = match self.slot(class, decls, &name) {
+            Some(s) => Some(s),
+            None if matches!(class, NodeClass::X3d)
+                || (self.x3d && matches!(class, NodeClass::Standard(_))) =>
+            {
+                None
+            }
+            None => {
+                return Err(self.err(
+                    name_span.start,
+                    ErrorKind::UnknownField,
+                    "a field or event of this node type",
+                    format!("'{name}'"),
+                ));
+            }
+        };
+        if vp.as_rule() == Rule::is_ref {
+            let (access, ty) = match slot {
+                Some(s) => (s.access, s.ty),
+                None => (Access::ExposedField, FieldType::MFNode),
+            };
+            let val = self.is_ref(vp, access, ty, slot.is_none())?;
+            let ty = match (&val, slot) {
+                (_, Some(s)) => s.ty,
+                (Val::Is { target, .. }, None) => self.proto_iface(target).map_or(ty, |f| f.1),
+                _ => ty,
+            };
+            return Ok(FieldItem {
+                name,
+                name_span,
+                access,
+                ty,
+                val,
+                declared: false,
+                span,
+            });
+        }
+        let vstart = vp.as_span().start();
+        let (access, ty, known) = match slot {
+            Some(s) => (s.access, s.ty, true),
+            None => (Access::ExposedField, FieldType::MFFloat, false),
+        };
+        if !access.has_value() {
+            return Err(self.err(
+                vstart,
+                ErrorKind::ValueForEvent,
+                format!("IS (the {} '{}' cannot have a value)", access, name),
+                self.found(vstart),
+            ));
+        }
+        let (vspan, shape) = self.field_value(vp)?;
+        let ty = if known {
+            self.check_value(ty, &shape, vspan)?;
+            ty
+        } else {
+            shape_type(&shape)
+        };
+        Ok(FieldItem {
+            name,
+            name_span,
+            access,
+            ty,
+            val: Val::Value { span: vspan, shape },
+            declared: false,
+            span,
+        })
+    }
+
+    /// The PROTO whose body we are in, and the access/type of its interface field `name`.
+    fn proto_iface(&self, name: &str) -> Option<(Access, FieldType)> {
+        let pid = self.scopes.last()?.body_of?;
+        self.protos[pid.0 as usize]
+            .interface
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| (f.access, f.ty))
+    }
+
+    fn is_ref(
+        &mut self,
+        p: Pair<'t, Rule>,
+        access: Access,
+        ty: FieldType,
+        lenient: bool,
+    ) -> R<Val> {
+        let span = span_of(&p);
+        let target_p = p.into_inner().nth(1).expect("grammar: IS id");
+        let target = target_p.as_str().to_string();
+        if self.scopes.last().and_then(|s| s.body_of).is_none() {
+            return Err(self.err(
+                span.start,
+                ErrorKind::BadIs,
+                "a node or '[' (IS is only allowed in a PROTO body)",
+                "'IS'",
+            ));
+        }
+        let end = target_p.as_span().end();
+        let Some((pa, pty)) = self.proto_iface(&target) else {
+            return Err(self.err(
+                target_p.as_span().start(),
+                ErrorKind::BadIs,
+                "a field or event of the enclosing PROTO's interface",
+                format!("'{target}'"),
+            ));
+        };
+        if !lenient {
+            // ISO/IEC 14772-1 4.8.3, table 4.4: which node access can be IS'ed to which interface access.
+            let ok = match access {
+                Access::ExposedField => true,
+                a => a == pa,
+            };
+            if pty != ty || !ok {
+                return Err(self.err(
+                    end,
+                    ErrorKind::BadIs,
+                    format!("a PROTO interface compatible with {access} {ty}"),
+                    format!("'{target}' ({pa} {pty})"),
+                ));
+            }
+        }
+        Ok(Val::Is { target, span })
+    }
+
+    fn interface_decl(&mut self, p: Pair<'t, Rule>, site: DeclSite) -> R<FieldItem> {
+        let span = span_of(&p);
+        let mut it = p.into_inner();
+        let acc_p = it.next().expect("grammar: access");
+        let access_word = acc_p.as_str();
+        let access = Access::from_keyword(access_word).expect("grammar: access keyword");
+        if !self.x3d
+            && !matches!(
+                access_word,
+                "field" | "exposedField" | "eventIn" | "eventOut"
+            )
+        {
+            let o = acc_p.as_span().start();
+            return Err(self.err(
+                o,
+                ErrorKind::BadDeclaration,
+                "field, exposedField, eventIn or eventOut (X3D keywords are not VRML97)",
+                format!("'{access_word}'"),
+            ));
+        }
+        if let DeclSite::Script { prev_end } = site
+            && access == Access::ExposedField
+            && !self.x3d
+        {
+            // Reported where the last good element ended, as OpenVRML does.
+            return Err(self.err(prev_end, ErrorKind::BadDeclaration, "an interface declaration, a field declaration, PROTO, EXTERNPROTO, ROUTE, or '}' (a VRML97 Script cannot declare an exposedField)", format!("'{access_word}'")));
+        }
+        let ty_p = it.next().expect("grammar: type");
+        let ty = match FieldType::from_name(ty_p.as_str()) {
+            Some(t) if t.is_vrml97() || self.x3d => t,
+            _ => {
+                return Err(self.err(
+                    ty_p.as_span().start(),
+                    ErrorKind::BadDeclaration,
+                    if self.x3d {
+                        "a field type"
+                    } else {
+                        "a VRML97 field type"
+                    },
+                    format!("'{}'", ty_p.as_str()),
+                ));
+            }
+        };
+        let name_p = it.next().expect("grammar: name");
+        let name = name_p.as_str().to_string();
+        let name_span = span_of(&name_p);
+        let val_p = it.next();
+        let val = match val_p {
+            None => {
+                if access.has_value() && !matches!(site, DeclSite::Extern) {
+                    let o = name_span.end;
+                    return Err(self.err(
+                        o,
+                        ErrorKind::Syntax,
+                        format!("a value for {access} {ty} {name}"),
+                        self.found(skip_ws(self.text, o)),
+                    ));
+                }
+                Val::Value {
+                    span: Span::new(name_span.end, name_span.end),
+                    shape: Shape::Null,
+                }
+            }
+            Some(v) if v.as_rule() == Rule::is_ref => {
+                if !matches!(site, DeclSite::Script { .. }) {
+                    let o = v.as_span().start();
+                    return Err(self.err(
+                        o,
+                        ErrorKind::BadIs,
+                        "an interface declaration or ']'",
+                        "'IS'",
+                    ));
+                }
+                self.is_ref(v, access, ty, false)?
+            }
+            Some(v) => {
+                let o = v.as_span().start();
+                if matches!(site, DeclSite::Extern) {
+                    return Err(self.err(
+                        o,
+                        ErrorKind::Syntax,
+                        "an interface declaration or ']' (EXTERNPROTO fields have no values)",
+                        self.found(o),
+                    ));
+                }
+                if !access.has_value() {
+                    return Err(self.err(
+                        o,
+                        ErrorKind::ValueForEvent,
+                        format!("an interface declaration (an {access} has no value)"),
+                        self.found(o),
+                    ));
+                }
+                // A PROTO field default is its own DEF/USE scope (OpenVRML
+                // use-def-in-different-proto-default-value.wrl).
+                let own_scope = matches!(site, DeclSite::Proto(_));
+                if own_scope {
+                    let inp = match site {
+                        DeclSite::Proto(pid) => Some(pid),
+                        _ => None,
+                    };
+                    self.open_scope(None, inp);
+                }
+                let r = self.field_value(v);
+                if own_scope {
+                    self.close_scope()?;
+                }
+                let (vspan, shape) = r?;
+                self.check_value(ty, &shape, vspan)?;
+                Val::Value { span: vspan, shape }
+            }
+        };
+        Ok(FieldItem {
+            name,
+            name_span,
+            access,
+            ty,
+            val,
+            declared: true,
+            span,
+        })
+    }
+
+    fn interfaces(&mut self, p: Pair<'t, Rule>, site: DeclSite) -> R<Vec<FieldItem>> {
+        let mut out: Vec<FieldItem> = Vec::new();
+        for d in p.into_inner() {
+            let decl = self.interface_decl(d, site)?;
+            let clash = out.iter().any(|f| {
+                if f.name == decl.name {
+                    return true;
+                }
+                let implied = |e: &FieldItem, other: &str| {
+                    e.access == Access::ExposedField
+                        && (other == format!("set_{}", e.name)
+                            || other == format!("{}_changed", e.name))
+                };
+                implied(f, &decl.name) || implied(&decl, &f.name)
+            });
+            if clash {
+                return Err(self.err(
+                    decl.name_span.end,
+                    ErrorKind::BadDeclaration,
+                    "a name that does not conflict with an earlier declaration",
+                    format!("'{}'", decl.name),
+                ));
+            }
+            out.push(decl);
+        }
+        Ok(out)
+    }
+
+    fn proto(&mut self, p: Pair<'t, Rule>) -> R<ProtoId> {
+        let span = span_of(&p);
+        let mut it = p.into_inner();
+        let _kw = it.next();
+        let name_p = it.next().expect("grammar: PROTO name");
+        let name = name_p.as_str().to_string();
+        let pid = ProtoId(self.protos.len() as u32);
+        self.protos.push(ProtoData {
+            name: name.clone(),
+            span,
+            external: false,
+            interface: Vec::new(),
+            body: Vec::new(),
+            urls: Vec::new(),
+        });
+        let iface = it.next().expect("grammar: interfaces");
+        let interface = self.interfaces(iface, DeclSite::Proto(pid))?;
+        self.protos[pid.0 as usize].interface = interface;
+        // Declared before the body: a PROTO may not instantiate itself, but nested PROTOs and
+        // later statements see it.
+        self.open_scope(Some(pid), Some(pid));
+        let mut body = Vec::new();
+        let mut first = true;
+        for s in it {
+            if first && let Rule::use_node = s.as_rule() {
+                let o = s.as_span().start();
+                return Err(self.err(
+                    o,
+                    ErrorKind::Syntax,
+                    "a node or DEF (the first node of a PROTO body cannot be USE)",
+                    "'USE'",
+                ));
+            }
+            if matches!(s.as_rule(), Rule::node | Rule::def_node) {
+                first = false;
+            }
+            if let Some(st) = self.statement(s)? {
+                body.push(st);
+            }
+        }
+        self.close_scope()?;
+        if !body.iter().any(|s| matches!(s, Statement::Node(_))) {
+            let o = span.end - 1;
+            return Err(self.err(o, ErrorKind::Syntax, "a node in the PROTO body", "'}'"));
+        }
+        self.protos[pid.0 as usize].body = body;
+        self.scope().protos.insert(name, pid);
+        Ok(pid)
+    }
+
+    fn externproto(&mut self, p: Pair<'t, Rule>) -> R<ProtoId> {
+        let span = span_of(&p);
+        let mut it = p.into_inner();
+        let _kw = it.next();
+        let name = it.next().expect("grammar: name").as_str().to_string();
+        let iface = it.next().expect("grammar: interfaces");
+        let interface = self.interfaces(iface, DeclSite::Extern)?;
+        let urls_p = it.next().expect("grammar: url list");
+        let (uspan, shape) = self.field_value(urls_p)?;
+        self.check_value(FieldType::MFString, &shape, uspan)?;
+        let pid = ProtoId(self.protos.len() as u32);
+        let mut doc_urls = Vec::new();
+        if let Shape::Strings { items, .. } = &shape {
+            for s in items {
+                doc_urls.push(crate::types::unescape(&self.text[s.start + 1..s.end - 1]));
+            }
+        }
+        self.protos.push(ProtoData {
+            name: name.clone(),
+            span,
+            external: true,
+            interface,
+            body: Vec::new(),
+            urls: doc_urls,
+        });
+        self.scope().protos.insert(name, pid);
+        Ok(pid)
+    }
+
+    fn route(&mut self, p: Pair<'t, Rule>) -> R<usize> {
+        let span = span_of(&p);
+        let ids: Vec<Pair<Rule>> = p.into_inner().filter(|q| q.as_rule() == Rule::id).collect();
+        let s = |i: usize| ids[i].as_str().to_string();
+        let idx = self.routes.len();
+        self.routes.push(RouteData {
+            from: (s(0), s(1)),
+            to: (s(2), s(3)),
+            from_node: None,
+            to_node: None,
+            span,
+        });
+        self.scope().routes.push(idx);
+        Ok(idx)
+    }
+
+    /// Checks a ROUTE at the end of its scope (OpenVRML route-*.wrl give the positions).
+    fn check_route(&mut self, idx: usize) -> R<()> {
+        let r = self.routes[idx].clone();
+        let text = self.text;
+        // Offsets of the four names inside the statement, in order.
+        let mut offs = Vec::new();
+        {
+            let mut pos = r.span.start + "ROUTE".len();
+            for name in [&r.from.0, &r.from.1, &r.to.0, &r.to.1] {
+                let at = text[pos..r.span.end]
+                    .find(name.as_str())
+                    .map_or(pos, |i| i + pos);
+                offs.push(at);
+                pos = at + name.len();
+            }
+        }
+        let scope = self.scopes.last().expect("scope");
+        let lookup = |name: &str| scope.defs.get(name).copied();
+        let imported = |name: &str| scope.imported.iter().any(|i| i == name);
+        let from = lookup(&r.from.0);
+        let to = lookup(&r.to.0);
+        if from.is_none() && !imported(&r.from.0) {
+            return Err(self.err(
+                offs[0],
+                ErrorKind::UndefinedName,
+                "the DEF name of a node in this scope",
+                format!("'{}'", r.from.0),
+            ));
+        }
+        if to.is_none() && !imported(&r.to.0) {
+            return Err(self.err(
+                offs[2],
+                ErrorKind::UndefinedName,
+                "the DEF name of a node in this scope",
+                format!("'{}'", r.to.0),
+            ));
+        }
+        self.routes[idx].from_node = from;
+        self.routes[idx].to_node = to;
+        let out_ty = match from {
+            Some(n) => self.event_slot(n, &r.from.1, true),
+            None => Ok(None),
+        };
+        let out_ty = match out_ty {
+            Ok(t) => t,
+            Err(()) => {
+                let e = offs[1] + r.from.1.len();
+                return Err(self.err(
+                    e,
+                    ErrorKind::BadRoute,
+                    "an eventOut identifier",
+                    format!("'{}'", r.from.1),
+                ));
+            }
+        };
+        let in_ty = match to {
+            Some(n) => self.event_slot(n, &r.to.1, false),
+            None => Ok(None),
+        };
+        let in_ty = match in_ty {
+            Ok(t) => t,
+            Err(()) => {
+                let e = offs[3] + r.to.1.len();
+                return Err(self.err(
+                    e,
+                    ErrorKind::BadRoute,
+                    "an eventIn identifier",
+                    format!("'{}'", r.to.1),
+                ));
+            }
+        };
+        if let (Some(a), Some(b)) = (out_ty, in_ty)
+            && a != b
+        {
+            let e = offs[3] + r.to.1.len();
+            return Err(self.err(
+                e,
+                ErrorKind::BadRoute,
+                format!(
+                    "an eventIn of type {a} (eventIn value type does not match eventOut value type)"
+                ),
+                format!("'{}' of type {b}", r.to.1),
+            ));
+        }
+        Ok(())
+    }
+
+    /// The type of event `name` of node `n` (`Ok(None)` when unknown, i.e. an X3D shape-typed
+    /// node); `Err` when the node has no such event in that direction.
+    fn event_slot(&self, n: NodeId, name: &str, out: bool) -> Result<Option<FieldType>, ()> {
+        let d = &self.nodes[n.0 as usize];
+        let find = |nm: &str| -> Option<Slot> { self.slot(&d.class, &d.fields, nm) };
+        let fits = |s: &Slot| {
+            if out {
+                s.access.sends_events()
+            } else {
+                s.access.accepts_events()
+            }
+        };
+        if let Some(s) = find(name) {
+            return if fits(&s) { Ok(Some(s.ty)) } else { Err(()) };
+        }
+        // Like OpenVRML, `x` also names an eventOut `x_changed` or an eventIn `set_x`.
+        let other = if out {
+            format!("{name}_changed")
+        } else {
+            format!("set_{name}")
+        };
+        if let Some(s) = find(&other) {
+            return if fits(&s) { Ok(Some(s.ty)) } else { Err(()) };
+        }
+        if matches!(d.class, NodeClass::X3d)
+            || (self.x3d && matches!(d.class, NodeClass::Standard(_)))
+        {
+            return Ok(None);
+        }
+        Err(())
+    }
+
+    /// Reads a `field_value` pair into its shape.
+    fn field_value(&mut self, p: Pair<'t, Rule>) -> R<(Span, Shape)> {
+        let inner = p.into_inner().next().expect("grammar: value");
+        let span = span_of(&inner);
+        let shape = match inner.as_rule() {
+            Rule::null_value => Shape::Null,
+            Rule::def_node | Rule::use_node | Rule::node => Shape::Nodes {
+                items: vec![self.node_stmt(inner)?],
+                bracketed: false,
+            },
+            Rule::num_array => {
+                let body = inner
+                    .into_inner()
+                    .next()
+                    .map_or(Span::new(span.start + 1, span.start + 1), |b| span_of(&b));
+                self.numbers(body, true)?
+            }
+            Rule::num_run => self.numbers(span, false)?,
+            Rule::string => Shape::Strings {
+                items: vec![span],
+                bracketed: false,
+            },
+            Rule::bool_value => Shape::Bools {
+                items: vec![inner.as_str() == "TRUE"],
+                bracketed: false,
+            },
+            Rule::mf_array => {
+                let mut nodes = Vec::new();
+                let mut strings = Vec::new();
+                let mut bools = Vec::new();
+                let mut first: Option<Rule> = None;
+                for item in inner.into_inner() {
+                    let r = match item.as_rule() {
+                        Rule::def_node | Rule::use_node | Rule::node => Rule::node,
+                        r => r,
+                    };
+                    let at = item.as_span().start();
+                    match first {
+                        None => first = Some(r),
+                        Some(f) if f != r => {
+                            let what = match f {
+                                Rule::node => "a node or ']'",
+                                Rule::string => "a string or ']'",
+                                _ => "TRUE, FALSE or ']'",
+                            };
+                            return Err(self.err(
+                                at,
+                                ErrorKind::TypeMismatch,
+                                what,
+                                self.found(at),
+                            ));
+                        }
+                        _ => {}
+                    }
+                    match r {
+                        Rule::node => nodes.push(self.node_stmt(item)?),
+                        Rule::string => strings.push(span_of(&item)),
+                        Rule::bool_value => bools.push(item.as_str() == "TRUE"),
+                        _ => {
+                            return Err(self.err(
+                                at,
+                                ErrorKind::TypeMismatch,
+                                "a node, a string or TRUE/FALSE",
+                                self.found(at),
+                            ));
+                        }
+                    }
+                }
+                match first {
+                    Some(Rule::string) => Shape::Strings {
+                        items: strings,
+                        bracketed: true,
+                    },
+                    Some(Rule::bool_value) => Shape::Bools {
+                        items: bools,
+                        bracketed: true,
+                    },
+                    _ => Shape::Nodes {
+                        items: nodes,
+                        bracketed: true,
+                    },
+                }
+            }
+            _ => Shape::Null,
+        };
+        Ok((span, shape))
+    }
+
+    fn numbers(&self, body: Span, bracketed: bool) -> R<Shape> {
+        let mut ints = true;
+        let count = crate::types::scan_numbers(
+            self.text.as_bytes(),
+            body.start,
+            body.end,
+            Scalar::Int,
+            |_, _| {},
+        )
+        .or_else(|_| {
+            ints = false;
+            let mut hex = false;
+
+            crate::types::scan_numbers(
+                self.text.as_bytes(),
+                body.start,
+                body.end,
+                Scalar::Float,
+                |_, k| {
+                    hex |= k == NumKind::Hex;
+                },
+            )
+        })
+        .or_else(|_| {
+            // Mixed hex and floats: report the first token that is neither.
+            crate::types::scan_numbers(
+                self.text.as_bytes(),
+                body.start,
+                body.end,
+                Scalar::Double,
+                |_, _| {},
+            )
+        });
+        match count {
+            Ok(count) => Ok(Shape::Numbers {
+                count,
+                bracketed,
+                ints,
+                body,
+            }),
+            Err(e) => {
+                // scan with Double still rejects hex; find the token that is not a number at all.
+                let mut off = e.offset;
+                let mut found = e.found.clone();
+                let mut expected = match (e.expected, bracketed) {
+                    ("a number", true) => "a number or ']'",
+                    (x, _) => x,
+                };
+                let b = self.text.as_bytes();
+                let mut i = body.start;
+                while i < body.end {
+                    match b[i] {
+                        b' ' | b'\t' | b'\r' | b'\n' | b',' => i += 1,
+                        b'#' => {
+                            while i < body.end && b[i] != b'\n' && b[i] != b'\r' {
+                                i += 1;
+                            }
+                        }
+                        _ => match crate::types::lex_number(&b[..body.end], i) {
+                            Some((j, _))
+                                if j == body.end
+                                    || matches!(
+                                        b[j],
+                                        b' ' | b'\t' | b'\r' | b'\n' | b',' | b'#'
+                                    ) =>
+                            {
+                                i = j
+                            }
+                            _ => {
+                                off = i;
+                                found = self.found(i);
+                                break;
+                            }
+                        },
+                    }
+                }
+                if i >= body.end {
+                    // Every token is a number: the problem is hex mixed with floats.
+                    expected = "numbers of one kind (hex integers cannot mix with floats)";
+                }
+                Err(self.err(off, ErrorKind::TypeMismatch, expected, found))
+            }
+        }
+    }
+
+    /// Checks that a value's shape fits the field type.
+    fn check_value(&self, ty: FieldType, shape: &Shape, span: Span) -> R<()> {
+        let (scalar, arity) = ty.shape();
+        let mf = ty.is_mf();
+        let at = span.start;
+        let bad = |what: String| Err(self.err(at, ErrorKind::TypeMismatch, what, self.found(at)));
+        let describe = || format!("an {ty} value");
+        match shape {
+            Shape::Numbers {
+                count,
+                bracketed,
+                ints,
+                ..
+            } => {
+                if *count == 0 && *bracketed && mf {
+                    return Ok(());
+                }
+                match scalar {
+                    Scalar::Float | Scalar::Double | Scalar::Int => {
+                        if scalar == Scalar::Int && !ints {
+                            return self.first_non_int(span, ty);
+                        }
+                        if scalar != Scalar::Int && self.has_hex(span) {
+                            return bad(format!("{} (hex is only for integers)", describe()));
+                        }
+                        if !mf && *bracketed {
+                            return bad(format!(
+                                "{} ({arity} number{}, without brackets)",
+                                describe(),
+                                if arity == 1 { "" } else { "s" }
+                            ));
+                        }
+                        let ok = if mf && *bracketed {
+                            count % arity == 0
+                        } else {
+                            *count == arity
+                        };
+                        if !ok {
+                            return bad(format!(
+                                "{} ({} numbers, found {count})",
+                                describe(),
+                                if mf && *bracketed {
+                                    format!("a multiple of {arity}")
+                                } else {
+                                    arity.to_string()
+                                }
+                            ));
+                        }
+                        Ok(())
+                    }
+                    Scalar::Image => {
+                        if !ints {
+                            return self.first_non_int(span, ty);
+                        }
+                        if !mf && *bracketed {
+                            return bad(format!(
+                                "{} (width height components pixels..., without brackets)",
+                                describe()
+                            ));
+                        }
+                        let nums = crate::types::decode_numbers(
+                            self.text.as_bytes(),
+                            if *bracketed {
+                                span.start + 1
+                            } else {
+                                span.start
+                            },
+                            if *bracketed { span.end - 1 } else { span.end },
+                            Scalar::Int,
+                        );
+                        let mut i = 0;
+                        let mut images = 0;
+                        while i < nums.len() {
+                            if i + 3 > nums.len() {
+                                return bad(format!(
+                                    "{} (width, height and components)",
+                                    describe()
+                                ));
+                            }
+                            let (w, h, c) = (nums[i], nums[i + 1], nums[i + 2]);
+                            if w < 0.0 || h < 0.0 || !(0.0..=4.0).contains(&c) {
+                                return bad(format!(
+                                    "{} (width, height >= 0 and 0 to 4 components)",
+                                    describe()
+                                ));
+                            }
+                            let n = w * h;
+                            i += 3;
+                            if (nums.len() - i) < n as usize && n > 0.0
+                                || n > (nums.len() - i) as f64
+                            {
+                                return bad(format!(
+                                    "{} ({} pixels, found {})",
+                                    describe(),
+                                    n,
+                                    nums.len() - i
+                                ));
+                            }
+                            i += n as usize;
+                            images += 1;
+                            if !mf && i < nums.len() {
+                                return bad(format!("{} ({} pixels, found more)", describe(), n));
+                            }
+                        }
+                        if images == 0 && !mf {
+                            return bad(format!(
+                                "{} (width height components pixels...)",
+                                describe()
+                            ));
+                        }
+                        Ok(())
+                    }
+                    _ => bad(format!("{} ({})", describe(), scalar_words(scalar))),
+                }
+            }
+            Shape::Strings { items, bracketed } => {
+                if scalar != Scalar::String {
+                    return bad(format!("{} ({})", describe(), scalar_words(scalar)));
+                }
+                if !mf && (*bracketed || items.len() != 1) {
+                    return bad(format!("{} (one string, without brackets)", describe()));
+                }
+                Ok(())
+            }
+            Shape::Bools { items, bracketed } => {
+                if scalar != Scalar::Bool {
+                    return bad(format!("{} ({})", describe(), scalar_words(scalar)));
+                }
+                if !mf && (*bracketed || items.len() != 1) {
+                    return bad(format!("{} (TRUE or FALSE)", describe()));
+                }
+                Ok(())
+            }
+            Shape::Nodes { items, bracketed } => {
+                if scalar != Scalar::Node {
+                    return bad(format!("{} ({})", describe(), scalar_words(scalar)));
+                }
+                if !mf && (*bracketed || items.len() != 1) {
+                    return bad(format!(
+                        "{} (one node or NULL, without brackets)",
+                        describe()
+                    ));
+                }
+                Ok(())
+            }
+            Shape::Null => {
+                if ty != FieldType::SFNode {
+                    return bad(format!("{} ({})", describe(), scalar_words(scalar)));
+                }
+                Ok(())
+            }
+        }
+    }
+
+    fn has_hex(&self, span: Span) -> bool {
+        let t = &self.text.as_bytes()[span.start..span.end];
+        memchr::memchr2(b'x', b'X', t).is_some()
+    }
+
+    fn first_non_int(&self, span: Span, ty: FieldType) -> R<()> {
+        let b = self.text.as_bytes();
+        let mut off = span.start;
+        let mut i = span.start;
+        while i < span.end {
+            match b[i] {
+                b' ' | b'\t' | b'\r' | b'\n' | b',' | b'[' | b']' => i += 1,
+                b'#' => {
+                    while i < span.end && b[i] != b'\n' && b[i] != b'\r' {
+                        i += 1;
+                    }
+                }
+                _ => match crate::types::lex_number(&b[..span.end], i) {
+                    Some((_, NumKind::Float)) => {
+                        off = i;
+                        break;
+                    }
+                    Some((j, _)) => i = j,
+                    None => {
+                        off = i;
+                        break;
+                    }
+                },
+            }
+        }
+        Err(self.err(
+            off,
+            ErrorKind::TypeMismatch,
+            format!("an integer ({ty})"),
+            self.found(off),
+        ))
+    }
+}
+
+fn scalar_words(s: Scalar) -> &'static str {
+    match s {
+        Scalar::Bool => "TRUE or FALSE",
+        Scalar::Float | Scalar::Double => "numbers",
+        Scalar::Int => "integers",
+        Scalar::String => "strings",
+        Scalar::Node => "a node, USE or NULL",
+        Scalar::Image => "width height components pixels...",
+    }
+}
+
+/// The type a shape suggests, for fields of X3D node types this parser has no table for.
+fn shape_type(shape: &Shape) -> FieldType {
+    match shape {
+        Shape::Numbers {
+            count,
+            bracketed,
+            ints,
+            ..
+        } => match (*ints, *bracketed || *count != 1) {
+            (true, false) => FieldType::SFInt32,
+            (true, true) => FieldType::MFInt32,
+            (false, false) => FieldType::SFFloat,
+            (false, true) => FieldType::MFFloat,
+        },
+        Shape::Strings { bracketed, .. } => {
+            if *bracketed {
+                FieldType::MFString
+            } else {
+                FieldType::SFString
+            }
+        }
+        Shape::Bools { bracketed, .. } => {
+            if *bracketed {
+                FieldType::MFBool
+            } else {
+                FieldType::SFBool
+            }
+        }
+        Shape::Nodes { bracketed, .. } => {
+            if *bracketed {
+                FieldType::MFNode
+            } else {
+                FieldType::SFNode
+            }
+        }
+        Shape::Null => FieldType::SFNode,
+    }
+}
+
+fn class_slot(class: &NodeClass, protos: &[ProtoData], name: &str) -> Option<Slot> {
+    match class {
+        NodeClass::Standard(spec) => spec_slot(spec, name),
+        NodeClass::Proto(p) => protos[p.0 as usize]
+            .interface
+            .iter()
+            .find(|f| f.name == name)
+            .map(|f| Slot {
+                access: f.access,
+                ty: f.ty,
+            }),
+        NodeClass::X3d => None,
+    }
+}
+
+fn spec_slot(spec: &NodeSpec, name: &str) -> Option<Slot> {
+    spec.field(name).map(|f| Slot {
+        access: f.access,
+        ty: f.ty,
+    })
+}
+
+#[derive(Clone, Copy)]
+enum DeclSite {
+    Proto(ProtoId),
+    Extern,
+    Script { prev_end: usize },
+}
+
+/// The offset just after the `{` that opens a node body, or `end` itself.
+fn brace_end(text: &str, end: usize) -> usize {
+    let rest = &text[end..];
+    match rest.find('{') {
+        Some(i) if rest[..i].trim().is_empty() => end + i + 1,
+        _ => end,
+    }
+}
+
+fn skip_ws(text: &str, mut i: usize) -> usize {
+    let b = text.as_bytes();
+    while i < b.len() && matches!(b[i], b' ' | b'\t' | b'\r' | b'\n' | b',') {
+        i += 1;
+    }
+    i
+}

@@ -1,0 +1,788 @@
+//! Field types, access kinds, typed values, and the hand-written number scanner.
+
+use std::fmt;
+
+use crate::document::NodeId;
+
+/// How a field can be used (ISO/IEC 14772-1 4.7; X3D names in parentheses).
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Access {
+    /// `field` (`initializeOnly`): set in the file, no events.
+    Field,
+    /// `exposedField` (`inputOutput`): a field with `set_<name>` and `<name>_changed` events.
+    ExposedField,
+    /// `eventIn` (`inputOnly`): receives events, never has a value in the file.
+    EventIn,
+    /// `eventOut` (`outputOnly`): sends events, never has a value in the file.
+    EventOut,
+}
+
+impl Access {
+    /// Reads a VRML97 or X3D access keyword.
+    pub fn from_keyword(word: &str) -> Option<Access> {
+        Some(match word {
+            "field" | "initializeOnly" => Access::Field,
+            "exposedField" | "inputOutput" => Access::ExposedField,
+            "eventIn" | "inputOnly" => Access::EventIn,
+            "eventOut" | "outputOnly" => Access::EventOut,
+            _ => return None,
+        })
+    }
+    /// The VRML97 keyword.
+    pub fn keyword(self) -> &'static str {
+        match self {
+            Access::Field => "field",
+            Access::ExposedField => "exposedField",
+            Access::EventIn => "eventIn",
+            Access::EventOut => "eventOut",
+        }
+    }
+    /// Whether the field can hold a value in the file.
+    pub fn has_value(self) -> bool {
+        matches!(self, Access::Field | Access::ExposedField)
+    }
+    /// Whether the field can be the target of a ROUTE.
+    pub fn accepts_events(self) -> bool {
+        matches!(self, Access::EventIn | Access::ExposedField)
+    }
+    /// Whether the field can be the source of a ROUTE.
+    pub fn sends_events(self) -> bool {
+        matches!(self, Access::EventOut | Access::ExposedField)
+    }
+}
+
+macro_rules! field_types {
+    ($($name:ident),* $(,)?) => {
+        /// Every field type of VRML97 (the first 20) and of the X3D classic encoding.
+        #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+        #[allow(clippy::upper_case_acronyms)]
+        pub enum FieldType { $(#[doc = stringify!($name)] $name),* }
+        impl FieldType {
+            /// All field types.
+            pub const ALL: &'static [FieldType] = &[$(FieldType::$name),*];
+            /// The type's name as written in a file (`SFVec3f`).
+            pub fn name(self) -> &'static str {
+                match self { $(FieldType::$name => stringify!($name)),* }
+            }
+            /// Reads a type name.
+            pub fn from_name(name: &str) -> Option<FieldType> {
+                match name { $(stringify!($name) => Some(FieldType::$name),)* _ => None }
+            }
+        }
+    };
+}
+
+field_types!(
+    SFBool,
+    SFColor,
+    SFFloat,
+    SFImage,
+    SFInt32,
+    SFNode,
+    SFRotation,
+    SFString,
+    SFTime,
+    SFVec2f,
+    SFVec3f,
+    MFColor,
+    MFFloat,
+    MFInt32,
+    MFNode,
+    MFRotation,
+    MFString,
+    MFTime,
+    MFVec2f,
+    MFVec3f,
+    // X3D additions
+    SFColorRGBA,
+    SFDouble,
+    SFVec2d,
+    SFVec3d,
+    SFVec4f,
+    SFVec4d,
+    SFMatrix3f,
+    SFMatrix3d,
+    SFMatrix4f,
+    SFMatrix4d,
+    MFBool,
+    MFColorRGBA,
+    MFDouble,
+    MFImage,
+    MFVec2d,
+    MFVec3d,
+    MFVec4f,
+    MFVec4d,
+    MFMatrix3f,
+    MFMatrix3d,
+    MFMatrix4f,
+    MFMatrix4d,
+);
+
+/// The scalar a field type is made of.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Scalar {
+    /// `TRUE` / `FALSE`.
+    Bool,
+    /// A 32-bit float.
+    Float,
+    /// A 64-bit float (SFTime, SFDouble, the `d` vectors).
+    Double,
+    /// A 32-bit integer (decimal or hex).
+    Int,
+    /// A quoted string.
+    String,
+    /// A node statement or `NULL`.
+    Node,
+    /// An SFImage: width, height, components, then width*height pixels.
+    Image,
+}
+
+impl FieldType {
+    /// Whether this is a multiple-valued (MF) type.
+    pub fn is_mf(self) -> bool {
+        self.name().starts_with("MF")
+    }
+    /// Whether the type exists in VRML97 (the others are X3D only).
+    pub fn is_vrml97(self) -> bool {
+        (self as usize) < 20
+    }
+    /// The single-valued type of an MF type (itself for SF types).
+    pub fn single(self) -> FieldType {
+        if self.is_mf() {
+            FieldType::from_name(&format!("SF{}", &self.name()[2..])).unwrap_or(self)
+        } else {
+            self
+        }
+    }
+    /// The scalar kind and how many scalars one value has.
+    pub fn shape(self) -> (Scalar, usize) {
+        use FieldType::*;
+        match self.single() {
+            SFBool => (Scalar::Bool, 1),
+            SFFloat => (Scalar::Float, 1),
+            SFVec2f => (Scalar::Float, 2),
+            SFColor | SFVec3f => (Scalar::Float, 3),
+            SFRotation | SFColorRGBA | SFVec4f => (Scalar::Float, 4),
+            SFMatrix3f => (Scalar::Float, 9),
+            SFMatrix4f => (Scalar::Float, 16),
+            SFTime | SFDouble => (Scalar::Double, 1),
+            SFVec2d => (Scalar::Double, 2),
+            SFVec3d => (Scalar::Double, 3),
+            SFVec4d => (Scalar::Double, 4),
+            SFMatrix3d => (Scalar::Double, 9),
+            SFMatrix4d => (Scalar::Double, 16),
+            SFInt32 => (Scalar::Int, 1),
+            SFString => (Scalar::String, 1),
+            SFNode => (Scalar::Node, 1),
+            SFImage => (Scalar::Image, 1),
+            _ => (Scalar::Float, 1),
+        }
+    }
+}
+
+impl fmt::Display for FieldType {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl fmt::Display for Access {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.keyword())
+    }
+}
+
+/// An SFImage value: `width height components` and one packed integer per pixel.
+#[derive(Clone, Debug, PartialEq, Eq, Default)]
+pub struct Image {
+    /// Pixels per row.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+    /// 0 to 4 (intensity, intensity+alpha, RGB, RGBA).
+    pub components: u32,
+    /// `width * height` packed pixels, bottom row first (ISO/IEC 14772-1 5.5).
+    pub pixels: Vec<u32>,
+}
+
+/// A typed field value. Node references are [`NodeId`]s into the owning [`crate::Document`]
+/// (or [`crate::Scene`]); a `USE` yields the id of the node its `DEF` named.
+#[derive(Clone, Debug, PartialEq)]
+#[allow(missing_docs)]
+pub enum FieldValue {
+    SFBool(bool),
+    SFColor([f32; 3]),
+    SFFloat(f32),
+    SFImage(Image),
+    SFInt32(i32),
+    SFNode(Option<NodeId>),
+    SFRotation([f32; 4]),
+    SFString(String),
+    SFTime(f64),
+    SFVec2f([f32; 2]),
+    SFVec3f([f32; 3]),
+    MFColor(Vec<[f32; 3]>),
+    MFFloat(Vec<f32>),
+    MFInt32(Vec<i32>),
+    MFNode(Vec<NodeId>),
+    MFRotation(Vec<[f32; 4]>),
+    MFString(Vec<String>),
+    MFTime(Vec<f64>),
+    MFVec2f(Vec<[f32; 2]>),
+    MFVec3f(Vec<[f32; 3]>),
+    SFColorRGBA([f32; 4]),
+    SFDouble(f64),
+    SFVec2d([f64; 2]),
+    SFVec3d([f64; 3]),
+    SFVec4f([f32; 4]),
+    SFVec4d([f64; 4]),
+    SFMatrix3f([f32; 9]),
+    SFMatrix3d([f64; 9]),
+    SFMatrix4f([f32; 16]),
+    SFMatrix4d([f64; 16]),
+    MFBool(Vec<bool>),
+    MFColorRGBA(Vec<[f32; 4]>),
+    MFDouble(Vec<f64>),
+    MFImage(Vec<Image>),
+    MFVec2d(Vec<[f64; 2]>),
+    MFVec3d(Vec<[f64; 3]>),
+    MFVec4f(Vec<[f32; 4]>),
+    MFVec4d(Vec<[f64; 4]>),
+    MFMatrix3f(Vec<[f32; 9]>),
+    MFMatrix3d(Vec<[f64; 9]>),
+    MFMatrix4f(Vec<[f32; 16]>),
+    MFMatrix4d(Vec<[f64; 16]>),
+}
+
+fn arr<T: Copy + Default, const N: usize>(v: &[T]) -> [T; N] {
+    let mut a = [T::default(); N];
+    a.copy_from_slice(&v[..N]);
+    a
+}
+
+fn chunks<T: Copy + Default, const N: usize>(v: &[T]) -> Vec<[T; N]> {
+    v.chunks_exact(N).map(arr::<T, N>).collect()
+}
+
+impl FieldValue {
+    /// The value's field type.
+    pub fn field_type(&self) -> FieldType {
+        use FieldType as T;
+        use FieldValue as V;
+        match self {
+            V::SFBool(_) => T::SFBool,
+            V::SFColor(_) => T::SFColor,
+            V::SFFloat(_) => T::SFFloat,
+            V::SFImage(_) => T::SFImage,
+            V::SFInt32(_) => T::SFInt32,
+            V::SFNode(_) => T::SFNode,
+            V::SFRotation(_) => T::SFRotation,
+            V::SFString(_) => T::SFString,
+            V::SFTime(_) => T::SFTime,
+            V::SFVec2f(_) => T::SFVec2f,
+            V::SFVec3f(_) => T::SFVec3f,
+            V::MFColor(_) => T::MFColor,
+            V::MFFloat(_) => T::MFFloat,
+            V::MFInt32(_) => T::MFInt32,
+            V::MFNode(_) => T::MFNode,
+            V::MFRotation(_) => T::MFRotation,
+            V::MFString(_) => T::MFString,
+            V::MFTime(_) => T::MFTime,
+            V::MFVec2f(_) => T::MFVec2f,
+            V::MFVec3f(_) => T::MFVec3f,
+            V::SFColorRGBA(_) => T::SFColorRGBA,
+            V::SFDouble(_) => T::SFDouble,
+            V::SFVec2d(_) => T::SFVec2d,
+            V::SFVec3d(_) => T::SFVec3d,
+            V::SFVec4f(_) => T::SFVec4f,
+            V::SFVec4d(_) => T::SFVec4d,
+            V::SFMatrix3f(_) => T::SFMatrix3f,
+            V::SFMatrix3d(_) => T::SFMatrix3d,
+            V::SFMatrix4f(_) => T::SFMatrix4f,
+            V::SFMatrix4d(_) => T::SFMatrix4d,
+            V::MFBool(_) => T::MFBool,
+            V::MFColorRGBA(_) => T::MFColorRGBA,
+            V::MFDouble(_) => T::MFDouble,
+            V::MFImage(_) => T::MFImage,
+            V::MFVec2d(_) => T::MFVec2d,
+            V::MFVec3d(_) => T::MFVec3d,
+            V::MFVec4f(_) => T::MFVec4f,
+            V::MFVec4d(_) => T::MFVec4d,
+            V::MFMatrix3f(_) => T::MFMatrix3f,
+            V::MFMatrix3d(_) => T::MFMatrix3d,
+            V::MFMatrix4f(_) => T::MFMatrix4f,
+            V::MFMatrix4d(_) => T::MFMatrix4d,
+        }
+    }
+
+    /// Builds a numeric value of type `ty` from its scalars (already checked for count and kind).
+    pub(crate) fn from_numbers(ty: FieldType, nums: &[f64]) -> FieldValue {
+        use FieldType as T;
+        use FieldValue as V;
+        let f: Vec<f32> = match ty.shape().0 {
+            Scalar::Float => nums.iter().map(|&x| x as f32).collect(),
+            _ => Vec::new(),
+        };
+        let i: Vec<i32> = match ty.shape().0 {
+            Scalar::Int => nums.iter().map(|&x| x as i64 as i32).collect(),
+            _ => Vec::new(),
+        };
+        match ty {
+            T::SFColor => V::SFColor(arr(&f)),
+            T::SFFloat => V::SFFloat(f[0]),
+            T::SFInt32 => V::SFInt32(i[0]),
+            T::SFRotation => V::SFRotation(arr(&f)),
+            T::SFTime => V::SFTime(nums[0]),
+            T::SFVec2f => V::SFVec2f(arr(&f)),
+            T::SFVec3f => V::SFVec3f(arr(&f)),
+            T::MFColor => V::MFColor(chunks(&f)),
+            T::MFFloat => V::MFFloat(f),
+            T::MFInt32 => V::MFInt32(i),
+            T::MFRotation => V::MFRotation(chunks(&f)),
+            T::MFTime => V::MFTime(nums.to_vec()),
+            T::MFVec2f => V::MFVec2f(chunks(&f)),
+            T::MFVec3f => V::MFVec3f(chunks(&f)),
+            T::SFColorRGBA => V::SFColorRGBA(arr(&f)),
+            T::SFDouble => V::SFDouble(nums[0]),
+            T::SFVec2d => V::SFVec2d(arr(nums)),
+            T::SFVec3d => V::SFVec3d(arr(nums)),
+            T::SFVec4f => V::SFVec4f(arr(&f)),
+            T::SFVec4d => V::SFVec4d(arr(nums)),
+            T::SFMatrix3f => V::SFMatrix3f(arr(&f)),
+            T::SFMatrix3d => V::SFMatrix3d(arr(nums)),
+            T::SFMatrix4f => V::SFMatrix4f(arr(&f)),
+            T::SFMatrix4d => V::SFMatrix4d(arr(nums)),
+            T::MFColorRGBA => V::MFColorRGBA(chunks(&f)),
+            T::MFDouble => V::MFDouble(nums.to_vec()),
+            T::MFVec2d => V::MFVec2d(chunks(nums)),
+            T::MFVec3d => V::MFVec3d(chunks(nums)),
+            T::MFVec4f => V::MFVec4f(chunks(&f)),
+            T::MFVec4d => V::MFVec4d(chunks(nums)),
+            T::MFMatrix3f => V::MFMatrix3f(chunks(&f)),
+            T::MFMatrix3d => V::MFMatrix3d(chunks(nums)),
+            T::MFMatrix4f => V::MFMatrix4f(chunks(&f)),
+            T::MFMatrix4d => V::MFMatrix4d(chunks(nums)),
+            T::SFImage => V::SFImage(images(nums).into_iter().next().unwrap_or_default()),
+            T::MFImage => V::MFImage(images(nums)),
+            T::SFBool => V::SFBool(false),
+            T::MFBool => V::MFBool(Vec::new()),
+            T::SFString => V::SFString(String::new()),
+            T::MFString => V::MFString(Vec::new()),
+            T::SFNode => V::SFNode(None),
+            T::MFNode => V::MFNode(Vec::new()),
+        }
+    }
+
+    /// Writes the value in VRML syntax (`1 0 0 1.57`, `[ "a" "b" ]`). Node values need the
+    /// document that owns them, so `SFNode`/`MFNode` write `NULL`/`[]` only when empty and
+    /// return `None` otherwise.
+    pub fn to_vrml(&self) -> Option<String> {
+        let mut s = String::new();
+        write_value(&mut s, self)?;
+        Some(s)
+    }
+}
+
+fn images(nums: &[f64]) -> Vec<Image> {
+    let mut out = Vec::new();
+    let mut i = 0;
+    while i + 3 <= nums.len() {
+        let (w, h, c) = (nums[i] as u32, nums[i + 1] as u32, nums[i + 2] as u32);
+        i += 3;
+        let n = (w as usize).saturating_mul(h as usize).min(nums.len() - i);
+        let pixels = nums[i..i + n].iter().map(|&p| p as i64 as u32).collect();
+        i += n;
+        out.push(Image {
+            width: w,
+            height: h,
+            components: c,
+            pixels,
+        });
+    }
+    out
+}
+
+/// Writes a float so that it reads back as the same value (Rust's shortest round-trip form).
+pub(crate) fn write_f32(s: &mut String, x: f32) {
+    use std::fmt::Write;
+    if x == x.trunc() && x.abs() < 1e15 {
+        let _ = write!(s, "{}", x as i64);
+        if x == 0.0 && x.is_sign_negative() {
+            s.insert(s.len() - 1, '-');
+        }
+    } else {
+        let _ = write!(s, "{x}");
+    }
+}
+
+pub(crate) fn write_f64(s: &mut String, x: f64) {
+    use std::fmt::Write;
+    if x == x.trunc() && x.abs() < 1e15 {
+        let _ = write!(s, "{}", x as i64);
+        if x == 0.0 && x.is_sign_negative() {
+            s.insert(s.len() - 1, '-');
+        }
+    } else {
+        let _ = write!(s, "{x}");
+    }
+}
+
+/// Writes a string literal with `"` and `\` escaped.
+pub(crate) fn write_string(s: &mut String, v: &str) {
+    s.push('"');
+    for c in v.chars() {
+        if c == '"' || c == '\\' {
+            s.push('\\');
+        }
+        s.push(c);
+    }
+    s.push('"');
+}
+
+fn join<T>(s: &mut String, items: &[T], sep: &str, mut f: impl FnMut(&mut String, &T)) {
+    for (k, it) in items.iter().enumerate() {
+        if k > 0 {
+            s.push_str(sep);
+        }
+        f(s, it);
+    }
+}
+
+fn write_fs(s: &mut String, v: &[f32]) {
+    join(s, v, " ", |s, &x| write_f32(s, x));
+}
+fn write_ds(s: &mut String, v: &[f64]) {
+    join(s, v, " ", |s, &x| write_f64(s, x));
+}
+fn write_image(s: &mut String, im: &Image) {
+    use std::fmt::Write;
+    let _ = write!(s, "{} {} {}", im.width, im.height, im.components);
+    for p in &im.pixels {
+        let _ = write!(s, " 0x{p:X}");
+    }
+}
+
+fn mf<T>(s: &mut String, items: &[T], f: impl FnMut(&mut String, &T)) {
+    s.push('[');
+    if !items.is_empty() {
+        s.push(' ');
+        join(s, items, ", ", f);
+        s.push(' ');
+    }
+    s.push(']');
+}
+
+pub(crate) fn write_value(s: &mut String, v: &FieldValue) -> Option<()> {
+    use FieldValue as V;
+    match v {
+        V::SFBool(b) => s.push_str(if *b { "TRUE" } else { "FALSE" }),
+        V::SFFloat(x) => write_f32(s, *x),
+        V::SFInt32(x) => s.push_str(&x.to_string()),
+        V::SFTime(x) | V::SFDouble(x) => write_f64(s, *x),
+        V::SFString(x) => write_string(s, x),
+        V::SFImage(im) => write_image(s, im),
+        V::SFNode(None) => s.push_str("NULL"),
+        V::SFNode(Some(_)) => return None,
+        V::MFNode(n) if n.is_empty() => s.push_str("[]"),
+        V::MFNode(_) => return None,
+        V::SFColor(a) | V::SFVec3f(a) => write_fs(s, a),
+        V::SFVec2f(a) => write_fs(s, a),
+        V::SFRotation(a) | V::SFColorRGBA(a) | V::SFVec4f(a) => write_fs(s, a),
+        V::SFMatrix3f(a) => write_fs(s, a),
+        V::SFMatrix4f(a) => write_fs(s, a),
+        V::SFVec2d(a) => write_ds(s, a),
+        V::SFVec3d(a) => write_ds(s, a),
+        V::SFVec4d(a) => write_ds(s, a),
+        V::SFMatrix3d(a) => write_ds(s, a),
+        V::SFMatrix4d(a) => write_ds(s, a),
+        V::MFBool(v) => mf(s, v, |s, b| s.push_str(if *b { "TRUE" } else { "FALSE" })),
+        V::MFFloat(v) => mf(s, v, |s, x| write_f32(s, *x)),
+        V::MFInt32(v) => mf(s, v, |s, x| s.push_str(&x.to_string())),
+        V::MFTime(v) | V::MFDouble(v) => mf(s, v, |s, x| write_f64(s, *x)),
+        V::MFString(v) => mf(s, v, |s, x| write_string(s, x)),
+        V::MFImage(v) => mf(s, v, write_image),
+        V::MFColor(v) | V::MFVec3f(v) => mf(s, v, |s, a| write_fs(s, a)),
+        V::MFVec2f(v) => mf(s, v, |s, a| write_fs(s, a)),
+        V::MFRotation(v) | V::MFColorRGBA(v) | V::MFVec4f(v) => mf(s, v, |s, a| write_fs(s, a)),
+        V::MFMatrix3f(v) => mf(s, v, |s, a| write_fs(s, a)),
+        V::MFMatrix4f(v) => mf(s, v, |s, a| write_fs(s, a)),
+        V::MFVec2d(v) => mf(s, v, |s, a| write_ds(s, a)),
+        V::MFVec3d(v) => mf(s, v, |s, a| write_ds(s, a)),
+        V::MFVec4d(v) => mf(s, v, |s, a| write_ds(s, a)),
+        V::MFMatrix3d(v) => mf(s, v, |s, a| write_ds(s, a)),
+        V::MFMatrix4d(v) => mf(s, v, |s, a| write_ds(s, a)),
+    }
+    Some(())
+}
+
+// ---------------------------------------------------------------------------------------------
+// The number scanner: the fast path for large arrays (rust-notes.md §1.1).
+
+/// What one number token looked like.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) enum NumKind {
+    /// Decimal digits only (with an optional sign).
+    Int,
+    /// `0x...` (with an optional sign).
+    Hex,
+    /// Has a `.` or an exponent.
+    Float,
+}
+
+/// Lexes one number starting at `i` (Annex A `float` / `int32`); returns its end and kind.
+#[inline]
+pub(crate) fn lex_number(b: &[u8], mut i: usize) -> Option<(usize, NumKind)> {
+    let n = b.len();
+    if i < n && (b[i] == b'+' || b[i] == b'-') {
+        i += 1;
+    }
+    if i + 1 < n && b[i] == b'0' && (b[i + 1] == b'x' || b[i + 1] == b'X') {
+        let s = i + 2;
+        let mut j = s;
+        while j < n && b[j].is_ascii_hexdigit() {
+            j += 1;
+        }
+        if j > s {
+            return Some((j, NumKind::Hex));
+        }
+        // "0x" without digits: the "0" alone is the number.
+        return Some((i + 1, NumKind::Int));
+    }
+    let ds = i;
+    while i < n && b[i].is_ascii_digit() {
+        i += 1;
+    }
+    let mut kind = NumKind::Int;
+    let mut digits = i > ds;
+    if i < n && b[i] == b'.' {
+        let fs = i + 1;
+        let mut j = fs;
+        while j < n && b[j].is_ascii_digit() {
+            j += 1;
+        }
+        if digits || j > fs {
+            digits = true;
+            kind = NumKind::Float;
+            i = j;
+        }
+    }
+    if !digits {
+        return None;
+    }
+    if i < n && (b[i] == b'e' || b[i] == b'E') {
+        let mut j = i + 1;
+        if j < n && (b[j] == b'+' || b[j] == b'-') {
+            j += 1;
+        }
+        let es = j;
+        while j < n && b[j].is_ascii_digit() {
+            j += 1;
+        }
+        if j > es {
+            i = j;
+            kind = NumKind::Float;
+        }
+    }
+    Some((i, kind))
+}
+
+/// Converts a checked number token to f64.
+#[inline]
+pub(crate) fn number_value(tok: &str, kind: NumKind) -> f64 {
+    match kind {
+        NumKind::Hex => {
+            let (neg, digits) = match tok.as_bytes()[0] {
+                b'-' => (true, &tok[3..]),
+                b'+' => (false, &tok[3..]),
+                _ => (false, &tok[2..]),
+            };
+            let v = u64::from_str_radix(digits, 16).unwrap_or(u64::MAX) as f64;
+            if neg { -v } else { v }
+        }
+        _ => tok.parse::<f64>().unwrap_or(f64::NAN),
+    }
+}
+
+/// A problem the scanner found, at a byte offset.
+#[derive(Debug)]
+pub(crate) struct ScanError {
+    pub offset: usize,
+    pub found: String,
+    pub expected: &'static str,
+}
+
+fn token_at(b: &[u8], i: usize) -> String {
+    let mut j = i;
+    while j < b.len() && j - i < 24 && !matches!(b[j], b' ' | b'\t' | b'\r' | b'\n' | b',') {
+        j += 1;
+    }
+    if j == i {
+        j = (i + 1).min(b.len());
+    }
+    String::from_utf8_lossy(&b[i..j]).into_owned()
+}
+
+/// Walks the numbers in `b[start..end]` (whitespace, commas and comments between them), calling
+/// `f` for each token; `scalar` decides which spellings are allowed.
+#[inline]
+pub(crate) fn scan_numbers(
+    b: &[u8],
+    start: usize,
+    end: usize,
+    scalar: Scalar,
+    mut f: impl FnMut(&[u8], NumKind),
+) -> Result<usize, ScanError> {
+    let mut i = start;
+    let mut count = 0usize;
+    let body = &b[..end];
+    while i < end {
+        let c = body[i];
+        match c {
+            b' ' | b'\t' | b'\r' | b'\n' | b',' => i += 1,
+            b'#' => {
+                while i < end && body[i] != b'\n' && body[i] != b'\r' {
+                    i += 1;
+                }
+            }
+            _ => {
+                let Some((j, kind)) = lex_number(body, i) else {
+                    return Err(ScanError {
+                        offset: i,
+                        found: token_at(body, i),
+                        expected: "a number",
+                    });
+                };
+                if j < end && !matches!(body[j], b' ' | b'\t' | b'\r' | b'\n' | b',' | b'#') {
+                    return Err(ScanError {
+                        offset: i,
+                        found: token_at(body, i),
+                        expected: "a number",
+                    });
+                }
+                let ok = match scalar {
+                    Scalar::Int | Scalar::Image => kind != NumKind::Float,
+                    _ => kind != NumKind::Hex,
+                };
+                if !ok {
+                    return Err(ScanError {
+                        offset: i,
+                        found: token_at(body, i),
+                        expected: if matches!(scalar, Scalar::Int | Scalar::Image) {
+                            "an integer"
+                        } else {
+                            "a floating-point number"
+                        },
+                    });
+                }
+                f(&body[i..j], kind);
+                count += 1;
+                i = j;
+            }
+        }
+    }
+    Ok(count)
+}
+
+/// Decodes the numbers of `b[start..end]` (already checked) into f64s.
+pub(crate) fn decode_numbers(b: &[u8], start: usize, end: usize, scalar: Scalar) -> Vec<f64> {
+    let mut out = Vec::new();
+    let _ = scan_numbers(b, start, end, scalar, |tok, kind| {
+        // SAFETY-free: the token is ASCII (checked by lex_number), so from_utf8 cannot fail.
+        let s = std::str::from_utf8(tok).unwrap_or("0");
+        out.push(number_value(s, kind));
+    });
+    out
+}
+
+/// Decodes an f32 array directly (the common large case), avoiding the f64 detour's memory.
+pub(crate) fn decode_f32s(b: &[u8], start: usize, end: usize) -> Vec<f32> {
+    let mut out = Vec::new();
+    let _ = scan_numbers(b, start, end, Scalar::Float, |tok, _| {
+        let s = std::str::from_utf8(tok).unwrap_or("0");
+        out.push(s.parse::<f32>().unwrap_or(f32::NAN));
+    });
+    out
+}
+
+/// Decodes an i32 array directly.
+pub(crate) fn decode_i32s(b: &[u8], start: usize, end: usize) -> Vec<i32> {
+    let mut out = Vec::new();
+    let _ = scan_numbers(b, start, end, Scalar::Int, |tok, kind| {
+        let s = std::str::from_utf8(tok).unwrap_or("0");
+        out.push(number_value(s, kind) as i64 as i32);
+    });
+    out
+}
+
+/// Reads the inside of a string literal (between the quotes), undoing `\"` and `\\`.
+pub(crate) fn unescape(body: &str) -> String {
+    if !body.contains('\\') {
+        return body.to_string();
+    }
+    let mut out = String::with_capacity(body.len());
+    let mut it = body.chars();
+    while let Some(c) = it.next() {
+        if c == '\\' {
+            if let Some(n) = it.next() {
+                out.push(n);
+            }
+        } else {
+            out.push(c);
+        }
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn lexes_every_float_spelling() {
+        for (s, k) in [
+            ("1", NumKind::Int),
+            ("-1", NumKind::Int),
+            ("+1.", NumKind::Float),
+            (".5", NumKind::Float),
+            ("-.5e-3", NumKind::Float),
+            ("1E5", NumKind::Float),
+            ("0xFF", NumKind::Hex),
+            ("-0X1a", NumKind::Hex),
+        ] {
+            assert_eq!(lex_number(s.as_bytes(), 0), Some((s.len(), k)), "{s}");
+        }
+        assert_eq!(lex_number(b".", 0), None);
+        assert_eq!(lex_number(b"-", 0), None);
+        assert_eq!(number_value("0xFF", NumKind::Hex), 255.0);
+        assert_eq!(number_value("-0x10", NumKind::Hex), -16.0);
+    }
+
+    #[test]
+    fn scanner_counts_and_rejects() {
+        let t = b"1 2,3 # c ] x\n 4.5e1";
+        assert_eq!(
+            scan_numbers(t, 0, t.len(), Scalar::Float, |_, _| {}).unwrap(),
+            4
+        );
+        let e = scan_numbers(b"1 2 x 3", 0, 7, Scalar::Float, |_, _| {}).unwrap_err();
+        assert_eq!((e.offset, e.found.as_str()), (4, "x"));
+        let e = scan_numbers(b"1 2.5", 0, 5, Scalar::Int, |_, _| {}).unwrap_err();
+        assert_eq!(e.expected, "an integer");
+        assert_eq!(
+            decode_numbers(b"0x10 -2", 0, 7, Scalar::Int),
+            vec![16.0, -2.0]
+        );
+    }
+
+    #[test]
+    fn writes_values_that_read_back() {
+        let v = FieldValue::MFVec3f(vec![[0.1, -2.0, 3.5e-7]]);
+        assert_eq!(v.to_vrml().unwrap(), "[ 0.1 -2 0.00000035 ]");
+        assert_eq!(
+            FieldValue::SFString("a\"b".into()).to_vrml().unwrap(),
+            "\"a\\\"b\""
+        );
+        assert_eq!(FieldType::MFVec3f.single(), FieldType::SFVec3f);
+        assert!(FieldType::MFVec3f.is_vrml97() && !FieldType::SFDouble.is_vrml97());
+    }
+}

@@ -1,0 +1,3 @@
+//! Integration tests of vrml-parser: one binary, a module per area.
+
+mod corpus;
