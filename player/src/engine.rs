@@ -2,11 +2,16 @@
 //!
 //! See the crate documentation for the blending rule; this module keeps it.
 
-use fat::{FaceModel, FatTarget, FeaturePoint, FeaturePointBinding, TransformRole};
+use std::collections::BTreeSet;
+
+use fat::eval::rotation_vector;
+use fat::{
+    FaceModel, FatTarget, FeaturePoint, FeaturePointBinding, Mesh, MeshTable, ModelError, Segment,
+    TransformRole, TransformTable,
+};
 use glam::{Mat4, Quat, Vec3};
 
-use crate::eval::interval;
-use crate::state::{EXPRESSION_COUNT, FapState, VISEME_COUNT};
+use crate::state::FapState;
 
 /// The angle unit of FAPs 23-26 and 48-50: 1e-5 radian.
 pub const AU: f32 = 1e-5;
@@ -20,17 +25,10 @@ const TRIANGLE_CHUNK: usize = 4096;
 /// Why a model cannot be played.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EngineError {
-    /// Something in the model is inconsistent; `path` says where
-    /// (for example `fats[3].meshes[0].vertices[7]`).
-    #[error("invalid face model at {path}: {problem}")]
-    InvalidModel { path: String, problem: String },
-}
-
-fn invalid(path: impl Into<String>, problem: impl Into<String>) -> EngineError {
-    EngineError::InvalidModel {
-        path: path.into(),
-        problem: problem.into(),
-    }
+    /// The model is inconsistent: the error names the mesh, transform,
+    /// feature point or table.
+    #[error("invalid face model: {0}")]
+    InvalidModel(#[from] ModelError),
 }
 
 /// How to spread one evaluation over threads. Both give bit-identical
@@ -67,21 +65,12 @@ enum Slot {
 }
 
 impl Slot {
-    fn from_target(target: FatTarget, path: &str) -> Result<Slot, EngineError> {
+    /// The slot of a target that [`FaceModel::validate`] accepted.
+    fn from_target(target: FatTarget) -> Slot {
         match target {
-            FatTarget::LowLevel(n) if (3..=68).contains(&n) => Ok(Slot::Low(usize::from(n))),
-            FatTarget::Viseme(v) if (1..VISEME_COUNT as u8).contains(&v) => {
-                Ok(Slot::Viseme(usize::from(v)))
-            }
-            FatTarget::Expression(e) if (1..EXPRESSION_COUNT as u8).contains(&e) => {
-                Ok(Slot::Expression(usize::from(e)))
-            }
-            other => Err(invalid(
-                format!("{path}.target"),
-                format!(
-                    "{other:?} is outside the standard's range (FAP 3..=68, viseme 1..=14, expression 1..=6)"
-                ),
-            )),
+            FatTarget::LowLevel(n) => Slot::Low(usize::from(n)),
+            FatTarget::Viseme(v) => Slot::Viseme(usize::from(v)),
+            FatTarget::Expression(e) => Slot::Expression(usize::from(e)),
         }
     }
 
@@ -96,16 +85,14 @@ impl Slot {
     }
 }
 
-/// One mesh table, flattened: displacements border-major, as in
-/// [`fat::MeshTable`], so a frame reads two contiguous runs.
+/// One mesh table and what its variable is. The table's displacements are
+/// border-major ([`fat::MeshTable`]), so a frame reads two contiguous runs.
 #[derive(Clone, Debug)]
 struct MeshTablePlan {
     slot: Slot,
-    borders: Vec<f32>,
     /// Index of the border 0, whose displacements are zero and never read.
     zero: usize,
-    vertices: Vec<u32>,
-    displacements: Vec<Vec3>,
+    table: MeshTable,
 }
 
 #[derive(Clone, Debug)]
@@ -122,14 +109,62 @@ struct MeshPlan {
     fallback_normals: Vec<Vec3>,
 }
 
+/// The border runs a frame reads from one table, with their weights.
+type Blocks = (Option<(usize, f32)>, Option<(usize, f32)>);
+
+impl MeshTablePlan {
+    /// Which border runs `state` reads and with what weights (the runs of
+    /// the border 0 are zero and skipped); `None` when the table is idle.
+    fn blocks(&self, state: &FapState, high: f32) -> Option<Blocks> {
+        let (x, factor) = self.slot.variable(state, high);
+        if x == 0.0 || factor == 0.0 {
+            return None;
+        }
+        let Segment { lo, hi, t } = self.table.segment(x);
+        let block = |k: usize, w: f32| (k != self.zero && w != 0.0).then_some((k, w * factor));
+        let (a, b) = (block(lo, 1.0 - t), block(hi, t));
+        (a.is_some() || b.is_some()).then_some((a, b))
+    }
+}
+
+impl MeshPlan {
+    fn new(mesh: &Mesh) -> MeshPlan {
+        let n = mesh.positions.len();
+        let (vertex_offsets, vertex_triangles) = vertex_triangle_lists(n, &mesh.triangles);
+        let mut plan = MeshPlan {
+            neutral: mesh.positions.clone(),
+            triangles: mesh.triangles.clone(),
+            tables: Vec::new(),
+            vertex_offsets,
+            vertex_triangles,
+            fallback_normals: vec![Vec3::Z; n],
+        };
+        let mut face = vec![Vec3::ZERO; plan.triangles.len()];
+        let mut normals = vec![Vec3::ZERO; n];
+        compute_normals(
+            &plan,
+            &plan.neutral,
+            &mut face,
+            &mut normals,
+            Threads::Single,
+        );
+        // Where the surface has no area, a given normal beats the guess.
+        plan.fallback_normals = (0..n)
+            .map(|i| {
+                mesh.normals
+                    .get(i)
+                    .and_then(|g| g.try_normalize())
+                    .unwrap_or(normals[i])
+            })
+            .collect();
+        plan
+    }
+}
+
 #[derive(Clone, Debug)]
 struct TransformTablePlan {
     slot: Slot,
-    borders: Vec<f32>,
-    /// Per border: unit axis and angle.
-    rotations: Vec<(Vec3, f32)>,
-    translations: Vec<Vec3>,
-    scales: Vec<Vec3>,
+    table: TransformTable,
 }
 
 #[derive(Clone, Debug)]
@@ -239,10 +274,11 @@ struct Active {
 }
 
 impl Engine {
-    /// Prepares `model` for playing. Checks every index the model holds, so
-    /// evaluation never fails.
+    /// Prepares `model` for playing. The model is checked first
+    /// ([`FaceModel::validate`]), so evaluation never fails.
     pub fn new(model: &FaceModel) -> Result<Engine, EngineError> {
-        let defined: std::collections::BTreeSet<u8> = model
+        model.validate()?;
+        let defined: BTreeSet<u8> = model
             .fats
             .iter()
             .filter_map(|f| match f.target {
@@ -251,182 +287,48 @@ impl Engine {
             })
             .collect();
 
-        let mut meshes = Vec::with_capacity(model.meshes.len());
-        for (mi, mesh) in model.meshes.iter().enumerate() {
-            let n = mesh.positions.len();
-            if n > u32::MAX as usize {
-                return Err(invalid(format!("meshes[{mi}]"), "more than 2^32 vertices"));
-            }
-            for (ti, tri) in mesh.triangles.iter().enumerate() {
-                if let Some(&bad) = tri.iter().find(|&&i| i as usize >= n) {
-                    return Err(invalid(
-                        format!("meshes[{mi}].triangles[{ti}]"),
-                        format!(
-                            "vertex {bad} is out of range (mesh \"{}\" has {n} vertices)",
-                            mesh.name
-                        ),
-                    ));
-                }
-            }
-            if let Some(p) = mesh.parent
-                && p >= model.transforms.len()
-            {
-                return Err(invalid(
-                    format!("meshes[{mi}].parent"),
-                    format!("transform {p} does not exist"),
-                ));
-            }
-            let (vertex_offsets, vertex_triangles) = vertex_triangle_lists(n, &mesh.triangles);
-            let mut plan = MeshPlan {
-                neutral: mesh.positions.clone(),
-                triangles: mesh.triangles.clone(),
-                tables: Vec::new(),
-                vertex_offsets,
-                vertex_triangles,
-                fallback_normals: Vec::new(),
-            };
-            let mut face = vec![Vec3::ZERO; plan.triangles.len()];
-            let mut normals = vec![Vec3::ZERO; n];
-            let given = if mesh.normals.len() == n {
-                &mesh.normals[..]
-            } else {
-                &[]
-            };
-            plan.fallback_normals = vec![Vec3::Z; n];
-            compute_normals(
-                &plan,
-                &plan.neutral,
-                &mut face,
-                &mut normals,
-                Threads::Single,
-            );
-            // Where the surface has no area, a given normal beats the guess.
-            plan.fallback_normals = (0..n)
-                .map(|i| {
-                    given
-                        .get(i)
-                        .and_then(|g| g.try_normalize())
-                        .unwrap_or(normals[i])
-                })
-                .collect();
-            meshes.push(plan);
-        }
-
-        for (fi, fat) in model.fats.iter().enumerate() {
-            let path = format!("fats[{fi}]");
-            let slot = Slot::from_target(fat.target, &path)?;
-            for (ti, t) in fat.meshes.iter().enumerate() {
-                let path = format!("{path}.meshes[{ti}]");
-                let Some(mesh) = meshes.get_mut(t.mesh) else {
-                    return Err(invalid(
-                        format!("{path}.mesh"),
-                        format!("mesh {} does not exist", t.mesh),
-                    ));
-                };
-                let zero = check_borders(&t.borders, &path)?;
-                let n = mesh.neutral.len();
-                for (k, w) in t.vertices.windows(2).enumerate() {
-                    if w[0] >= w[1] {
-                        return Err(invalid(
-                            format!("{path}.vertices[{}]", k + 1),
-                            "vertices must be ascending and unique",
-                        ));
-                    }
-                }
-                if let Some(&last) = t.vertices.last()
-                    && last as usize >= n
-                {
-                    return Err(invalid(
-                        format!("{path}.vertices"),
-                        format!("vertex {last} is out of range (the mesh has {n} vertices)"),
-                    ));
-                }
-                let want = t.borders.len() * t.vertices.len();
-                if t.displacements.len() != want {
-                    return Err(invalid(
-                        format!("{path}.displacements"),
-                        format!(
-                            "expected {want} displacements ({} borders x {} vertices), found {}",
-                            t.borders.len(),
-                            t.vertices.len(),
-                            t.displacements.len()
-                        ),
-                    ));
-                }
-                if t.vertices.is_empty() || t.borders.len() < 2 {
-                    continue;
-                }
-                mesh.tables.push(MeshTablePlan {
-                    slot,
-                    borders: t.borders.clone(),
-                    zero,
-                    vertices: t.vertices.clone(),
-                    displacements: t.displacements.clone(),
-                });
-            }
-        }
-
-        let mut transforms: Vec<TransformPlan> = Vec::with_capacity(model.transforms.len());
-        for (i, t) in model.transforms.iter().enumerate() {
-            if let Some(p) = t.parent
-                && p >= i
-            {
-                return Err(invalid(
-                    format!("transforms[{i}].parent"),
-                    format!("parent {p} does not come before its child"),
-                ));
-            }
-            transforms.push(TransformPlan {
+        let mut meshes: Vec<MeshPlan> = model.meshes.iter().map(MeshPlan::new).collect();
+        let mut transforms: Vec<TransformPlan> = model
+            .transforms
+            .iter()
+            .map(|t| TransformPlan {
                 parent: t.parent,
                 translation: t.translation,
-                rotation: axis_angle(t.rotation),
+                rotation: Quat::from_scaled_axis(rotation_vector(t.rotation)),
                 scale: t.scale,
                 center: t.center,
                 tables: Vec::new(),
                 eyeball: None,
                 head_pivot: None,
-            });
-        }
-        for (fi, fat) in model.fats.iter().enumerate() {
-            let path = format!("fats[{fi}]");
-            let slot = Slot::from_target(fat.target, &path)?;
-            for (ti, t) in fat.transforms.iter().enumerate() {
-                let path = format!("{path}.transforms[{ti}]");
-                let Some(plan) = transforms.get_mut(t.transform) else {
-                    return Err(invalid(
-                        format!("{path}.transform"),
-                        format!("transform {} does not exist", t.transform),
-                    ));
+            })
+            .collect();
+        for fat in &model.fats {
+            let slot = Slot::from_target(fat.target);
+            for t in &fat.meshes {
+                let Some(zero) = t.borders.iter().position(|&b| b == 0.0) else {
+                    continue;
                 };
-                check_borders(&t.borders, &path)?;
-                let nb = t.borders.len();
-                for (name, len) in [
-                    ("rotations", t.rotations.len()),
-                    ("translations", t.translations.len()),
-                    ("scales", t.scales.len()),
-                ] {
-                    if len != 0 && len != nb {
-                        return Err(invalid(
-                            format!("{path}.{name}"),
-                            format!("expected 0 or {nb} values (one per border), found {len}"),
-                        ));
-                    }
-                }
-                if nb < 2 {
+                if t.vertices.is_empty() || t.borders.len() < 2 {
                     continue;
                 }
-                plan.tables.push(TransformTablePlan {
+                meshes[t.mesh].tables.push(MeshTablePlan {
                     slot,
-                    borders: t.borders.clone(),
-                    rotations: t.rotations.iter().map(|&r| unit_axis_angle(r)).collect(),
-                    translations: t.translations.clone(),
-                    scales: t.scales.clone(),
+                    zero,
+                    table: t.clone(),
                 });
+            }
+            for t in &fat.transforms {
+                if t.borders.len() >= 2 {
+                    transforms[t.transform].tables.push(TransformTablePlan {
+                        slot,
+                        table: t.clone(),
+                    });
+                }
             }
         }
 
         let neutral_world = neutral_world_matrices(&transforms);
-        let head_pivot = head_pivot(model, &neutral_world)?;
+        let head_pivot = head_pivot(model, &neutral_world);
         let std_fap = |n: u8| !defined.contains(&n);
         // The standard eyeball thrust is in ES; without FAPU there is none.
         let es = model.fapu().ok().map(|f| f.unit(fat::FapuKind::ES));
@@ -522,17 +424,7 @@ impl Engine {
         for (plan, dm) in self.meshes.iter().zip(out.meshes.iter_mut()) {
             active.clear();
             for (ti, t) in plan.tables.iter().enumerate() {
-                let (x, factor) = t.slot.variable(state, high);
-                if x == 0.0 || factor == 0.0 {
-                    continue;
-                }
-                let Some((i, s)) = interval(&t.borders, x) else {
-                    continue;
-                };
-                let block = |k: usize, w: f32| (k != t.zero && w != 0.0).then_some((k, w * factor));
-                let a = block(i, 1.0 - s);
-                let b = block(i + 1, s);
-                if a.is_some() || b.is_some() {
+                if let Some((a, b)) = t.blocks(state, high) {
                     active.push(Active { table: ti, a, b });
                 }
             }
@@ -580,17 +472,10 @@ impl Engine {
         let mut bytes = 0;
         for plan in &self.meshes {
             for t in &plan.tables {
-                let (x, factor) = t.slot.variable(state, high);
-                if x == 0.0 || factor == 0.0 {
-                    continue;
-                }
-                let Some((i, s)) = interval(&t.borders, x) else {
-                    continue;
-                };
-                let blocks =
-                    usize::from(i != t.zero && s != 1.0) + usize::from(i + 1 != t.zero && s != 0.0);
-                if blocks > 0 {
-                    bytes += t.vertices.len() * (size_of::<u32>() + blocks * size_of::<Vec3>());
+                if let Some((a, b)) = t.blocks(state, high) {
+                    let blocks = usize::from(a.is_some()) + usize::from(b.is_some());
+                    bytes +=
+                        t.table.vertices.len() * (size_of::<u32>() + blocks * size_of::<Vec3>());
                 }
             }
         }
@@ -643,27 +528,25 @@ impl Engine {
                     translation.z += state.fap(fap) * es;
                 }
             }
-            for table in &t.tables {
-                let (x, factor) = table.slot.variable(state, high);
+            // Table rotations add as rotation vectors (fat's rule for several
+            // tables), so their order does not matter.
+            let mut turn = Vec3::ZERO;
+            for plan in &t.tables {
+                let (x, factor) = plan.slot.variable(state, high);
                 if x == 0.0 || factor == 0.0 {
                     continue;
                 }
-                let Some((k, u)) = interval(&table.borders, x) else {
-                    continue;
-                };
-                if !table.rotations.is_empty() {
-                    let (axis, angle) = rotation_at(&table.rotations, k, u);
-                    rotation *= Quat::from_axis_angle(axis, angle * factor);
+                if let Some(r) = plan.table.rotation_vector_at(x) {
+                    turn += r * factor;
                 }
-                if !table.translations.is_empty() {
-                    let d = table.translations[k] * (1.0 - u) + table.translations[k + 1] * u;
+                if let Some(d) = plan.table.translation_at(x) {
                     translation += d * factor;
                 }
-                if !table.scales.is_empty() {
-                    let f = table.scales[k] * (1.0 - u) + table.scales[k + 1] * u;
+                if let Some(f) = plan.table.scale_at(x) {
                     scale *= Vec3::ONE + (f - Vec3::ONE) * factor;
                 }
             }
+            rotation *= Quat::from_scaled_axis(turn);
             let mut local = Mat4::from_translation(translation + t.center)
                 * Mat4::from_quat(rotation * t.rotation)
                 * Mat4::from_scale(scale)
@@ -696,15 +579,14 @@ fn deform_chunk(plan: &MeshPlan, active: &[Active], start: usize, out: &mut [Vec
     let end = start + out.len();
     out.copy_from_slice(&plan.neutral[start..end]);
     for act in active {
-        let t = &plan.tables[act.table];
+        let t = &plan.tables[act.table].table;
         let lo = t.vertices.partition_point(|&v| (v as usize) < start);
         let hi = lo + t.vertices[lo..].partition_point(|&v| (v as usize) < end);
         if lo == hi {
             continue;
         }
-        let n = t.vertices.len();
         let idx = &t.vertices[lo..hi];
-        let run = |k: usize| &t.displacements[k * n + lo..k * n + hi];
+        let run = |k: usize| &t.at_border(k)[lo..hi];
         match (act.a, act.b) {
             (Some((ka, wa)), Some((kb, wb))) => {
                 for ((&v, &da), &db) in idx.iter().zip(run(ka)).zip(run(kb)) {
@@ -806,68 +688,6 @@ fn vertex_triangle_lists(n: usize, triangles: &[[u32; 3]]) -> (Vec<u32>, Vec<u32
     (counts, list)
 }
 
-/// Checks interval borders and returns the index of the border 0.
-fn check_borders(borders: &[f32], path: &str) -> Result<usize, EngineError> {
-    if let Some(k) = borders.iter().position(|b| !b.is_finite()) {
-        return Err(invalid(
-            format!("{path}.borders[{k}]"),
-            "border is not a finite number",
-        ));
-    }
-    for (k, w) in borders.windows(2).enumerate() {
-        if w[0] >= w[1] {
-            return Err(invalid(
-                format!("{path}.borders[{}]", k + 1),
-                "borders must be strictly increasing",
-            ));
-        }
-    }
-    borders
-        .iter()
-        .position(|&b| b == 0.0)
-        .ok_or_else(|| invalid(format!("{path}.borders"), "the borders must include 0"))
-}
-
-fn unit_axis_angle(r: [f32; 4]) -> (Vec3, f32) {
-    let axis = Vec3::new(r[0], r[1], r[2]);
-    match axis.try_normalize() {
-        Some(a) => (a, r[3]),
-        None => (Vec3::Z, 0.0),
-    }
-}
-
-fn axis_angle(r: [f32; 4]) -> Quat {
-    let (axis, angle) = unit_axis_angle(r);
-    Quat::from_axis_angle(axis, angle)
-}
-
-/// The rotation of a transform table at `(k, u)`. When the two borders
-/// share an axis (or one of them is no rotation) the angle is linear in the
-/// variable, which keeps angles beyond half a turn and extrapolates exactly;
-/// otherwise the relative rotation is scaled by `u`.
-fn rotation_at(rotations: &[(Vec3, f32)], k: usize, u: f32) -> (Vec3, f32) {
-    let (a0, t0) = rotations[k];
-    let (a1, t1) = rotations[k + 1];
-    if t0 == 0.0 {
-        return (a1, t1 * u);
-    }
-    if t1 == 0.0 {
-        return (a0, t0 * (1.0 - u));
-    }
-    if (a0 - a1).length_squared() < 1e-12 {
-        return (a0, t0 * (1.0 - u) + t1 * u);
-    }
-    let q0 = Quat::from_axis_angle(a0, t0);
-    let q1 = Quat::from_axis_angle(a1, t1);
-    let mut delta = q0.inverse() * q1;
-    if delta.w < 0.0 {
-        delta = -delta;
-    }
-    let (axis, angle) = delta.to_axis_angle();
-    let (axis, angle) = (q0 * Quat::from_axis_angle(axis, angle * u)).to_axis_angle();
-    (axis, angle)
-}
-
 fn neutral_world_matrices(transforms: &[TransformPlan]) -> Vec<Mat4> {
     let mut world: Vec<Mat4> = Vec::with_capacity(transforms.len());
     for t in transforms {
@@ -884,7 +704,7 @@ fn neutral_world_matrices(transforms: &[TransformPlan]) -> Vec<Mat4> {
 /// Feature point 7.1 in model coordinates, or when the FDP lacks it an
 /// estimate: below the middle of the face, at the bottom of the meshes'
 /// bounding box (where the neck meets the head).
-fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Result<Vec3, EngineError> {
+fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Vec3 {
     let mesh_world = |m: usize| {
         model.meshes[m]
             .parent
@@ -892,11 +712,12 @@ fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Result<Vec3, EngineE
     };
     let point = FeaturePoint::new(7, 1);
     if let Some(found) = model.feature_point_position(point) {
-        let p = found.map_err(|e| invalid("fdp.points[7.1]", e.to_string()))?;
-        return Ok(match model.fdp.points.get(&point) {
+        // validate() has checked the binding.
+        let p = found.unwrap_or(Vec3::ZERO);
+        return match model.fdp.points.get(&point) {
             Some(FeaturePointBinding::Vertex { mesh, .. }) => mesh_world(*mesh).transform_point3(p),
             _ => p,
-        });
+        };
     }
     let mut min = Vec3::splat(f32::INFINITY);
     let mut max = Vec3::splat(f32::NEG_INFINITY);
@@ -909,8 +730,8 @@ fn head_pivot(model: &FaceModel, neutral_world: &[Mat4]) -> Result<Vec3, EngineE
         }
     }
     if min.x > max.x {
-        return Ok(Vec3::ZERO);
+        return Vec3::ZERO;
     }
     let c = (min + max) * 0.5;
-    Ok(Vec3::new(c.x, min.y, c.z))
+    Vec3::new(c.x, min.y, c.z)
 }

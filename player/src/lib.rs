@@ -33,16 +33,17 @@
 //! mouth would otherwise add up to twice the movement. The low-level FAPs
 //! add on top, unscaled, so a stream can refine a viseme with FAPs.
 //!
-//! The same rule holds for transforms: the rotations, translations and
-//! scales of a transform's tables compose (rotations multiply in model
-//! order, translations add, scale factors multiply), and each high-level
-//! contribution is halved (angle, offset, scale - 1) when both kinds are
-//! active.
+//! The same rule holds for transforms: the tables of a transform add their
+//! rotation vectors (axis x angle, as `fat::eval` evaluates them, so their
+//! order does not matter), add their translation offsets and multiply their
+//! scale factors; each high-level contribution is halved (rotation vector,
+//! offset, scale - 1) when both kinds are active.
 //!
 //! # Transforms
 //! A transform's local matrix is VRML's `T * C * R * S * -C` with the FAT
 //! contributions inserted: `(T + dT) * C * (dR * R) * (S * dS) * -C`, so
-//! rotations turn about the transform's pivot (`center`). Where the model
+//! rotations turn about the transform's pivot (`center`); `dR` is the
+//! standard eyeball rotation (below) times the tables' rotation. Where the model
 //! has no FAT for a FAP, the standard motion applies:
 //! - eyeballs (roles `LeftEye` / `RightEye`): yaw (FAP 23/24, positive to
 //!   the face's left, about +y), pitch (25/26, positive down, about +x) in
@@ -102,7 +103,6 @@
 //! ```
 
 mod engine;
-mod eval;
 pub mod render;
 mod state;
 mod timeline;

@@ -197,21 +197,18 @@ fn masked_off_faps_hold_their_value() {
 }
 
 #[test]
-fn bad_models_are_rejected_with_a_path() {
+fn bad_models_are_rejected_naming_the_table() {
     let t = linear(FatTarget::LowLevel(3), vec![0, 9], 100.0, vec![UP, UP]);
     let err = Engine::new(&model(grid(2, 2), vec![t]))
         .unwrap_err()
         .to_string();
-    assert!(
-        err.contains("fats[0].meshes[0].vertices") && err.contains("vertex 9"),
-        "{err}"
-    );
+    assert!(err.contains("FAT 0") && err.contains("vertex 9"), "{err}");
     let mut t = linear(FatTarget::LowLevel(3), vec![0], 100.0, vec![UP]);
     t.meshes[0].borders = vec![10.0, 100.0];
     let err = Engine::new(&model(grid(2, 2), vec![t]))
         .unwrap_err()
         .to_string();
-    assert!(err.contains("must include 0"), "{err}");
+    assert!(err.contains("do not contain 0"), "{err}");
     let t = linear(FatTarget::LowLevel(70), vec![0], 100.0, vec![UP]);
     assert!(Engine::new(&model(grid(2, 2), vec![t])).is_err());
 }

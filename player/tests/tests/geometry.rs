@@ -90,6 +90,7 @@ fn eye_model(with_fat: bool) -> fat::FaceModel {
         },
     ];
     m.meshes.push(Mesh {
+        name: "eyeball".into(),
         parent: Some(1),
         ..grid(2, 2)
     });
@@ -231,4 +232,81 @@ fn a_model_fat_replaces_the_standard_head_rotation() {
     let out = eval(&e, &s);
     assert_eq!(out.head, Mat4::IDENTITY);
     assert_eq!(out.meshes[0].positions[0], Vec3::new(0.0, 0.5, 0.0));
+}
+
+#[test]
+fn jaw_and_tongue_follow_their_tables() {
+    let mut m = model(grid(2, 2), vec![]);
+    let hinge = Vec3::new(0.0, 1.0, -2.0);
+    m.transforms = vec![
+        Transform {
+            name: "jaw".into(),
+            role: TransformRole::Jaw,
+            center: hinge,
+            ..Default::default()
+        },
+        Transform {
+            name: "tongue".into(),
+            role: TransformRole::Tongue,
+            parent: Some(0),
+            ..Default::default()
+        },
+    ];
+    let table = |transform, rotations: Vec<[f32; 4]>, translations: Vec<Vec3>| TransformTable {
+        transform,
+        borders: vec![0.0, 1000.0],
+        rotations,
+        translations,
+        scales: vec![],
+    };
+    m.fats.push(FaceAnimationTable {
+        target: FatTarget::LowLevel(3),
+        meshes: vec![],
+        transforms: vec![table(
+            0,
+            vec![[1.0, 0.0, 0.0, 0.0], [1.0, 0.0, 0.0, 0.3]],
+            vec![],
+        )],
+    });
+    m.fats.push(FaceAnimationTable {
+        target: FatTarget::Expression(1),
+        meshes: vec![],
+        transforms: vec![table(
+            1,
+            vec![],
+            vec![Vec3::ZERO, Vec3::new(0.0, 0.0, 0.63)],
+        )],
+    });
+    m.fats.push(FaceAnimationTable {
+        target: FatTarget::Viseme(4),
+        meshes: vec![],
+        transforms: vec![table(
+            1,
+            vec![],
+            vec![Vec3::ZERO, Vec3::new(0.0, 0.63, 0.0)],
+        )],
+    });
+    let e = Engine::new(&m).unwrap();
+    let mut s = FapState::default();
+    s.set_fap(3, 500.0);
+    s.expressions[1] = 10.0 / 63.0; // variable 10: 1% of the table's top
+    let out = eval(&e, &s);
+    // The jaw opens 0.15 rad about its hinge; the hinge stays.
+    assert_close(out.transforms[0].transform_point3(hinge), hinge, 1e-6);
+    let chin = out.transforms[0].transform_vector3(Vec3::Z);
+    assert_close(
+        chin,
+        Vec3::new(0.0, -(0.15f32).sin(), (0.15f32).cos()),
+        1e-6,
+    );
+    // The tongue rides on the jaw and moves forward by its own table.
+    let tip = out.transforms[1].transform_point3(Vec3::ZERO);
+    let want = out.transforms[0].transform_point3(Vec3::new(0.0, 0.0, 0.0063));
+    assert_close(tip, want, 1e-6);
+    // With a viseme active too, each high-level movement is halved.
+    s.visemes[4] = 10.0 / 63.0;
+    let out = eval(&e, &s);
+    let tip = out.transforms[1].transform_point3(Vec3::ZERO);
+    let want = out.transforms[0].transform_point3(Vec3::new(0.0, 0.00315, 0.00315));
+    assert_close(tip, want, 1e-6);
 }

@@ -25,6 +25,7 @@ fn scene() -> fat::FaceModel {
     };
     // The grey back quad frames the camera (-4..4).
     let quad = Mesh {
+        name: "backdrop".into(),
         positions: vec![
             Vec3::new(-4.0, -4.0, -1.0),
             Vec3::new(4.0, -4.0, -1.0),
