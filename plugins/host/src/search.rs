@@ -60,9 +60,15 @@ impl SearchPath {
     /// The directories of `FACEKIT_PLUGIN_PATH`, then the build's own
     /// plugin folders (see [`SearchPath::build_dirs`]).
     pub fn from_env() -> SearchPath {
+        SearchPath::from_plugin_path(std::env::var_os(PLUGIN_PATH_VAR).as_deref())
+    }
+
+    /// As [`SearchPath::from_env`], with `plugin_path` standing for the
+    /// value of `FACEKIT_PLUGIN_PATH`.
+    pub fn from_plugin_path(plugin_path: Option<&OsStr>) -> SearchPath {
         let mut dirs = Vec::new();
-        if let Some(var) = std::env::var_os(PLUGIN_PATH_VAR) {
-            dirs.extend(split_path_var(&var));
+        if let Some(var) = plugin_path {
+            dirs.extend(split_path_var(var));
         }
         dirs.extend(Self::build_dirs());
         let mut unique = Vec::with_capacity(dirs.len());
@@ -76,7 +82,8 @@ impl SearchPath {
 
     /// The running executable's directory and its `plugins` subdirectory;
     /// when the executable is in a Cargo `deps/` directory (a test), the
-    /// directory above (`target/<profile>/`), where Cargo puts `cdylib`s.
+    /// directory above (`target/<profile>/`, where Cargo puts `cdylib`s)
+    /// instead.
     pub fn build_dirs() -> Vec<PathBuf> {
         let Some(exe_dir) = std::env::current_exe()
             .ok()
@@ -85,14 +92,15 @@ impl SearchPath {
         else {
             return Vec::new();
         };
-        let mut dirs = vec![exe_dir.join("plugins")];
-        if exe_dir.file_name() == Some(OsStr::new("deps"))
-            && let Some(profile_dir) = exe_dir.parent()
-        {
-            dirs.insert(0, profile_dir.to_owned());
-        }
-        dirs.insert(0, exe_dir);
-        dirs
+        // `deps/` itself holds hashed copies of every artifact, proc-macro
+        // libraries among them: never a place to load plugins from.
+        let dir = match exe_dir.parent() {
+            Some(profile_dir) if exe_dir.file_name() == Some(OsStr::new("deps")) => {
+                profile_dir.to_owned()
+            }
+            _ => exe_dir,
+        };
+        vec![dir.clone(), dir.join("plugins")]
     }
 
     /// The directories, in order.

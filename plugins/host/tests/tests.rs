@@ -249,6 +249,10 @@ mod rust_plugin {
             err.contains("panic_at_frame 2 reached (fault injection)"),
             "{err}"
         );
+        assert!(
+            err.contains("(at examples/rust-plugin/src/lib.rs:"),
+            "where: {err}"
+        );
         assert!(source.is_poisoned());
         let err = source.pull().unwrap_err().to_string();
         assert!(err.contains("poisoned"), "{err}");
@@ -577,6 +581,35 @@ mod discovery {
             path.open("listed-nod").unwrap().info().id,
             "org.facekit.example.c-nod"
         );
+    }
+
+    #[test]
+    fn plugin_path_dirs_come_first_then_the_builds_folders() {
+        let (a, b) = (
+            build::scratch().join("path-a"),
+            build::scratch().join("path-b"),
+        );
+        for dir in [&a, &b] {
+            std::fs::create_dir_all(dir).unwrap();
+        }
+        let nod = build::c_plugin("examples/c-plugin/nod.c", "on-plugin-path", &[]);
+        std::fs::rename(&nod, b.join(nod.file_name().unwrap())).unwrap();
+        let var = std::env::join_paths([&a, &b]).unwrap();
+        let path = SearchPath::from_plugin_path(Some(&var));
+        let dirs = path.dirs();
+        assert_eq!(
+            &dirs[..2],
+            &[a.canonicalize().unwrap(), b.canonicalize().unwrap()]
+        );
+        assert_eq!(&dirs[2..], SearchPath::build_dirs().as_slice());
+        assert_eq!(
+            dirs[2],
+            build::profile_dir(),
+            "target/<profile>/, not deps/"
+        );
+        let mut source = path.load("on-plugin-path", "{}").unwrap();
+        assert_eq!(source.plugin_info().id, "org.facekit.example.c-nod");
+        assert!(fap_source::FapSource::pull(&mut source).is_ok());
     }
 }
 

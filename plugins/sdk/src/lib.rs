@@ -78,7 +78,7 @@
 //! one binary (ABI.md §9).
 
 use std::any::Any;
-use std::cell::Cell;
+use std::cell::{Cell, RefCell};
 use std::ffi::CStr;
 use std::panic::{AssertUnwindSafe, catch_unwind};
 use std::ptr;
@@ -176,9 +176,28 @@ pub fn frame_from_abi(frame: &abi::FapFrame) -> FapFrame {
 
 thread_local! {
     // The host of the call in progress on this thread; null outside calls.
-    // A const-initialised Cell has no destructor, so no TLS destructor is
-    // left behind in the plugin's code (ABI.md §6).
     static CURRENT_HOST: Cell<*const FapHost> = const { Cell::new(ptr::null()) };
+    // Where the last panic on this thread happened, `file:line:column`, set
+    // by the panic hook the shims install, so the host's message says where.
+    static LAST_PANIC_AT: RefCell<Option<String>> = const { RefCell::new(None) };
+}
+
+/// Installs (once) a panic hook that records where a panic happened and
+/// then runs the hook that was there before, so panics still print as usual.
+/// In a plugin this is the plugin's own copy of std's hook (ABI.md §1).
+fn record_panic_locations() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        let previous = std::panic::take_hook();
+        std::panic::set_hook(Box::new(move |info| {
+            if let Some(at) = info.location() {
+                let at = format!("{}:{}:{}", at.file(), at.line(), at.column());
+                // try_: a hook must not panic, nor wait on a borrow.
+                let _ = LAST_PANIC_AT.try_with(|l| l.try_borrow_mut().map(|mut l| *l = Some(at)));
+            }
+            previous(info);
+        }));
+    });
 }
 
 /// Writing to the host's log.
@@ -373,14 +392,25 @@ mod shims {
         }
     }
 
+    /// The panic's message and, when the hook caught it, where it was.
     fn panic_message(payload: &(dyn Any + Send)) -> String {
-        if let Some(s) = payload.downcast_ref::<&str>() {
+        let mut message = if let Some(s) = payload.downcast_ref::<&str>() {
             (*s).to_owned()
         } else if let Some(s) = payload.downcast_ref::<String>() {
             s.clone()
         } else {
             "a panic with a non-string payload".to_owned()
+        };
+        let at = LAST_PANIC_AT
+            .try_with(|l| l.try_borrow_mut().ok().and_then(|mut l| l.take()))
+            .ok()
+            .flatten();
+        if let Some(at) = at {
+            message.push_str(" (at ");
+            message.push_str(&at);
+            message.push(')');
         }
+        message
     }
 
     /// Drops a value whose drop may panic, swallowing (and leaking) a panic.
@@ -469,6 +499,7 @@ mod shims {
         out: *mut *mut FapInstance,
     ) -> FapStatus {
         let _guard = HostGuard::enter(host);
+        record_panic_locations();
         if out.is_null() {
             set_error(host, "create was given a null out pointer");
             return FapStatus::FAILED;
@@ -904,7 +935,11 @@ mod tests {
         let h = Harness::new::<Counter>();
         let (status, message) = h.create(r#"{"frames": 5000}"#).unwrap_err();
         assert_eq!(status, FapStatus::PANICKED);
-        assert_eq!(message, "panicked in create: too many frames: 5000");
+        assert!(
+            message.starts_with("panicked in create: too many frames: 5000 (at "),
+            "{message}"
+        );
+        assert!(message.contains("plugins/sdk/src/lib.rs:"), "{message}");
     }
 
     #[test]
@@ -919,16 +954,24 @@ mod tests {
         }
         assert_eq!(h.next(instance).0, FapStatus::OK);
         assert_eq!(h.next(instance).0, FapStatus::PANICKED);
-        assert_eq!(h.last_error(), "panicked in next_frame: boom at frame 1");
+        let error = h.last_error();
+        assert!(
+            error.starts_with("panicked in next_frame: boom at frame 1 (at "),
+            "{error}"
+        );
+        assert!(error.contains("plugins/sdk/src/lib.rs:"), "{error}");
         assert!(
             dropped.load(std::sync::atomic::Ordering::SeqCst),
             "poisoning drops the source"
         );
         for _ in 0..2 {
             assert_eq!(h.next(instance).0, FapStatus::PANICKED);
-            assert_eq!(
-                h.last_error(),
-                "the instance is poisoned: it panicked earlier (boom at frame 1)"
+            let error = h.last_error();
+            assert!(
+                error.starts_with(
+                    "the instance is poisoned: it panicked earlier (boom at frame 1 (at "
+                ),
+                "{error}"
             );
         }
         // SAFETY: live (poisoned) instance.
