@@ -166,30 +166,35 @@ typedef const FapPluginVTable *(*FapEntryFn)(uint16_t host_abi_major, uint16_t h
 #endif
 
 /* Mirrors of the Rust crate's const assertions. P is the pointer size. */
+#ifdef __cplusplus
+#define FAP_STATIC_ASSERT_ static_assert
+#else
+#define FAP_STATIC_ASSERT_ _Static_assert
+#endif
 #define FAP_P_ sizeof(void *)
-_Static_assert(sizeof(size_t) == FAP_P_, "size_t is pointer-sized");
-_Static_assert(sizeof(FapStatus) == 4, "FapStatus");
-_Static_assert(sizeof(FapStr) == 2 * FAP_P_, "FapStr");
-_Static_assert(sizeof(FapViseme) == 4, "FapViseme");
-_Static_assert(sizeof(FapExpression) == 8, "FapExpression");
-_Static_assert(sizeof(FapFrame) == 312, "FapFrame");
-_Static_assert(offsetof(FapFrame, mask) == 8, "FapFrame.mask");
-_Static_assert(offsetof(FapFrame, values) == 24, "FapFrame.values");
-_Static_assert(offsetof(FapFrame, viseme) == 296, "FapFrame.viseme");
-_Static_assert(offsetof(FapFrame, expression) == 300, "FapFrame.expression");
-_Static_assert(offsetof(FapFrame, _reserved) == 308, "FapFrame._reserved");
-_Static_assert(sizeof(FapStreamInfo) == 16, "FapStreamInfo");
-_Static_assert(offsetof(FapStreamInfo, duration_us) == 8, "FapStreamInfo.duration_us");
-_Static_assert(sizeof(FapAudio) == 16 + 4 * FAP_P_, "FapAudio");
-_Static_assert(offsetof(FapAudio, wav_path) == 16, "FapAudio.wav_path");
-_Static_assert(offsetof(FapAudio, pcm) == 16 + 2 * FAP_P_, "FapAudio.pcm");
-_Static_assert(offsetof(FapAudio, pcm_len) == 16 + 3 * FAP_P_, "FapAudio.pcm_len");
-_Static_assert(sizeof(FapHost) == 8 + 3 * FAP_P_, "FapHost");
-_Static_assert(offsetof(FapHost, set_error) == 8 + 2 * FAP_P_, "FapHost.set_error");
-_Static_assert(sizeof(FapPluginVTable) == 8 + 11 * FAP_P_, "FapPluginVTable");
-_Static_assert(offsetof(FapPluginVTable, id) == 8, "FapPluginVTable.id");
-_Static_assert(offsetof(FapPluginVTable, create) == 8 + 5 * FAP_P_, "FapPluginVTable.create");
-_Static_assert(offsetof(FapPluginVTable, audio) == 8 + 10 * FAP_P_, "FapPluginVTable.audio");
+FAP_STATIC_ASSERT_(sizeof(size_t) == FAP_P_, "size_t is pointer-sized");
+FAP_STATIC_ASSERT_(sizeof(FapStatus) == 4, "FapStatus");
+FAP_STATIC_ASSERT_(sizeof(FapStr) == 2 * FAP_P_, "FapStr");
+FAP_STATIC_ASSERT_(sizeof(FapViseme) == 4, "FapViseme");
+FAP_STATIC_ASSERT_(sizeof(FapExpression) == 8, "FapExpression");
+FAP_STATIC_ASSERT_(sizeof(FapFrame) == 312, "FapFrame");
+FAP_STATIC_ASSERT_(offsetof(FapFrame, mask) == 8, "FapFrame.mask");
+FAP_STATIC_ASSERT_(offsetof(FapFrame, values) == 24, "FapFrame.values");
+FAP_STATIC_ASSERT_(offsetof(FapFrame, viseme) == 296, "FapFrame.viseme");
+FAP_STATIC_ASSERT_(offsetof(FapFrame, expression) == 300, "FapFrame.expression");
+FAP_STATIC_ASSERT_(offsetof(FapFrame, _reserved) == 308, "FapFrame._reserved");
+FAP_STATIC_ASSERT_(sizeof(FapStreamInfo) == 16, "FapStreamInfo");
+FAP_STATIC_ASSERT_(offsetof(FapStreamInfo, duration_us) == 8, "FapStreamInfo.duration_us");
+FAP_STATIC_ASSERT_(sizeof(FapAudio) == 16 + 4 * FAP_P_, "FapAudio");
+FAP_STATIC_ASSERT_(offsetof(FapAudio, wav_path) == 16, "FapAudio.wav_path");
+FAP_STATIC_ASSERT_(offsetof(FapAudio, pcm) == 16 + 2 * FAP_P_, "FapAudio.pcm");
+FAP_STATIC_ASSERT_(offsetof(FapAudio, pcm_len) == 16 + 3 * FAP_P_, "FapAudio.pcm_len");
+FAP_STATIC_ASSERT_(sizeof(FapHost) == 8 + 3 * FAP_P_, "FapHost");
+FAP_STATIC_ASSERT_(offsetof(FapHost, set_error) == 8 + 2 * FAP_P_, "FapHost.set_error");
+FAP_STATIC_ASSERT_(sizeof(FapPluginVTable) == 8 + 11 * FAP_P_, "FapPluginVTable");
+FAP_STATIC_ASSERT_(offsetof(FapPluginVTable, id) == 8, "FapPluginVTable.id");
+FAP_STATIC_ASSERT_(offsetof(FapPluginVTable, create) == 8 + 5 * FAP_P_, "FapPluginVTable.create");
+FAP_STATIC_ASSERT_(offsetof(FapPluginVTable, audio) == 8 + 10 * FAP_P_, "FapPluginVTable.audio");
 
 #ifdef __cplusplus
 }
