@@ -110,7 +110,7 @@ mod build {
 }
 
 mod rust_plugin {
-    use super::build;
+    use super::{build, logs};
     use fap_plugin_host::{HostError, Plugin, SearchPath};
     use fap_source::{Audio, FapSource, Pull};
 
@@ -312,24 +312,63 @@ mod rust_plugin {
 
     #[test]
     fn plugin_logs_reach_the_logger_with_its_id() {
-        use std::sync::{Arc, Mutex};
-        let lines = Arc::new(Mutex::new(Vec::new()));
-        let sink = lines.clone();
-        fap_plugin_host::set_logger(Arc::new(move |id, level, message| {
-            sink.lock()
-                .unwrap()
-                .push((id.to_owned(), level, message.to_owned()));
-        }));
+        logs::lines(); // installs the logger before the plugin logs
         let _source = load(r#"{"fps": 40, "duration_s": 3}"#).unwrap();
-        let lines = lines.lock().unwrap();
-        assert!(
-            lines.contains(&(
-                ID.to_owned(),
-                fap_plugin_host::LogLevel::Debug,
-                "120 frames at 40 fps".to_owned()
-            )),
-            "{lines:?}"
+        let line = (
+            ID.to_owned(),
+            fap_plugin_host::LogLevel::Debug,
+            "120 frames at 40 fps".to_owned(),
         );
+        assert!(logs::lines().contains(&line), "{:?}", logs::lines());
+    }
+
+    #[test]
+    fn instances_start_and_stream_on_many_threads_at_once() {
+        let counts: Vec<usize> = (0..4)
+            .map(|i| {
+                std::thread::spawn(move || {
+                    let config = format!(r#"{{"fps": {}, "duration_s": 1}}"#, 10 + i);
+                    frames(&mut load(&config).unwrap()).len()
+                })
+            })
+            .collect::<Vec<_>>()
+            .into_iter()
+            .map(|t| t.join().unwrap())
+            .collect();
+        assert_eq!(counts, [10, 11, 12, 13]);
+    }
+}
+
+mod logs {
+    //! One logger for the whole test process (the logger is global), keeping
+    //! every plugin log line.
+
+    use fap_plugin_host::LogLevel;
+    use std::sync::{Arc, Mutex, OnceLock};
+
+    type Line = (String, LogLevel, String);
+
+    pub fn lines() -> Vec<Line> {
+        static LINES: OnceLock<Arc<Mutex<Vec<Line>>>> = OnceLock::new();
+        let lines = LINES.get_or_init(|| {
+            let lines = Arc::new(Mutex::new(Vec::new()));
+            let sink = lines.clone();
+            fap_plugin_host::set_logger(Arc::new(move |id, level, message| {
+                sink.lock()
+                    .unwrap()
+                    .push((id.to_owned(), level, message.to_owned()));
+            }));
+            lines
+        });
+        lines.lock().unwrap().clone()
+    }
+
+    /// How many times plugin `id` logged `message`.
+    pub fn count(id: &str, message: &str) -> usize {
+        lines()
+            .iter()
+            .filter(|(i, _, m)| i == id && m == message)
+            .count()
     }
 }
 
@@ -510,6 +549,7 @@ mod refused {
 
     #[test]
     fn what_a_plugin_sends_is_checked() {
+        super::logs::lines(); // installs the logger before the plugin logs
         let path = build::c_plugin("plugins/host/tests/data/faulty.c", "faulty", &[]);
         let plugin = Plugin::open(&path).unwrap();
         for (fault, expected) in [
@@ -537,6 +577,10 @@ mod refused {
             );
             assert!(err.contains(expected), "{fault}: {err}");
         }
+        // Every instance was destroyed once, also the one whose stream info
+        // the host refused (it logs "destroyed" from destroy).
+        let destroyed = super::logs::count("org.facekit.test.faulty", "destroyed");
+        assert_eq!(destroyed, 6, "destroy calls after six instances");
         let err = plugin
             .create(r#"{"fault": "fps"}"#)
             .unwrap_err()
@@ -545,6 +589,8 @@ mod refused {
             err.contains("invalid stream info: frame rate 25/0"),
             "{err}"
         );
+        let destroyed = super::logs::count("org.facekit.test.faulty", "destroyed");
+        assert_eq!(destroyed, 7, "the refused instance was destroyed too");
     }
 }
 

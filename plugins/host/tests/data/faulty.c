@@ -36,7 +36,13 @@ static FapStatus create(const FapHost *host, FapStr config, FapInstance **out) {
     return FAP_STATUS_OK;
 }
 
-static void destroy(FapInstance *instance) { free(instance); }
+/* Logs each destruction, so the tests can count them (the host is valid
+ * until destroy returns). */
+static void destroy(FapInstance *instance) {
+    Faulty *f = (Faulty *)instance;
+    f->host->log(f->host->host_data, FAP_LOG_INFO, str_of("destroyed"));
+    free(f);
+}
 
 static int is(const Faulty *f, const char *fault) { return strcmp(f->fault, fault) == 0; }
 
