@@ -53,8 +53,24 @@ mod build {
     pub fn scratch() -> &'static Path {
         static DIR: OnceLock<PathBuf> = OnceLock::new();
         DIR.get_or_init(|| {
-            let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
-                .join(format!("fap-plugin-host-{}", std::process::id()));
+            let tmp = Path::new(env!("CARGO_TARGET_TMPDIR"));
+            // Earlier runs' directories: gone after an hour (a run takes
+            // seconds; a younger one may belong to a run in progress).
+            for entry in std::fs::read_dir(tmp).into_iter().flatten().flatten() {
+                let old = entry.metadata().and_then(|m| m.modified()).is_ok_and(|t| {
+                    t.elapsed()
+                        .is_ok_and(|age| age > std::time::Duration::from_secs(3600))
+                });
+                if old
+                    && entry
+                        .file_name()
+                        .to_string_lossy()
+                        .starts_with("fap-plugin-host-")
+                {
+                    let _ = std::fs::remove_dir_all(entry.path());
+                }
+            }
+            let dir = tmp.join(format!("fap-plugin-host-{}", std::process::id()));
             let _ = std::fs::remove_dir_all(&dir);
             std::fs::create_dir_all(&dir).unwrap();
             dir
