@@ -10,8 +10,21 @@
 //!   file, line, column and what was expected ([`text::TextError`]).
 //! - [`text::read_header`], [`text::read_fap_file`], [`text::write_fap_file`]
 //!   and the streaming [`text::FapFileWriter`].
+//! - [`fba::Encoder`] (configured by [`fba::EncoderConfig`]: `fap_quant`,
+//!   frame rate, intra period, time codes): frames to an FBA bitstream;
+//!   [`fba::Encoder::encode_full`] also returns the reconstruction, which is
+//!   exactly what a decoder gets back.
+//! - [`fba::Decoder`]: decodes frame by frame from bytes (`&[u8]`, `Vec<u8>`,
+//!   or [`fba::Decoder::from_reader`]); errors are [`fba::FbaError`] with the
+//!   bit offset and frame. [`fba::decode`] decodes a whole stream.
+//! - [`fba::CodecSummary`]: frames, bitrate (kbit/s) and RMS / maximum error
+//!   in FAPU of a decoded stream against its original.
 //! - [`write_atomically`]: write an output file through a temporary file and
 //!   a rename, so that a failure never leaves half a file behind.
+//!
+//! The choices this codec makes where the standard's description is open
+//! (`fap_quant` = 0 is lossless, ranges, segment ends, the clock) are listed
+//! in [`fba`].
 //!
 //! ```
 //! use fap_codec::text::{FapFileReader, FapHeader, write_fap_file};
@@ -26,9 +39,17 @@
 //! let written = write_fap_file(Vec::new(), reader.header(), &frames)?;
 //! let again: Vec<_> = FapFileReader::new(&written[..])?.collect::<Result<_, _>>()?;
 //! assert_eq!(again, frames);
+//!
+//! use fap_codec::fba::{CodecSummary, Encoder, EncoderConfig, decode};
+//! let encoder = Encoder::new(EncoderConfig { fap_quant: 0, fps: 25.0, ..EncoderConfig::default() })?;
+//! let bytes = encoder.encode(&frames)?;
+//! assert_eq!(decode(&bytes)?, frames); // fap_quant 0 is lossless
+//! let summary = CodecSummary::compare(&frames, &decode(&bytes)?, bytes.len(), 25.0);
+//! assert_eq!((summary.frames, summary.max_error), (2, 0.0));
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+pub mod fba;
 pub mod text;
 
 use std::io::{self, Write};

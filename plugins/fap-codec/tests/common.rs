@@ -54,7 +54,7 @@ pub fn fap_files(dir: &std::path::Path) -> Vec<PathBuf> {
 /// proptest settings that keep failures in `proptest-regressions/<name>.txt`
 /// beside the crate's Cargo.toml (integration tests have no lib.rs for the
 /// default persistence to find).
-pub fn proptest_config(name: &str) -> proptest::test_runner::Config {
+pub fn proptest_config(name: &str, cases: u32) -> proptest::test_runner::Config {
     let path = format!(
         "{}/proptest-regressions/{name}.txt",
         env!("CARGO_MANIFEST_DIR")
@@ -63,6 +63,7 @@ pub fn proptest_config(name: &str) -> proptest::test_runner::Config {
         failure_persistence: Some(Box::new(
             proptest::test_runner::FileFailurePersistence::Direct(Box::leak(path.into_boxed_str())),
         )),
+        cases,
         ..proptest::test_runner::Config::default()
     }
 }

@@ -2,4 +2,5 @@
 //! bitstream, the corpus.
 
 mod common;
+mod fba;
 mod text;

@@ -456,7 +456,7 @@ fn arb_frame() -> impl Strategy<Value = FapFrame> {
 }
 
 proptest! {
-    #![proptest_config(crate::common::proptest_config("text"))]
+    #![proptest_config(crate::common::proptest_config("text", 256))]
     #[test]
     fn write_then_read_gives_the_same_frames(
         frames in proptest::collection::vec((arb_frame(), 1u64..5), 1..20),
