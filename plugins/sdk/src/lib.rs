@@ -77,6 +77,12 @@
 //! `fap_plugin_entry_v1`, so at most one such crate may be linked into any
 //! one binary (ABI.md §9).
 
+// The Rust example in plugins/ABI.md §9 is compiled as a doctest, so the
+// document stays true to the SDK.
+#[cfg(doctest)]
+#[doc = include_str!("../../ABI.md")]
+mod abi_md {}
+
 use std::any::Any;
 use std::cell::{Cell, RefCell};
 use std::ffi::CStr;
