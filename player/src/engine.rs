@@ -6,10 +6,10 @@ use std::collections::BTreeSet;
 
 use fat::eval::rotation_vector;
 use fat::{
-    FaceModel, FatTarget, FeaturePoint, FeaturePointBinding, Mesh, MeshTable, ModelError, Segment,
+    FaceModel, FatTarget, FeaturePoint, FeaturePointBinding, Mesh, ModelError, Segment,
     TransformRole, TransformTable,
 };
-use glam::{Mat4, Quat, Vec3};
+use glam::{Mat4, Quat, Vec3, Vec3A};
 
 use crate::state::FapState;
 
@@ -85,19 +85,26 @@ impl Slot {
     }
 }
 
-/// One mesh table and what its variable is. The table's displacements are
-/// border-major ([`fat::MeshTable`]), so a frame reads two contiguous runs.
+/// One mesh table and what its variable is. The displacements stay
+/// border-major as in [`fat::MeshTable`], so a frame reads one or two
+/// contiguous runs, but are widened to 16-byte `Vec3A`s: one aligned SIMD
+/// load each, which makes the inner loop several times faster than
+/// 12-byte `Vec3`s for a third more bytes.
 #[derive(Clone, Debug)]
 struct MeshTablePlan {
     slot: Slot,
     /// Index of the border 0, whose displacements are zero and never read.
     zero: usize,
-    table: MeshTable,
+    borders: Vec<f32>,
+    vertices: Vec<u32>,
+    displacements: Vec<Vec3A>,
 }
 
 #[derive(Clone, Debug)]
 struct MeshPlan {
     neutral: Vec<Vec3>,
+    /// The same, widened for the SIMD accumulation.
+    neutral_a: Vec<Vec3A>,
     triangles: Vec<[u32; 3]>,
     tables: Vec<MeshTablePlan>,
     /// Triangles around each vertex, ascending (CSR): vertex `v`'s are
@@ -107,6 +114,10 @@ struct MeshPlan {
     vertex_triangles: Vec<u32>,
     /// Used where a deformed vertex has no area around it.
     fallback_normals: Vec<Vec3>,
+    /// Per vertex chunk, the tables that move a vertex in it, in table
+    /// order, with the range of their entries inside the chunk:
+    /// `(table, lo, hi)`. Found once here rather than searched per frame.
+    chunk_entries: Vec<Vec<(u32, u32, u32)>>,
 }
 
 /// The border runs a frame reads from one table, with their weights.
@@ -120,7 +131,7 @@ impl MeshTablePlan {
         if x == 0.0 || factor == 0.0 {
             return None;
         }
-        let Segment { lo, hi, t } = self.table.segment(x);
+        let Segment { lo, hi, t } = Segment::locate(&self.borders, x);
         let block = |k: usize, w: f32| (k != self.zero && w != 0.0).then_some((k, w * factor));
         let (a, b) = (block(lo, 1.0 - t), block(hi, t));
         (a.is_some() || b.is_some()).then_some((a, b))
@@ -128,18 +139,35 @@ impl MeshTablePlan {
 }
 
 impl MeshPlan {
+    fn index_chunks(&mut self) {
+        let chunks = self.neutral.len().div_ceil(VERTEX_CHUNK);
+        self.chunk_entries = vec![Vec::new(); chunks];
+        for (ti, t) in self.tables.iter().enumerate() {
+            let mut lo = 0;
+            while lo < t.vertices.len() {
+                let chunk = t.vertices[lo] as usize / VERTEX_CHUNK;
+                let end = (chunk + 1) * VERTEX_CHUNK;
+                let hi = lo + t.vertices[lo..].partition_point(|&v| (v as usize) < end);
+                self.chunk_entries[chunk].push((ti as u32, lo as u32, hi as u32));
+                lo = hi;
+            }
+        }
+    }
+
     fn new(mesh: &Mesh) -> MeshPlan {
         let n = mesh.positions.len();
         let (vertex_offsets, vertex_triangles) = vertex_triangle_lists(n, &mesh.triangles);
         let mut plan = MeshPlan {
             neutral: mesh.positions.clone(),
+            neutral_a: mesh.positions.iter().map(|&p| Vec3A::from(p)).collect(),
             triangles: mesh.triangles.clone(),
             tables: Vec::new(),
             vertex_offsets,
             vertex_triangles,
             fallback_normals: vec![Vec3::Z; n],
+            chunk_entries: Vec::new(),
         };
-        let mut face = vec![Vec3::ZERO; plan.triangles.len()];
+        let mut face = vec![Vec3A::ZERO; plan.triangles.len()];
         let mut normals = vec![Vec3::ZERO; n];
         compute_normals(
             &plan,
@@ -239,7 +267,7 @@ pub struct DeformedMesh {
     pub positions: Vec<Vec3>,
     /// Unit, area-weighted vertex normals of the deformed surface.
     pub normals: Vec<Vec3>,
-    face_normals: Vec<Vec3>,
+    face_normals: Vec<Vec3A>,
 }
 
 impl DeformedFace {
@@ -262,15 +290,6 @@ impl DeformedFace {
             .map(|&n| m.transform_vector3(n).normalize_or_zero())
             .collect()
     }
-}
-
-/// One active mesh table for a frame: which border blocks to read and with
-/// what weights (block of the border 0 never read).
-#[derive(Clone, Copy, Debug)]
-struct Active {
-    table: usize,
-    a: Option<(usize, f32)>,
-    b: Option<(usize, f32)>,
 }
 
 impl Engine {
@@ -314,7 +333,9 @@ impl Engine {
                 meshes[t.mesh].tables.push(MeshTablePlan {
                     slot,
                     zero,
-                    table: t.clone(),
+                    borders: t.borders.clone(),
+                    vertices: t.vertices.clone(),
+                    displacements: t.displacements.iter().map(|&d| Vec3A::from(d)).collect(),
                 });
             }
             for t in &fat.transforms {
@@ -327,6 +348,9 @@ impl Engine {
             }
         }
 
+        for plan in &mut meshes {
+            plan.index_chunks();
+        }
         let neutral_world = neutral_world_matrices(&transforms);
         let head_pivot = head_pivot(model, &neutral_world);
         let std_fap = |n: u8| !defined.contains(&n);
@@ -378,7 +402,7 @@ impl Engine {
                 .map(|m| DeformedMesh {
                     positions: m.neutral.clone(),
                     normals: m.fallback_normals.clone(),
-                    face_normals: vec![Vec3::ZERO; m.triangles.len()],
+                    face_normals: vec![Vec3A::ZERO; m.triangles.len()],
                 })
                 .collect(),
             transforms: vec![Mat4::IDENTITY; self.transforms.len()],
@@ -420,17 +444,11 @@ impl Engine {
     pub fn deform(&self, state: &FapState, out: &mut DeformedFace, threads: Threads) {
         self.ensure_shape(out);
         let high = high_level_factor(state);
-        let mut active = Vec::new();
+        let mut active: Vec<Option<Blocks>> = Vec::new();
         for (plan, dm) in self.meshes.iter().zip(out.meshes.iter_mut()) {
             active.clear();
-            for (ti, t) in plan.tables.iter().enumerate() {
-                if let Some((a, b)) = t.blocks(state, high) {
-                    active.push(Active { table: ti, a, b });
-                }
-            }
-            let work = |(ci, chunk): (usize, &mut [Vec3])| {
-                deform_chunk(plan, &active, ci * VERTEX_CHUNK, chunk)
-            };
+            active.extend(plan.tables.iter().map(|t| t.blocks(state, high)));
+            let work = |(ci, chunk): (usize, &mut [Vec3])| deform_chunk(plan, &active, ci, chunk);
             match threads {
                 #[cfg(feature = "parallel")]
                 Threads::Parallel => {
@@ -474,8 +492,7 @@ impl Engine {
             for t in &plan.tables {
                 if let Some((a, b)) = t.blocks(state, high) {
                     let blocks = usize::from(a.is_some()) + usize::from(b.is_some());
-                    bytes +=
-                        t.table.vertices.len() * (size_of::<u32>() + blocks * size_of::<Vec3>());
+                    bytes += t.vertices.len() * (size_of::<u32>() + blocks * size_of::<Vec3A>());
                 }
             }
         }
@@ -575,50 +592,54 @@ fn high_level_factor(state: &FapState) -> f32 {
     }
 }
 
-fn deform_chunk(plan: &MeshPlan, active: &[Active], start: usize, out: &mut [Vec3]) {
+fn deform_chunk(plan: &MeshPlan, active: &[Option<Blocks>], chunk: usize, out: &mut [Vec3]) {
+    let start = chunk * VERTEX_CHUNK;
     let end = start + out.len();
-    out.copy_from_slice(&plan.neutral[start..end]);
-    for act in active {
-        let t = &plan.tables[act.table].table;
-        let lo = t.vertices.partition_point(|&v| (v as usize) < start);
-        let hi = lo + t.vertices[lo..].partition_point(|&v| (v as usize) < end);
-        if lo == hi {
+    let mut acc: Vec<Vec3A> = plan.neutral_a[start..end].to_vec();
+    for &(ti, lo, hi) in &plan.chunk_entries[chunk] {
+        let Some(blocks) = active[ti as usize] else {
             continue;
-        }
+        };
+        let t = &plan.tables[ti as usize];
+        let (lo, hi) = (lo as usize, hi as usize);
+        let n = t.vertices.len();
         let idx = &t.vertices[lo..hi];
-        let run = |k: usize| &t.at_border(k)[lo..hi];
-        match (act.a, act.b) {
+        let run = |k: usize| &t.displacements[k * n + lo..k * n + hi];
+        match blocks {
             (Some((ka, wa)), Some((kb, wb))) => {
                 for ((&v, &da), &db) in idx.iter().zip(run(ka)).zip(run(kb)) {
-                    out[v as usize - start] += da * wa + db * wb;
+                    // SAFETY: index_chunks put every entry lo..hi of this
+                    // table in this chunk, so start <= v < end, and acc holds
+                    // end - start entries.
+                    unsafe { *acc.get_unchecked_mut(v as usize - start) += da * wa + db * wb };
                 }
             }
             (Some((k, w)), None) | (None, Some((k, w))) => {
                 for (&v, &d) in idx.iter().zip(run(k)) {
-                    out[v as usize - start] += d * w;
+                    // SAFETY: as above.
+                    unsafe { *acc.get_unchecked_mut(v as usize - start) += d * w };
                 }
             }
             (None, None) => {}
         }
+    }
+    for (o, a) in out.iter_mut().zip(&acc) {
+        *o = Vec3::from(*a);
     }
 }
 
 fn compute_normals(
     plan: &MeshPlan,
     positions: &[Vec3],
-    face: &mut [Vec3],
+    face: &mut [Vec3A],
     normals: &mut [Vec3],
     threads: Threads,
 ) {
-    let faces = |(ci, chunk): (usize, &mut [Vec3])| {
-        let base = ci * TRIANGLE_CHUNK;
-        for (j, n) in chunk.iter_mut().enumerate() {
-            let [a, b, c] = plan.triangles[base + j];
-            let (a, b, c) = (
-                positions[a as usize],
-                positions[b as usize],
-                positions[c as usize],
-            );
+    let faces = |(ci, chunk): (usize, &mut [Vec3A])| {
+        let tris = &plan.triangles[ci * TRIANGLE_CHUNK..ci * TRIANGLE_CHUNK + chunk.len()];
+        for (n, &[a, b, c]) in chunk.iter_mut().zip(tris) {
+            let p = |i: u32| Vec3A::from(positions[i as usize]);
+            let (a, b, c) = (p(a), p(b), p(c));
             // The cross product's length is twice the area: the weight.
             *n = (b - a).cross(c - a);
         }
@@ -633,7 +654,7 @@ fn compute_normals(
         }
         _ => face.chunks_mut(TRIANGLE_CHUNK).enumerate().for_each(faces),
     }
-    let face_ro: &[Vec3] = face;
+    let face_ro: &[Vec3A] = face;
     let gather = |(ci, chunk): (usize, &mut [Vec3])| {
         let base = ci * VERTEX_CHUNK;
         for (j, n) in chunk.iter_mut().enumerate() {
@@ -642,13 +663,14 @@ fn compute_normals(
                 plan.vertex_offsets[v] as usize,
                 plan.vertex_offsets[v + 1] as usize,
             );
-            let mut sum = Vec3::ZERO;
+            let mut sum = Vec3A::ZERO;
             for &t in &plan.vertex_triangles[s..e] {
                 sum += face_ro[t as usize];
             }
-            *n = sum
-                .try_normalize()
-                .unwrap_or_else(|| plan.fallback_normals.get(v).copied().unwrap_or(Vec3::Z));
+            *n = match sum.try_normalize() {
+                Some(u) => Vec3::from(u),
+                None => plan.fallback_normals.get(v).copied().unwrap_or(Vec3::Z),
+            };
         }
     };
     match threads {
