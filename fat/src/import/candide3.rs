@@ -1125,7 +1125,7 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
         .first()
         .map(|h| h.trim().to_owned())
         .filter(|h| !h.is_empty())
-        .unwrap_or_else(|| file_stem(file));
+        .unwrap_or_else(|| super::file_stem(file));
     metadata.insert("importer".to_owned(), "fat::import::candide3".to_owned());
     metadata.insert("source".to_owned(), file.to_owned());
     metadata.insert(
@@ -1210,11 +1210,6 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
         metadata,
     };
     super::checked(model, file)
-}
-
-fn file_stem(file: &str) -> String {
-    let base = file.rsplit(['/', '\\']).next().unwrap_or(file);
-    base.rsplit_once('.').map_or(base, |(s, _)| s).to_owned()
 }
 
 #[cfg(test)]

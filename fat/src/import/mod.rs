@@ -8,12 +8,30 @@
 //! - [`candide3`]: CANDIDE-3 `.wfm` files (Ahlberg 2001), with the FAP units as
 //!   FATs, the action and shape units kept as [`Deformation`](crate::Deformation)s
 //!   and the FDP from the report's vertex tables.
+//! - [`obj`]: Wavefront OBJ meshes (through `tobj`).
+//! - [`visage_fdp`]: OBJ meshes with a visage-style text FDP.
+//! - [`xface_fdp`]: OBJ meshes with an Xface XML FDP, its regions of influence
+//!   turned into FATs.
+//!
+//! ```
+//! use fat::import::{ImportErrorKind, obj};
+//!
+//! let model = obj::import(b"v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", "tri.obj", &[]).unwrap();
+//! assert_eq!(model.meshes[0].triangles, [[0, 1, 2]]);
+//!
+//! let err = obj::import(b"v 0 0 0\nf 1 2 3\n", "bad.obj", &[]).unwrap_err();
+//! assert_eq!(err.to_string(), "bad.obj:2:5: vertex 2 is out of range: there are 1");
+//! assert!(matches!(err.kind, ImportErrorKind::IndexOutOfRange { .. }));
+//! ```
 //!
 //! The text importers read UTF-8 or ISO-8859-1 ([`decode_latin1_or_utf8`]).
 
 pub mod candide3;
 mod error;
+pub mod obj;
 mod text;
+pub mod visage_fdp;
+pub mod xface_fdp;
 
 pub use error::{ImportError, ImportErrorKind, Location};
 pub use text::decode_latin1_or_utf8;
@@ -27,4 +45,10 @@ fn checked(model: crate::FaceModel, file: &str) -> Result<crate::FaceModel, Impo
         .validate()
         .map_err(|e| ImportError::in_file(file, ImportErrorKind::Inconsistent(e.to_string())))?;
     Ok(model)
+}
+
+/// A file name without its folders and extension, as a default model name.
+fn file_stem(file: &str) -> String {
+    let base = file.rsplit(['/', '\\']).next().unwrap_or(file);
+    base.rsplit_once('.').map_or(base, |(s, _)| s).to_owned()
 }

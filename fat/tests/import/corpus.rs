@@ -27,3 +27,11 @@ pub fn read(dir: &std::path::Path, rel: &str) -> Vec<u8> {
     let p = dir.join(rel);
     std::fs::read(&p).unwrap_or_else(|e| panic!("cannot read corpus file {}: {e}", p.display()))
 }
+
+/// The test fixture `tests/data/import/<name>`, written for these tests.
+pub fn fixture(name: &str) -> Vec<u8> {
+    let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data/import")
+        .join(name);
+    std::fs::read(&p).unwrap_or_else(|e| panic!("cannot read fixture {}: {e}", p.display()))
+}

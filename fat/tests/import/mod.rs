@@ -1,2 +1,4 @@
 mod candide3;
 mod corpus;
+mod obj_fdp;
+mod xface;
