@@ -133,8 +133,43 @@ fn truncate(s: &str, n: usize) -> &str {
     }
 }
 
-/// Refuses nesting deeper than the limit before pest (whose recursion follows the nesting) runs.
-fn check_depth(text: &str, file: &str, limit: usize) -> R<()> {
+/// Number arrays at least this long are cut out of the text pest sees (see [`Holes`]).
+const HOLE_MIN: usize = 4096;
+
+/// The bodies of large number arrays, cut out of the text given to pest: pest builds a line
+/// index and token queue over its whole input, which for a 77 MB coordinate array costs more
+/// than the parse. The builder maps every pest offset back to the original text and checks
+/// the cut bodies with the hand scanner, so spans, errors and lossless output are unchanged.
+#[derive(Default)]
+pub(crate) struct Holes {
+    /// (offset in the cut text, original start, original end), sorted.
+    list: Vec<(usize, usize, usize)>,
+    /// Bytes removed up to and including each hole.
+    cum: Vec<usize>,
+}
+
+impl Holes {
+    /// An offset in the cut text that starts a span, as an original offset.
+    fn start(&self, p: usize) -> usize {
+        if self.list.is_empty() {
+            return p;
+        }
+        let k = self.list.partition_point(|h| h.0 < p);
+        if k == 0 { p } else { p + self.cum[k - 1] }
+    }
+    /// An offset in the cut text that ends a span, as an original offset.
+    fn end(&self, p: usize) -> usize {
+        if self.list.is_empty() {
+            return p;
+        }
+        let k = self.list.partition_point(|h| h.0 <= p);
+        if k == 0 { p } else { p + self.cum[k - 1] }
+    }
+}
+
+/// One pass over the bytes before pest runs: refuses nesting deeper than the limit (pest's
+/// recursion follows the nesting) and finds the large number arrays to cut out.
+fn prescan(text: &str, file: &str, limit: usize) -> R<Holes> {
     static SPECIAL: [bool; 256] = {
         let mut t = [false; 256];
         t[b'{' as usize] = true;
@@ -147,6 +182,9 @@ fn check_depth(text: &str, file: &str, limit: usize) -> R<()> {
     };
     let b = text.as_bytes();
     let n = b.len();
+    let mut holes = Holes::default();
+    let mut removed = 0usize;
+    // The header line is a comment to this scan.
     let mut i = 0;
     let mut depth = 0usize;
     while i < n {
@@ -168,6 +206,18 @@ fn check_depth(text: &str, file: &str, limit: usize) -> R<()> {
                         format!("'{}' at depth {}", c as char, depth),
                     ));
                 }
+                if c == b'[' {
+                    if let Some(end) = number_array_end(b, i + 1) {
+                        if end - (i + 1) >= HOLE_MIN {
+                            removed += end - (i + 1);
+                            holes.list.push((i + 1 - (removed - (end - (i + 1))), i + 1, end));
+                            holes.cum.push(removed);
+                        }
+                        // Continue at the closing bracket.
+                        i = end;
+                        continue;
+                    }
+                }
             }
             b'}' | b']' => depth = depth.saturating_sub(1),
             b'"' => {
@@ -183,11 +233,55 @@ fn check_depth(text: &str, file: &str, limit: usize) -> R<()> {
                 while i < n && b[i] != b'\n' && b[i] != b'\r' {
                     i += 1;
                 }
+                continue;
             }
         }
         i += 1;
     }
-    Ok(())
+    Ok(holes)
+}
+
+/// If a number array body starts at `i` (as the grammar's `num_array` sees it: after blanks and
+/// comments a sign, digit or dot, or at once `]`), the offset of its closing `]`.
+fn number_array_end(b: &[u8], mut i: usize) -> Option<usize> {
+    let n = b.len();
+    loop {
+        while i < n && matches!(b[i], b' ' | b'\t' | b'\r' | b'\n' | b',') {
+            i += 1;
+        }
+        if i < n && b[i] == b'#' {
+            while i < n && b[i] != b'\n' && b[i] != b'\r' {
+                i += 1;
+            }
+            continue;
+        }
+        break;
+    }
+    if i >= n || !matches!(b[i], b'+' | b'-' | b'.' | b'0'..=b'9') {
+        return None;
+    }
+    loop {
+        let k = memchr::memchr2(b']', b'#', &b[i..])? + i;
+        if b[k] == b']' {
+            return Some(k);
+        }
+        i = k;
+        while i < n && b[i] != b'\n' && b[i] != b'\r' {
+            i += 1;
+        }
+    }
+}
+
+/// The text with the hole bodies cut out.
+fn cut(text: &str, holes: &Holes) -> String {
+    let mut out = String::with_capacity(text.len() - holes.cum.last().copied().unwrap_or(0));
+    let mut pos = 0;
+    for &(_, s, e) in &holes.list {
+        out.push_str(&text[pos..s]);
+        pos = e;
+    }
+    out.push_str(&text[pos..]);
+    out
 }
 
 fn rule_text(r: &Rule) -> &'static str {
@@ -276,8 +370,22 @@ fn pest_error(text: &str, file: &str, e: pest::error::Error<Rule>) -> ParseError
 /// Parses `text` into a [`Document`].
 pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
     let (encoding, header) = check_header(&text, file)?;
-    check_depth(&text, file, limits.max_depth)?;
-    let pairs = VrmlGrammar::parse(Rule::file, &text).map_err(|e| pest_error(&text, file, e))?;
+    let holes = prescan(&text, file, limits.max_depth)?;
+    let cut_text;
+    let pest_input: &str = if holes.list.is_empty() {
+        &text
+    } else {
+        cut_text = cut(&text, &holes);
+        &cut_text
+    };
+    let pairs = VrmlGrammar::parse(Rule::file, pest_input).map_err(|e| {
+        let mut err = pest_error(pest_input, file, e);
+        if !holes.list.is_empty() {
+            let at = holes.start(err.offset);
+            err = ParseError::at(&text, file, at, err.kind, err.expected, found_at(&text, at));
+        }
+        err
+    })?;
     let mut b = Builder {
         text: &text,
         file,
@@ -291,6 +399,8 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         metas: Vec::new(),
         depth: 0,
         max_depth: limits.max_depth,
+        holes: &holes,
+        holes_used: 0,
     };
     let mut statements = Vec::new();
     let file_pair = pairs
@@ -303,6 +413,12 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         }
     }
     b.close_scope()?;
+    if b.holes_used != holes.list.len() {
+        // A large bracketed number run where the grammar expects no value (e.g. a PROTO
+        // interface list): the cut text hid it from pest, so report it here.
+        let first = holes.list[0].1;
+        return Err(ParseError::at(&text, file, first - 1, ErrorKind::Syntax, "a value here", found_at(&text, first - 1)));
+    }
     let Builder {
         nodes,
         protos,
@@ -354,11 +470,10 @@ struct Builder<'t> {
     metas: Vec<(String, String)>,
     depth: usize,
     max_depth: usize,
+    holes: &'t Holes,
+    holes_used: usize,
 }
 
-fn span_of(p: &Pair<Rule>) -> Span {
-    Span::new(p.as_span().start(), p.as_span().end())
-}
 
 /// One field of the node type being filled: what the type says about a name.
 #[derive(Clone, Copy)]
@@ -368,6 +483,17 @@ struct Slot {
 }
 
 impl<'t> Builder<'t> {
+    /// Where a pair starts in the original text.
+    fn ps(&self, p: &Pair<Rule>) -> usize {
+        self.holes.start(p.as_span().start())
+    }
+    /// Where a pair ends in the original text.
+    fn pe(&self, p: &Pair<Rule>) -> usize {
+        self.holes.end(p.as_span().end())
+    }
+    fn span_of(&self, p: &Pair<Rule>) -> Span {
+        Span::new(self.ps(p), self.pe(p))
+    }
     fn err(
         &self,
         offset: usize,
@@ -396,7 +522,7 @@ impl<'t> Builder<'t> {
                 Rule::EOI => {}
                 _ => {
                     if self.x3d && self.profile.is_none() && !seen_statement {
-                        let at = item.as_span().start();
+                        let at = self.ps(&item);
                         return Err(self.err(
                             at,
                             ErrorKind::X3d,
@@ -419,7 +545,7 @@ impl<'t> Builder<'t> {
     }
 
     fn x3d_head(&mut self, p: Pair<'t, Rule>) -> R<()> {
-        let at = p.as_span().start();
+        let at = self.ps(&p);
         if !self.x3d {
             return Err(self.err(
                 at,
@@ -445,7 +571,7 @@ impl<'t> Builder<'t> {
                     "MedicalInterchange",
                 ];
                 if !PROFILES.contains(&name) {
-                    let o = parts[1].as_span().start();
+                    let o = self.ps(&parts[1]);
                     return Err(self.err(o, ErrorKind::X3d, "a profile name (Core, Interchange, Interactive, MPEG-4, Immersive, Full, CADInterchange, MedicalInterchange)", format!("'{name}'")));
                 }
                 self.profile = Some(name.to_string());
@@ -456,7 +582,7 @@ impl<'t> Builder<'t> {
                     .get(2)
                     .map_or(Ok(1), |l| l.as_str().parse())
                     .unwrap_or(u32::MAX);
-                let o = parts[1].as_span().start();
+                let o = self.ps(&parts[1]);
                 match catalogue::component_max_level(name) {
                     Some(max) if level >= 1 && level <= max => {}
                     Some(max) => {
@@ -502,7 +628,7 @@ impl<'t> Builder<'t> {
     }
 
     fn import_export(&mut self, p: Pair<'t, Rule>) -> R<Span> {
-        let at = p.as_span().start();
+        let at = self.ps(&p);
         if !self.x3d {
             return Err(self.err(
                 at,
@@ -511,7 +637,7 @@ impl<'t> Builder<'t> {
                 self.found(at),
             ));
         }
-        let sp = span_of(&p);
+        let sp = self.span_of(&p);
         let is_import = p.as_rule() == Rule::import_stmt;
         let ids: Vec<Pair<Rule>> = p.into_inner().filter(|q| q.as_rule() == Rule::id).collect();
         if is_import {
@@ -521,7 +647,7 @@ impl<'t> Builder<'t> {
                 .unwrap_or_default();
             let inline = &ids[0];
             if !self.scope().defs.contains_key(inline.as_str()) {
-                let o = inline.as_span().start();
+                let o = self.ps(&inline);
                 return Err(self.err(
                     o,
                     ErrorKind::UndefinedName,
@@ -541,7 +667,7 @@ impl<'t> Builder<'t> {
             }
             let name = &ids[0];
             if !self.scope().defs.contains_key(name.as_str()) {
-                let o = name.as_span().start();
+                let o = self.ps(&name);
                 return Err(self.err(
                     o,
                     ErrorKind::UndefinedName,
@@ -580,7 +706,7 @@ impl<'t> Builder<'t> {
     }
 
     fn node_stmt(&mut self, p: Pair<'t, Rule>) -> R<NodeStatement> {
-        let span = span_of(&p);
+        let span = self.span_of(&p);
         match p.as_rule() {
             Rule::use_node => {
                 let id = p.into_inner().nth(1).expect("grammar: USE id");
@@ -592,7 +718,7 @@ impl<'t> Builder<'t> {
                         span,
                     }),
                     None => Err(self.err(
-                        id.as_span().start(),
+                        self.ps(&id),
                         ErrorKind::UndefinedName,
                         "the name of a node DEFined before in this scope",
                         format!("'{name}'"),
@@ -623,11 +749,11 @@ impl<'t> Builder<'t> {
     }
 
     fn node(&mut self, p: Pair<'t, Rule>, def: Option<String>, start: usize) -> R<NodeId> {
-        let span = Span::new(start, p.as_span().end());
+        let span = Span::new(start, self.pe(&p));
         let mut it = p.into_inner();
         let tp = it.next().expect("grammar: node type");
         let type_name = tp.as_str().to_string();
-        let type_span = span_of(&tp);
+        let type_span = self.span_of(&tp);
         self.depth += 1;
         if self.depth > self.max_depth {
             return Err(self.err(
@@ -678,10 +804,10 @@ impl<'t> Builder<'t> {
                     "ComposedShader" | "PackagedShader" | "ShaderProgram"
                 ));
         let mut fields: Vec<FieldItem> = Vec::new();
-        let mut prev_end = tp.as_span().end();
+        let mut prev_end = self.pe(&tp);
         for item in it {
-            let item_start = item.as_span().start();
-            let item_end = item.as_span().end();
+            let item_start = self.ps(&item);
+            let item_end = self.pe(&item);
             match item.as_rule() {
                 Rule::proto => {
                     self.proto(item)?;
@@ -777,11 +903,11 @@ impl<'t> Builder<'t> {
         class: &NodeClass,
         decls: &[FieldItem],
     ) -> R<FieldItem> {
-        let span = span_of(&p);
+        let span = self.span_of(&p);
         let mut it = p.into_inner();
         let name_p = it.next().expect("grammar: field name");
         let name = name_p.as_str().to_string();
-        let name_span = span_of(&name_p);
+        let name_span = self.span_of(&name_p);
         let vp = it.next().expect("grammar: field value or IS");
         let slot = match self.slot(class, decls, &name) {
             Some(s) => Some(s),
@@ -820,7 +946,7 @@ impl<'t> Builder<'t> {
                 span,
             });
         }
-        let vstart = vp.as_span().start();
+        let vstart = self.ps(&vp);
         let (access, ty, known) = match slot {
             Some(s) => (s.access, s.ty, true),
             None => (Access::ExposedField, FieldType::MFFloat, false),
@@ -868,7 +994,7 @@ impl<'t> Builder<'t> {
         ty: FieldType,
         lenient: bool,
     ) -> R<Val> {
-        let span = span_of(&p);
+        let span = self.span_of(&p);
         let target_p = p.into_inner().nth(1).expect("grammar: IS id");
         let target = target_p.as_str().to_string();
         if self.scopes.last().and_then(|s| s.body_of).is_none() {
@@ -879,10 +1005,10 @@ impl<'t> Builder<'t> {
                 "'IS'",
             ));
         }
-        let end = target_p.as_span().end();
+        let end = self.pe(&target_p);
         let Some((pa, pty)) = self.proto_iface(&target) else {
             return Err(self.err(
-                target_p.as_span().start(),
+                self.ps(&target_p),
                 ErrorKind::BadIs,
                 "a field or event of the enclosing PROTO's interface",
                 format!("'{target}'"),
@@ -907,7 +1033,7 @@ impl<'t> Builder<'t> {
     }
 
     fn interface_decl(&mut self, p: Pair<'t, Rule>, site: DeclSite) -> R<FieldItem> {
-        let span = span_of(&p);
+        let span = self.span_of(&p);
         let mut it = p.into_inner();
         let acc_p = it.next().expect("grammar: access");
         let access_word = acc_p.as_str();
@@ -918,7 +1044,7 @@ impl<'t> Builder<'t> {
                 "field" | "exposedField" | "eventIn" | "eventOut"
             )
         {
-            let o = acc_p.as_span().start();
+            let o = self.ps(&acc_p);
             return Err(self.err(
                 o,
                 ErrorKind::BadDeclaration,
@@ -938,7 +1064,7 @@ impl<'t> Builder<'t> {
             Some(t) if t.is_vrml97() || self.x3d => t,
             _ => {
                 return Err(self.err(
-                    ty_p.as_span().start(),
+                    self.ps(&ty_p),
                     ErrorKind::BadDeclaration,
                     if self.x3d {
                         "a field type"
@@ -951,7 +1077,7 @@ impl<'t> Builder<'t> {
         };
         let name_p = it.next().expect("grammar: name");
         let name = name_p.as_str().to_string();
-        let name_span = span_of(&name_p);
+        let name_span = self.span_of(&name_p);
         let val_p = it.next();
         let val = match val_p {
             None => {
@@ -971,7 +1097,7 @@ impl<'t> Builder<'t> {
             }
             Some(v) if v.as_rule() == Rule::is_ref => {
                 if !matches!(site, DeclSite::Script { .. }) {
-                    let o = v.as_span().start();
+                    let o = self.ps(&v);
                     return Err(self.err(
                         o,
                         ErrorKind::BadIs,
@@ -982,7 +1108,7 @@ impl<'t> Builder<'t> {
                 self.is_ref(v, access, ty, false)?
             }
             Some(v) => {
-                let o = v.as_span().start();
+                let o = self.ps(&v);
                 if matches!(site, DeclSite::Extern) {
                     return Err(self.err(
                         o,
@@ -1058,7 +1184,7 @@ impl<'t> Builder<'t> {
     }
 
     fn proto(&mut self, p: Pair<'t, Rule>) -> R<ProtoId> {
-        let span = span_of(&p);
+        let span = self.span_of(&p);
         let mut it = p.into_inner();
         let _kw = it.next();
         let name_p = it.next().expect("grammar: PROTO name");
@@ -1082,7 +1208,7 @@ impl<'t> Builder<'t> {
         let mut first = true;
         for s in it {
             if first && let Rule::use_node = s.as_rule() {
-                let o = s.as_span().start();
+                let o = self.ps(&s);
                 return Err(self.err(
                     o,
                     ErrorKind::Syntax,
@@ -1108,7 +1234,7 @@ impl<'t> Builder<'t> {
     }
 
     fn externproto(&mut self, p: Pair<'t, Rule>) -> R<ProtoId> {
-        let span = span_of(&p);
+        let span = self.span_of(&p);
         let mut it = p.into_inner();
         let _kw = it.next();
         let name = it.next().expect("grammar: name").as_str().to_string();
@@ -1137,7 +1263,7 @@ impl<'t> Builder<'t> {
     }
 
     fn route(&mut self, p: Pair<'t, Rule>) -> R<usize> {
-        let span = span_of(&p);
+        let span = self.span_of(&p);
         let ids: Vec<Pair<Rule>> = p.into_inner().filter(|q| q.as_rule() == Rule::id).collect();
         let s = |i: usize| ids[i].as_str().to_string();
         let idx = self.routes.len();
@@ -1274,7 +1400,7 @@ impl<'t> Builder<'t> {
     /// Reads a `field_value` pair into its shape.
     fn field_value(&mut self, p: Pair<'t, Rule>) -> R<(Span, Shape)> {
         let inner = p.into_inner().next().expect("grammar: value");
-        let span = span_of(&inner);
+        let span = self.span_of(&inner);
         let shape = match inner.as_rule() {
             Rule::null_value => Shape::Null,
             Rule::def_node | Rule::use_node | Rule::node => Shape::Nodes {
@@ -1285,7 +1411,10 @@ impl<'t> Builder<'t> {
                 let body = inner
                     .into_inner()
                     .next()
-                    .map_or(Span::new(span.start + 1, span.start + 1), |b| span_of(&b));
+                    .map_or(Span::new(span.start + 1, span.start + 1), |b| self.span_of(&b));
+                if body.end - body.start >= HOLE_MIN && self.holes.list.binary_search_by(|h| h.1.cmp(&body.start)).is_ok() {
+                    self.holes_used += 1;
+                }
                 self.numbers(body, true)?
             }
             Rule::num_run => self.numbers(span, false)?,
@@ -1307,7 +1436,7 @@ impl<'t> Builder<'t> {
                         Rule::def_node | Rule::use_node | Rule::node => Rule::node,
                         r => r,
                     };
-                    let at = item.as_span().start();
+                    let at = self.ps(&item);
                     match first {
                         None => first = Some(r),
                         Some(f) if f != r => {
@@ -1327,7 +1456,7 @@ impl<'t> Builder<'t> {
                     }
                     match r {
                         Rule::node => nodes.push(self.node_stmt(item)?),
-                        Rule::string => strings.push(span_of(&item)),
+                        Rule::string => strings.push(self.span_of(&item)),
                         Rule::bool_value => bools.push(item.as_str() == "TRUE"),
                         _ => {
                             return Err(self.err(

@@ -1,0 +1,44 @@
+//! Parses VRML files and prints what it found, with the parse time:
+//! `cargo run --release -p vrml-parser --example vrml_info -- file.wrl [--scene] [--pretty]`.
+
+use std::time::Instant;
+
+fn main() {
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    let scene = args.iter().any(|a| a == "--scene");
+    let pretty = args.iter().any(|a| a == "--pretty");
+    let mut failed = false;
+    for path in args.iter().filter(|a| !a.starts_with("--")) {
+        let t0 = Instant::now();
+        match vrml_parser::load(path) {
+            Ok(doc) => {
+                let dt = t0.elapsed().as_secs_f64();
+                let mb = doc.text().len() as f64 / 1e6;
+                println!(
+                    "{path}: {} nodes, {} PROTOs, {} ROUTEs; {:.1} MB parsed in {:.3} s ({:.0} MB/s)",
+                    doc.node_count(),
+                    doc.protos().count(),
+                    doc.routes().count(),
+                    mb,
+                    dt,
+                    mb / dt
+                );
+                if scene {
+                    let t1 = Instant::now();
+                    match doc.scene() {
+                        Ok(s) => println!("  scene: {} nodes in {:.3} s", s.nodes.len(), t1.elapsed().as_secs_f64()),
+                        Err(e) => println!("  scene: {e}"),
+                    }
+                }
+                if pretty {
+                    print!("{}", doc.to_pretty());
+                }
+            }
+            Err(e) => {
+                eprintln!("{e}");
+                failed = true;
+            }
+        }
+    }
+    std::process::exit(i32::from(failed));
+}
