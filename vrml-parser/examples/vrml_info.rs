@@ -26,7 +26,11 @@ fn main() {
                 if scene {
                     let t1 = Instant::now();
                     match doc.scene() {
-                        Ok(s) => println!("  scene: {} nodes in {:.3} s", s.nodes.len(), t1.elapsed().as_secs_f64()),
+                        Ok(s) => println!(
+                            "  scene: {} nodes in {:.3} s",
+                            s.nodes.len(),
+                            t1.elapsed().as_secs_f64()
+                        ),
                         Err(e) => println!("  scene: {e}"),
                     }
                 }

@@ -206,17 +206,19 @@ fn prescan(text: &str, file: &str, limit: usize) -> R<Holes> {
                         format!("'{}' at depth {}", c as char, depth),
                     ));
                 }
-                if c == b'[' {
-                    if let Some(end) = number_array_end(b, i + 1) {
-                        if end - (i + 1) >= HOLE_MIN {
-                            removed += end - (i + 1);
-                            holes.list.push((i + 1 - (removed - (end - (i + 1))), i + 1, end));
-                            holes.cum.push(removed);
-                        }
-                        // Continue at the closing bracket.
-                        i = end;
-                        continue;
+                if c == b'['
+                    && let Some(end) = number_array_end(b, i + 1)
+                {
+                    if end - (i + 1) >= HOLE_MIN {
+                        removed += end - (i + 1);
+                        holes
+                            .list
+                            .push((i + 1 - (removed - (end - (i + 1))), i + 1, end));
+                        holes.cum.push(removed);
                     }
+                    // Continue at the closing bracket.
+                    i = end;
+                    continue;
                 }
             }
             b'}' | b']' => depth = depth.saturating_sub(1),
@@ -330,33 +332,52 @@ pub(crate) fn found_at(text: &str, offset: usize) -> String {
     format!("'{}'", truncate(&rest[..end], 30))
 }
 
-fn pest_error(text: &str, file: &str, e: pest::error::Error<Rule>) -> ParseError {
+fn pest_error(text: &str, file: &str, x3d: bool, e: pest::error::Error<Rule>) -> ParseError {
     let offset = match e.location {
         pest::error::InputLocation::Pos(p) => p,
         pest::error::InputLocation::Span((s, _)) => s,
     };
-    let mut expected: Vec<&str> = match &e.variant {
-        pest::error::ErrorVariant::ParsingError { positives, .. } => positives
-            .iter()
-            .map(rule_text)
-            .filter(|s| !s.is_empty())
-            .collect(),
+    let positives: Vec<Rule> = match &e.variant {
+        pest::error::ErrorVariant::ParsingError { positives, .. } => positives.clone(),
         pest::error::ErrorVariant::CustomError { .. } => Vec::new(),
     };
-    expected.sort_unstable();
-    expected.dedup();
-    // After a node body element pest offers "}" implicitly; say so, as users read it.
-    let mut exp = match expected.len() {
-        0 => "valid VRML".to_string(),
-        1 => expected[0].to_string(),
-        _ => {
-            let last = expected.pop().unwrap_or_default();
-            format!("{} or {}", expected.join(", "), last)
-        }
-    };
-    if exp == "a field name" || exp.contains("a field name") {
-        exp.push_str(" or '}'");
-    }
+    let has = |r: Rule| positives.contains(&r);
+    let x3d_only = [
+        Rule::import_stmt,
+        Rule::export_stmt,
+        Rule::component_stmt,
+        Rule::unit_stmt,
+        Rule::meta_stmt,
+        Rule::profile_stmt,
+    ];
+    let exp =
+        if (has(Rule::interface_decl) || has(Rule::access)) && has(Rule::id) && !has(Rule::EOI) {
+            // Inside a node body: a field, an event or a declaration, PROTO, ROUTE or the end.
+            "a field name or '}'".to_string()
+        } else {
+            let mut expected: Vec<&str> = positives
+                .iter()
+                .filter(|r| x3d || !x3d_only.contains(r))
+                .map(|r| {
+                    if *r == Rule::id && has(Rule::proto) {
+                        "a node"
+                    } else {
+                        rule_text(r)
+                    }
+                })
+                .filter(|s| !s.is_empty())
+                .collect();
+            expected.sort_unstable();
+            expected.dedup();
+            match expected.len() {
+                0 => "valid VRML".to_string(),
+                1 => expected[0].to_string(),
+                _ => {
+                    let last = expected.pop().unwrap_or_default();
+                    format!("{} or {}", expected.join(", "), last)
+                }
+            }
+        };
     ParseError::at(
         text,
         file,
@@ -379,7 +400,12 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         &cut_text
     };
     let pairs = VrmlGrammar::parse(Rule::file, pest_input).map_err(|e| {
-        let mut err = pest_error(pest_input, file, e);
+        let mut err = pest_error(
+            pest_input,
+            file,
+            matches!(encoding, Encoding::X3d { .. }),
+            e,
+        );
         if !holes.list.is_empty() {
             let at = holes.start(err.offset);
             err = ParseError::at(&text, file, at, err.kind, err.expected, found_at(&text, at));
@@ -417,7 +443,14 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         // A large bracketed number run where the grammar expects no value (e.g. a PROTO
         // interface list): the cut text hid it from pest, so report it here.
         let first = holes.list[0].1;
-        return Err(ParseError::at(&text, file, first - 1, ErrorKind::Syntax, "a value here", found_at(&text, first - 1)));
+        return Err(ParseError::at(
+            &text,
+            file,
+            first - 1,
+            ErrorKind::Syntax,
+            "a value here",
+            found_at(&text, first - 1),
+        ));
     }
     let Builder {
         nodes,
@@ -473,7 +506,6 @@ struct Builder<'t> {
     holes: &'t Holes,
     holes_used: usize,
 }
-
 
 /// One field of the node type being filled: what the type says about a name.
 #[derive(Clone, Copy)]
@@ -647,7 +679,7 @@ impl<'t> Builder<'t> {
                 .unwrap_or_default();
             let inline = &ids[0];
             if !self.scope().defs.contains_key(inline.as_str()) {
-                let o = self.ps(&inline);
+                let o = self.ps(inline);
                 return Err(self.err(
                     o,
                     ErrorKind::UndefinedName,
@@ -667,7 +699,7 @@ impl<'t> Builder<'t> {
             }
             let name = &ids[0];
             if !self.scope().defs.contains_key(name.as_str()) {
-                let o = self.ps(&name);
+                let o = self.ps(name);
                 return Err(self.err(
                     o,
                     ErrorKind::UndefinedName,
@@ -917,10 +949,15 @@ impl<'t> Builder<'t> {
                 None
             }
             None => {
+                let tn = match class {
+                    NodeClass::Standard(spec) => spec.name.to_string(),
+                    NodeClass::Proto(p) => self.protos[p.0 as usize].name.clone(),
+                    NodeClass::X3d => String::new(),
+                };
                 return Err(self.err(
                     name_span.start,
                     ErrorKind::UnknownField,
-                    "a field or event of this node type",
+                    format!("a field or event of {tn}"),
                     format!("'{name}'"),
                 ));
             }
@@ -1411,8 +1448,16 @@ impl<'t> Builder<'t> {
                 let body = inner
                     .into_inner()
                     .next()
-                    .map_or(Span::new(span.start + 1, span.start + 1), |b| self.span_of(&b));
-                if body.end - body.start >= HOLE_MIN && self.holes.list.binary_search_by(|h| h.1.cmp(&body.start)).is_ok() {
+                    .map_or(Span::new(span.start + 1, span.start + 1), |b| {
+                        self.span_of(&b)
+                    });
+                if body.end - body.start >= HOLE_MIN
+                    && self
+                        .holes
+                        .list
+                        .binary_search_by(|h| h.1.cmp(&body.start))
+                        .is_ok()
+                {
                     self.holes_used += 1;
                 }
                 self.numbers(body, true)?

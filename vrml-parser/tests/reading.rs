@@ -1,0 +1,227 @@
+//! Reading every construct into typed values.
+
+use vrml_parser::{Access, Encoding, FieldType, FieldValue, Image, Limits, parse, parse_bytes};
+
+use crate::fixture;
+
+#[test]
+fn every_vrml97_field_type_reads_typed() {
+    let (_, doc) = fixture("all_fields.wrl");
+    let s = doc.find_def("S").unwrap();
+    let v = |n: &str| s.field(n).unwrap_or_else(|| panic!("{n}"));
+    assert_eq!(v("b"), FieldValue::SFBool(false));
+    assert_eq!(v("c"), FieldValue::SFColor([1.0, 0.5, 0.25]));
+    assert_eq!(v("f"), FieldValue::SFFloat(-150.0));
+    assert_eq!(
+        v("img"),
+        FieldValue::SFImage(Image {
+            width: 2,
+            height: 2,
+            components: 3,
+            pixels: vec![0xFF0000, 0xFF00, 0xFF, 0xFFFFFF]
+        })
+    );
+    assert_eq!(v("i"), FieldValue::SFInt32(i32::MAX));
+    assert_eq!(v("n"), FieldValue::SFNode(None));
+    assert_eq!(v("r"), FieldValue::SFRotation([0.0, 1.0, 0.0, 2.5]));
+    assert_eq!(v("s"), FieldValue::SFString("say \"hi\" \\ there".into()));
+    assert_eq!(v("t"), FieldValue::SFTime(1e9));
+    assert_eq!(v("v2"), FieldValue::SFVec2f([1.0, 2.0]));
+    assert_eq!(v("v3"), FieldValue::SFVec3f([1.0, -2.0, 3.0]));
+    assert_eq!(
+        v("mc"),
+        FieldValue::MFColor(vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]])
+    );
+    assert_eq!(
+        v("mf"),
+        FieldValue::MFFloat(vec![0.5]),
+        "an MF value without brackets"
+    );
+    assert_eq!(v("mi"), FieldValue::MFInt32(vec![1, 2, -3, 16]));
+    match v("mn") {
+        FieldValue::MFNode(ids) => {
+            assert_eq!(ids.len(), 2);
+            assert_eq!(doc.node(ids[0]).type_name(), "Group");
+            assert_eq!(ids[1], s.id(), "USE S inside S names S itself");
+        }
+        other => panic!("{other:?}"),
+    }
+    assert_eq!(v("mr"), FieldValue::MFRotation(vec![[0.0, 0.0, 1.0, 0.0]]));
+    assert_eq!(
+        v("ms"),
+        FieldValue::MFString(vec!["a".into(), "b".into(), "c".into()])
+    );
+    assert_eq!(v("mt"), FieldValue::MFTime(vec![]));
+    assert_eq!(v("m2"), FieldValue::MFVec2f(vec![[0.0, 0.0], [1.0, 1.0]]));
+    assert_eq!(v("m3"), FieldValue::MFVec3f(vec![[0.0; 3], [1.0; 3]]));
+    let decl: Vec<_> = s
+        .fields()
+        .filter(|f| f.is_declaration())
+        .map(|f| (f.name(), f.access()))
+        .collect();
+    assert!(
+        decl.contains(&("set_f", Access::EventIn))
+            && decl.contains(&("f_changed", Access::EventOut))
+    );
+    assert_eq!(
+        s.field_or_default("mustEvaluate"),
+        Some(FieldValue::SFBool(false))
+    );
+}
+
+#[test]
+fn header_variants_bom_crlf_and_commas() {
+    for text in [
+        "#VRML V2.0 utf8\n",
+        "#VRML    V2.0 utf8 CosmoWorlds V1.0\n",
+        "#VRML V2.0 utf8",
+        "#VRML V2.0 utf8\rGroup {}\r",
+    ] {
+        parse(text, "h.wrl").unwrap_or_else(|e| panic!("{text:?}: {e}"));
+    }
+    let (_, doc) = fixture("crlf.wrl");
+    let t = doc.roots().next().unwrap();
+    assert_eq!(
+        t.field("translation"),
+        Some(FieldValue::SFVec3f([1.0, 2.0, 3.0]))
+    );
+    assert_eq!(t.child_nodes().len(), 1);
+    let (text, doc) = fixture("bom.wrl");
+    assert!(text.starts_with('\u{feff}'));
+    assert_eq!(doc.header(), "#VRML V2.0 utf8");
+    assert_eq!(
+        doc.roots().next().unwrap().field("info"),
+        Some(FieldValue::MFString(vec!["café".into()]))
+    );
+}
+
+#[test]
+fn identifiers_follow_annex_a() {
+    // '+' and '-' may follow the first character; non-ASCII is allowed.
+    let doc = parse("#VRML V2.0 utf8\nDEF a-b+c Group {} DEF Ünï Group {} ROUTE a-b+c.children_changed TO Ünï.set_children\n", "i.wrl").unwrap();
+    assert_eq!(doc.find_def("a-b+c").unwrap().type_name(), "Group");
+    assert_eq!(doc.routes().count(), 1);
+    assert!(parse("#VRML V2.0 utf8\nDEF 1a Group {}\n", "i.wrl").is_err());
+    assert!(parse("#VRML V2.0 utf8\nDEF -a Group {}\n", "i.wrl").is_err());
+}
+
+#[test]
+fn float_spellings_all_read() {
+    let doc = parse(
+        "#VRML V2.0 utf8\nScalarInterpolator { key [ 1 -1 +1 1. .5 -.5 1e3 1E-3 +2.5e+2 0.0 ] }\n",
+        "f.wrl",
+    )
+    .unwrap();
+    let k = doc.roots().next().unwrap().field("key").unwrap();
+    assert_eq!(
+        k,
+        FieldValue::MFFloat(vec![
+            1.0, -1.0, 1.0, 1.0, 0.5, -0.5, 1000.0, 0.001, 250.0, 0.0
+        ])
+    );
+}
+
+#[test]
+fn x3d_classic_reads_into_the_same_tree() {
+    let (_, doc) = fixture("scene.x3dv");
+    assert_eq!(
+        doc.encoding(),
+        &Encoding::X3d {
+            version: "3.2".into()
+        }
+    );
+    assert_eq!(doc.profile(), Some("Immersive"));
+    assert_eq!(doc.components(), &[("Geospatial".to_string(), 1)]);
+    assert_eq!(doc.metas()[0].1, "an X3D fixture");
+    let g = doc.find_def("G").unwrap();
+    let meta = g.fields().find(|f| f.name() == "metadata").unwrap();
+    assert_eq!(
+        meta.field_type(),
+        FieldType::SFNode,
+        "X3D-added fields are typed by shape"
+    );
+    let its = doc
+        .nodes()
+        .find(|n| n.type_name() == "IndexedTriangleSet")
+        .unwrap();
+    assert_eq!(its.field("index"), Some(FieldValue::MFInt32(vec![0, 1, 2])));
+    let p = doc.protos().next().unwrap();
+    assert_eq!(p.default("d"), Some(FieldValue::SFDouble(1.5)));
+    assert_eq!(
+        p.default("flags"),
+        Some(FieldValue::MFBool(vec![true, false]))
+    );
+    let inst = doc.roots().last().unwrap();
+    assert_eq!(inst.field("d"), Some(FieldValue::SFDouble(2.25)));
+    assert_eq!(
+        inst.field_or_default("flags"),
+        Some(FieldValue::MFBool(vec![true, false]))
+    );
+}
+
+#[test]
+fn gzip_input_is_detected_by_magic_and_bounded() {
+    use std::io::Write;
+    let text = "#VRML V2.0 utf8\nGroup { children [ Shape { geometry Sphere { radius 2 } } ] }\n";
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    enc.write_all(text.as_bytes()).unwrap();
+    let gz = enc.finish().unwrap();
+    let doc = parse_bytes(&gz, "x.wrl.gz", &Limits::default()).unwrap();
+    assert_eq!(doc.write_lossless(), text);
+    let small = Limits {
+        max_decompressed: 20,
+        ..Limits::default()
+    };
+    let e = parse_bytes(&gz, "x.wrl.gz", &small).unwrap_err();
+    assert!(
+        e.to_string().contains("larger than the limit of 20 bytes"),
+        "{e}"
+    );
+    let e = parse_bytes(&gz[..gz.len() / 2], "cut.wrl.gz", &Limits::default()).unwrap_err();
+    assert!(
+        matches!(
+            e,
+            vrml_parser::Error::Gzip { .. } | vrml_parser::Error::Parse(_)
+        ),
+        "{e}"
+    );
+}
+
+#[test]
+fn utf16_with_bom_is_decoded() {
+    let text = "#X3D V3.0 utf8\nPROFILE Core\n";
+    let mut b = vec![0xff, 0xfe];
+    for u in text.encode_utf16() {
+        b.extend_from_slice(&u.to_le_bytes());
+    }
+    let doc = parse_bytes(&b, "u16.x3dv", &Limits::default()).unwrap();
+    assert_eq!(doc.profile(), Some("Core"));
+}
+
+#[test]
+fn huge_number_arrays_keep_spans_and_values() {
+    // Larger than the size at which arrays are cut out of pest's input.
+    let mut text = String::from("#VRML V2.0 utf8\nDEF C Coordinate { point [\n");
+    for i in 0..5000 {
+        text.push_str(&format!("{i} {}.5 -{i}e-1,\n", i % 7));
+    }
+    text.push_str("] }\nDEF I IndexedFaceSet { coordIndex [ 0 1 2 -1 ] coord USE C }\n");
+    let doc = parse(&text, "big.wrl").unwrap();
+    assert_eq!(doc.write_lossless(), text);
+    let Some(FieldValue::MFVec3f(p)) = doc.find_def("C").unwrap().field("point") else {
+        panic!()
+    };
+    assert_eq!(p.len(), 5000);
+    assert_eq!(p[4999], [4999.0, 1.5, -499.9]);
+    let f = doc.find_def("C").unwrap().fields().next().unwrap();
+    assert!(f.value_text().starts_with("[\n0 0.5 -0e-1") && f.value_text().ends_with(",\n]"));
+    let i = doc.find_def("I").unwrap();
+    assert_eq!(
+        i.field("coord"),
+        Some(FieldValue::SFNode(Some(doc.find_def("C").unwrap().id())))
+    );
+    // An error inside a cut-out array still points at the right place.
+    let bad = text.replacen("4000 3.5", "4000 x3.5", 1);
+    let e = parse(&bad, "big.wrl").unwrap_err();
+    assert_eq!((e.line, e.column, e.found.as_str()), (4003, 6, "'x3.5'"));
+}

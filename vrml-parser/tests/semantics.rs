@@ -1,0 +1,123 @@
+//! The typed scene: DEF/USE sharing, PROTO expansion with IS, ROUTEs.
+
+use vrml_parser::{FieldValue, parse};
+
+use crate::fixture;
+
+#[test]
+fn proto_instances_expand_into_standard_nodes() {
+    let (_, doc) = fixture("protos.wrl");
+    let a = doc.find_def("A").unwrap();
+    assert_eq!(a.proto().unwrap().name(), "Box2");
+    assert_eq!(a.field("size"), Some(FieldValue::SFVec3f([1.0, 2.0, 3.0])));
+    assert_eq!(
+        a.field_or_default("color"),
+        Some(FieldValue::SFColor([1.0, 0.0, 0.0]))
+    );
+    let far = doc.find_def("F").unwrap().proto().unwrap();
+    assert!(far.is_extern());
+    assert_eq!(
+        far.urls(),
+        &["far.wrl#Far".to_string(), "urn:example:far".to_string()]
+    );
+
+    let scene = doc.scene().unwrap();
+    let root = |name: &str| {
+        scene
+            .roots
+            .iter()
+            .map(|&r| scene.node(r))
+            .find(|n| n.def.as_deref() == Some(name))
+            .unwrap()
+    };
+    let a = root("A");
+    assert_eq!(
+        (a.type_name.as_str(), a.proto.as_deref()),
+        ("Shape", Some("Box2"))
+    );
+    let Some(FieldValue::SFNode(Some(geom))) = a.field("geometry") else {
+        panic!("{a:?}")
+    };
+    assert_eq!(
+        scene.node(*geom).field("size"),
+        Some(&FieldValue::SFVec3f([1.0, 2.0, 3.0]))
+    );
+    let b = root("B");
+    let Some(FieldValue::SFNode(Some(geom))) = b.field("geometry") else {
+        panic!()
+    };
+    assert_eq!(
+        scene.node(*geom).field("size"),
+        Some(&FieldValue::SFVec3f([2.0, 2.0, 2.0])),
+        "the default"
+    );
+    assert_eq!(
+        root("F").type_name,
+        "Far",
+        "EXTERNPROTO instances stay unexpanded"
+    );
+    // ROUTEs to the PROTO's interface.
+    assert_eq!(scene.routes.len(), 3);
+    // Each instance has its own copy of the body.
+    let Some(FieldValue::SFNode(Some(ga))) = a.field("geometry") else {
+        panic!()
+    };
+    let Some(FieldValue::SFNode(Some(gb))) = b.field("geometry") else {
+        panic!()
+    };
+    assert_ne!(ga, gb);
+}
+
+#[test]
+fn def_use_shares_one_node() {
+    let doc = parse(
+        "#VRML V2.0 utf8\nDEF S Shape { geometry Box { } }\nTransform { children USE S }\n",
+        "u.wrl",
+    )
+    .unwrap();
+    let scene = doc.scene().unwrap();
+    assert_eq!(scene.nodes.len(), 3);
+    let t = scene.node(scene.roots[1]);
+    assert_eq!(
+        t.field("children"),
+        Some(&FieldValue::MFNode(vec![scene.roots[0]]))
+    );
+}
+
+#[test]
+fn morph_routes_resolve() {
+    let (_, doc) = fixture("morph.wrl");
+    let routes: Vec<_> = doc
+        .routes()
+        .map(|r| (r.from_node, r.from_field, r.to_node, r.to_field))
+        .collect();
+    assert_eq!(routes[1], ("Smile", "value_changed", "FaceCoord", "point"));
+    let r = doc.routes().nth(1).unwrap();
+    assert_eq!(doc.node(r.to.unwrap()).type_name(), "Coordinate");
+    let Some(FieldValue::MFVec3f(kv)) = doc.find_def("Smile").unwrap().field("keyValue") else {
+        panic!()
+    };
+    assert_eq!(kv.len(), 8);
+    assert_eq!(kv[6], [1.0, 1.2, 0.0]);
+}
+
+#[test]
+fn proto_expansion_is_bounded() {
+    // Each level instantiates the previous one 10 times: 10^7 leaves.
+    let mut text = String::from("#VRML V2.0 utf8\nPROTO L0 [] { Group { } }\n");
+    for i in 1..8 {
+        let kids = format!("L{} {{ }} ", i - 1).repeat(10);
+        text.push_str(&format!(
+            "PROTO L{i} [] {{ Group {{ children [ {kids}] }} }}\n"
+        ));
+    }
+    text.push_str("L7 { }\n");
+    let doc = parse(&text, "bomb.wrl").unwrap();
+    let small = vrml_parser::Limits {
+        max_scene_nodes: 10_000,
+        ..vrml_parser::Limits::default()
+    };
+    let doc = vrml_parser::parse_bytes(doc.text().as_bytes(), "bomb.wrl", &small).unwrap();
+    let e = doc.scene().unwrap_err();
+    assert!(e.expected.contains("at most 10000 nodes"), "{e}");
+}
