@@ -175,10 +175,14 @@ impl FapInfo {
     }
 
     /// The widest range of values the FBA bitstream can carry for this FAP,
-    /// in FAPU counts: ±1860 quantised steps of `qp` (0.. for unidirectional).
-    /// The step `fap_quant` cancels out: ranges are sent divided by it.
+    /// in FAPU counts: ±1860 quantised steps of `qp`. The step `fap_quant`
+    /// cancels out: ranges are sent divided by it. Symmetric also for the
+    /// unidirectional FAPs: an intra frame can send a new minimum for any
+    /// FAP (§5.4), and real files hold small negative values of them (the
+    /// Xface .fap files: `open_jaw` -7, `lift_l_cheek` -8).
     pub fn codable_range(&self) -> (f32, f32) {
-        self.range_of(MAX_CODED_RANGE)
+        let max = f32::from(MAX_CODED_RANGE) * f32::from(self.qp);
+        (-max, max)
     }
 
     fn range_of(&self, max_quantised: u16) -> (f32, f32) {

@@ -130,7 +130,7 @@ impl FapFrame {
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Hash)]
 pub enum RangeCheck {
     /// Values the FBA bitstream can carry at all: ±1860 quantiser steps
-    /// ([`fap::FapInfo::codable_range`]); unidirectional FAPs ≥ 0.
+    /// ([`fap::FapInfo::codable_range`]), for every FAP.
     #[default]
     Codable,
     /// The default intra ranges of the standard's table
@@ -265,7 +265,10 @@ mod tests {
     #[test]
     fn each_fault_is_named() {
         let mut f = FapFrame::default();
-        f.set(3, -1.0);
+        // Real files hold small negative values of unidirectional FAPs.
+        f.set(3, -7.0);
+        assert_eq!(f.validate(), Ok(()));
+        f.set(3, -7441.0);
         assert!(matches!(
             f.validate(),
             Err(FrameError::OutOfRange {

@@ -25,7 +25,7 @@
 //! let mut frame = FapFrame::default();
 //! frame.set(3, 512.0);
 //! assert!(frame.validate().is_ok());
-//! frame.set(3, -1.0); // open_jaw is unidirectional
+//! frame.set(3, 7441.0); // beyond 1860 steps of open_jaw's QP 4
 //! assert!(frame.validate().is_err());
 //! ```
 

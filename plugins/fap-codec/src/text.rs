@@ -93,9 +93,7 @@ impl FapHeader {
 /// quantiser steps (31 × 60, the widest range the FBA bitstream codes) of the
 /// FAP's QP, in FAPU counts.
 pub fn low_level_limit(fap: usize) -> f64 {
-    fat::fap::info(fap).map_or(0.0, |i| {
-        f64::from(fat::fap::MAX_CODED_RANGE) * f64::from(i.qp)
-    })
+    fat::fap::info(fap).map_or(0.0, |i| f64::from(i.codable_range().1))
 }
 
 /// A malformed or unreadable .fap file: where, and what was expected.
