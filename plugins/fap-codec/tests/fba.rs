@@ -150,6 +150,7 @@ fn ntsc_frame_rate_and_the_decoder_reports_it() {
     assert_eq!(first.time_us, 0);
     let p = d.params().unwrap();
     assert!((p.fps - fps).abs() < 1e-9);
+    assert_eq!((p.fps_num, p.fps_den), (30_000, 1001));
     assert_eq!(p.fap_quant, 2);
     let rest: Vec<_> = d.map(Result::unwrap).collect();
     assert_eq!(rest.len(), 49);

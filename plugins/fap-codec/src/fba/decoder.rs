@@ -17,6 +17,16 @@ pub const MAX_STREAM_BYTES: u64 = 256 << 20;
 /// The frame rate assumed when the first intra frame sends none.
 pub const DEFAULT_FPS: f64 = 25.0;
 
+const DEFAULT_RATE: FrameRate = FrameRate {
+    rate: DEFAULT_FPS as u8,
+    sixteenths: 0,
+    offset: false,
+};
+
+fn gcd(a: i128, b: i128) -> i128 {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
 /// The largest skip count accepted (more is taken as a corrupt stream).
 const MAX_SKIP: u64 = 1 << 32;
 
@@ -77,6 +87,9 @@ pub enum FbaErrorKind {
 pub struct StreamParams {
     /// Frames per second (the last intra frame's, or [`DEFAULT_FPS`]).
     pub fps: f64,
+    /// The same as the exact fraction `fps_num / fps_den` (lowest terms).
+    pub fps_num: u32,
+    pub fps_den: u32,
     pub fap_quant: u8,
     pub mask: FapMask,
 }
@@ -135,8 +148,13 @@ impl<B: AsRef<[u8]>> Decoder<B> {
 
     /// The stream's parameters once an intra frame has been decoded.
     pub fn params(&self) -> Option<StreamParams> {
+        let rate = self.clock.rate.unwrap_or(DEFAULT_RATE);
+        let (n, d) = rate.ratio();
+        let g = gcd(n, d).max(1);
         self.state.as_ref().map(|s| StreamParams {
-            fps: self.clock.rate.map_or(DEFAULT_FPS, FrameRate::fps),
+            fps: rate.fps(),
+            fps_num: (n / g) as u32,
+            fps_den: (d / g) as u32,
             fap_quant: s.fap_quant,
             mask: s.mask,
         })
@@ -284,11 +302,7 @@ impl<B: AsRef<[u8]>> Decoder<B> {
             self.intra_header()?;
         }
         // The clock.
-        let new_rate = rate.or(self.clock.rate).unwrap_or(FrameRate {
-            rate: DEFAULT_FPS as u8,
-            sixteenths: 0,
-            offset: false,
-        });
+        let new_rate = rate.or(self.clock.rate).unwrap_or(DEFAULT_RATE);
         if let (Some(old), Some(last_t)) = (self.clock.rate, self.clock.last_time_us)
             && old != new_rate
             && time_code.is_none()
