@@ -2,7 +2,10 @@
 //! browser shows, and whose FDP and Facial Animation Tables ride in PROTO
 //! nodes that render nothing, holding standard Interpolator nodes.
 //!
-//! The format is specified in `docs/face-model-format.md`. In short:
+//! [`write`] turns a [`crate::FaceModel`] into the file's text; [`read`]
+//! reads it back (exactly: `read(write(m)) == m`), and also reads the MPEG-4
+//! BIFS form of the same information ([`bifs`]). The format is specified in
+//! `docs/face-model-format.md`. In short:
 //!
 //! - meshes are `DEF <name> Shape { ... IndexedFaceSet { ... } }`, transforms
 //!   `DEF <name> Transform { ... children [...] }`, nested as in the model;
@@ -15,9 +18,49 @@
 //!   rotation OrientationInterpolator {...} translation PositionInterpolator {...}
 //!   scale PositionInterpolator {...} }`.
 
+pub mod bifs;
+mod read;
 mod write;
 
+pub use read::read;
 pub use write::write;
+
+use thiserror::Error;
+
+/// Why a face model file could not be read.
+#[derive(Debug, Error)]
+pub enum FormatError {
+    /// The file is not valid VRML (or could not be decoded); the parser's
+    /// error carries file, line and column.
+    #[error(transparent)]
+    Parse(Box<vrml_parser::Error>),
+    /// The VRML is valid but does not describe a face model as expected.
+    #[error("{file}:{line}:{column}: {message}")]
+    At {
+        file: String,
+        line: usize,
+        column: usize,
+        message: String,
+    },
+}
+
+impl FormatError {
+    /// The file, line and column the error points at, when it has them.
+    pub fn position(&self) -> Option<(&str, usize, usize)> {
+        match self {
+            FormatError::At {
+                file, line, column, ..
+            } => Some((file, *line, *column)),
+            FormatError::Parse(e) => match e.as_ref() {
+                vrml_parser::Error::Parse(p) => Some((&p.file, p.line, p.column)),
+                vrml_parser::Error::Encoding {
+                    file, line, column, ..
+                } => Some((file, *line, *column)),
+                _ => None,
+            },
+        }
+    }
+}
 
 /// The format version this crate writes and reads.
 pub const VERSION: i32 = 1;
