@@ -896,31 +896,30 @@ fn read_transform_table<'a>(
     let f = Fields::new(ctx, node);
     let transform = target(&f)?;
     let mut borders: Option<(Vec<f32>, &str)> = None;
-    let mut part = |field: &'static str,
-                    kind: &str|
-     -> Result<Option<(Fields<'a>, Vec<f32>)>, FormatError> {
-        let Some(n) = f.node(field)? else {
-            return Ok(None);
-        };
-        if n.type_name() != kind {
-            return Err(f.err(field, format!("expected a {kind}, found {}", n.type_name())));
-        }
-        let i = Fields::new(ctx, n);
-        let key = i.floats("key")?;
-        match &borders {
-            Some((b, first)) if *b != key => {
-                return Err(i.err(
+    let mut part =
+        |field: &'static str, kind: &str| -> Result<Option<(Fields<'a>, Vec<f32>)>, FormatError> {
+            let Some(n) = f.node(field)? else {
+                return Ok(None);
+            };
+            if n.type_name() != kind {
+                return Err(f.err(field, format!("expected a {kind}, found {}", n.type_name())));
+            }
+            let i = Fields::new(ctx, n);
+            let key = i.floats("key")?;
+            match &borders {
+                Some((b, first)) if *b != key => {
+                    return Err(i.err(
                     "key",
                     format!(
                         "differs from the key of {first}; a table's interpolators share their key"
                     ),
                 ));
+                }
+                Some(_) => {}
+                None => borders = Some((key.clone(), field)),
             }
-            Some(_) => {}
-            None => borders = Some((key.clone(), field)),
-        }
-        Ok(Some((i, key)))
-    };
+            Ok(Some((i, key)))
+        };
     let mut table = TransformTable {
         transform,
         borders: Vec::new(),

@@ -1,6 +1,8 @@
 //! The facekit face model file: written files are valid VRML97 (the `vrml97`
 //! crate, a port of X_ITE's parser, accepts them).
 
+mod bifs;
+mod edits;
 pub mod sample;
 mod xite;
 
@@ -66,4 +68,17 @@ proptest! {
         // Bit-exact floats: compare the debug forms too (PartialEq treats -0 and 0 alike).
         prop_assert_eq!(&back, &m);
     }
+}
+
+#[test]
+fn the_documented_example_reads_as_the_sample_model() {
+    let doc = include_str!("../../../docs/face-model-format.md");
+    let section = &doc[doc
+        .find("## A small complete example")
+        .expect("the example section")..];
+    let start = section.find("```vrml\n").expect("a vrml block") + "```vrml\n".len();
+    let block = &section[start..start + section[start..].find("```").unwrap()];
+    let m = fat::format::read(block, "face-model-format.md").unwrap();
+    assert_eq!(m, sample::sample_face());
+    assert_eq!(fat::format::write(&m).unwrap(), block);
 }
