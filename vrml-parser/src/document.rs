@@ -98,6 +98,8 @@ pub(crate) struct FieldItem {
     pub val: Val,
     /// Set for Script / PROTO interface declarations (`field SFInt32 x 1`).
     pub declared: bool,
+    /// Typed by the shape of its value (an X3D field this parser has no table for).
+    pub by_shape: bool,
     pub span: Span,
 }
 
@@ -109,8 +111,17 @@ pub(crate) struct NodeData {
     pub span: Span,
     pub class: NodeClass,
     pub fields: Vec<FieldItem>,
+    /// The body in file order: fields (indices into `fields`) and nested statements.
+    pub body: Vec<BodyEntry>,
     /// The innermost PROTO whose body or field default holds this node.
     pub in_proto: Option<ProtoId>,
+}
+
+/// One element of a node body, in file order.
+#[derive(Clone, Debug)]
+pub(crate) enum BodyEntry {
+    Field(usize),
+    Stmt(Statement),
 }
 
 #[derive(Clone, Debug)]
@@ -130,6 +141,10 @@ pub(crate) struct RouteData {
     pub from_node: Option<NodeId>,
     pub to_node: Option<NodeId>,
     pub span: Span,
+    /// The PROTO whose body holds the ROUTE.
+    pub body_of: Option<ProtoId>,
+    /// The innermost PROTO around the ROUTE (body or field default).
+    pub in_proto: Option<ProtoId>,
 }
 
 /// A top-level (or PROTO body) statement.

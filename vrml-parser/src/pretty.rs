@@ -2,7 +2,9 @@
 //! shortest round-trip form, comments dropped. Its output parses back to a document of the
 //! same meaning ([`Document::same_meaning`]).
 
-use crate::document::{Document, Encoding, FieldItem, NodeStatement, Shape, Statement, Val};
+use crate::document::{
+    BodyEntry, Document, Encoding, FieldItem, NodeStatement, Shape, Statement, Val,
+};
 use crate::types::{FieldValue, write_string, write_value};
 
 impl Document {
@@ -142,73 +144,46 @@ impl Printer<'_> {
             self.out.push(' ');
         }
         self.out.push_str(&d.type_name);
-        // Nested PROTOs and ROUTEs written inside the node body.
-        let inner_protos: Vec<usize> = (0..self.doc.protos.len())
-            .filter(|&i| {
-                let s = self.doc.protos[i].span;
-                s.start > d.type_span.end && s.end < d.span.end && !self.inside_child(n, s.start)
-            })
-            .collect();
-        let inner_routes: Vec<usize> = (0..self.doc.routes.len())
-            .filter(|&i| {
-                let s = self.doc.routes[i].span;
-                s.start > d.type_span.end && s.end < d.span.end && !self.inside_child(n, s.start)
-            })
-            .collect();
-        if d.fields.is_empty() && inner_protos.is_empty() && inner_routes.is_empty() {
+        if d.body.is_empty() {
             self.out.push_str(" { }");
             return;
         }
         self.out.push_str(" {\n");
         self.indent += 1;
-        for p in inner_protos {
+        for entry in &d.body {
             self.line_start();
-            self.proto(p);
-            self.out.push('\n');
-        }
-        for f in &d.fields {
-            self.line_start();
-            if f.declared {
-                self.decl(f);
-            } else {
-                self.out.push_str(&f.name);
-                self.out.push(' ');
-                match &f.val {
-                    Val::Is { target, .. } => self.out.push_str(&format!("IS {target}")),
-                    Val::Value { shape, .. } => self.value(f, shape),
+            match entry {
+                BodyEntry::Field(i) => {
+                    let f = &d.fields[*i];
+                    if f.declared {
+                        self.decl(f);
+                    } else {
+                        self.out.push_str(&f.name);
+                        self.out.push(' ');
+                        match &f.val {
+                            Val::Is { target, .. } => self.out.push_str(&format!("IS {target}")),
+                            Val::Value { shape, .. } => self.value(f, shape),
+                        }
+                    }
                 }
+                BodyEntry::Stmt(Statement::Proto(p)) => self.proto(p.0 as usize),
+                BodyEntry::Stmt(Statement::Route(r)) => self.route(*r),
+                BodyEntry::Stmt(Statement::ImportExport(sp)) => {
+                    let t = self
+                        .doc
+                        .slice(*sp)
+                        .split_whitespace()
+                        .collect::<Vec<_>>()
+                        .join(" ");
+                    self.out.push_str(&t);
+                }
+                BodyEntry::Stmt(Statement::Node(_)) => {}
             }
-            self.out.push('\n');
-        }
-        for r in inner_routes {
-            self.line_start();
-            self.route(r);
             self.out.push('\n');
         }
         self.indent -= 1;
         self.line_start();
         self.out.push('}');
-    }
-
-    /// Whether `offset` lies inside a nested node or PROTO of `n` (so it belongs to that one).
-    fn inside_child(&self, n: &NodeStatement, offset: usize) -> bool {
-        let d = self.doc.data(n.node);
-        let in_node = d.fields.iter().any(|f| match &f.val {
-            Val::Value {
-                shape: Shape::Nodes { items, .. },
-                ..
-            } => items
-                .iter()
-                .any(|c| !c.is_use && c.span.start <= offset && offset < c.span.end),
-            _ => false,
-        });
-        let in_proto = self.doc.protos.iter().any(|p| {
-            p.span.start > d.type_span.end
-                && p.span.end < d.span.end
-                && p.span.start < offset
-                && offset < p.span.end
-        });
-        in_node || in_proto
     }
 
     fn value(&mut self, f: &FieldItem, shape: &Shape) {
@@ -236,6 +211,12 @@ impl Printer<'_> {
                 self.out.push(']');
             }
             Shape::Null if f.ty.is_mf() => self.out.push_str("[ ]"),
+            // Re-typing by shape must give the same type, so keep the spelling.
+            _ if f.by_shape => {
+                if let Val::Value { span, .. } = &f.val {
+                    self.out.push_str(self.doc.slice(*span));
+                }
+            }
             Shape::Null => self.out.push_str("NULL"),
             _ => {
                 let v = self.doc.decode(f.ty, shape);

@@ -82,19 +82,13 @@ impl Document {
         let mut memo = Memo::new();
         let bindings = Bindings::new();
         for s in &self.statements {
-            match s {
-                Statement::Node(n) => {
-                    let id = ex.copy(n.node, &mut memo, &bindings)?;
-                    ex.scene.roots.push(id);
-                }
-                Statement::Route(r) => ex.route(*r, &memo),
-                _ => {}
+            if let Statement::Node(n) = s {
+                let id = ex.copy(n.node, &mut memo, &bindings)?;
+                ex.scene.roots.push(id);
             }
         }
-        // ROUTEs written inside node bodies.
         for (i, r) in self.routes.iter().enumerate() {
-            let top = r.from_node.is_some_and(|n| self.data(n).in_proto.is_none());
-            if top && !self.statements.contains(&Statement::Route(i)) {
+            if r.in_proto.is_none() {
                 ex.route(i, &memo);
             }
         }
@@ -250,9 +244,9 @@ impl Expander<'_> {
                 }
             }
         }
-        for s in &proto.body {
-            if let Statement::Route(r) = s {
-                self.route(*r, &inner);
+        for (i, r) in doc.routes.iter().enumerate() {
+            if r.body_of == Some(p) {
+                self.route(i, &inner);
             }
         }
         let root = root.expect("a PROTO body has a node (checked by the parser)");

@@ -822,6 +822,7 @@ impl<'t> Builder<'t> {
             span,
             class,
             fields: Vec::new(),
+            body: Vec::new(),
             in_proto,
         });
         // The name is bound before the body so that a Script can USE itself (OpenVRML
@@ -836,22 +837,27 @@ impl<'t> Builder<'t> {
                     "ComposedShader" | "PackagedShader" | "ShaderProgram"
                 ));
         let mut fields: Vec<FieldItem> = Vec::new();
+        let mut body: Vec<BodyEntry> = Vec::new();
         let mut prev_end = self.pe(&tp);
         for item in it {
             let item_start = self.ps(&item);
             let item_end = self.pe(&item);
             match item.as_rule() {
                 Rule::proto => {
-                    self.proto(item)?;
+                    let pid = self.proto(item)?;
+                    body.push(BodyEntry::Stmt(Statement::Proto(pid)));
                 }
                 Rule::externproto => {
-                    self.externproto(item)?;
+                    let pid = self.externproto(item)?;
+                    body.push(BodyEntry::Stmt(Statement::Proto(pid)));
                 }
                 Rule::route => {
-                    self.route(item)?;
+                    let r = self.route(item)?;
+                    body.push(BodyEntry::Stmt(Statement::Route(r)));
                 }
                 Rule::import_stmt | Rule::export_stmt => {
-                    self.import_export(item)?;
+                    let sp = self.import_export(item)?;
+                    body.push(BodyEntry::Stmt(Statement::ImportExport(sp)));
                 }
                 Rule::interface_decl => {
                     if !is_script {
@@ -878,10 +884,12 @@ impl<'t> Builder<'t> {
                             format!("'{}'", decl.name),
                         ));
                     }
+                    body.push(BodyEntry::Field(fields.len()));
                     fields.push(decl);
                 }
                 Rule::field_item => {
                     let f = self.field_item(item, &class, &fields)?;
+                    body.push(BodyEntry::Field(fields.len()));
                     fields.push(f);
                 }
                 _ => {}
@@ -890,6 +898,7 @@ impl<'t> Builder<'t> {
         }
         self.depth -= 1;
         self.nodes[id.0 as usize].fields = fields;
+        self.nodes[id.0 as usize].body = body;
         Ok(id)
     }
 
@@ -980,6 +989,7 @@ impl<'t> Builder<'t> {
                 ty,
                 val,
                 declared: false,
+                by_shape: slot.is_none(),
                 span,
             });
         }
@@ -1010,6 +1020,7 @@ impl<'t> Builder<'t> {
             ty,
             val: Val::Value { span: vspan, shape },
             declared: false,
+            by_shape: !known,
             span,
         })
     }
@@ -1188,6 +1199,7 @@ impl<'t> Builder<'t> {
             ty,
             val,
             declared: true,
+            by_shape: false,
             span,
         })
     }
@@ -1304,12 +1316,18 @@ impl<'t> Builder<'t> {
         let ids: Vec<Pair<Rule>> = p.into_inner().filter(|q| q.as_rule() == Rule::id).collect();
         let s = |i: usize| ids[i].as_str().to_string();
         let idx = self.routes.len();
+        let (body_of, in_proto) = self
+            .scopes
+            .last()
+            .map_or((None, None), |s| (s.body_of, s.in_proto));
         self.routes.push(RouteData {
             from: (s(0), s(1)),
             to: (s(2), s(3)),
             from_node: None,
             to_node: None,
             span,
+            body_of,
+            in_proto,
         });
         self.scope().routes.push(idx);
         Ok(idx)

@@ -405,7 +405,12 @@ fn images(nums: &[f64]) -> Vec<Image> {
 /// Writes a float so that it reads back as the same value (Rust's shortest round-trip form).
 pub(crate) fn write_f32(s: &mut String, x: f32) {
     use std::fmt::Write;
-    if x == x.trunc() && x.abs() < 1e15 {
+    if !x.is_finite() {
+        // Only a decimal too large for the type reads as infinity; write one back.
+        s.push_str(if x < 0.0 { "-1e999" } else { "1e999" });
+    } else if x != 0.0 && x.abs() < 1e-5 {
+        let _ = write!(s, "{x:e}");
+    } else if x == x.trunc() && x.abs() < 1e15 {
         let _ = write!(s, "{}", x as i64);
         if x == 0.0 && x.is_sign_negative() {
             s.insert(s.len() - 1, '-');
@@ -417,7 +422,11 @@ pub(crate) fn write_f32(s: &mut String, x: f32) {
 
 pub(crate) fn write_f64(s: &mut String, x: f64) {
     use std::fmt::Write;
-    if x == x.trunc() && x.abs() < 1e15 {
+    if !x.is_finite() {
+        s.push_str(if x < 0.0 { "-1e999" } else { "1e999" });
+    } else if x != 0.0 && x.abs() < 1e-5 {
+        let _ = write!(s, "{x:e}");
+    } else if x == x.trunc() && x.abs() < 1e15 {
         let _ = write!(s, "{}", x as i64);
         if x == 0.0 && x.is_sign_negative() {
             s.insert(s.len() - 1, '-');
@@ -777,7 +786,11 @@ mod tests {
     #[test]
     fn writes_values_that_read_back() {
         let v = FieldValue::MFVec3f(vec![[0.1, -2.0, 3.5e-7]]);
-        assert_eq!(v.to_vrml().unwrap(), "[ 0.1 -2 0.00000035 ]");
+        assert_eq!(v.to_vrml().unwrap(), "[ 0.1 -2 3.5e-7 ]");
+        assert_eq!(
+            FieldValue::SFFloat(f32::INFINITY).to_vrml().unwrap(),
+            "1e999"
+        );
         assert_eq!(
             FieldValue::SFString("a\"b".into()).to_vrml().unwrap(),
             "\"a\\\"b\""

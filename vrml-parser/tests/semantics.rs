@@ -121,3 +121,24 @@ fn proto_expansion_is_bounded() {
     let e = doc.scene().unwrap_err();
     assert!(e.expected.contains("at most 10000 nodes"), "{e}");
 }
+
+#[test]
+fn routes_in_proto_bodies_are_instantiated_per_instance() {
+    let text = "#VRML V2.0 utf8\nPROTO Blink [ exposedField SFTime period 1 ] {\n  DEF TS TimeSensor { cycleInterval IS period }\n  Group { children DEF S Switch { } ROUTE TS.isActive TO TS.set_enabled }\n  ROUTE TS.cycleTime TO TS.set_startTime\n}\nDEF A Blink { period 2 } DEF B Blink { }\n";
+    let doc = parse(text, "b.wrl").unwrap();
+    let scene = doc.scene().unwrap();
+    assert_eq!(scene.routes.len(), 4);
+    let a = scene.node(scene.roots[0]);
+    assert_eq!(
+        (a.type_name.as_str(), a.def.as_deref()),
+        ("TimeSensor", Some("A"))
+    );
+    assert_eq!(a.field("cycleInterval"), Some(&FieldValue::SFTime(2.0)));
+    assert_eq!(
+        scene.node(scene.roots[1]).field("cycleInterval"),
+        Some(&FieldValue::SFTime(1.0))
+    );
+    assert!(scene.routes.iter().all(|r| r.from == r.to));
+    let pretty = parse(&doc.to_pretty(), "p.wrl").unwrap();
+    assert!(pretty.same_meaning(&doc), "{}", doc.to_pretty());
+}
