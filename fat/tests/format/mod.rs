@@ -4,6 +4,7 @@
 mod bifs;
 mod edits;
 pub mod sample;
+mod size;
 mod xite;
 
 use proptest::prelude::*;
