@@ -98,6 +98,8 @@ struct MeshTablePlan {
     borders: Vec<f32>,
     vertices: Vec<u32>,
     displacements: Vec<Vec3A>,
+    /// Bytes of vertex indices or runs a frame reads to apply the table.
+    index_bytes: usize,
 }
 
 #[derive(Clone, Debug)]
@@ -115,10 +117,36 @@ struct MeshPlan {
     /// Used where a deformed vertex has no area around it.
     fallback_normals: Vec<Vec3>,
     /// Per vertex chunk, the tables that move a vertex in it, in table
-    /// order, with the range of their entries inside the chunk:
-    /// `(table, lo, hi)`. Found once here rather than searched per frame.
-    chunk_entries: Vec<Vec<(u32, u32, u32)>>,
+    /// order. Found once here rather than searched per frame.
+    chunk_entries: Vec<Vec<ChunkEntry>>,
+    /// Runs of consecutive vertices, which [`ChunkEntry::runs`] points into.
+    runs: Vec<Run>,
 }
+
+/// The entries `lo..hi` of table `table` that fall in one vertex chunk.
+#[derive(Clone, Copy, Debug)]
+struct ChunkEntry {
+    table: u32,
+    lo: u32,
+    hi: u32,
+    /// When the entries' vertices come in runs of consecutive indices (as
+    /// the regions of real meshes mostly do), the range of `MeshPlan::runs`
+    /// that lists them: a run is updated as one contiguous slice, with no
+    /// index to read per vertex. Empty: entry by entry through the indices.
+    runs: (u32, u32),
+}
+
+/// `len` consecutive vertices from `local` (relative to the chunk start),
+/// displaced by the table's entries from `entry` on.
+#[derive(Clone, Copy, Debug)]
+struct Run {
+    local: u32,
+    entry: u32,
+    len: u32,
+}
+
+/// Runs shorter than this on average are not worth their bookkeeping.
+const MIN_MEAN_RUN: usize = 4;
 
 /// The border runs a frame reads from one table, with their weights.
 type Blocks = (Option<(usize, f32)>, Option<(usize, f32)>);
@@ -142,13 +170,43 @@ impl MeshPlan {
     fn index_chunks(&mut self) {
         let chunks = self.neutral.len().div_ceil(VERTEX_CHUNK);
         self.chunk_entries = vec![Vec::new(); chunks];
-        for (ti, t) in self.tables.iter().enumerate() {
+        self.runs.clear();
+        for (ti, t) in self.tables.iter_mut().enumerate() {
+            t.index_bytes = 0;
             let mut lo = 0;
             while lo < t.vertices.len() {
                 let chunk = t.vertices[lo] as usize / VERTEX_CHUNK;
-                let end = (chunk + 1) * VERTEX_CHUNK;
+                let (start, end) = (chunk * VERTEX_CHUNK, (chunk + 1) * VERTEX_CHUNK);
                 let hi = lo + t.vertices[lo..].partition_point(|&v| (v as usize) < end);
-                self.chunk_entries[chunk].push((ti as u32, lo as u32, hi as u32));
+                let mut runs = Vec::new();
+                let mut e = lo;
+                while e < hi {
+                    let mut len = 1;
+                    while e + len < hi && t.vertices[e + len] == t.vertices[e] + len as u32 {
+                        len += 1;
+                    }
+                    runs.push(Run {
+                        local: (t.vertices[e] as usize - start) as u32,
+                        entry: e as u32,
+                        len: len as u32,
+                    });
+                    e += len;
+                }
+                let range = if (hi - lo) >= MIN_MEAN_RUN * runs.len() {
+                    t.index_bytes += runs.len() * size_of::<Run>();
+                    let first = self.runs.len() as u32;
+                    self.runs.extend(runs);
+                    (first, self.runs.len() as u32)
+                } else {
+                    t.index_bytes += (hi - lo) * size_of::<u32>();
+                    (0, 0)
+                };
+                self.chunk_entries[chunk].push(ChunkEntry {
+                    table: ti as u32,
+                    lo: lo as u32,
+                    hi: hi as u32,
+                    runs: range,
+                });
                 lo = hi;
             }
         }
@@ -166,6 +224,7 @@ impl MeshPlan {
             vertex_triangles,
             fallback_normals: vec![Vec3::Z; n],
             chunk_entries: Vec::new(),
+            runs: Vec::new(),
         };
         let mut face = vec![Vec3A::ZERO; plan.triangles.len()];
         let mut normals = vec![Vec3::ZERO; n];
@@ -336,6 +395,7 @@ impl Engine {
                     borders: t.borders.clone(),
                     vertices: t.vertices.clone(),
                     displacements: t.displacements.iter().map(|&d| Vec3A::from(d)).collect(),
+                    index_bytes: 0,
                 });
             }
             for t in &fat.transforms {
@@ -482,8 +542,9 @@ impl Engine {
         }
     }
 
-    /// Bytes of FAT data one [`Engine::deform`] of `state` reads: vertex
-    /// indices and the displacement runs of every active table. The
+    /// Bytes of FAT data one [`Engine::deform`] of `state` reads: the
+    /// displacement runs of every active table and its vertex indices (or
+    /// runs of consecutive vertices, where the table has them). The
     /// neutral positions copied and the positions written come on top.
     pub fn fat_bytes_touched(&self, state: &FapState) -> usize {
         let high = high_level_factor(state);
@@ -492,7 +553,7 @@ impl Engine {
             for t in &plan.tables {
                 if let Some((a, b)) = t.blocks(state, high) {
                     let blocks = usize::from(a.is_some()) + usize::from(b.is_some());
-                    bytes += t.vertices.len() * (size_of::<u32>() + blocks * size_of::<Vec3A>());
+                    bytes += t.index_bytes + t.vertices.len() * blocks * size_of::<Vec3A>();
                 }
             }
         }
@@ -596,15 +657,38 @@ fn deform_chunk(plan: &MeshPlan, active: &[Option<Blocks>], chunk: usize, out: &
     let start = chunk * VERTEX_CHUNK;
     let end = start + out.len();
     let mut acc: Vec<Vec3A> = plan.neutral_a[start..end].to_vec();
-    for &(ti, lo, hi) in &plan.chunk_entries[chunk] {
-        let Some(blocks) = active[ti as usize] else {
+    for entry in &plan.chunk_entries[chunk] {
+        let Some(blocks) = active[entry.table as usize] else {
             continue;
         };
-        let t = &plan.tables[ti as usize];
-        let (lo, hi) = (lo as usize, hi as usize);
+        let t = &plan.tables[entry.table as usize];
         let n = t.vertices.len();
+        let block = |k: usize| &t.displacements[k * n..(k + 1) * n];
+        let (rs, re) = (entry.runs.0 as usize, entry.runs.1 as usize);
+        if rs < re {
+            for r in &plan.runs[rs..re] {
+                let (l, e, len) = (r.local as usize, r.entry as usize, r.len as usize);
+                let dst = &mut acc[l..l + len];
+                match blocks {
+                    (Some((ka, wa)), Some((kb, wb))) => {
+                        let (da, db) = (&block(ka)[e..e + len], &block(kb)[e..e + len]);
+                        for ((o, &x), &y) in dst.iter_mut().zip(da).zip(db) {
+                            *o += x * wa + y * wb;
+                        }
+                    }
+                    (Some((k, w)), None) | (None, Some((k, w))) => {
+                        for (o, &x) in dst.iter_mut().zip(&block(k)[e..e + len]) {
+                            *o += x * w;
+                        }
+                    }
+                    (None, None) => {}
+                }
+            }
+            continue;
+        }
+        let (lo, hi) = (entry.lo as usize, entry.hi as usize);
         let idx = &t.vertices[lo..hi];
-        let run = |k: usize| &t.displacements[k * n + lo..k * n + hi];
+        let run = |k: usize| &block(k)[lo..hi];
         match blocks {
             (Some((ka, wa)), Some((kb, wb))) => {
                 for ((&v, &da), &db) in idx.iter().zip(run(ka)).zip(run(kb)) {

@@ -17,7 +17,10 @@
 //! (main memory).
 //!
 //! Run: `cargo run --release -p facekit-bench --bin deform`
-//! (`-- --quick` for a short run).
+//! (`-- --quick` for a short run). Timings are the fastest ~2 ms batch, for
+//! the engine and the bandwidth alike, so a busy machine distorts them less.
+//! `DEFORM_PROFILE=10k` (or `1k`, `100k`) instead deforms that face 20 000
+//! times single-threaded and prints nothing, for `perf record`.
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -137,67 +140,111 @@ fn states(count: usize) -> Vec<FapState> {
         .collect()
 }
 
-/// Best time per call of `f` over `rounds` rounds of at least `budget` each.
-fn best_per_call(rounds: usize, budget: Duration, mut f: impl FnMut(usize)) -> Duration {
-    let mut best = Duration::MAX;
+/// Best time per call of `f(i)` (`i` counts the calls). Calls run in
+/// batches of about 2 ms, short enough to fit between the scheduler's
+/// interruptions on a shared machine, for `budget` in all; the fastest
+/// batch counts. The same rule times the engine and the bandwidth, so their
+/// ratio is fair.
+fn best_per_call(budget: Duration, mut f: impl FnMut(usize)) -> Duration {
     let mut i = 0usize;
-    for _ in 0..rounds {
-        let start = Instant::now();
-        let mut calls = 0u32;
-        while start.elapsed() < budget || calls < 3 {
+    let t = Instant::now();
+    f(i);
+    i += 1;
+    let one = t.elapsed().max(Duration::from_nanos(1));
+    let batch = (Duration::from_millis(2).as_nanos() / one.as_nanos()).clamp(1, 1 << 20) as u32;
+    let start = Instant::now();
+    let mut best = Duration::MAX;
+    let mut batches = 0;
+    while start.elapsed() < budget || batches < 5 {
+        let t = Instant::now();
+        for _ in 0..batch {
             f(i);
             i += 1;
-            calls += 1;
         }
-        best = best.min(start.elapsed() / calls);
+        best = best.min(t.elapsed() / batch);
+        batches += 1;
     }
     best
 }
 
-/// Stream-read bandwidth (bytes/s) over a buffer of `bytes` bytes.
-fn read_bandwidth(bytes: usize, rounds: usize, budget: Duration) -> f64 {
-    let words = vec![1u64; bytes.div_ceil(8).max(64)];
-    let t = best_per_call(rounds, budget, |_| {
-        // Eight accumulators so the loop is bound by loads, not by one add chain.
-        let mut acc = [0u64; 8];
-        for c in black_box(&words[..]).chunks_exact(8) {
-            for k in 0..8 {
-                acc[k] = acc[k].wrapping_add(c[k]);
-            }
+fn sum_words(words: &[u64]) -> [u64; 8] {
+    // Eight accumulators so the loop is bound by loads, not by one add chain.
+    let mut acc = [0u64; 8];
+    for c in words.chunks_exact(8) {
+        for k in 0..8 {
+            acc[k] = acc[k].wrapping_add(c[k]);
         }
-        black_box(acc);
+    }
+    acc
+}
+
+/// Stream-read bandwidth (bytes/s) over a buffer of `bytes` bytes (which
+/// then sits in the cache level a frame's FAT data of that size sits in).
+fn read_bandwidth(bytes: usize, budget: Duration) -> f64 {
+    let words = vec![1u64; bytes.div_ceil(64).max(1) * 8];
+    let t = best_per_call(budget, |_| {
+        black_box(sum_words(black_box(&words[..])));
     });
     (words.len() * 8) as f64 / t.as_secs_f64()
 }
 
-/// memcpy bandwidth (bytes read + written per second) over `bytes` bytes.
-fn copy_bandwidth(bytes: usize, rounds: usize, budget: Duration) -> f64 {
-    let src = vec![1u8; bytes];
-    let mut dst = vec![0u8; bytes];
-    let t = best_per_call(rounds, budget, |_| {
-        dst.copy_from_slice(black_box(&src));
+/// Size of the pieces the main-memory measurements time one by one.
+const PIECE: usize = 8 << 20;
+
+/// Main-memory stream-read bandwidth: a 1 GiB buffer (past the caches)
+/// read 8 MiB piece after piece, each piece cold when it is read.
+fn dram_read_bandwidth(budget: Duration) -> f64 {
+    let words = vec![1u64; (1usize << 30) / 8];
+    let pieces = words.len() * 8 / PIECE;
+    let t = best_per_call(budget, |i| {
+        let p = i % pieces * (PIECE / 8);
+        black_box(sum_words(black_box(&words[p..p + PIECE / 8])));
+    });
+    PIECE as f64 / t.as_secs_f64()
+}
+
+/// Main-memory memcpy bandwidth (bytes read + written per second): 512 MiB
+/// copied into another 512 MiB, 8 MiB at a time.
+fn dram_copy_bandwidth(budget: Duration) -> f64 {
+    // Both filled, so no page is first touched while timing.
+    let src = vec![1u8; 512 << 20];
+    let mut dst = vec![2u8; 512 << 20];
+    let pieces = src.len() / PIECE;
+    let t = best_per_call(budget, |i| {
+        let p = i % pieces * PIECE;
+        dst[p..p + PIECE].copy_from_slice(black_box(&src[p..p + PIECE]));
         black_box(&mut dst);
     });
-    (2 * bytes) as f64 / t.as_secs_f64()
+    (2 * PIECE) as f64 / t.as_secs_f64()
 }
 
 fn main() {
+    if let Ok(label) = std::env::var("DEFORM_PROFILE") {
+        // For `perf stat`: only single-threaded deformation of one face.
+        let side = match label.as_str() {
+            "1k" => 32,
+            "100k" => 317,
+            _ => 100,
+        };
+        let engine = Engine::new(&face(side, 7)).unwrap();
+        let frames = states(64);
+        let mut out = engine.new_output();
+        for i in 0..20_000 {
+            engine.deform(&frames[i % 64], &mut out, Threads::Single);
+        }
+        black_box(&out);
+        return;
+    }
     let quick = std::env::args().any(|a| a == "--quick");
-    let (rounds, budget) = if quick {
-        (2, Duration::from_millis(100))
-    } else {
-        (5, Duration::from_millis(300))
-    };
-    // Past the (large, shared) L3 of the machines we run on.
-    let dram = 1 << 30;
-    let dram_read = read_bandwidth(dram, rounds, budget);
-    let dram_copy = copy_bandwidth(dram, rounds, budget);
+    let budget = Duration::from_millis(if quick { 150 } else { 1000 });
+    let dram_read = dram_read_bandwidth(budget);
+    let dram_copy = dram_copy_bandwidth(budget);
     println!(
         "facekit deformation benchmark ({} threads in rayon's pool)",
         rayon_threads()
     );
     println!(
-        "main-memory bandwidth (1 GiB buffer): stream read {:.1} GB/s, memcpy {:.1} GB/s (read + write)",
+        "main-memory bandwidth (1 GiB, timed 8 MiB at a time): stream read {:.1} GB/s, memcpy {:.1} GB/s (read + write)",
         dram_read / 1e9,
         dram_copy / 1e9
     );
@@ -216,12 +263,12 @@ fn main() {
             .map(|s| engine.fat_bytes_touched(s))
             .sum::<usize>()
             / frames.len();
-        let bound_read = read_bandwidth(fat_bytes, rounds, budget);
+        let bound_read = read_bandwidth(fat_bytes, budget);
         let bound_fps = bound_read / fat_bytes as f64;
         let dram_fps = dram_read / fat_bytes as f64;
         let mut out = engine.new_output();
         let mut fps = |threads: Threads, full: bool| {
-            let t = best_per_call(rounds, budget, |i| {
+            let t = best_per_call(budget, |i| {
                 let s = &frames[i % frames.len()];
                 if full {
                     engine.evaluate_with(s, &mut out, threads);

@@ -146,3 +146,76 @@ fn small_engine() -> Engine {
     static E: OnceLock<Engine> = OnceLock::new();
     E.get_or_init(big_engine).clone()
 }
+
+/// Tables over scattered vertices (every third one: no runs), over
+/// contiguous ranges (runs) and mixed, on a mesh of several work chunks.
+fn mixed_model() -> fat::FaceModel {
+    let mesh = grid(90, 80);
+    let n = mesh.positions.len() as u32;
+    let mut rng = Lcg(11);
+    let mut fats = Vec::new();
+    for (i, fap) in (3..=20u8).enumerate() {
+        let start = rng.next() % (n / 2);
+        let vertices: Vec<u32> = match i % 3 {
+            0 => (start..n).step_by(3).take(900).collect(),
+            1 => (start..(start + 1500).min(n)).collect(),
+            _ => (start..n).filter(|v| v % 7 < 4).take(1200).collect(),
+        };
+        let borders = vec![-400.0, 0.0, 500.0];
+        let displacements = (0..3)
+            .flat_map(|k| {
+                let v = vertices.len();
+                let rng = &mut rng;
+                (0..v)
+                    .map(|_| {
+                        if k == 1 {
+                            Vec3::ZERO
+                        } else {
+                            Vec3::new(rng.unit(), rng.unit(), rng.unit()) * 0.02
+                        }
+                    })
+                    .collect::<Vec<_>>()
+            })
+            .collect();
+        fats.push(FaceAnimationTable {
+            target: FatTarget::LowLevel(fap),
+            meshes: vec![MeshTable {
+                mesh: 0,
+                borders,
+                vertices,
+                displacements,
+            }],
+            transforms: vec![],
+        });
+    }
+    model(mesh, fats)
+}
+
+#[test]
+fn engine_matches_the_plain_fat_sum_on_scattered_and_contiguous_tables() {
+    let m = mixed_model();
+    let e = Engine::new(&m).unwrap();
+    let mut rng = Lcg(5);
+    for _ in 0..3 {
+        let mut s = FapState::default();
+        for fap in 3..=20 {
+            s.set_fap(fap, rng.unit() * 700.0);
+        }
+        // The reference: fat's own evaluation, table by table in model order.
+        let mut want = m.meshes[0].positions.clone();
+        for fat in &m.fats {
+            let fat::FatTarget::LowLevel(n) = fat.target else {
+                unreachable!()
+            };
+            fat.meshes[0].accumulate(s.fap(usize::from(n)), 1.0, &mut want);
+        }
+        let mut single = e.new_output();
+        let mut parallel = e.new_output();
+        e.evaluate_with(&s, &mut single, Threads::Single);
+        e.evaluate_with(&s, &mut parallel, Threads::Parallel);
+        assert_eq!(bits(&single), bits(&parallel));
+        for (got, want) in single.meshes[0].positions.iter().zip(&want) {
+            assert!((*got - *want).length() <= 1e-5, "{got} vs {want}");
+        }
+    }
+}
