@@ -1,0 +1,140 @@
+//! The runner over each corpus folder: every expectation holds, except the recorded known
+//! failures of the parser, which must still fail (so that the record cannot go stale).
+
+use std::path::PathBuf;
+
+use spec_tests::{Expectations, Record, check_all, corpus, summarise, summary_table};
+
+/// The corpus `vrml/` folder, or `None` (after saying so) when it is missing outside CI.
+fn vrml_root() -> Option<PathBuf> {
+    let root = std::env::var_os("FACEKIT_CORPUS").map(PathBuf::from);
+    let vrml = root.as_ref().map(|r| r.join("vrml"));
+    match vrml {
+        Some(v) if v.is_dir() => Some(v),
+        _ => {
+            let msg = format!(
+                "the VRML corpus is missing: FACEKIT_CORPUS={:?} (it must name the corpus root, \
+                 e.g. ../shared/corpus, holding vrml/)",
+                root
+            );
+            if std::env::var_os("CI").is_some() {
+                panic!("{msg}");
+            }
+            eprintln!("SKIPPED corpus test: {msg}");
+            None
+        }
+    }
+}
+
+/// Runs one corpus folder and checks the outcome; returns the records for more checks.
+fn run_folder(folder: &str, floor: usize) -> Option<Vec<Record>> {
+    let vrml = vrml_root()?;
+    let ex = Expectations::bundled(&vrml).expect("expectations.toml and testsuite.at load");
+    let files = corpus::discover(&[vrml.join(folder)]).expect("the folder lists");
+    let records = check_all(&files, &ex);
+    let summary = summarise(&records);
+    eprint!("{}", summary_table(&summary));
+    let s = summary.get(folder).cloned().unwrap_or_default();
+    assert!(
+        s.checked >= floor,
+        "{folder}: only {} classic files were checked, expected at least {floor}",
+        s.checked
+    );
+    let unexpected: Vec<String> = records
+        .iter()
+        .filter(|r| !r.held() && r.known_failure.is_none())
+        .map(|r| format!("{}: {}", r.file.key, r.failure.as_deref().unwrap_or("")))
+        .collect();
+    let stale: Vec<&str> = records
+        .iter()
+        .filter(|r| r.held() && r.known_failure.is_some())
+        .map(|r| r.file.key.as_str())
+        .collect();
+    assert!(
+        unexpected.is_empty(),
+        "{folder}: {} expectation(s) did not hold:\n  {}",
+        unexpected.len(),
+        unexpected.join("\n  ")
+    );
+    assert!(
+        stale.is_empty(),
+        "{folder}: these known failures now hold; remove them from expectations.toml: {stale:?}"
+    );
+    for r in records.iter().filter(|r| !r.held()) {
+        eprintln!(
+            "known failure {}: {} ({})",
+            r.file.key,
+            r.failure.as_deref().unwrap_or(""),
+            r.known_failure.as_deref().unwrap_or("")
+        );
+    }
+    Some(records)
+}
+
+#[test]
+fn xj3d_parsetest() {
+    let Some(records) = run_folder("xj3d-parsetest", 600) else {
+        return;
+    };
+    // The error_handling negatives (classic-encoded ones) are all checked.
+    let negatives = records
+        .iter()
+        .filter(|r| r.file.key.starts_with("xj3d-parsetest/error_handling/"))
+        .filter(|r| r.status != spec_tests::Status::Skipped)
+        .count();
+    assert!(
+        negatives >= 14,
+        "only {negatives} error_handling files checked"
+    );
+}
+
+#[test]
+fn openvrml_tests() {
+    let Some(records) = run_folder("openvrml-tests", 56) else {
+        return;
+    };
+    // Every file testsuite.at names was found and checked.
+    let vrml = vrml_root().expect("present: run_folder found it");
+    let ex = Expectations::bundled(&vrml).unwrap();
+    let named: Vec<&str> = ex.testsuite_cases().map(|(k, _)| k).collect();
+    assert!(
+        named.len() >= 38,
+        "testsuite.at gave only {} cases",
+        named.len()
+    );
+    for key in named {
+        assert!(
+            records.iter().any(|r| r.file.key == key),
+            "testsuite.at names {key}, which the corpus folder does not have"
+        );
+    }
+}
+
+#[test]
+fn assimp_wrl() {
+    run_folder("assimp-wrl", 4);
+}
+
+#[test]
+fn threejs_vrml() {
+    run_folder("threejs-vrml", 6);
+}
+
+/// Every `[[file]]` and `[[known_failure]]` entry names a file that exists, so a typo cannot
+/// silently leave a file on the default expectation.
+#[test]
+fn expectation_entries_name_real_files() {
+    let Some(vrml) = vrml_root() else {
+        return;
+    };
+    let ex = Expectations::bundled(&vrml).unwrap();
+    let mut n = 0;
+    for key in ex.file_keys().chain(ex.known_failures().map(|(k, _)| k)) {
+        assert!(
+            vrml.join(key).is_file(),
+            "expectations.toml names {key}, which does not exist"
+        );
+        n += 1;
+    }
+    assert!(n >= 50, "only {n} entries");
+}
