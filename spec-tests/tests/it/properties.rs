@@ -220,4 +220,3 @@ fn the_generator_covers_every_node_and_field_type() {
         "field types never declared: {missing:?}"
     );
 }
-
