@@ -28,6 +28,44 @@
 //! frame.set(3, 7441.0); // beyond 1860 steps of open_jaw's QP 4
 //! assert!(frame.validate().is_err());
 //! ```
+//!
+//! A face, one FAT, its evaluation ([`eval`]), and the facekit face model file
+//! ([`mod@format`], a VRML97 file; `docs/face-model-format.md`):
+//!
+//! ```
+//! use fat::{FaceAnimationTable, FaceModel, FatTarget, Mesh, MeshTable};
+//! use glam::Vec3;
+//!
+//! let mut face = FaceModel::default();
+//! face.meshes.push(Mesh {
+//!     name: "skin".into(),
+//!     positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+//!     triangles: vec![[0, 1, 2]],
+//!     ..Mesh::default()
+//! });
+//! // open_jaw moves vertex 2 down 0.1 at FAP value 1024, linearly.
+//! face.fats.push(FaceAnimationTable {
+//!     target: FatTarget::LowLevel(3),
+//!     meshes: vec![MeshTable {
+//!         mesh: 0,
+//!         borders: vec![0.0, 1024.0],
+//!         vertices: vec![2],
+//!         displacements: vec![Vec3::ZERO, Vec3::new(0.0, -0.1, 0.0)],
+//!     }],
+//!     transforms: vec![],
+//! });
+//! face.validate().unwrap();
+//!
+//! let table = &face.fats[0].meshes[0];
+//! assert_eq!(table.displacement_at(0, 512.0), Vec3::new(0.0, -0.05, 0.0));
+//! let mut positions = face.meshes[0].positions.clone();
+//! table.accumulate(1024.0, 1.0, &mut positions);
+//! assert_eq!(positions[2], Vec3::new(0.0, 0.9, 0.0));
+//!
+//! let text = fat::format::write(&face).unwrap();
+//! assert!(text.starts_with("#VRML V2.0 utf8"));
+//! assert_eq!(fat::format::read(&text, "face.wrl").unwrap(), face);
+//! ```
 
 pub mod eval;
 pub mod expression;

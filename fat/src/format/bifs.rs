@@ -5,7 +5,7 @@
 //! BIFS nodes are not VRML97 node types. A file may declare them by PROTO
 //! (then the parser reads it as it is) or use them without declaration. In
 //! the second case the parser rejects the first undeclared BIFS node, and
-//! [`super::read`] parses the text again with [`DECLARATIONS`] inserted as
+//! [`super::read`] parses the text again with the declarations of [`declarations_line`] inserted as
 //! one line after the header; error lines are shifted back, so they still
 //! point into the file as written. This works for UTF-8 text (the parser does
 //! not expose its gzip and UTF-16 decoding); a gzip or UTF-16 file that uses

@@ -2,7 +2,7 @@
 //! browser shows, and whose FDP and Facial Animation Tables ride in PROTO
 //! nodes that render nothing, holding standard Interpolator nodes.
 //!
-//! [`write`] turns a [`crate::FaceModel`] into the file's text; [`read`]
+//! [`write()`] turns a [`crate::FaceModel`] into the file's text; [`read`]
 //! reads it back (exactly: `read(write(m)) == m`), and also reads the MPEG-4
 //! BIFS form of the same information ([`bifs`]). The format is specified in
 //! `docs/face-model-format.md`. In short:

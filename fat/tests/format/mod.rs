@@ -83,3 +83,61 @@ fn the_documented_example_reads_as_the_sample_model() {
     assert_eq!(m, sample::sample_face());
     assert_eq!(fat::format::write(&m).unwrap(), block);
 }
+
+/// CANDIDE-3, a real face nobody here made (imported from the corpus),
+/// survives the facekit file exactly.
+#[test]
+fn candide3_round_trips_through_the_file() {
+    let Some(dir) = std::env::var_os("FACEKIT_CORPUS") else {
+        if std::env::var_os("CI").is_some() {
+            panic!("FACEKIT_CORPUS is not set; CI needs the corpus");
+        }
+        eprintln!("SKIPPED candide3_round_trips_through_the_file: FACEKIT_CORPUS is not set");
+        return;
+    };
+    let path = std::path::Path::new(&dir).join("faces/candide3/candide3-v3.1.6.wfm");
+    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let m = fat::import::candide3::import(&bytes, "candide3-v3.1.6.wfm").unwrap();
+    assert_eq!(m.fats.len(), 54);
+    let text = fat::format::write(&m).unwrap();
+    let neutral = fat::format::write(&fat::FaceModel {
+        fats: vec![],
+        extra_deformations: vec![],
+        ..m.clone()
+    })
+    .unwrap();
+    println!(
+        "size report: CANDIDE-3 ({} vertices, {} FAP tables, {} other deformations): {} bytes; neutral mesh alone {} bytes; .wfm {} bytes",
+        m.meshes[0].positions.len(),
+        m.fats.len(),
+        m.extra_deformations.len(),
+        text.len(),
+        neutral.len(),
+        bytes.len()
+    );
+    assert_eq!(fat::format::read(&text, "candide3.wrl").unwrap(), m);
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Damaged files give errors, never a panic: a written file with a
+    /// random stretch cut out or replaced.
+    #[test]
+    fn damaged_files_never_panic(
+        cut in any::<prop::sample::Index>(),
+        len in 0usize..40,
+        insert in prop_oneof![Just(String::new()), Just("-1".to_string()), Just("]".to_string()), Just("USE skin".to_string()), Just("1e40".to_string()), "[ -~]{0,6}"],
+    ) {
+        let text = fat::format::write(&sample::sample_face()).unwrap();
+        let mut start = cut.index(text.len());
+        while !text.is_char_boundary(start) { start -= 1; }
+        let mut end = (start + len).min(text.len());
+        while !text.is_char_boundary(end) { end -= 1; }
+        let damaged = format!("{}{}{}", &text[..start], insert, &text[end..]);
+        match fat::format::read(&damaged, "damaged.wrl") {
+            Ok(m) => prop_assert_eq!(m.validate(), Ok(())),
+            Err(e) => prop_assert!(!e.to_string().is_empty()),
+        }
+    }
+}
