@@ -12,6 +12,8 @@
 //! - [`visage_fdp`]: OBJ meshes with a visage-style text FDP.
 //! - [`xface_fdp`]: OBJ meshes with an Xface XML FDP, its regions of influence
 //!   turned into FATs.
+//! - [`morphfaces`]: the Wild Magic MorphFaces morph-target set, as viseme,
+//!   expression and head-rotation tables.
 //!
 //! ```
 //! use fat::import::{ImportErrorKind, obj};
@@ -28,6 +30,7 @@
 
 pub mod candide3;
 mod error;
+pub mod morphfaces;
 pub mod obj;
 mod text;
 pub mod visage_fdp;

@@ -1,4 +1,5 @@
 mod candide3;
 mod corpus;
+mod morphfaces;
 mod obj_fdp;
 mod xface;
