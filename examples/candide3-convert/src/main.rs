@@ -1,13 +1,17 @@
-//! Example: import CANDIDE-3 and print what the face model holds.
+//! Example: convert CANDIDE-3 into a facekit face model file and print what
+//! the model holds.
 //!
 //! ```text
-//! candide3-convert [INPUT.wfm]
+//! candide3-convert [INPUT.wfm [OUTPUT.wrl]]
 //! ```
 //!
-//! INPUT defaults to `$FACEKIT_CORPUS/faces/candide3/candide3-v3.1.6.wfm`.
+//! INPUT defaults to `$FACEKIT_CORPUS/faces/candide3/candide3-v3.1.6.wfm`,
+//! OUTPUT to the input's name with `.wrl` in the current directory. The file
+//! is written to `OUTPUT.tmp` and renamed, so a failed run leaves no
+//! half-written OUTPUT.
 
 use std::collections::BTreeMap;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use fat::import::candide3;
@@ -23,13 +27,47 @@ fn main() -> Result<()> {
             PathBuf::from(corpus).join("faces/candide3/candide3-v3.1.6.wfm")
         }
     };
+    let output = match args.next() {
+        Some(p) => PathBuf::from(p),
+        None => {
+            // Not `with_extension`: "candide3-v3.1.6" would lose its ".6".
+            let mut name = input
+                .file_stem()
+                .context("the input has no file name")?
+                .to_owned();
+            name.push(".wrl");
+            PathBuf::from(name)
+        }
+    };
     if args.next().is_some() {
-        bail!("usage: candide3-convert [INPUT.wfm]");
+        bail!("usage: candide3-convert [INPUT.wfm [OUTPUT.wrl]]");
     }
     let bytes = std::fs::read(&input).with_context(|| format!("reading {}", input.display()))?;
     let model = candide3::import(&bytes, &input.display().to_string())?;
+    let text = fat::format::write(&model).context("writing the face model file")?;
+    write_whole(&output, text.as_bytes())?;
     print!("{}", summary(&model));
+    println!(
+        "wrote      {} ({} bytes; the .wfm has {})",
+        output.display(),
+        text.len(),
+        bytes.len()
+    );
     Ok(())
+}
+
+/// Writes `bytes` to `path` through a temporary file in the same folder.
+fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    let mut tmp = path.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
+    let result = std::fs::write(&tmp, bytes)
+        .and_then(|()| std::fs::rename(&tmp, path))
+        .with_context(|| format!("writing {}", path.display()));
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
 }
 
 fn summary(m: &FaceModel) -> String {
