@@ -44,9 +44,6 @@ pub enum ImportErrorKind {
         index: i64,
         count: usize,
     },
-    /// The same vertex is listed twice where each may appear once.
-    #[error("vertex {vertex} is listed twice in {context}")]
-    DuplicateVertex { vertex: u32, context: String },
     /// A section came in the wrong place (usually: a count that was too large
     /// ran into the next section).
     #[error("{0}")]

@@ -273,6 +273,15 @@ mod tests {
     }
 
     #[test]
+    fn non_standard_groups_are_kept() {
+        // visage's candide3.fdp carries groups 12 and 14.
+        let f = parse_visage_fdp(b"1.0 c.fdp\n12.1 0 0 0 0.3\n14.2 0 0 0 0.4\n", "c.fdp").unwrap();
+        let points: Vec<FeaturePoint> = f.points.iter().map(|p| p.point).collect();
+        assert_eq!(points, [FeaturePoint::new(12, 1), FeaturePoint::new(14, 2)]);
+        assert!(!crate::feature_points::is_standard(points[0]));
+    }
+
+    #[test]
     fn malformed_lines_name_line_and_column() {
         let e = parse_visage_fdp(b"1.0 x\n2.1 0 0 0 0-10\n", "c.fdp").unwrap_err();
         assert_eq!((e.line(), e.column()), (Some(2), Some(11)), "{e}");

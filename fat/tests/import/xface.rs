@@ -200,6 +200,24 @@ proptest! {
     }
 }
 
+#[test]
+fn truncated_alice_fdp_fails_with_a_position() {
+    let Some(dir) = corpus::dir("truncated_alice_fdp_fails_with_a_position") else {
+        return;
+    };
+    let bytes = corpus::read(&dir, "faces/xface-alice/alice.fdp");
+    let mut checked = 0;
+    // Cut at 97 places through the file, always inside the document.
+    for k in 1..98 {
+        let cut = bytes.len() * k / 98;
+        let e = parse_xface_fdp(&bytes[..cut], "alice.fdp")
+            .expect_err("a cut file is not a whole document");
+        assert!(e.line().is_some() && e.column().is_some(), "{e}");
+        checked += 1;
+    }
+    assert_eq!(checked, 97);
+}
+
 /// A stand-in for alice's meshes: for each submesh the FDP names, an OBJ
 /// with a vertex at every index it uses. The feature points sit where
 /// CANDIDE-3 has them (scaled to alice's eye separation ES0 = 69), their
