@@ -646,6 +646,23 @@ mod tests {
     }
 
     #[test]
+    fn what_only_tobj_refuses_is_found_by_line() {
+        // `usemtl` without a name: the validator lets it pass, tobj does not.
+        let e = parse_obj(
+            b"v 0 0 0\nv 1 0 0\nv 0 1 0\nusemtl\nf 1 2 3\n",
+            "m.obj",
+            &[],
+        )
+        .unwrap_err();
+        assert_eq!(e.line(), Some(4), "{e}");
+        assert!(
+            e.to_string()
+                .contains("tobj refuses this line: material parse error"),
+            "{e}"
+        );
+    }
+
+    #[test]
     fn bad_lines_are_reported_with_their_column() {
         let e = parse_obj(b"v 0 0 0\nv 1 x 0\n", "b.obj", &[]).unwrap_err();
         assert_eq!((e.line(), e.column()), (Some(2), Some(5)), "{e}");
