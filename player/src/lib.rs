@@ -102,6 +102,7 @@
 //! # Ok::<(), player::EngineError>(())
 //! ```
 
+pub mod demo;
 mod engine;
 pub mod render;
 mod state;
