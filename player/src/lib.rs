@@ -104,6 +104,7 @@
 
 pub mod demo;
 mod engine;
+pub mod gltf;
 pub mod render;
 mod state;
 mod timeline;

@@ -12,6 +12,8 @@ mod corpus;
 mod determinism;
 #[path = "tests/geometry.rs"]
 mod geometry;
+#[path = "tests/gltf.rs"]
+mod gltf;
 #[path = "tests/render.rs"]
 mod render;
 #[path = "tests/timeline.rs"]

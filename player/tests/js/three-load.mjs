@@ -1,0 +1,20 @@
+// node three-load.mjs FILE.glb -> one JSON line: what three.js GLTFLoader
+// makes of the file (vertices, morph targets, their names, animations).
+import fs from 'node:fs';
+import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+
+const file = process.argv[2];
+const bytes = fs.readFileSync(file);
+const buffer = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
+const gltf = await new Promise((resolve, reject) => new GLTFLoader().parse(buffer, '', resolve, reject));
+let meshes = 0, vertices = 0, morphTargets = 0, named = 0;
+gltf.scene.traverse((o) => {
+  if (!o.isMesh) return;
+  meshes += 1;
+  vertices += o.geometry.attributes.position.count;
+  const morphs = o.geometry.morphAttributes.position || [];
+  morphTargets += morphs.length;
+  named += Object.keys(o.morphTargetDictionary || {}).length;
+});
+const animations = gltf.animations.map((a) => ({ name: a.name, duration: a.duration, tracks: a.tracks.length }));
+console.log(JSON.stringify({ meshes, vertices, morphTargets, namedMorphTargets: named, animations }));
