@@ -66,6 +66,7 @@ pub(crate) enum Shape {
         count: usize,
         bracketed: bool,
         ints: bool,
+        hex: bool,
         body: Span,
     },
     Strings {

@@ -1552,86 +1552,31 @@ impl<'t> Builder<'t> {
     }
 
     fn numbers(&self, body: Span, bracketed: bool) -> R<Shape> {
-        let mut ints = true;
-        let count = crate::types::scan_numbers(
-            self.text.as_bytes(),
-            body.start,
-            body.end,
-            Scalar::Int,
-            |_, _| {},
-        )
-        .or_else(|_| {
-            ints = false;
-            let mut hex = false;
-
-            crate::types::scan_numbers(
-                self.text.as_bytes(),
-                body.start,
-                body.end,
-                Scalar::Float,
-                |_, k| {
-                    hex |= k == NumKind::Hex;
-                },
-            )
-        })
-        .or_else(|_| {
-            // Mixed hex and floats: report the first token that is neither.
-            crate::types::scan_numbers(
-                self.text.as_bytes(),
-                body.start,
-                body.end,
-                Scalar::Double,
-                |_, _| {},
-            )
-        });
-        match count {
-            Ok(count) => Ok(Shape::Numbers {
-                count,
+        let stats = crate::types::validate_numbers(self.text.as_bytes(), body.start, body.end);
+        match stats {
+            Ok(st) if !(st.floats && st.hex) => Ok(Shape::Numbers {
+                count: st.count,
                 bracketed,
-                ints,
+                ints: !st.floats,
+                hex: st.hex,
                 body,
             }),
-            Err(e) => {
-                // scan with Double still rejects hex; find the token that is not a number at all.
-                let mut off = e.offset;
-                let mut found = e.found.clone();
-                let mut expected = match (e.expected, bracketed) {
-                    ("a number", true) => "a number or ']'",
-                    (x, _) => x,
+            Ok(_) => {
+                let o = body.start;
+                Err(self.err(
+                    o,
+                    ErrorKind::TypeMismatch,
+                    "numbers of one kind (hex integers cannot mix with floats)",
+                    self.found(o),
+                ))
+            }
+            Err(off) => {
+                let expected = if bracketed {
+                    "a number or ']'"
+                } else {
+                    "a number"
                 };
-                let b = self.text.as_bytes();
-                let mut i = body.start;
-                while i < body.end {
-                    match b[i] {
-                        b' ' | b'\t' | b'\r' | b'\n' | b',' => i += 1,
-                        b'#' => {
-                            while i < body.end && b[i] != b'\n' && b[i] != b'\r' {
-                                i += 1;
-                            }
-                        }
-                        _ => match crate::types::lex_number(&b[..body.end], i) {
-                            Some((j, _))
-                                if j == body.end
-                                    || matches!(
-                                        b[j],
-                                        b' ' | b'\t' | b'\r' | b'\n' | b',' | b'#'
-                                    ) =>
-                            {
-                                i = j
-                            }
-                            _ => {
-                                off = i;
-                                found = self.found(i);
-                                break;
-                            }
-                        },
-                    }
-                }
-                if i >= body.end {
-                    // Every token is a number: the problem is hex mixed with floats.
-                    expected = "numbers of one kind (hex integers cannot mix with floats)";
-                }
-                Err(self.err(off, ErrorKind::TypeMismatch, expected, found))
+                Err(self.err(off, ErrorKind::TypeMismatch, expected, self.found(off)))
             }
         }
     }
@@ -1648,6 +1593,7 @@ impl<'t> Builder<'t> {
                 count,
                 bracketed,
                 ints,
+                hex,
                 ..
             } => {
                 if *count == 0 && *bracketed && mf {
@@ -1658,7 +1604,7 @@ impl<'t> Builder<'t> {
                         if scalar == Scalar::Int && !ints {
                             return self.first_non_int(span, ty);
                         }
-                        if scalar != Scalar::Int && self.has_hex(span) {
+                        if scalar != Scalar::Int && *hex {
                             return bad(format!("{} (hex is only for integers)", describe()));
                         }
                         if !mf && *bracketed {
@@ -1788,11 +1734,6 @@ impl<'t> Builder<'t> {
                 Ok(())
             }
         }
-    }
-
-    fn has_hex(&self, span: Span) -> bool {
-        let t = &self.text.as_bytes()[span.start..span.end];
-        memchr::memchr2(b'x', b'X', t).is_some()
     }
 
     fn first_non_int(&self, span: Span, ty: FieldType) -> R<()> {

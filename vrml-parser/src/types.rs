@@ -612,25 +612,6 @@ pub(crate) fn number_value(tok: &str, kind: NumKind) -> f64 {
     }
 }
 
-/// A problem the scanner found, at a byte offset.
-#[derive(Debug)]
-pub(crate) struct ScanError {
-    pub offset: usize,
-    pub found: String,
-    pub expected: &'static str,
-}
-
-fn token_at(b: &[u8], i: usize) -> String {
-    let mut j = i;
-    while j < b.len() && j - i < 24 && !matches!(b[j], b' ' | b'\t' | b'\r' | b'\n' | b',') {
-        j += 1;
-    }
-    if j == i {
-        j = (i + 1).min(b.len());
-    }
-    String::from_utf8_lossy(&b[i..j]).into_owned()
-}
-
 /// Walks the numbers in `b[start..end]` (whitespace, commas and comments between them), calling
 /// `f` for each token; `scalar` decides which spellings are allowed.
 #[inline]
@@ -640,7 +621,7 @@ pub(crate) fn scan_numbers(
     end: usize,
     scalar: Scalar,
     mut f: impl FnMut(&[u8], NumKind),
-) -> Result<usize, ScanError> {
+) -> Result<usize, usize> {
     let mut i = start;
     let mut count = 0usize;
     let body = &b[..end];
@@ -655,33 +636,17 @@ pub(crate) fn scan_numbers(
             }
             _ => {
                 let Some((j, kind)) = lex_number(body, i) else {
-                    return Err(ScanError {
-                        offset: i,
-                        found: token_at(body, i),
-                        expected: "a number",
-                    });
+                    return Err(i);
                 };
                 if j < end && !matches!(body[j], b' ' | b'\t' | b'\r' | b'\n' | b',' | b'#') {
-                    return Err(ScanError {
-                        offset: i,
-                        found: token_at(body, i),
-                        expected: "a number",
-                    });
+                    return Err(i);
                 }
                 let ok = match scalar {
                     Scalar::Int | Scalar::Image => kind != NumKind::Float,
                     _ => kind != NumKind::Hex,
                 };
                 if !ok {
-                    return Err(ScanError {
-                        offset: i,
-                        found: token_at(body, i),
-                        expected: if matches!(scalar, Scalar::Int | Scalar::Image) {
-                            "an integer"
-                        } else {
-                            "a floating-point number"
-                        },
-                    });
+                    return Err(i);
                 }
                 f(&body[i..j], kind);
                 count += 1;
@@ -690,6 +655,100 @@ pub(crate) fn scan_numbers(
         }
     }
     Ok(count)
+}
+
+/// What [`validate_numbers`] saw.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct NumStats {
+    pub count: usize,
+    /// A token with `.` or an exponent.
+    pub floats: bool,
+    /// A `0x` token.
+    pub hex: bool,
+}
+
+#[inline(always)]
+fn is_blank(c: u8) -> bool {
+    matches!(c, b' ' | b'\t' | b'\r' | b'\n' | b',')
+}
+
+/// The fast path of number checking: one pass over `b[start..end]`, no allocation; on a bad
+/// token, its offset. Accepts exactly what [`lex_number`] accepts, between blanks and comments.
+pub(crate) fn validate_numbers(b: &[u8], start: usize, end: usize) -> Result<NumStats, usize> {
+    let b = &b[..end];
+    let n = end;
+    let mut i = start;
+    let mut st = NumStats {
+        count: 0,
+        floats: false,
+        hex: false,
+    };
+    while i < n {
+        let c = b[i];
+        if is_blank(c) {
+            i += 1;
+            continue;
+        }
+        if c == b'#' {
+            i = memchr::memchr2(b'\n', b'\r', &b[i..]).map_or(n, |k| i + k);
+            continue;
+        }
+        let s = i;
+        if c == b'+' || c == b'-' {
+            i += 1;
+        }
+        if i + 1 < n && b[i] == b'0' && (b[i + 1] | 0x20) == b'x' {
+            i += 2;
+            let hs = i;
+            while i < n && b[i].is_ascii_hexdigit() {
+                i += 1;
+            }
+            if i == hs {
+                return Err(s);
+            }
+            st.hex = true;
+        } else {
+            let ds = i;
+            while i < n && b[i].is_ascii_digit() {
+                i += 1;
+            }
+            let mut digits = i > ds;
+            if i < n && b[i] == b'.' {
+                let fs = i + 1;
+                let mut j = fs;
+                while j < n && b[j].is_ascii_digit() {
+                    j += 1;
+                }
+                if digits || j > fs {
+                    digits = true;
+                    st.floats = true;
+                    i = j;
+                }
+            }
+            if !digits {
+                return Err(s);
+            }
+            if i < n && (b[i] | 0x20) == b'e' {
+                let mut j = i + 1;
+                if j < n && (b[j] == b'+' || b[j] == b'-') {
+                    j += 1;
+                }
+                let es = j;
+                while j < n && b[j].is_ascii_digit() {
+                    j += 1;
+                }
+                if j > es {
+                    i = j;
+                    st.floats = true;
+                }
+            }
+        }
+        if i < n && !is_blank(b[i]) && b[i] != b'#' {
+            return Err(s);
+        }
+        st.count += 1;
+    }
+    Ok(st)
 }
 
 /// Decodes the numbers of `b[start..end]` (already checked) into f64s.
@@ -767,16 +826,43 @@ mod tests {
     }
 
     #[test]
+    fn validator_agrees_with_the_lexer() {
+        let t = b"1 -2.5e3,0x1F # c 1.5\n .5 +7.";
+        let st = validate_numbers(t, 0, t.len()).unwrap();
+        assert_eq!(
+            st,
+            NumStats {
+                count: 5,
+                floats: true,
+                hex: true
+            }
+        );
+        assert_eq!(
+            scan_numbers(t, 0, t.len(), Scalar::Double, |_, _| {}),
+            Err(9)
+        );
+        for bad in [&b"1 2 x"[..], b"1e", b"0x", b"1.2.3", b"-", b"1a", b"\x01"] {
+            assert!(
+                validate_numbers(bad, 0, bad.len()).is_err(),
+                "{:?}",
+                std::str::from_utf8(bad)
+            );
+        }
+        assert_eq!(validate_numbers(b"1 2 x3", 0, 6), Err(4));
+    }
+
+    #[test]
     fn scanner_counts_and_rejects() {
         let t = b"1 2,3 # c ] x\n 4.5e1";
         assert_eq!(
             scan_numbers(t, 0, t.len(), Scalar::Float, |_, _| {}).unwrap(),
             4
         );
-        let e = scan_numbers(b"1 2 x 3", 0, 7, Scalar::Float, |_, _| {}).unwrap_err();
-        assert_eq!((e.offset, e.found.as_str()), (4, "x"));
-        let e = scan_numbers(b"1 2.5", 0, 5, Scalar::Int, |_, _| {}).unwrap_err();
-        assert_eq!(e.expected, "an integer");
+        assert_eq!(
+            scan_numbers(b"1 2 x 3", 0, 7, Scalar::Float, |_, _| {}),
+            Err(4)
+        );
+        assert_eq!(scan_numbers(b"1 2.5", 0, 5, Scalar::Int, |_, _| {}), Err(2));
         assert_eq!(
             decode_numbers(b"0x10 -2", 0, 7, Scalar::Int),
             vec![16.0, -2.0]
