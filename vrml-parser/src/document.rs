@@ -86,8 +86,16 @@ pub(crate) enum Shape {
 
 #[derive(Clone, Debug)]
 pub(crate) enum Val {
-    Is { target: String, span: Span },
-    Value { span: Span, shape: Shape },
+    /// A declaration without a value (events, EXTERNPROTO fields).
+    Absent,
+    Is {
+        target: String,
+        span: Span,
+    },
+    Value {
+        span: Span,
+        shape: Shape,
+    },
 }
 
 #[derive(Clone, Debug)]
@@ -423,8 +431,13 @@ impl Document {
         value_text: &str,
     ) -> Result<(), ParseError> {
         let data = self.data(node);
-        let existing = data.fields.iter().find(|f| f.name == field && !f.declared);
+        let existing = data.fields.iter().find(|f| f.name == field);
         let (range, insert) = match existing {
+            Some(FieldItem {
+                val: Val::Absent, ..
+            }) => {
+                return Err(self.edit_error(node, "a field that can hold a value", field));
+            }
             Some(FieldItem {
                 val: Val::Value { span, .. },
                 ..
@@ -608,7 +621,7 @@ impl<'a> FieldView<'a> {
     pub fn value(&self) -> Option<FieldValue> {
         match &self.item.val {
             Val::Value { shape, .. } => Some(self.doc.decode(self.item.ty, shape)),
-            Val::Is { .. } => None,
+            Val::Is { .. } | Val::Absent => None,
         }
     }
     /// For `name IS protoField`, the PROTO field name.
@@ -626,6 +639,7 @@ impl<'a> FieldView<'a> {
     pub fn value_span(&self) -> Span {
         match &self.item.val {
             Val::Value { span, .. } | Val::Is { span, .. } => *span,
+            Val::Absent => Span::new(self.item.name_span.end, self.item.name_span.end),
         }
     }
     /// The value's text as written (number spellings, comments and all).

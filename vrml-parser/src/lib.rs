@@ -25,6 +25,9 @@
 //!   `SFNode(Option<NodeId>)`.
 //! - [`Document::scene`] -> [`Scene`]: DEF/USE shared, PROTO instances expanded into standard
 //!   nodes with IS substituted. `Scene: PartialEq` is equality in meaning.
+//! - Building files: [`NodeText`] / [`SceneText`] write canonical text from typed values
+//!   (`NodeText::new("Coordinate").def("C").field("point", FieldValue::MFVec3f(..))`), and
+//!   [`FieldValue::to_vrml`] writes one value; [`parse`] the text to get a [`Document`].
 //! - Errors: [`ParseError`] has `file`, `line`, `column` (1-based, in characters), `offset`,
 //!   `kind`, `found`, `expected`, and displays as `file.wrl:12:5: expected a field name or '}',
 //!   found '['`.
@@ -81,6 +84,7 @@ mod pretty;
 mod scene;
 mod syntax;
 mod types;
+pub mod write;
 
 pub use document::{
     Document, Encoding, FieldView, NodeId, NodeStatement, NodeView, ProtoId, ProtoView, Route,
@@ -89,6 +93,7 @@ pub use document::{
 pub use error::{Error, ErrorKind, ParseError, line_col};
 pub use scene::{Scene, SceneNode, SceneRoute};
 pub use types::{Access, FieldType, FieldValue, Image, Scalar};
+pub use write::{NodeText, SceneText, WriteError};
 
 /// Bounds on what one parse may use.
 #[derive(Clone, Debug, PartialEq, Eq)]

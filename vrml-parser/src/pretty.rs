@@ -123,7 +123,7 @@ impl Printer<'_> {
             .push_str(&format!("{} {} {}", f.access.keyword(), f.ty, f.name));
         match &f.val {
             Val::Is { target, .. } => self.out.push_str(&format!(" IS {target}")),
-            Val::Value { span, shape } if span.end > span.start => {
+            Val::Value { shape, .. } => {
                 self.out.push(' ');
                 self.value(f, shape);
             }
@@ -163,6 +163,7 @@ impl Printer<'_> {
                         match &f.val {
                             Val::Is { target, .. } => self.out.push_str(&format!("IS {target}")),
                             Val::Value { shape, .. } => self.value(f, shape),
+                            Val::Absent => {}
                         }
                     }
                 }

@@ -196,6 +196,7 @@ impl Expander<'_> {
                     Some(v) => v.clone(),
                     None => continue,
                 },
+                Val::Absent => continue,
                 Val::Value { shape, .. } => {
                     if !f.access.has_value() {
                         continue;

@@ -1138,10 +1138,7 @@ impl<'t> Builder<'t> {
                         self.found(skip_ws(self.text, o)),
                     ));
                 }
-                Val::Value {
-                    span: Span::new(name_span.end, name_span.end),
-                    shape: Shape::Null,
-                }
+                Val::Absent
             }
             Some(v) if v.as_rule() == Rule::is_ref => {
                 if !matches!(site, DeclSite::Script { .. }) {

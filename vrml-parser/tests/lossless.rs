@@ -134,3 +134,28 @@ fn same_meaning_sees_value_changes() {
     .unwrap();
     assert!(doc.same_meaning(&spaced));
 }
+
+#[test]
+fn script_declarations_can_be_edited() {
+    let (_, mut doc) = fixture("all_fields.wrl");
+    let s = doc.find_def("S").unwrap().id();
+    doc.set_field(s, "i", &vrml_parser::FieldValue::SFInt32(-5))
+        .unwrap();
+    assert!(doc.write_lossless().contains("field SFInt32 i -5\n"));
+    assert_eq!(
+        doc.find_def("S").unwrap().field("i"),
+        Some(vrml_parser::FieldValue::SFInt32(-5))
+    );
+    assert!(
+        doc.set_field(s, "set_f", &vrml_parser::FieldValue::SFFloat(1.0))
+            .is_err(),
+        "an eventIn has no value"
+    );
+    let ev = doc
+        .find_def("S")
+        .unwrap()
+        .fields()
+        .find(|f| f.name() == "set_f")
+        .unwrap();
+    assert_eq!(ev.value(), None);
+}
