@@ -44,6 +44,9 @@
 //!   expression of the standard: it is kept as a [`Deformation`] of kind
 //!   [`MORPH_TARGET`], as is any target not in [`TARGETS`].
 //!
+//! Displacements smaller than the files' rounding ([`ROUNDING`]) are dropped,
+//! so a table holds the vertices its target moves.
+//!
 //! The set has no feature points, so the model has no FDP and no FAPU;
 //! viseme, expression and head-rotation tables need none. Texture
 //! coordinates are kept on the eyes-and-teeth mesh, the only one the sample
@@ -104,6 +107,17 @@ pub const SUBMESHES: [(&str, [f32; 3]); 4] = [
     ("hair", [0.388_235, 0.282_353, 0.168_627]),
     ("mouth", [0.364_706, 0.0, 0.0]),
 ];
+
+/// Displacements within this on every axis are dropped as rounding: the
+/// neutral file prints 4 decimals and the targets 6, and vertices a target
+/// does not move still differ from the neutral by up to 5e-4 (in the head
+/// turns, which move 1318 vertices, nothing lies between 5e-4 and 1e-2).
+/// Keeping them would put every vertex in every table.
+pub const ROUNDING: f32 = 5e-4;
+
+fn is_motion(d: Vec3) -> bool {
+    d.abs().max_element() > ROUNDING
+}
 
 /// The image the eyes-and-teeth mesh is textured with.
 pub const TEXTURE: &str = "Eye.bmp";
@@ -460,7 +474,7 @@ pub fn import(files: &[(&str, &[u8])]) -> Result<MorphFaces, ImportError> {
             let (mut vs, mut ds) = (Vec::new(), Vec::new());
             for (l, &g) in used.iter().enumerate() {
                 let d = delta[g as usize];
-                if d != Vec3::ZERO {
+                if is_motion(d) {
                     vs.push(l as u32);
                     ds.push(d);
                 }
@@ -487,7 +501,17 @@ pub fn import(files: &[(&str, &[u8])]) -> Result<MorphFaces, ImportError> {
             continue;
         }
         seen.push(((*name).to_owned(), shape.clone()));
-        let delta: Vec<Vec3> = shape.iter().zip(&base).map(|(t, b)| *t - *b).collect();
+        let delta: Vec<Vec3> = shape
+            .iter()
+            .zip(&base)
+            .map(|(t, b)| {
+                if is_motion(*t - *b) {
+                    *t - *b
+                } else {
+                    Vec3::ZERO
+                }
+            })
+            .collect();
         let role = TARGETS
             .iter()
             .find(|(t, _)| t == name)

@@ -84,6 +84,19 @@ fn morphfaces_set_imports_visemes_expressions_and_head_turns() {
         );
     }
     assert_eq!(m.fats.len(), 7);
+    // Tables hold the vertices a target moves, not the neutral file's rounding:
+    // Viseam01 moves only the skin and mouth.
+    let ch: Vec<usize> = m
+        .fats
+        .iter()
+        .find(|t| t.target == FatTarget::Viseme(6))
+        .unwrap()
+        .meshes
+        .iter()
+        .map(|t| t.mesh)
+        .collect();
+    assert_eq!(ch, [0, 3]);
+    assert!(table(m, FatTarget::Viseme(6), 0).unwrap().vertices.len() < 200);
     assert!(
         m.metadata["morphfaces.duplicates"].contains("Viseam03b is the same shape as Viseam03a")
     );
