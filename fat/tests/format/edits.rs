@@ -138,3 +138,12 @@ fn syntax_and_semantic_errors_carry_positions() {
     assert_eq!((line, column), (1, 1));
     assert!(msg.contains("FaceKitModel"), "{msg}");
 }
+
+#[test]
+fn crlf_line_ends_and_a_bom_still_read() {
+    let text = written().replace('\n', "\r\n");
+    assert_eq!(fat::format::read(&text, "crlf.wrl").unwrap(), sample_face());
+    let mut bytes = b"\xEF\xBB\xBF".to_vec();
+    bytes.extend_from_slice(written().as_bytes());
+    assert_eq!(fat::format::read(&bytes, "bom.wrl").unwrap(), sample_face());
+}
