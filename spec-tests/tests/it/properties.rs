@@ -220,3 +220,29 @@ fn the_generator_covers_every_node_and_field_type() {
         "field types never declared: {missing:?}"
     );
 }
+
+/// The comparison the round trip relies on can say "different": one changed value, one
+/// missing ROUTE or a renamed DEF is a different scene, while spacing and spelling are not.
+#[test]
+fn same_meaning_tells_scenes_apart() {
+    let parse = |t: &str| vrml_parser::parse(t, "t.wrl").unwrap();
+    let base = "#VRML V2.0 utf8\nDEF T Transform { translation 1 2 3 children Shape { geometry Box {} } }\nDEF S TimeSensor {}\nROUTE S.isActive TO S.set_enabled\n";
+    let a = parse(base);
+    let respaced = parse(
+        &base
+            .replace("1 2 3", "1.0,2e0 , +3")
+            .replace("Box {}", "Box{} # c\n"),
+    );
+    assert!(a.same_meaning(&respaced));
+    for changed in [
+        base.replace("1 2 3", "1 2 3.001"),
+        base.replace("ROUTE S.isActive TO S.set_enabled\n", ""),
+        base.replace("Box {}", "Sphere {}"),
+        base.replace("DEF T ", "DEF U "),
+    ] {
+        assert!(
+            !a.same_meaning(&parse(&changed)),
+            "not told apart:\n{changed}"
+        );
+    }
+}
