@@ -88,14 +88,21 @@ fn the_documented_example_reads_as_the_sample_model() {
 /// survives the facekit file exactly.
 #[test]
 fn candide3_round_trips_through_the_file() {
-    let Some(dir) = std::env::var_os("FACEKIT_CORPUS") else {
+    let dir = std::env::var_os("FACEKIT_CORPUS")
+        .map(std::path::PathBuf::from)
+        .filter(|p| p.is_dir());
+    let Some(dir) = dir else {
         if std::env::var_os("CI").is_some() {
-            panic!("FACEKIT_CORPUS is not set; CI needs the corpus");
+            panic!(
+                "candide3_round_trips_through_the_file: the corpus is missing: set FACEKIT_CORPUS"
+            );
         }
-        eprintln!("SKIPPED candide3_round_trips_through_the_file: FACEKIT_CORPUS is not set");
+        eprintln!(
+            "candide3_round_trips_through_the_file: SKIPPED, FACEKIT_CORPUS is not set to a folder"
+        );
         return;
     };
-    let path = std::path::Path::new(&dir).join("faces/candide3/candide3-v3.1.6.wfm");
+    let path = dir.join("faces/candide3/candide3-v3.1.6.wfm");
     let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
     let m = fat::import::candide3::import(&bytes, "candide3-v3.1.6.wfm").unwrap();
     assert_eq!(m.fats.len(), 54);
