@@ -26,3 +26,10 @@ pub fn catalogue() -> Vec<scene_gen::NodeDef> {
         })
         .collect()
 }
+
+/// Writes past the test harness's output capture (which takes only `print!`/`eprint!`), so a
+/// skipped corpus test is seen even when it passes.
+pub fn loud(msg: &str) {
+    use std::io::Write;
+    let _ = writeln!(std::io::stderr(), "{msg}");
+}

@@ -20,7 +20,7 @@ fn vrml_root() -> Option<PathBuf> {
             if std::env::var_os("CI").is_some() {
                 panic!("{msg}");
             }
-            eprintln!("SKIPPED corpus test: {msg}");
+            crate::loud(&format!("SKIPPED corpus test: {msg}"));
             None
         }
     }

@@ -44,25 +44,75 @@ proptest! {
     /// result or a typed error, never a panic, and return promptly.
     #[test]
     fn byte_edits_never_panic(t in tape(), edits in proptest::collection::vec((any::<u16>(), any::<u8>(), 0u8..4), 1..12)) {
-        let mut bytes = scene_gen::render(&catalogue(), &t).into_bytes();
-        for (at, byte, op) in edits {
-            let at = if bytes.is_empty() { 0 } else { at as usize % bytes.len() };
-            match op {
-                0 => bytes.insert(at, byte),
-                1 if !bytes.is_empty() => { bytes.remove(at); }
-                2 if !bytes.is_empty() => bytes[at] = byte,
-                _ => {
-                    // Duplicate a short slice: nesting and repetition are what stress a parser.
-                    let end = (at + byte as usize % 64).min(bytes.len());
-                    let slice = bytes[at..end].to_vec();
-                    bytes.splice(at..at, slice);
-                }
-            }
-        }
-        // Bound the input so that a case is cheap and a hang is a bug, not a big file.
-        bytes.truncate(64 * 1024);
+        let bytes = apply_edits(scene_gen::render(&catalogue(), &t).into_bytes(), &edits);
         parse_promptly(bytes)?;
     }
+}
+
+/// Small real files to damage: the classic-encoded corpus files under 16 KiB (empty when the
+/// corpus is absent; the generated scenes above still run).
+fn corpus_seeds() -> &'static [Vec<u8>] {
+    static SEEDS: std::sync::OnceLock<Vec<Vec<u8>>> = std::sync::OnceLock::new();
+    SEEDS.get_or_init(|| {
+        let Some(root) = std::env::var_os("FACEKIT_CORPUS") else {
+            return Vec::new();
+        };
+        let vrml = std::path::Path::new(&root).join("vrml");
+        let files = spec_tests::corpus::discover(&[vrml]).unwrap_or_default();
+        files
+            .iter()
+            .filter_map(|f| std::fs::read(&f.path).ok())
+            .filter(|b| {
+                b.len() < 16 * 1024 && !b.starts_with(&[0x1f, 0x8b]) && b.first() == Some(&b'#')
+            })
+            .collect()
+    })
+}
+
+proptest! {
+    #![proptest_config(config(64))]
+
+    /// The same damage applied to real corpus files.
+    #[test]
+    fn byte_edits_of_corpus_files_never_panic(pick in any::<usize>(), edits in proptest::collection::vec((any::<u16>(), any::<u8>(), 0u8..4), 1..12)) {
+        let seeds = corpus_seeds();
+        if seeds.is_empty() {
+            prop_assert!(std::env::var_os("CI").is_none(), "the corpus is missing: set FACEKIT_CORPUS to the corpus root");
+            static SAID: std::sync::Once = std::sync::Once::new();
+            SAID.call_once(|| crate::loud("SKIPPED byte edits of corpus files: FACEKIT_CORPUS is not set"));
+            return Ok(());
+        }
+        prop_assert!(seeds.len() >= 300, "only {} small corpus files to damage", seeds.len());
+        let bytes = apply_edits(seeds[pick % seeds.len()].clone(), &edits);
+        parse_promptly(bytes)?;
+    }
+}
+
+/// Inserts, deletes, overwrites a byte or duplicates a short slice, then bounds the size.
+fn apply_edits(mut bytes: Vec<u8>, edits: &[(u16, u8, u8)]) -> Vec<u8> {
+    for &(at, byte, op) in edits {
+        let at = if bytes.is_empty() {
+            0
+        } else {
+            at as usize % bytes.len()
+        };
+        match op {
+            0 => bytes.insert(at, byte),
+            1 if !bytes.is_empty() => {
+                bytes.remove(at);
+            }
+            2 if !bytes.is_empty() => bytes[at] = byte,
+            _ => {
+                // Duplicate a short slice: nesting and repetition are what stress a parser.
+                let end = (at + byte as usize % 64).min(bytes.len());
+                let slice = bytes[at..end].to_vec();
+                bytes.splice(at..at, slice);
+            }
+        }
+    }
+    // Bound the input so that a case is cheap and a hang is a bug, not a big file.
+    bytes.truncate(64 * 1024);
+    bytes
 }
 
 /// Parse, lossless write, pretty print, re-parse, compare, print again.
