@@ -719,6 +719,13 @@ fn compute_normals(
     normals: &mut [Vec3],
     threads: Threads,
 ) {
+    // The unchecked reads below rely on these.
+    assert_eq!(
+        face.len(),
+        plan.triangles.len(),
+        "one face normal per triangle"
+    );
+    assert_eq!(normals.len(), plan.neutral.len(), "one normal per vertex");
     let faces = |(ci, chunk): (usize, &mut [Vec3A])| {
         let tris = &plan.triangles[ci * TRIANGLE_CHUNK..ci * TRIANGLE_CHUNK + chunk.len()];
         for (n, &[a, b, c]) in chunk.iter_mut().zip(tris) {
@@ -741,20 +748,41 @@ fn compute_normals(
     let face_ro: &[Vec3A] = face;
     let gather = |(ci, chunk): (usize, &mut [Vec3])| {
         let base = ci * VERTEX_CHUNK;
-        for (j, n) in chunk.iter_mut().enumerate() {
-            let v = base + j;
-            let (s, e) = (
-                plan.vertex_offsets[v] as usize,
-                plan.vertex_offsets[v + 1] as usize,
-            );
-            let mut sum = Vec3A::ZERO;
-            for &t in &plan.vertex_triangles[s..e] {
-                sum += face_ro[t as usize];
+        // Eight vertices at a time: their sums first, then the square roots
+        // and divisions side by side, which the compiler turns into packed
+        // instructions instead of one long-latency chain per vertex. Each
+        // lane is the same IEEE operation either way.
+        for (gi, group) in chunk.chunks_mut(8).enumerate() {
+            let first = base + gi * 8;
+            let mut sums = [Vec3A::ZERO; 8];
+            for (j, sum) in sums.iter_mut().enumerate().take(group.len()) {
+                let v = first + j;
+                let (s, e) = (
+                    plan.vertex_offsets[v] as usize,
+                    plan.vertex_offsets[v + 1] as usize,
+                );
+                // A local, so the sum stays in a register rather than
+                // bouncing through the array on every add.
+                let mut acc = Vec3A::ZERO;
+                for &t in &plan.vertex_triangles[s..e] {
+                    // SAFETY: vertex_triangle_lists only lists indices of
+                    // `plan.triangles`, and `face_ro` has one entry each.
+                    acc += unsafe { *face_ro.get_unchecked(t as usize) };
+                }
+                *sum = acc;
             }
-            *n = match sum.try_normalize() {
-                Some(u) => Vec3::from(u),
-                None => plan.fallback_normals.get(v).copied().unwrap_or(Vec3::Z),
-            };
+            let mut recip = [0f32; 8];
+            for (r, sum) in recip.iter_mut().zip(&sums) {
+                *r = 1.0 / sum.length_squared().sqrt();
+            }
+            for (j, n) in group.iter_mut().enumerate() {
+                let r = recip[j];
+                *n = if r.is_finite() && r > 0.0 {
+                    Vec3::from(sums[j] * r)
+                } else {
+                    plan.fallback_normals[first + j]
+                };
+            }
         }
     };
     match threads {

@@ -20,7 +20,8 @@
 //! (`-- --quick` for a short run). Timings are the fastest ~2 ms batch, for
 //! the engine and the bandwidth alike, so a busy machine distorts them less.
 //! `DEFORM_PROFILE=10k` (or `1k`, `100k`) instead deforms that face 20 000
-//! times single-threaded and prints nothing, for `perf record`.
+//! times single-threaded and prints nothing, for `perf record` (`10k-full`:
+//! whole frames, with normals; `10k-normals`: normals only).
 
 use std::hint::black_box;
 use std::time::{Duration, Instant};
@@ -221,7 +222,9 @@ fn dram_copy_bandwidth(budget: Duration) -> f64 {
 fn main() {
     if let Ok(label) = std::env::var("DEFORM_PROFILE") {
         // For `perf stat`: only single-threaded deformation of one face.
-        let side = match label.as_str() {
+        let full = label.ends_with("-full");
+        let normals = label.ends_with("-normals");
+        let side = match label.trim_end_matches("-full").trim_end_matches("-normals") {
             "1k" => 32,
             "100k" => 317,
             _ => 100,
@@ -230,7 +233,13 @@ fn main() {
         let frames = states(64);
         let mut out = engine.new_output();
         for i in 0..20_000 {
-            engine.deform(&frames[i % 64], &mut out, Threads::Single);
+            if normals {
+                engine.update_normals(&mut out, Threads::Single);
+            } else if full {
+                engine.evaluate_with(&frames[i % 64], &mut out, Threads::Single);
+            } else {
+                engine.deform(&frames[i % 64], &mut out, Threads::Single);
+            }
         }
         black_box(&out);
         return;
