@@ -45,18 +45,18 @@ impl Model {
     pub fn new(n: u32) -> Model {
         debug_assert!((1..=MAX_ALPHABET).contains(&n));
         let n = n as usize;
-        let mut m = Model {
+        // With every frequency 1, node i of the tree sums lowbit(i) of them.
+        let tree = (0..=n).map(|i| (i & i.wrapping_neg()) as u32).collect();
+        Model {
             freq: vec![1; n],
-            tree: vec![0; n + 1],
+            tree,
             total: n as u32,
             top_bit: if n == 0 {
                 0
             } else {
                 1 << (usize::BITS - 1 - n.leading_zeros())
             },
-        };
-        m.rebuild();
-        m
+        }
     }
 
     fn rebuild(&mut self) {
@@ -88,20 +88,23 @@ impl Model {
         self.total - self.prefix(s)
     }
 
-    /// The symbol `s` with `prefix(s) < t <= prefix(s + 1)`, for 1 ≤ t ≤ total.
-    fn find(&self, mut t: u32) -> usize {
+    /// The symbol `s` with `prefix(s) < t <= prefix(s + 1)`, for 1 ≤ t ≤
+    /// total, and `prefix(s)` (the tree nodes the descent steps over).
+    fn find(&self, mut t: u32) -> (usize, u32) {
         let n = self.freq.len();
         let mut pos = 0;
+        let mut below = 0;
         let mut step = self.top_bit;
         while step > 0 {
             let next = pos + step;
             if next <= n && self.tree[next] < t {
                 pos = next;
                 t -= self.tree[next];
+                below += self.tree[next];
             }
             step >>= 1;
         }
-        pos
+        (pos, below)
     }
 
     fn update(&mut self, s: usize) {
@@ -194,6 +197,11 @@ impl Encoder {
 
     /// Codes `s` with an adaptive model and counts it.
     pub fn model(&mut self, w: &mut BitWriter, m: &mut Model, s: usize) {
+        if m.freq.len() == 1 {
+            // The whole interval: nothing to code, and counting changes no
+            // probability.
+            return;
+        }
         let hi = m.cumul(s);
         let lo = hi - m.freq[s];
         self.interval(w, lo, hi, m.total);
@@ -203,6 +211,9 @@ impl Encoder {
     /// Codes `s` of `n` equally likely symbols: what a fresh uniform model
     /// codes (intra values are coded once per fresh model).
     pub fn uniform(&mut self, w: &mut BitWriter, n: u64, s: u64) {
+        if n == 1 {
+            return;
+        }
         if n <= u64::from(MAX_ALPHABET) {
             let n = n as u32;
             let s = s as u32;
@@ -350,13 +361,16 @@ impl Decoder {
         r: &mut BitReader<B>,
         m: &mut Model,
     ) -> Result<usize, ArFail> {
+        if m.freq.len() == 1 {
+            return Ok(0);
+        }
         let cum = self.target(m.total)?;
         // cumul[s] = total - prefix(s): find s with prefix(s) < total - cum <= prefix(s+1).
-        let s = m.find(m.total - cum);
+        let (s, below) = m.find(m.total - cum);
         if s >= m.freq.len() {
             return Err(ArFail::Corrupt);
         }
-        let hi = m.cumul(s);
+        let hi = m.total - below;
         let lo = hi - m.freq[s];
         self.narrow(r, lo, hi, m.total)?;
         m.update(s);
@@ -364,6 +378,9 @@ impl Decoder {
     }
 
     pub fn uniform<B: AsRef<[u8]>>(&mut self, r: &mut BitReader<B>, n: u64) -> Result<u64, ArFail> {
+        if n <= 1 {
+            return Ok(0);
+        }
         if n <= u64::from(MAX_ALPHABET) {
             let n = n as u32;
             let cum = self.target(n)?;

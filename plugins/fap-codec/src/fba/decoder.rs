@@ -488,11 +488,12 @@ impl<B: AsRef<[u8]>> Decoder<B> {
                 def: def_bits[2],
             };
         }
-        if mask.iter().any(|k| k >= 3) {
+        if !state.low_level().is_empty() {
             const WHAT: &str = "the low-level FAP segment";
             let mut d = arith::Decoder::start(&mut self.r);
-            for fap in mask.iter().filter(|&k| k >= 3) {
-                let s = step(fap, q);
+            for i in 0..state.low_level().len() {
+                let fap = usize::from(state.low_level()[i]);
+                let s = state.step(fap);
                 if intra {
                     let (lo, hi) = state.i_range(fap);
                     let sym = d

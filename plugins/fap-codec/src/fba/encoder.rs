@@ -227,7 +227,7 @@ impl Encoder {
             }
         }
         let mut state = StreamState::new(q, first.mask, values);
-        let mut out = Vec::new();
+        let mut out = Vec::with_capacity(planned_end - start);
         match self.encode_intra(&mut fork, &mut clock, &mut state, first, start, flags) {
             Ok(f) => out.push(f),
             Err(FrameFail::Error(e)) => return Err(e),
@@ -235,20 +235,9 @@ impl Encoder {
         }
         let mut end = start + 1;
         while end < planned_end {
-            let mut trial = fork.fork();
-            let mut trial_state = state.clone();
-            let mut trial_clock = clock;
-            match self.encode_predicted(
-                &mut trial,
-                &mut trial_clock,
-                &mut trial_state,
-                &frames[end],
-                end,
-            ) {
+            // An overflow is found before anything is written or counted.
+            match self.encode_predicted(&mut fork, &mut clock, &mut state, &frames[end], end) {
                 Ok(f) => {
-                    fork.join(trial);
-                    state = trial_state;
-                    clock = trial_clock;
                     out.push(f);
                     end += 1;
                 }
@@ -411,9 +400,10 @@ impl Encoder {
         index: usize,
     ) -> Result<FapFrame, FrameFail> {
         // Check the change fits the predicted ranges before writing anything.
-        for fap in state.mask.iter().filter(|&k| k >= 3) {
+        for &fap in state.low_level() {
+            let fap = usize::from(fap);
             let d = f64::from(f.values[fap - 1]) - state.ll[fap - 1] as f64;
-            let qd = quant(d, step(fap, state.fap_quant));
+            let qd = quant(d, state.step(fap));
             let (lo, hi) = state.p_range(fap);
             if qd < lo || qd > hi {
                 return Err(FrameFail::Overflow);
@@ -491,10 +481,11 @@ impl Encoder {
                 def: f.expression.def,
             };
         }
-        if mask.iter().any(|k| k >= 3) {
+        if !state.low_level().is_empty() {
             let mut e = arith::Encoder::new();
-            for fap in mask.iter().filter(|&k| k >= 3) {
-                let s = step(fap, q);
+            for i in 0..state.low_level().len() {
+                let fap = usize::from(state.low_level()[i]);
+                let s = state.step(fap);
                 let v = f64::from(f.values[fap - 1]);
                 if intra {
                     let (lo, hi) = state.i_range(fap);

@@ -187,12 +187,31 @@ pub struct StreamState {
     /// Adaptive predicted-frame models per low-level FAP (made when used).
     pub p_models: Vec<Option<Coder>>,
     pub ve_models: Vec<Coder>,
+    /// The intra and predicted ranges (quantised units) from `values`,
+    /// worked out once: `[i_min, i_max, p_min, p_max]` per FAP.
+    ranges: [[i64; 4]; FAP_COUNT],
+    /// The quantiser step of each FAP.
+    steps: [i64; FAP_COUNT],
+    /// The masked low-level FAPs, ascending.
+    low_level: Vec<u8>,
 }
 
 impl StreamState {
     /// The state after an intra header: models fresh, ranges from `values`.
     pub fn new(fap_quant: u8, mask: FapMask, values: [[u8; FAP_COUNT]; 4]) -> StreamState {
+        let mut ranges = [[0i64; 4]; FAP_COUNT];
+        for fap in 3..=FAP_COUNT {
+            let r = |b: usize| range_of(values[b][fap - 1], fap, fap_quant);
+            ranges[fap - 1] = [-r(I_MIN), r(I_MAX), -r(P_MIN), r(P_MAX)];
+        }
+        let mut steps = [1i64; FAP_COUNT];
+        for (fap, s) in steps.iter_mut().enumerate().skip(2) {
+            *s = step(fap + 1, fap_quant);
+        }
         StreamState {
+            ranges,
+            steps,
+            low_level: mask.iter().filter(|&k| k >= 3).map(|k| k as u8).collect(),
             fap_quant,
             mask,
             values,
@@ -212,20 +231,24 @@ impl StreamState {
         self.p_models[fap - 1].get_or_insert_with(|| Coder::new((hi - lo + 1) as u64))
     }
 
+    /// The masked low-level FAPs, ascending.
+    pub fn low_level(&self) -> &[u8] {
+        &self.low_level
+    }
+
+    /// The quantiser step of FAP `fap` in FAPU.
+    pub fn step(&self, fap: usize) -> i64 {
+        self.steps[fap - 1]
+    }
+
     pub fn i_range(&self, fap: usize) -> (i64, i64) {
-        let q = self.fap_quant;
-        (
-            -range_of(self.values[I_MIN][fap - 1], fap, q),
-            range_of(self.values[I_MAX][fap - 1], fap, q),
-        )
+        let r = &self.ranges[fap - 1];
+        (r[0], r[1])
     }
 
     pub fn p_range(&self, fap: usize) -> (i64, i64) {
-        let q = self.fap_quant;
-        (
-            -range_of(self.values[P_MIN][fap - 1], fap, q),
-            range_of(self.values[P_MAX][fap - 1], fap, q),
-        )
+        let r = &self.ranges[fap - 1];
+        (r[2], r[3])
     }
 }
 
