@@ -21,10 +21,11 @@
 //! restarts the file and skips to the first frame at or after the time.
 //!
 //! ```no_run
-//! use fap_file::FapFileSource;
-//! use fap_plugin::{FapSource, Plugin, Pull};
+//! use fap_file::{FapFileSource, Format};
+//! use fap_plugin::{FapSource, Pull};
 //!
-//! let mut source = FapFileSource::new(r#"{"path": "anger.fap"}"#)?;
+//! // What the plugin does with the configuration {"path": "anger.fap"}:
+//! let mut source = FapFileSource::open("anger.fap".as_ref(), Format::Auto)?;
 //! println!("{} fps", source.info().fps());
 //! while let Pull::Frame(frame) = source.pull()? {
 //!     println!("{} µs: open_jaw {:?}", frame.time_us, frame.get(3));
