@@ -45,267 +45,63 @@ pub fn vrml97_node(name: &str) -> Option<&'static NodeSpec> {
         .map(|i| &crate::catalogue_data::VRML97_NODES[i])
 }
 
-/// X3D (ISO/IEC 19775-1, up to 4.0) node type names beyond VRML97. In X3D files these are
-/// accepted; their fields are typed by the shape of their values (see the crate docs).
-pub static X3D_NODE_NAMES: &[&str] = &[
-    "AcousticProperties",
-    "Analyser",
-    "Arc2D",
-    "ArcClose2D",
-    "AudioDestination",
-    "BallJoint",
-    "BiquadFilter",
-    "BlendedVolumeStyle",
-    "BooleanFilter",
-    "BooleanSequencer",
-    "BooleanToggle",
-    "BooleanTrigger",
-    "BoundaryEnhancementVolumeStyle",
-    "BoundedPhysicsModel",
-    "BufferAudioSource",
-    "CADAssembly",
-    "CADFace",
-    "CADLayer",
-    "CADPart",
-    "CartoonVolumeStyle",
-    "ChannelMerger",
-    "ChannelSelector",
-    "ChannelSplitter",
-    "Circle2D",
-    "ClipPlane",
-    "CollidableOffset",
-    "CollidableShape",
-    "CollisionCollection",
-    "CollisionSensor",
-    "CollisionSpace",
-    "ColorChaser",
-    "ColorDamper",
-    "ColorRGBA",
-    "ComposedCubeMapTexture",
-    "ComposedShader",
-    "ComposedTexture3D",
-    "ComposedVolumeStyle",
-    "ConeEmitter",
-    "Contact",
-    "Contour2D",
-    "ContourPolyline2D",
-    "Convolver",
-    "CoordinateChaser",
-    "CoordinateDamper",
-    "CoordinateDouble",
-    "CoordinateInterpolator2D",
-    "Delay",
-    "DISEntityManager",
-    "DISEntityTypeMapping",
-    "Disk2D",
-    "DoubleAxisHingeJoint",
-    "DynamicsCompressor",
-    "EaseInEaseOut",
-    "EdgeEnhancementVolumeStyle",
-    "ElevationGrid",
-    "EspduTransform",
-    "ExplosionEmitter",
-    "FillProperties",
-    "FloatVertexAttribute",
-    "FogCoordinate",
-    "FontStyle",
-    "ForcePhysicsModel",
-    "Gain",
-    "GeneratedCubeMapTexture",
-    "GeoCoordinate",
-    "GeoElevationGrid",
-    "GeoLocation",
-    "GeoLOD",
-    "GeoMetadata",
-    "GeoOrigin",
-    "GeoPositionInterpolator",
-    "GeoProximitySensor",
-    "GeoTouchSensor",
-    "GeoTransform",
-    "GeoViewpoint",
-    "HAnimDisplacer",
-    "HAnimHumanoid",
-    "HAnimJoint",
-    "HAnimMotion",
-    "HAnimSegment",
-    "HAnimSite",
-    "ImageCubeMapTexture",
-    "ImageTexture3D",
-    "IndexedQuadSet",
-    "IndexedTriangleFanSet",
-    "IndexedTriangleSet",
-    "IndexedTriangleStripSet",
-    "IntegerSequencer",
-    "IntegerTrigger",
-    "IsoSurfaceVolumeData",
-    "KeySensor",
-    "Layer",
-    "LayerSet",
-    "Layout",
-    "LayoutGroup",
-    "LayoutLayer",
-    "LinePickSensor",
-    "LineProperties",
-    "LineSet",
-    "ListenerPointSource",
-    "LoadSensor",
-    "LocalFog",
-    "Matrix3VertexAttribute",
-    "Matrix4VertexAttribute",
-    "MetadataBoolean",
-    "MetadataDouble",
-    "MetadataFloat",
-    "MetadataInteger",
-    "MetadataSet",
-    "MetadataString",
-    "MicrophoneSource",
-    "MotorJoint",
-    "MultiTexture",
-    "MultiTextureCoordinate",
-    "MultiTextureTransform",
-    "NurbsCurve",
-    "NurbsCurve2D",
-    "NurbsOrientationInterpolator",
-    "NurbsPatchSurface",
-    "NurbsPositionInterpolator",
-    "NurbsSet",
-    "NurbsSurfaceInterpolator",
-    "NurbsSweptSurface",
-    "NurbsSwungSurface",
-    "NurbsTextureCoordinate",
-    "NurbsTrimmedSurface",
-    "OpacityMapVolumeStyle",
-    "OrientationChaser",
-    "OrientationDamper",
-    "OrthoViewpoint",
-    "OscillatorSource",
-    "PackagedShader",
-    "ParticleSystem",
-    "PeriodicWave",
-    "PhysicalMaterial",
-    "PickableGroup",
-    "PixelTexture3D",
-    "PointEmitter",
-    "PointPickSensor",
-    "PointProperties",
-    "PolylineEmitter",
-    "Polyline2D",
-    "Polypoint2D",
-    "PositionChaser",
-    "PositionChaser2D",
-    "PositionDamper",
-    "PositionDamper2D",
-    "PositionInterpolator2D",
-    "PrimitivePickSensor",
-    "ProgramShader",
-    "ProjectionVolumeStyle",
-    "QuadSet",
-    "ReceiverPdu",
-    "Rectangle2D",
-    "RigidBody",
-    "RigidBodyCollection",
-    "ScalarChaser",
-    "ScalarDamper",
-    "ScreenFontStyle",
-    "ScreenGroup",
-    "SegmentedVolumeData",
-    "ShadedVolumeStyle",
-    "ShaderPart",
-    "ShaderProgram",
-    "SignalPdu",
-    "SilhouetteEnhancementVolumeStyle",
-    "SingleAxisHingeJoint",
-    "SliderJoint",
-    "SpatialSound",
-    "SplinePositionInterpolator",
-    "SplinePositionInterpolator2D",
-    "SplineScalarInterpolator",
-    "SquadOrientationInterpolator",
-    "StaticGroup",
-    "StreamAudioDestination",
-    "StreamAudioSource",
-    "StringSensor",
-    "SurfaceEmitter",
-    "TexCoordChaser2D",
-    "TexCoordDamper2D",
-    "TextureBackground",
-    "TextureCoordinate3D",
-    "TextureCoordinate4D",
-    "TextureCoordinateGenerator",
-    "TextureProjector",
-    "TextureProjectorParallel",
-    "TextureProperties",
-    "TextureTransform3D",
-    "TextureTransformMatrix3D",
-    "TimeTrigger",
-    "ToneMappedVolumeStyle",
-    "TransformSensor",
-    "TransmitterPdu",
-    "TriangleFanSet",
-    "TriangleSet",
-    "TriangleSet2D",
-    "TriangleStripSet",
-    "TwoSidedMaterial",
-    "UniversalJoint",
-    "UnlitMaterial",
-    "Viewport",
-    "VolumeData",
-    "VolumeEmitter",
-    "VolumePickSensor",
-    "WaveShaper",
-    "WindPhysicsModel",
-    "X3DDummy",
-];
-
-/// Whether `name` is an X3D node type (VRML97 types excluded).
-pub fn is_x3d_node(name: &str) -> bool {
-    X3D_NODE_NAMES.contains(&name)
+/// The X3D node types (ISO/IEC 19775-1 3.0 to 4.0, 263 types including the VRML97 ones with
+/// their X3D fields), generated from X_ITE 16.5's node definitions; used for `#X3D` files.
+pub fn x3d_nodes() -> &'static [NodeSpec] {
+    crate::x3d_data::X3D_NODES
 }
 
-/// The X3D components and the highest level this parser accepts for each (ISO/IEC 19775-1
-/// 3.3 and 4.0, plus OpenVRML's `VRML97` and the Xj3D/EXT extension components, level 1..=5).
+/// Looks up an X3D node type.
+pub fn x3d_node(name: &str) -> Option<&'static NodeSpec> {
+    let t = crate::x3d_data::X3D_NODES;
+    t.binary_search_by(|n| n.name.cmp(name)).ok().map(|i| &t[i])
+}
+
+/// Fields of X3D 3.x that X3D 4.0 (and so the table above) retyped: CADLayer's `visible` went
+/// from MFBool to SFBool.
+static X3D3_FIELDS: &[(&str, FieldSpec)] = &[(
+    "CADLayer",
+    FieldSpec {
+        name: "visible",
+        access: Access::ExposedField,
+        ty: FieldType::MFBool,
+        default: "[]",
+    },
+)];
+
+/// A field as X3D 3.x defines it, where it differs from X3D 4.0: the retyped fields above, and
+/// the names X3D 4.0 replaced (`LoadSensor.watchList` for `children`, `ParticleSystem.colorRamp`
+/// for `color`, ..., X_ITE's alias list, which also has the VRML97 names `Switch.choice`,
+/// `LOD.level` and `Collision.collide` that X3D browsers accept).
+pub fn x3d3_field(node: &str, field: &str) -> Option<&'static FieldSpec> {
+    if let Some((_, f)) = X3D3_FIELDS
+        .iter()
+        .find(|(n, f)| *n == node && f.name == field)
+    {
+        return Some(f);
+    }
+    let (_, _, new) = crate::x3d_data::X3D3_ALIASES
+        .iter()
+        .find(|(n, old, _)| *n == node && *old == field)?;
+    x3d_node(node)?.field(new)
+}
+
+/// The highest level this parser accepts for an X3D component: the X3D components (X_ITE's
+/// table), `H-Anim` (the 3.x spelling of HAnim), OpenVRML's `VRML97` (level 1), and the
+/// extension components of Xj3D (`xj3d_*`) and of the EXT_ family (any level up to 5).
 pub fn component_max_level(name: &str) -> Option<u32> {
-    Some(match name {
-        "Core" => 2,
-        "Time" => 2,
-        "Networking" => 4,
-        "Grouping" => 3,
-        "Rendering" => 5,
-        "Shape" => 5,
-        "Geometry3D" => 4,
-        "Geometry2D" => 2,
-        "Text" => 1,
-        "Sound" => 3,
-        "Lighting" => 3,
-        "Texturing" => 3,
-        "Interpolation" => 5,
-        "PointingDeviceSensor" => 1,
-        "KeyDeviceSensor" => 2,
-        "EnvironmentalSensor" => 3,
-        "Navigation" => 3,
-        "EnvironmentalEffects" => 4,
-        "Geospatial" => 2,
-        "H-Anim" | "HAnim" => 3,
-        "NURBS" => 4,
-        "DIS" => 2,
-        "Scripting" => 1,
-        "EventUtilities" => 1,
-        "Shaders" => 1,
-        "CADGeometry" => 2,
-        "Texturing3D" => 2,
-        "CubeMapTexturing" => 3,
-        "Layering" => 1,
-        "Layout" => 2,
-        "RigidBodyPhysics" => 2,
-        "Picking" => 3,
-        "Followers" => 1,
-        "ParticleSystems" => 3,
-        "VolumeRendering" => 4,
-        "TextureProjection" | "TextureProjector" => 2,
-        "VRML97" => 1,
-        n if n.starts_with("xj3d_") || n.starts_with("EXT_") => 5,
-        _ => return None,
-    })
+    if let Some(&(_, l)) = crate::x3d_data::X3D_COMPONENTS
+        .iter()
+        .find(|(n, _)| *n == name)
+    {
+        return Some(l);
+    }
+    match name {
+        "H-Anim" => Some(3),
+        "VRML97" => Some(1),
+        n if n.starts_with("xj3d_") || n.starts_with("EXT_") => Some(5),
+        _ => None,
+    }
 }
 
 #[cfg(test)]
@@ -320,11 +116,32 @@ mod tests {
         let tr = vrml97_node("Transform").unwrap();
         assert_eq!(tr.field("translation").unwrap().ty, FieldType::SFVec3f);
         assert!(vrml97_node("Foo").is_none());
-        assert!(
-            X3D_NODE_NAMES
-                .iter()
-                .all(|n| vrml97_node(n).is_none() || *n == "ElevationGrid" || *n == "FontStyle")
+        let x = x3d_nodes();
+        assert_eq!(x.len(), 241);
+        assert!(x.windows(2).all(|w| w[0].name < w[1].name));
+        // Every VRML97 type is an X3D type, and the fields both have agree on their type.
+        for v in vrml97_nodes() {
+            let xn = x3d_node(v.name).unwrap_or_else(|| panic!("{} not in X3D", v.name));
+            for f in v.fields {
+                if let Some(xf) = xn.field(f.name) {
+                    assert_eq!(xf.ty, f.ty, "{}.{}", v.name, f.name);
+                }
+            }
+        }
+        let ortho = x3d_node("OrthoViewpoint").unwrap();
+        assert_eq!(ortho.field("fieldOfView").unwrap().ty, FieldType::MFFloat);
+        assert_eq!(x3d3_field("LOD", "level").unwrap().name, "children");
+        assert_eq!(
+            x3d3_field("CADLayer", "visible").unwrap().ty,
+            FieldType::MFBool
         );
+        assert!(
+            x3d_node("RenderedTexture").is_none(),
+            "4.1 drafts are not X3D yet"
+        );
+        assert_eq!(component_max_level("Grouping"), Some(3));
+        assert_eq!(component_max_level("xj3d_Layering"), Some(5));
+        assert_eq!(component_max_level("Foo"), None);
     }
 
     /// The generated table says exactly what nodes.json says (when ../shared is present).

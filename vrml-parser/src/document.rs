@@ -45,8 +45,6 @@ pub enum Encoding {
 pub(crate) enum NodeClass {
     Standard(&'static NodeSpec),
     Proto(ProtoId),
-    /// An X3D node type (fields typed by value shape).
-    X3d,
 }
 
 /// A node statement as written: the node itself (possibly with DEF), or a `USE`.
@@ -107,8 +105,6 @@ pub(crate) struct FieldItem {
     pub val: Val,
     /// Set for Script / PROTO interface declarations (`field SFInt32 x 1`).
     pub declared: bool,
-    /// Typed by the shape of its value (an X3D field this parser has no table for).
-    pub by_shape: bool,
     pub span: Span,
 }
 
@@ -491,7 +487,6 @@ impl Document {
                 .iter()
                 .find(|f| f.name == field)
                 .map(|f| f.ty),
-            NodeClass::X3d => d.fields.iter().find(|f| f.name == field).map(|f| f.ty),
         }
     }
 
@@ -573,7 +568,6 @@ impl<'a> NodeView<'a> {
                 crate::syntax::parse_default(f.ty, f.default)
             }
             NodeClass::Proto(p) => self.doc.proto(p).default(name),
-            NodeClass::X3d => None,
         }
     }
     /// The node's children: the nodes of its SFNode and MFNode fields, in order.

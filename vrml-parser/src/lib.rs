@@ -60,13 +60,15 @@
 //! - **Speed**: a bracketed array that starts with a number is one pest token; its numbers are
 //!   checked and counted by a hand-written scanner and decoded only when a value is asked for.
 //!   So a document costs little more than its text.
-//! - **X3D node types**: in `#X3D` files the X3D node types (list in
-//!   [`catalogue::X3D_NODE_NAMES`]) are accepted and their fields typed by the shape of their
-//!   values (numbers -> SFInt32/MFInt32 or SFFloat/MFFloat, strings -> SF/MFString, TRUE/FALSE ->
-//!   SF/MFBool, nodes -> SF/MFNode); VRML97 node types in X3D files keep their VRML97 field types,
-//!   and fields X3D added to them (such as `metadata`) are typed by shape too. ROUTEs to fields
-//!   typed by shape are not type-checked. In VRML97 files X3D types, keywords and statements are
-//!   errors.
+//! - **X3D node types**: `#X3D` files are typed with the X3D node table
+//!   ([`catalogue::x3d_nodes`]: the 241 node types of ISO/IEC 19775-1 3.0 to 4.0 with their
+//!   fields, generated from X_ITE 16.5's node definitions as shipped in the `vrml97` crate,
+//!   both MIT); VRML97 files with the 54 VRML97 types (`nodes.json`). A node type in neither
+//!   table and not declared by a PROTO is an error in both, as is a field the type does not
+//!   have. X3D 3.x files also accept the field names that X3D 4.0 renamed
+//!   ([`catalogue::x3d3_field`]: `LoadSensor.watchList`, `ParticleSystem.colorRamp`, the VRML97
+//!   names `Switch.choice`, `LOD.level`, `Collision.collide`, ...). In VRML97 files X3D field
+//!   types, access keywords and statements (PROFILE, COMPONENT, META, IMPORT, EXPORT) are errors.
 //! - **Bounds**: [`Limits`] caps the input size, the decompressed size, the bracket nesting
 //!   depth (default 256, checked before the grammar runs so no recursion goes deeper) and the
 //!   size of an expanded scene. No input makes the parser panic, hang or overflow its stack.
@@ -85,6 +87,8 @@ mod scene;
 mod syntax;
 mod types;
 pub mod write;
+#[allow(clippy::all)]
+mod x3d_data;
 
 pub use document::{
     Document, Encoding, FieldView, NodeId, NodeStatement, NodeView, ProtoId, ProtoView, Route,

@@ -212,12 +212,6 @@ impl Printer<'_> {
                 self.out.push(']');
             }
             Shape::Null if f.ty.is_mf() => self.out.push_str("[ ]"),
-            // Re-typing by shape must give the same type, so keep the spelling.
-            _ if f.by_shape => {
-                if let Val::Value { span, .. } = &f.val {
-                    self.out.push_str(self.doc.slice(*span));
-                }
-            }
             Shape::Null => self.out.push_str("NULL"),
             _ => {
                 let v = self.doc.decode(f.ty, shape);

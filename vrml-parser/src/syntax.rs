@@ -416,6 +416,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         text: &text,
         file,
         x3d: matches!(encoding, Encoding::X3d { .. }),
+        x3d_v3: matches!(&encoding, Encoding::X3d { version } if version.starts_with("3.")),
         nodes: Vec::new(),
         protos: Vec::new(),
         routes: Vec::new(),
@@ -494,6 +495,8 @@ struct Builder<'t> {
     text: &'t str,
     file: &'t str,
     x3d: bool,
+    /// An X3D 3.x file: the few fields X3D 4.0 renamed or retyped keep their 3.x form.
+    x3d_v3: bool,
     nodes: Vec<NodeData>,
     protos: Vec<ProtoData>,
     routes: Vec<RouteData>,
@@ -797,16 +800,18 @@ impl<'t> Builder<'t> {
         }
         let class = if let Some(pid) = self.lookup_proto(&type_name) {
             NodeClass::Proto(pid)
-        } else if let Some(spec) = catalogue::vrml97_node(&type_name) {
+        } else if let Some(spec) = if self.x3d {
+            catalogue::x3d_node(&type_name)
+        } else {
+            catalogue::vrml97_node(&type_name)
+        } {
             NodeClass::Standard(spec)
-        } else if self.x3d && catalogue::is_x3d_node(&type_name) {
-            NodeClass::X3d
         } else {
             return Err(self.err(
                 type_span.start,
                 ErrorKind::UnknownNodeType,
                 if self.x3d {
-                    "a node type of VRML97 or X3D, or a PROTO declared before"
+                    "an X3D node type or a PROTO declared before"
                 } else {
                     "a VRML97 node type or a PROTO declared before"
                 },
@@ -905,7 +910,16 @@ impl<'t> Builder<'t> {
     /// What the node type (or an earlier Script declaration) says about `name`.
     fn slot(&self, class: &NodeClass, decls: &[FieldItem], name: &str) -> Option<Slot> {
         let direct = |name: &str| {
-            class_slot(class, &self.protos, name).or_else(|| {
+            let v3 = match class {
+                NodeClass::Standard(spec) if self.x3d_v3 => catalogue::x3d3_field(spec.name, name),
+                _ => None,
+            };
+            v3.map(|f| Slot {
+                access: f.access,
+                ty: f.ty,
+            })
+            .or_else(|| class_slot(class, &self.protos, name))
+            .or_else(|| {
                 decls
                     .iter()
                     .find(|d| d.declared && d.name == name)
@@ -951,17 +965,11 @@ impl<'t> Builder<'t> {
         let name_span = self.span_of(&name_p);
         let vp = it.next().expect("grammar: field value or IS");
         let slot = match self.slot(class, decls, &name) {
-            Some(s) => Some(s),
-            None if matches!(class, NodeClass::X3d)
-                || (self.x3d && matches!(class, NodeClass::Standard(_))) =>
-            {
-                None
-            }
+            Some(s) => s,
             None => {
                 let tn = match class {
                     NodeClass::Standard(spec) => spec.name.to_string(),
                     NodeClass::Proto(p) => self.protos[p.0 as usize].name.clone(),
-                    NodeClass::X3d => String::new(),
                 };
                 return Err(self.err(
                     name_span.start,
@@ -971,17 +979,9 @@ impl<'t> Builder<'t> {
                 ));
             }
         };
+        let Slot { access, ty } = slot;
         if vp.as_rule() == Rule::is_ref {
-            let (access, ty) = match slot {
-                Some(s) => (s.access, s.ty),
-                None => (Access::ExposedField, FieldType::MFNode),
-            };
-            let val = self.is_ref(vp, access, ty, slot.is_none())?;
-            let ty = match (&val, slot) {
-                (_, Some(s)) => s.ty,
-                (Val::Is { target, .. }, None) => self.proto_iface(target).map_or(ty, |f| f.1),
-                _ => ty,
-            };
+            let val = self.is_ref(vp, access, ty)?;
             return Ok(FieldItem {
                 name,
                 name_span,
@@ -989,15 +989,10 @@ impl<'t> Builder<'t> {
                 ty,
                 val,
                 declared: false,
-                by_shape: slot.is_none(),
                 span,
             });
         }
         let vstart = self.ps(&vp);
-        let (access, ty, known) = match slot {
-            Some(s) => (s.access, s.ty, true),
-            None => (Access::ExposedField, FieldType::MFFloat, false),
-        };
         if !access.has_value() {
             return Err(self.err(
                 vstart,
@@ -1007,12 +1002,7 @@ impl<'t> Builder<'t> {
             ));
         }
         let (vspan, shape) = self.field_value(vp)?;
-        let ty = if known {
-            self.check_value(ty, &shape, vspan)?;
-            ty
-        } else {
-            shape_type(&shape)
-        };
+        self.check_value(ty, &shape, vspan)?;
         Ok(FieldItem {
             name,
             name_span,
@@ -1020,7 +1010,6 @@ impl<'t> Builder<'t> {
             ty,
             val: Val::Value { span: vspan, shape },
             declared: false,
-            by_shape: !known,
             span,
         })
     }
@@ -1035,13 +1024,7 @@ impl<'t> Builder<'t> {
             .map(|f| (f.access, f.ty))
     }
 
-    fn is_ref(
-        &mut self,
-        p: Pair<'t, Rule>,
-        access: Access,
-        ty: FieldType,
-        lenient: bool,
-    ) -> R<Val> {
+    fn is_ref(&mut self, p: Pair<'t, Rule>, access: Access, ty: FieldType) -> R<Val> {
         let span = self.span_of(&p);
         let target_p = p.into_inner().nth(1).expect("grammar: IS id");
         let target = target_p.as_str().to_string();
@@ -1062,20 +1045,18 @@ impl<'t> Builder<'t> {
                 format!("'{target}'"),
             ));
         };
-        if !lenient {
-            // ISO/IEC 14772-1 4.8.3, table 4.4: which node access can be IS'ed to which interface access.
-            let ok = match access {
-                Access::ExposedField => true,
-                a => a == pa,
-            };
-            if pty != ty || !ok {
-                return Err(self.err(
-                    end,
-                    ErrorKind::BadIs,
-                    format!("a PROTO interface compatible with {access} {ty}"),
-                    format!("'{target}' ({pa} {pty})"),
-                ));
-            }
+        // ISO/IEC 14772-1 4.8.3, table 4.4: which node access can be IS'ed to which interface access.
+        let ok = match access {
+            Access::ExposedField => true,
+            a => a == pa,
+        };
+        if pty != ty || !ok {
+            return Err(self.err(
+                end,
+                ErrorKind::BadIs,
+                format!("a PROTO interface compatible with {access} {ty}"),
+                format!("'{target}' ({pa} {pty})"),
+            ));
         }
         Ok(Val::Is { target, span })
     }
@@ -1150,7 +1131,7 @@ impl<'t> Builder<'t> {
                         "'IS'",
                     ));
                 }
-                self.is_ref(v, access, ty, false)?
+                self.is_ref(v, access, ty)?
             }
             Some(v) => {
                 let o = self.ps(&v);
@@ -1196,7 +1177,6 @@ impl<'t> Builder<'t> {
             ty,
             val,
             declared: true,
-            by_shape: false,
             span,
         })
     }
@@ -1440,11 +1420,6 @@ impl<'t> Builder<'t> {
         };
         if let Some(s) = find(&other) {
             return if fits(&s) { Ok(Some(s.ty)) } else { Err(()) };
-        }
-        if matches!(d.class, NodeClass::X3d)
-            || (self.x3d && matches!(d.class, NodeClass::Standard(_)))
-        {
-            return Ok(None);
         }
         Err(())
     }
@@ -1778,45 +1753,6 @@ fn scalar_words(s: Scalar) -> &'static str {
     }
 }
 
-/// The type a shape suggests, for fields of X3D node types this parser has no table for.
-fn shape_type(shape: &Shape) -> FieldType {
-    match shape {
-        Shape::Numbers {
-            count,
-            bracketed,
-            ints,
-            ..
-        } => match (*ints, *bracketed || *count != 1) {
-            (true, false) => FieldType::SFInt32,
-            (true, true) => FieldType::MFInt32,
-            (false, false) => FieldType::SFFloat,
-            (false, true) => FieldType::MFFloat,
-        },
-        Shape::Strings { bracketed, .. } => {
-            if *bracketed {
-                FieldType::MFString
-            } else {
-                FieldType::SFString
-            }
-        }
-        Shape::Bools { bracketed, .. } => {
-            if *bracketed {
-                FieldType::MFBool
-            } else {
-                FieldType::SFBool
-            }
-        }
-        Shape::Nodes { bracketed, .. } => {
-            if *bracketed {
-                FieldType::MFNode
-            } else {
-                FieldType::SFNode
-            }
-        }
-        Shape::Null => FieldType::SFNode,
-    }
-}
-
 fn class_slot(class: &NodeClass, protos: &[ProtoData], name: &str) -> Option<Slot> {
     match class {
         NodeClass::Standard(spec) => spec_slot(spec, name),
@@ -1828,7 +1764,6 @@ fn class_slot(class: &NodeClass, protos: &[ProtoData], name: &str) -> Option<Slo
                 access: f.access,
                 ty: f.ty,
             }),
-        NodeClass::X3d => None,
     }
 }
 
