@@ -212,3 +212,52 @@ fn bad_models_are_rejected_naming_the_table() {
     let t = linear(FatTarget::LowLevel(70), vec![0], 100.0, vec![UP]);
     assert!(Engine::new(&model(grid(2, 2), vec![t])).is_err());
 }
+
+mod properties {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(64))]
+
+        /// blend 63 shows select1 alone and blend 0 select2 alone, exactly,
+        /// for any pair of visemes (including the neutral 0 and equal pairs).
+        #[test]
+        fn viseme_blend_ends_reproduce_one_viseme(s1 in 0u8..=2, s2 in 0u8..=2) {
+            let e = engine();
+            let alone = |v: u8| vertex0(&e, &with_viseme(v, 0, 63));
+            prop_assert_eq!(vertex0(&e, &with_viseme(s1, s2, 63)), alone(s1));
+            prop_assert_eq!(vertex0(&e, &with_viseme(s1, s2, 0)), alone(s2));
+        }
+
+        /// A FAP that no frame after the first carries keeps its first value,
+        /// whatever else the later frames carry.
+        #[test]
+        fn masked_off_faps_hold_through_any_sequence(
+            first in -500.0f32..500.0,
+            later in proptest::collection::vec((4usize..=68, -500.0f32..500.0), 0..20),
+        ) {
+            let mut s = FapState::default();
+            let mut f = FapFrame::default();
+            f.set(3, first);
+            s.apply(&f);
+            for (fap, v) in later {
+                let mut g = FapFrame::default();
+                g.set(fap, v);
+                s.apply(&g);
+                prop_assert_eq!(s.fap(3), first);
+                prop_assert_eq!(s.fap(fap), v);
+            }
+        }
+
+        /// Along the blend, the vertex moves on the straight line between
+        /// the two visemes, monotonically.
+        #[test]
+        fn viseme_blend_is_monotone(a in 0u8..=62) {
+            let e = engine();
+            let lo = vertex0(&e, &with_viseme(1, 2, a));
+            let hi = vertex0(&e, &with_viseme(1, 2, a + 1));
+            prop_assert!(hi.y > lo.y && hi.x < lo.x, "{} -> {}", lo, hi);
+        }
+    }
+}
