@@ -1,5 +1,5 @@
 //! Parses VRML files and prints what it found, with the parse time:
-//! `cargo run --release -p vrml-parser --example vrml_info -- file.wrl [--scene] [--pretty]`.
+//! `cargo run --release -p vrml-parser --example vrml_info -- file.wrl [--decode] [--scene] [--pretty]`.
 
 use std::time::Instant;
 
@@ -7,6 +7,7 @@ fn main() {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let scene = args.iter().any(|a| a == "--scene");
     let pretty = args.iter().any(|a| a == "--pretty");
+    let decode = args.iter().any(|a| a == "--decode");
     let mut failed = false;
     for path in args.iter().filter(|a| !a.starts_with("--")) {
         let t0 = Instant::now();
@@ -23,6 +24,18 @@ fn main() {
                     dt,
                     mb / dt
                 );
+                if decode {
+                    // Typed values are decoded on demand; this decodes every one once.
+                    let t1 = Instant::now();
+                    let values: usize = doc
+                        .nodes()
+                        .map(|n| n.fields().filter_map(|f| f.value()).count())
+                        .sum();
+                    println!(
+                        "  decoded {values} field values in {:.3} s",
+                        t1.elapsed().as_secs_f64()
+                    );
+                }
                 if scene {
                     let t1 = Instant::now();
                     match doc.scene() {

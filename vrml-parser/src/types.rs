@@ -766,18 +766,99 @@ pub(crate) fn decode_numbers(b: &[u8], start: usize, end: usize, scalar: Scalar)
 pub(crate) fn decode_f32s(b: &[u8], start: usize, end: usize) -> Vec<f32> {
     let mut out = Vec::new();
     let _ = scan_numbers(b, start, end, Scalar::Float, |tok, _| {
-        let s = std::str::from_utf8(tok).unwrap_or("0");
-        out.push(s.parse::<f32>().unwrap_or(f32::NAN));
+        out.push(fast_f32(tok).unwrap_or_else(|| {
+            let s = std::str::from_utf8(tok).unwrap_or("0");
+            s.parse::<f32>().unwrap_or(f32::NAN)
+        }));
     });
     out
+}
+
+const POW10_F32: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+
+/// Clinger's fast path in f32: a decimal with at most 7 significant digits (mantissa below
+/// 2^24) and a power of ten up to 10 is one exactly rounded IEEE multiply or divide of two
+/// exact values, so it equals the correctly rounded parse. `None` sends the token to `str::parse`.
+#[inline]
+fn fast_f32(tok: &[u8]) -> Option<f32> {
+    let mut i = 0;
+    let neg = match tok.first()? {
+        b'-' => {
+            i = 1;
+            true
+        }
+        b'+' => {
+            i = 1;
+            false
+        }
+        _ => false,
+    };
+    let mut m: u32 = 0;
+    let mut digits = 0;
+    let mut exp: i32 = 0;
+    let mut seen_dot = false;
+    while i < tok.len() {
+        let c = tok[i];
+        if c.is_ascii_digit() {
+            if m == 0 && c == b'0' {
+                // Leading zeros are not significant.
+            } else {
+                digits += 1;
+                if digits > 7 {
+                    return None;
+                }
+                m = m * 10 + u32::from(c - b'0');
+            }
+            if seen_dot {
+                exp -= 1;
+            }
+        } else if c == b'.' && !seen_dot {
+            seen_dot = true;
+        } else {
+            // An exponent or anything else: leave it to the full parser.
+            return None;
+        }
+        i += 1;
+    }
+    let v = m as f32;
+    let v = if exp >= 0 {
+        v * *POW10_F32.get(exp as usize)?
+    } else {
+        v / *POW10_F32.get((-exp) as usize)?
+    };
+    Some(if neg { -v } else { v })
+}
+
+/// Decimal integers without the f64 detour; `None` for hex or out-of-range tokens.
+#[inline]
+fn fast_int(tok: &[u8]) -> Option<i64> {
+    let (neg, digits) = match tok.first()? {
+        b'-' => (true, &tok[1..]),
+        b'+' => (false, &tok[1..]),
+        _ => (false, tok),
+    };
+    if digits.is_empty() || digits.len() > 12 {
+        return None;
+    }
+    let mut v: i64 = 0;
+    for &c in digits {
+        if !c.is_ascii_digit() {
+            return None;
+        }
+        v = v * 10 + i64::from(c - b'0');
+    }
+    Some(if neg { -v } else { v })
 }
 
 /// Decodes an i32 array directly.
 pub(crate) fn decode_i32s(b: &[u8], start: usize, end: usize) -> Vec<i32> {
     let mut out = Vec::new();
     let _ = scan_numbers(b, start, end, Scalar::Int, |tok, kind| {
-        let s = std::str::from_utf8(tok).unwrap_or("0");
-        out.push(number_value(s, kind) as i64 as i32);
+        let v = fast_int(tok).unwrap_or_else(|| {
+            let s = std::str::from_utf8(tok).unwrap_or("0");
+            number_value(s, kind) as i64
+        });
+        out.push(v as i32);
     });
     out
 }
@@ -849,6 +930,49 @@ mod tests {
             );
         }
         assert_eq!(validate_numbers(b"1 2 x3", 0, 6), Err(4));
+    }
+
+    #[test]
+    fn fast_paths_agree_with_std_parse() {
+        for t in [
+            "0",
+            "-0",
+            "1",
+            "-0.997998",
+            "0.0349269",
+            "1.",
+            ".5",
+            "+2.5",
+            "9999999",
+            "0.000001",
+            "123.4567",
+            "-1000000",
+        ] {
+            let want: f32 = t.parse().unwrap();
+            assert_eq!(
+                fast_f32(t.as_bytes()).map(f32::to_bits),
+                Some(want.to_bits()),
+                "{t}"
+            );
+        }
+        for t in ["12345678", "1e5", "0.00000000001", "1.2.3"] {
+            assert_eq!(fast_f32(t.as_bytes()), None, "{t}");
+        }
+        assert_eq!(fast_int(b"-42"), Some(-42));
+        assert_eq!(fast_int(b"0x10"), None);
+        assert_eq!(decode_i32s(b"1 -1 0x10 +7", 0, 12), vec![1, -1, 16, 7]);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn fast_f32_is_correctly_rounded(m in 0u32..100_000_000, e in 0usize..12, neg: bool) {
+            let s = format!("{}{}", if neg { "-" } else { "" }, m);
+            let t = if e == 0 || e >= s.len() { s.clone() } else { format!("{}.{}", &s[..s.len() - e], &s[s.len() - e..]) };
+            let want: f32 = t.parse().unwrap();
+            if let Some(got) = fast_f32(t.as_bytes()) {
+                proptest::prop_assert_eq!(got.to_bits(), want.to_bits(), "{}", t);
+            }
+        }
     }
 
     #[test]
