@@ -179,6 +179,7 @@ pub struct Document {
     pub(crate) profile: Option<String>,
     pub(crate) components: Vec<(String, u32)>,
     pub(crate) metas: Vec<(String, String)>,
+    pub(crate) units: Vec<(String, String, f64)>,
     pub(crate) statements: Vec<Statement>,
     pub(crate) nodes: Vec<NodeData>,
     pub(crate) protos: Vec<ProtoData>,
@@ -253,6 +254,10 @@ impl Document {
     /// The X3D META statements (name, content).
     pub fn metas(&self) -> &[(String, String)] {
         &self.metas
+    }
+    /// The X3D UNIT statements (category, name, conversion factor).
+    pub fn units(&self) -> &[(String, String, f64)] {
+        &self.units
     }
     /// The top-level statements in file order.
     pub fn statements(&self) -> &[Statement] {
@@ -495,7 +500,14 @@ impl Document {
     /// spelling do not matter. PROTO instances are compared after expansion.
     pub fn same_meaning(&self, other: &Document) -> bool {
         match (self.scene(), other.scene()) {
-            (Ok(a), Ok(b)) => a == b && self.encoding == other.encoding,
+            (Ok(a), Ok(b)) => {
+                a == b
+                    && self.encoding == other.encoding
+                    && self.profile == other.profile
+                    && self.components == other.components
+                    && self.units == other.units
+                    && self.metas == other.metas
+            }
             _ => false,
         }
     }

@@ -25,6 +25,11 @@ impl Document {
                 for (c, l) in &self.components {
                     p.out.push_str(&format!("COMPONENT {c}:{l}\n"));
                 }
+                for (c, n, f) in &self.units {
+                    p.out.push_str(&format!("UNIT {c} {n} "));
+                    crate::types::write_f64(&mut p.out, *f);
+                    p.out.push('\n');
+                }
                 for (k, v) in &self.metas {
                     p.out.push_str("META ");
                     write_string(&mut p.out, k);

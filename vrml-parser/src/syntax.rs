@@ -424,6 +424,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         profile: None,
         components: Vec::new(),
         metas: Vec::new(),
+        units: Vec::new(),
         depth: 0,
         max_depth: limits.max_depth,
         holes: &holes,
@@ -460,6 +461,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         profile,
         components,
         metas,
+        units,
         ..
     } = b;
     Ok(Document {
@@ -470,6 +472,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         profile,
         components,
         metas,
+        units,
         statements,
         nodes,
         protos,
@@ -504,6 +507,7 @@ struct Builder<'t> {
     profile: Option<String>,
     components: Vec<(String, u32)>,
     metas: Vec<(String, String)>,
+    units: Vec<(String, String, f64)>,
     depth: usize,
     max_depth: usize,
     holes: &'t Holes,
@@ -638,6 +642,31 @@ impl<'t> Builder<'t> {
                     }
                 }
                 self.components.push((name.to_string(), level));
+            }
+            Rule::unit_stmt => {
+                let category = parts[1].as_str();
+                if !matches!(category, "angle" | "force" | "length" | "mass") {
+                    let o = self.ps(&parts[1]);
+                    return Err(self.err(
+                        o,
+                        ErrorKind::X3d,
+                        "a unit category (angle, force, length or mass)",
+                        format!("'{category}'"),
+                    ));
+                }
+                let factor =
+                    crate::types::number_value(parts[3].as_str(), crate::types::NumKind::Float);
+                if !(factor > 0.0 && factor.is_finite()) {
+                    let o = self.ps(&parts[3]);
+                    return Err(self.err(
+                        o,
+                        ErrorKind::X3d,
+                        "a conversion factor greater than 0",
+                        format!("'{}'", parts[3].as_str()),
+                    ));
+                }
+                self.units
+                    .push((category.to_string(), parts[2].as_str().to_string(), factor));
             }
             Rule::meta_stmt => {
                 let s =

@@ -133,6 +133,10 @@ fn x3d_classic_reads_into_the_same_tree() {
     assert_eq!(doc.profile(), Some("Immersive"));
     assert_eq!(doc.components(), &[("Geospatial".to_string(), 1)]);
     assert_eq!(doc.metas()[0].1, "an X3D fixture");
+    assert_eq!(
+        doc.units(),
+        &[("length".to_string(), "centimetre".to_string(), 0.01)]
+    );
     let g = doc.find_def("G").unwrap();
     let meta = g.fields().find(|f| f.name() == "metadata").unwrap();
     assert_eq!(
