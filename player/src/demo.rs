@@ -795,7 +795,7 @@ fn build_head() -> Head {
     }
     let mut neck = Part::new("Neck", Kind::Neck, skin, 0.1);
     let mut pts = Vec::new();
-    let (ring, heights) = (24, [-0.5f32, -0.9, -1.3, -1.7]);
+    let (ring, heights) = (24, [-0.5f32, -0.85, -1.2]);
     for &y in &heights {
         for s in 0..ring {
             let b = 2.0 * PI * s as f32 / ring as f32;

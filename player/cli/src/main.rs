@@ -1,3 +1,201 @@
-//! The facekit command.
+//! The `facekit` command: plays MPEG-4 facial animation on faces and writes
+//! PNG frames, contact sheets and GLB files; imports, converts and inspects
+//! face models; encodes and decodes FAP streams.
+//!
+//! Everything it does is library code (`player`, `fat`, `fap-codec`,
+//! `fap-plugin-host`); this binary parses the command line, shows progress,
+//! writes outputs atomically and turns errors into exit codes (see
+//! [`fail::Kind`]).
 
-fn main() {}
+mod commands;
+mod fail;
+mod load;
+mod output;
+
+use std::process::ExitCode;
+
+use clap::{Args, Parser, Subcommand};
+
+const EXIT_CODES: &str = "\
+Exit codes:
+  0  success
+  1  runtime error (an output could not be written, a plugin failed while playing)
+  2  usage error (bad arguments, unknown output kind, bad --config JSON)
+  3  an input file is malformed (the message says file:line:column)
+  4  an input file or plugin does not exist or cannot be opened
+
+MODEL is a facekit face model file (.wrl, .wrl.gz), a CANDIDE-3 .wfm, or `demo` (the built-in face).
+OUT decides what is written: a folder (ending in /) of PNG frames, a .png contact sheet, or a .glb.";
+
+/// Plays MPEG-4 facial animation (FAP streams) on faces.
+#[derive(Parser, Debug)]
+#[command(name = "facekit", version, about, after_help = EXIT_CODES)]
+pub struct Cli {
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum Command {
+    /// Show what a face model holds: meshes, transforms, FDP, FAPU, FATs.
+    Info {
+        /// The face model (a .wrl / .wrl.gz face model file, a .wfm, or `demo`).
+        model: String,
+    },
+    /// Play a FAP source on a face and write frames, a contact sheet or a GLB.
+    Play(PlayArgs),
+    /// Render one still of a face (neutral, or with the FAPs given) to a PNG.
+    Render(RenderArgs),
+    /// Write a face model as GLB (morph targets, nodes) or as a face model file (.wrl, .wrl.gz).
+    Convert {
+        model: String,
+        /// OUT.glb, OUT.wrl or OUT.wrl.gz.
+        out: String,
+    },
+    /// Import a face made elsewhere into a facekit face model file.
+    Import(ImportArgs),
+    /// Content-source plugins.
+    Plugins {
+        #[command(subcommand)]
+        command: PluginsCommand,
+    },
+    /// Encode a .fap text file as an FBA bitstream (.fba).
+    Encode {
+        input: String,
+        output: String,
+        /// fap_quant, 0..=31: the quantiser step is QP x fap_quant; 0 is lossless.
+        #[arg(long, default_value_t = 1)]
+        quant: u8,
+        /// Start an intra frame at least every N frames (0: only where needed).
+        #[arg(long, default_value_t = 0)]
+        intra_period: u32,
+    },
+    /// Decode an FBA bitstream (.fba) to a .fap text file.
+    Decode { input: String, output: String },
+    /// The main job on the built-in default: the demo face played by the
+    /// demo sequence, written as a GLB, PNG frames and a contact sheet.
+    Demo {
+        /// The folder to write into.
+        #[arg(long, default_value = "facekit-demo")]
+        out: String,
+        /// Frame width and height in pixels.
+        #[arg(long, default_value_t = 384)]
+        size: u32,
+    },
+}
+
+#[derive(Subcommand, Debug)]
+pub enum PluginsCommand {
+    /// List the plugins on the search path (FACEKIT_PLUGIN_PATH, then the build's own folders).
+    List,
+}
+
+#[derive(Args, Debug)]
+pub struct Look {
+    /// Frame width and height in pixels (WIDTH or WIDTHxHEIGHT).
+    #[arg(long, default_value = "384")]
+    pub size: String,
+    /// Samples per pixel along each axis (1 = no anti-aliasing).
+    #[arg(long, default_value_t = 2)]
+    pub supersampling: u32,
+}
+
+#[derive(Args, Debug)]
+pub struct PlayArgs {
+    pub model: String,
+    /// `demo`, a .fap / .fba file, or a plugin name or path.
+    #[arg(long)]
+    pub source: String,
+    /// The plugin's configuration, JSON.
+    #[arg(long)]
+    pub config: Option<String>,
+    /// Output frame rate (default: the source's).
+    #[arg(long)]
+    pub fps: Option<f64>,
+    /// Stop after this many seconds (needed for endless live sources).
+    #[arg(long)]
+    pub duration: Option<f64>,
+    /// Frames on a contact sheet.
+    #[arg(long, default_value_t = 16)]
+    pub sheet_frames: usize,
+    /// Where to write: a folder/ of PNG frames, a .png contact sheet, or a .glb.
+    #[arg(long)]
+    pub out: String,
+    #[command(flatten)]
+    pub look: Look,
+}
+
+#[derive(Args, Debug)]
+pub struct RenderArgs {
+    pub model: String,
+    /// Low-level FAP values, e.g. `--fap 3=400 --fap open_jaw=400`.
+    #[arg(long = "fap", value_name = "FAP=VALUE")]
+    pub faps: Vec<String>,
+    /// A viseme at full weight (1..=14 or its name, e.g. viseme_aa).
+    #[arg(long)]
+    pub viseme: Option<String>,
+    /// An expression at full intensity (1..=6 or its name, e.g. joy).
+    #[arg(long)]
+    pub expression: Option<String>,
+    /// The PNG to write.
+    #[arg(long)]
+    pub out: String,
+    #[command(flatten)]
+    pub look: Look,
+}
+
+#[derive(Args, Debug)]
+pub struct ImportArgs {
+    #[command(subcommand)]
+    pub kind: ImportKind,
+}
+
+#[derive(Subcommand, Debug)]
+pub enum ImportKind {
+    /// A CANDIDE-3 .wfm file.
+    Candide3 {
+        wfm: String,
+        /// OUT.wrl, OUT.wrl.gz (or OUT.glb).
+        #[arg(long)]
+        out: String,
+    },
+    /// OBJ meshes, optionally with an FDP (a visage text .fdp or an Xface XML .fdp).
+    Obj {
+        /// The OBJ files (for an Xface FDP, named as its submeshes).
+        #[arg(required = true)]
+        objs: Vec<String>,
+        /// The FDP file.
+        #[arg(long)]
+        fdp: Option<String>,
+        #[arg(long)]
+        out: String,
+    },
+    /// A Wild Magic MorphFaces folder (M0BasePosNor.txt, SharedTexTri.txt, ...).
+    Morphfaces {
+        dir: String,
+        #[arg(long)]
+        out: String,
+    },
+}
+
+fn main() -> ExitCode {
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => {
+            // Help and version go to stdout with 0; usage errors exit with 2.
+            let _ = e.print();
+            return ExitCode::from(if e.use_stderr() {
+                fail::Kind::Usage.code()
+            } else {
+                0
+            });
+        }
+    };
+    match commands::run(cli.command) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(failure) => {
+            eprintln!("{failure}");
+            failure.exit_code()
+        }
+    }
+}

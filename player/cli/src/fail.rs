@@ -1,0 +1,93 @@
+//! How the command fails: an error with the exit code scripts can rely on.
+
+use std::fmt;
+use std::path::Path;
+use std::process::ExitCode;
+
+/// Why `facekit` stopped, which decides its exit code.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Kind {
+    /// 1: something failed while working (an output could not be written, a
+    /// plugin failed at run time).
+    Runtime,
+    /// 2: the command line is wrong (clap's own errors exit with 2 too).
+    Usage,
+    /// 3: an input file is malformed (the message gives file:line:column).
+    Invalid,
+    /// 4: an input file or plugin does not exist or cannot be opened.
+    Missing,
+}
+
+impl Kind {
+    pub fn code(self) -> u8 {
+        match self {
+            Kind::Runtime => 1,
+            Kind::Usage => 2,
+            Kind::Invalid => 3,
+            Kind::Missing => 4,
+        }
+    }
+}
+
+/// An error on its way to `main`.
+pub struct Failure {
+    pub kind: Kind,
+    pub error: anyhow::Error,
+}
+
+impl Failure {
+    pub fn new(kind: Kind, error: impl Into<anyhow::Error>) -> Failure {
+        Failure {
+            kind,
+            error: error.into(),
+        }
+    }
+
+    pub fn exit_code(&self) -> ExitCode {
+        ExitCode::from(self.kind.code())
+    }
+}
+
+impl fmt::Display for Failure {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        // The library errors already say file:line:column; the context
+        // chain adds what we were doing.
+        write!(f, "error: {}", self.error)?;
+        for cause in self.error.chain().skip(1) {
+            write!(f, "\n  caused by: {cause}")?;
+        }
+        Ok(())
+    }
+}
+
+pub type Result<T, E = Failure> = std::result::Result<T, E>;
+
+/// A runtime failure with a message.
+pub fn runtime(message: impl fmt::Display) -> Failure {
+    Failure::new(Kind::Runtime, anyhow::anyhow!("{message}"))
+}
+
+/// A usage failure with a message.
+pub fn usage(message: impl fmt::Display) -> Failure {
+    Failure::new(Kind::Usage, anyhow::anyhow!("{message}"))
+}
+
+/// A malformed input: `error`'s Display carries the position.
+pub fn invalid(error: impl Into<anyhow::Error>) -> Failure {
+    Failure::new(Kind::Invalid, error)
+}
+
+/// Reading `path` failed: missing (exit 4) when it is not there or not
+/// readable, a runtime failure otherwise.
+pub fn read_error(path: &Path, e: std::io::Error) -> Failure {
+    let kind = match e.kind() {
+        std::io::ErrorKind::NotFound | std::io::ErrorKind::PermissionDenied => Kind::Missing,
+        _ => Kind::Runtime,
+    };
+    Failure::new(kind, anyhow::anyhow!("{}: {e}", path.display()))
+}
+
+/// Reads a whole input file.
+pub fn read_file(path: &Path) -> Result<Vec<u8>> {
+    std::fs::read(path).map_err(|e| read_error(path, e))
+}

@@ -1,0 +1,488 @@
+//! The `facekit` command, run as a program: what it writes, what it prints,
+//! how it fails (exit codes, messages with file:line:column, no partial
+//! outputs).
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+fn facekit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_facekit"))
+        .args(args)
+        .env_remove("FACEKIT_PLUGIN_PATH")
+        .output()
+        .expect("facekit runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "facekit failed ({:?}):\n{}{}",
+        o.status.code(),
+        stdout(o),
+        stderr(o)
+    );
+}
+
+fn data(name: &str) -> String {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+        .display()
+        .to_string()
+}
+
+/// A fresh scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("facekit-cli-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch");
+    dir
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+/// Files in `dir` whose names start with `.` (temporary files left behind).
+fn leftovers(dir: &Path) -> Vec<String> {
+    std::fs::read_dir(dir)
+        .map(|r| {
+            r.filter_map(|e| e.ok())
+                .map(|e| e.file_name().to_string_lossy().into_owned())
+                .filter(|n| n.starts_with('.'))
+                .collect()
+        })
+        .unwrap_or_default()
+}
+
+mod node {
+    //! The Khronos glTF-Validator and three.js GLTFLoader, through the
+    //! player's Node scripts (`player/tests/js`).
+    use std::path::{Path, PathBuf};
+    use std::process::Command;
+
+    fn checks() -> Option<PathBuf> {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/js");
+        let node_ok = Command::new("node")
+            .arg("--version")
+            .output()
+            .is_ok_and(|o| o.status.success());
+        let modules = ["gltf-validator", "three"]
+            .iter()
+            .all(|m| dir.join("node_modules").join(m).is_dir());
+        if node_ok && modules {
+            return Some(dir);
+        }
+        let why = if node_ok {
+            "npm packages gltf-validator and three are not installed"
+        } else {
+            "node is not installed"
+        };
+        if std::env::var_os("CI").is_some() {
+            panic!(
+                "{why} (in {}): run scripts/install-test-deps",
+                dir.display()
+            );
+        }
+        eprintln!("skipped the GLB checks: {why} (run scripts/install-test-deps)");
+        None
+    }
+
+    fn run(dir: &Path, script: &str, file: &Path) -> serde_json::Value {
+        let out = Command::new("node")
+            .arg(dir.join(script))
+            .arg(file)
+            .output()
+            .expect("node runs");
+        assert!(
+            out.status.success(),
+            "{script}: {}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        serde_json::from_slice(&out.stdout).expect("JSON")
+    }
+
+    /// Validates a GLB the command wrote: zero validator errors and
+    /// warnings, and three.js sees the vertex and morph-target counts the
+    /// validator reports.
+    pub fn check_glb(file: &Path) {
+        let Some(dir) = checks() else { return };
+        let report = run(&dir, "validate.mjs", file);
+        assert_eq!(report["errors"], 0, "{}: {report}", file.display());
+        assert_eq!(report["warnings"], 0, "{}: {report}", file.display());
+        let three = run(&dir, "three-load.mjs", file);
+        assert_eq!(
+            three["vertices"], report["info"]["totalVertexCount"],
+            "{three} vs {report}"
+        );
+        assert_eq!(
+            three["meshes"], report["info"]["drawCallCount"],
+            "{three} vs {report}"
+        );
+        assert_eq!(three["morphTargets"], three["namedMorphTargets"], "{three}");
+    }
+
+    /// The morph-target count three.js loads.
+    pub fn morph_targets(file: &Path) -> Option<u64> {
+        let dir = checks()?;
+        run(&dir, "three-load.mjs", file)["morphTargets"].as_u64()
+    }
+}
+
+mod demo {
+    use super::*;
+
+    #[test]
+    fn writes_a_glb_frames_and_a_contact_sheet() {
+        let dir = scratch("demo");
+        let out = dir.join("out");
+        let o = facekit(&["demo", "--out", &s(&out), "--size", "48"]);
+        ok(&o);
+        let text = stdout(&o);
+        for what in ["demo.glb", "frames", "contact-sheet.png", "150 PNG frames"] {
+            assert!(text.contains(what), "the report names {what}:\n{text}");
+        }
+        let frames = std::fs::read_dir(out.join("frames"))
+            .expect("frames")
+            .count();
+        assert_eq!(frames, 150);
+        let sheet = std::fs::read(out.join("contact-sheet.png")).expect("sheet");
+        assert_eq!(&sheet[1..4], b"PNG");
+        node::check_glb(&out.join("demo.glb"));
+        assert!(
+            leftovers(&out).is_empty(),
+            "temporary files left: {:?}",
+            leftovers(&out)
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+mod info {
+    use super::*;
+
+    #[test]
+    fn describes_the_demo_face() {
+        let o = facekit(&["info", "demo"]);
+        ok(&o);
+        let text = stdout(&o);
+        for what in [
+            "66 of 66 low-level FAPs",
+            "14 of 14 visemes",
+            "6 of 6 expressions",
+            "FAPU",
+            "LeftEye",
+            "Jaw",
+        ] {
+            assert!(text.contains(what), "info says {what}:\n{text}");
+        }
+    }
+
+    #[test]
+    fn help_documents_the_exit_codes() {
+        let o = facekit(&["--help"]);
+        ok(&o);
+        let text = stdout(&o);
+        for code in [
+            "0  success",
+            "2  usage error",
+            "3  an input file is malformed",
+            "4  an input file",
+        ] {
+            assert!(text.contains(code), "--help lists {code}:\n{text}");
+        }
+    }
+}
+
+mod convert {
+    use super::*;
+
+    #[test]
+    fn the_demo_face_as_glb_and_as_a_face_model_file() {
+        let dir = scratch("convert");
+        let glb = dir.join("demo.glb");
+        ok(&facekit(&["convert", "demo", &s(&glb)]));
+        node::check_glb(&glb);
+        if let Some(n) = node::morph_targets(&glb) {
+            assert_eq!(n, 400, "one morph target per FAT interval of the demo face");
+        }
+        // The face model file reads back with the same tables.
+        let wrl = dir.join("demo.wrl.gz");
+        ok(&facekit(&["convert", "demo", &s(&wrl)]));
+        let o = facekit(&["info", &s(&wrl)]);
+        ok(&o);
+        assert!(
+            stdout(&o).contains("66 of 66 low-level FAPs, 14 of 14 visemes, 6 of 6 expressions"),
+            "{}",
+            stdout(&o)
+        );
+        assert!(leftovers(&dir).is_empty());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+mod codec {
+    use super::*;
+
+    #[test]
+    fn encode_then_decode_gives_the_frames_back() {
+        let dir = scratch("codec");
+        let fba = dir.join("smile.fba");
+        let fap = dir.join("smile.fap");
+        let o = facekit(&["encode", &data("smile.fap"), &s(&fba), "--quant", "0"]);
+        ok(&o);
+        let text = stdout(&o);
+        assert!(
+            text.contains("8 frames") && text.contains("kbit/s"),
+            "{text}"
+        );
+        assert!(
+            text.contains("RMS 0.000 FAPU, max 0.000 FAPU"),
+            "fap_quant 0 is lossless: {text}"
+        );
+        let o = facekit(&["decode", &s(&fba), &s(&fap)]);
+        ok(&o);
+        assert!(stdout(&o).contains("8 frames"), "{}", stdout(&o));
+        let (_, original) = fap_codec::text::read_fap_file(data("smile.fap")).expect("fixture");
+        let (_, back) = fap_codec::text::read_fap_file(&fap).expect("decoded file");
+        assert_eq!(back.len(), original.len());
+        for (a, b) in original.iter().zip(&back) {
+            assert_eq!(a.mask, b.mask);
+            assert_eq!(a.values, b.values);
+            assert_eq!(a.time_us, b.time_us);
+        }
+        // A coarser quantiser costs fewer bits and reports its error.
+        let coarse = dir.join("coarse.fba");
+        let o = facekit(&["encode", &data("smile.fap"), &s(&coarse), "--quant", "8"]);
+        ok(&o);
+        assert!(
+            std::fs::metadata(&coarse).unwrap().len() <= std::fs::metadata(&fba).unwrap().len()
+        );
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+mod play {
+    use super::*;
+
+    #[test]
+    fn a_fap_file_on_the_demo_face_to_frames_sheet_and_glb() {
+        let dir = scratch("play");
+        let frames = dir.join("frames/");
+        let o = facekit(&[
+            "play",
+            "demo",
+            "--source",
+            &data("smile.fap"),
+            "--out",
+            &format!("{}/", s(&frames)),
+            "--size",
+            "32",
+        ]);
+        ok(&o);
+        assert_eq!(std::fs::read_dir(&frames).expect("frames").count(), 8);
+        let sheet = dir.join("sheet.png");
+        ok(&facekit(&[
+            "play",
+            "demo",
+            "--source",
+            "demo",
+            "--out",
+            &s(&sheet),
+            "--size",
+            "32",
+            "--sheet-frames",
+            "4",
+        ]));
+        assert!(sheet.is_file());
+        let glb = dir.join("smile.glb");
+        let o = facekit(&[
+            "play",
+            "demo",
+            "--source",
+            &data("smile.fap"),
+            "--fps",
+            "50",
+            "--out",
+            &s(&glb),
+        ]);
+        ok(&o);
+        assert!(
+            stdout(&o).contains("animation of 16 samples"),
+            "0.32 s (8 frames at 25 fps) at 50 fps: {}",
+            stdout(&o)
+        );
+        node::check_glb(&glb);
+        assert!(leftovers(&dir).is_empty(), "{:?}", leftovers(&dir));
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    /// CANDIDE-3 played with a real .fap file, as GLB (validated).
+    #[test]
+    fn corpus_candide3_with_a_corpus_fap_file() {
+        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
+            .map(PathBuf::from)
+            .filter(|p| p.is_dir())
+        else {
+            if std::env::var_os("CI").is_some() {
+                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
+            }
+            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+            return;
+        };
+        let wfm = corpus.join("faces/candide3/candide3-v3.1.6.wfm");
+        let faps: Vec<PathBuf> = ["fap/xface/anger.fap", "fap/vreng/joy.fap"]
+            .iter()
+            .map(|f| corpus.join(f))
+            .collect();
+        let dir = scratch("corpus");
+        let mut checked = 0;
+        for fap in &faps {
+            let glb = dir.join(format!(
+                "{}.glb",
+                fap.file_stem().unwrap().to_string_lossy()
+            ));
+            let o = facekit(&["play", &s(&wfm), "--source", &s(fap), "--out", &s(&glb)]);
+            ok(&o);
+            node::check_glb(&glb);
+            checked += 1;
+        }
+        assert!(checked >= 2, "checked {checked} corpus streams");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
+mod errors {
+    use super::*;
+
+    #[test]
+    fn a_missing_file_exits_with_4_and_names_it() {
+        let o = facekit(&["info", "/no/such/face.wrl"]);
+        assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+        assert!(stderr(&o).contains("/no/such/face.wrl"), "{}", stderr(&o));
+        let o = facekit(&[
+            "play",
+            "demo",
+            "--source",
+            "/no/such/stream.fap",
+            "--out",
+            "x.glb",
+        ]);
+        assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+        let o = facekit(&[
+            "play",
+            "demo",
+            "--source",
+            "no-such-plugin",
+            "--out",
+            "x.glb",
+        ]);
+        assert_eq!(o.status.code(), Some(4), "{}", stderr(&o));
+        assert!(stderr(&o).contains("no-such-plugin"), "{}", stderr(&o));
+    }
+
+    #[test]
+    fn a_malformed_fap_file_exits_with_3_at_its_line_and_column_and_writes_nothing() {
+        let dir = scratch("bad-fap");
+        let out = dir.join("out.fba");
+        let o = facekit(&["encode", &data("short-line.fap"), &s(&out)]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("short-line.fap:5:8:"),
+            "line:column in {}",
+            stderr(&o)
+        );
+        assert!(!out.exists(), "no output for a failed encode");
+        let glb = dir.join("out.glb");
+        let o = facekit(&[
+            "play",
+            "demo",
+            "--source",
+            &data("short-line.fap"),
+            "--out",
+            &s(&glb),
+        ]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(stderr(&o).contains("short-line.fap:5:8:"), "{}", stderr(&o));
+        assert!(!glb.exists());
+        assert!(leftovers(&dir).is_empty());
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
+    #[test]
+    fn a_malformed_model_file_exits_with_3_at_its_line_and_column() {
+        let o = facekit(&["info", &data("bad-model.wrl")]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(stderr(&o).contains("bad-model.wrl:7:1:"), "{}", stderr(&o));
+    }
+
+    #[test]
+    fn usage_errors_exit_with_2() {
+        let o = facekit(&["play", "demo", "--source", "demo", "--out", "frames.txt"]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("frames.txt"), "{}", stderr(&o));
+        assert_eq!(facekit(&["no-such-command"]).status.code(), Some(2));
+        assert_eq!(
+            facekit(&["encode", &data("smile.fap"), "x.fba", "--quant", "40"])
+                .status
+                .code(),
+            Some(2)
+        );
+        assert_eq!(
+            facekit(&["render", "demo", "--fap", "99=1", "--out", "x.png"])
+                .status
+                .code(),
+            Some(2)
+        );
+    }
+
+    #[test]
+    fn plugins_list_runs_without_plugins() {
+        let o = facekit(&["plugins", "list"]);
+        ok(&o);
+        assert!(stdout(&o).contains("search path"), "{}", stdout(&o));
+    }
+}
+
+mod render {
+    use super::*;
+
+    /// Opening the jaw darkens the pixels between the lips: the render
+    /// follows the FAPs.
+    #[test]
+    fn an_open_jaw_shows_the_mouth() {
+        let dir = scratch("render");
+        let closed = dir.join("closed.png");
+        let open = dir.join("open.png");
+        ok(&facekit(&[
+            "render",
+            "demo",
+            "--out",
+            &s(&closed),
+            "--size",
+            "96",
+        ]));
+        ok(&facekit(&[
+            "render",
+            "demo",
+            "--fap",
+            "open_jaw=800",
+            "--out",
+            &s(&open),
+            "--size",
+            "96",
+        ]));
+        let a = std::fs::read(&closed).unwrap();
+        let b = std::fs::read(&open).unwrap();
+        assert_ne!(a, b, "the open jaw changes the picture");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
