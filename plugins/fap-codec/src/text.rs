@@ -344,7 +344,20 @@ impl<R: BufRead> FapFileReader<R> {
             )
         })?;
         let name_start = vcol + version.len();
-        let name = lossy(&self.buf[name_start..fcol]).trim().to_owned();
+        let name_bytes = &self.buf[name_start..fcol];
+        if let Some(i) = name_bytes
+            .iter()
+            .position(|&b| b.is_ascii_control() && b != b'\t')
+        {
+            return Err(self.error(
+                name_start + i + 1,
+                TextErrorKind::BadHeader {
+                    expected: "a name without control characters",
+                    found: lossy(name_bytes).trim().to_owned(),
+                },
+            ));
+        }
+        let name = lossy(name_bytes).trim().to_owned();
         Ok(FapHeader {
             version: version_s,
             name,
@@ -657,10 +670,14 @@ impl<W: Write> FapFileWriter<W> {
                 reason: format!("`{}` is not 2.x", header.version),
             });
         }
-        if header.name.contains(['\n', '\r']) {
+        if header
+            .name
+            .chars()
+            .any(|c| c.is_ascii_control() && c != '\t')
+        {
             return Err(WriteError::BadHeader {
                 field: "name",
-                reason: "it holds a line break".into(),
+                reason: "it holds a control character".into(),
             });
         }
         if header.mask_columns != FAP_COUNT && header.mask_columns != FAP_COUNT + 1 {

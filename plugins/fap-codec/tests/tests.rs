@@ -3,4 +3,5 @@
 
 mod common;
 mod fba;
+mod fuzz_regressions;
 mod text;
