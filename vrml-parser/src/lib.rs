@@ -99,6 +99,21 @@ pub use scene::{Scene, SceneNode, SceneRoute};
 pub use types::{Access, FieldType, FieldValue, Image, Scalar};
 pub use write::{NodeText, SceneText, WriteError};
 
+/// Runs `f` with at least 64 KiB of stack left, growing the stack on the heap if needed: the
+/// tree builder, the scene expander and the printers recurse once per nesting level, and debug
+/// builds use large frames.
+#[inline]
+pub(crate) fn with_stack<R>(f: impl FnOnce() -> R) -> R {
+    #[cfg(not(target_arch = "wasm32"))]
+    {
+        stacker::maybe_grow(64 * 1024, 1024 * 1024, f)
+    }
+    #[cfg(target_arch = "wasm32")]
+    {
+        f()
+    }
+}
+
 /// Bounds on what one parse may use.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Limits {

@@ -87,6 +87,10 @@ impl Printer<'_> {
     }
 
     fn proto(&mut self, i: usize) {
+        crate::with_stack(|| self.proto_inner(i))
+    }
+
+    fn proto_inner(&mut self, i: usize) {
         let p = &self.doc.protos[i];
         self.out
             .push_str(if p.external { "EXTERNPROTO " } else { "PROTO " });
@@ -137,6 +141,10 @@ impl Printer<'_> {
     }
 
     fn node_stmt(&mut self, n: &NodeStatement) {
+        crate::with_stack(|| self.node_stmt_inner(n))
+    }
+
+    fn node_stmt_inner(&mut self, n: &NodeStatement) {
         let d = self.doc.data(n.node);
         if n.is_use {
             self.out.push_str("USE ");

@@ -142,6 +142,15 @@ impl Expander<'_> {
     }
 
     fn copy(&mut self, n: NodeId, memo: &mut Memo, b: &Bindings) -> Result<NodeId, ParseError> {
+        crate::with_stack(|| self.copy_inner(n, memo, b))
+    }
+
+    fn copy_inner(
+        &mut self,
+        n: NodeId,
+        memo: &mut Memo,
+        b: &Bindings,
+    ) -> Result<NodeId, ParseError> {
         if let Some(&done) = memo.get(&n) {
             return Ok(done);
         }

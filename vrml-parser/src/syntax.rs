@@ -679,6 +679,10 @@ impl<'t> Builder<'t> {
     }
 
     fn statement(&mut self, p: Pair<'t, Rule>) -> R<Option<Statement>> {
+        crate::with_stack(|| self.statement_inner(p))
+    }
+
+    fn statement_inner(&mut self, p: Pair<'t, Rule>) -> R<Option<Statement>> {
         Ok(Some(match p.as_rule() {
             Rule::proto => Statement::Proto(self.proto(p)?),
             Rule::externproto => Statement::Proto(self.externproto(p)?),
@@ -770,6 +774,10 @@ impl<'t> Builder<'t> {
     }
 
     fn node_stmt(&mut self, p: Pair<'t, Rule>) -> R<NodeStatement> {
+        crate::with_stack(|| self.node_stmt_inner(p))
+    }
+
+    fn node_stmt_inner(&mut self, p: Pair<'t, Rule>) -> R<NodeStatement> {
         let span = self.span_of(&p);
         match p.as_rule() {
             Rule::use_node => {

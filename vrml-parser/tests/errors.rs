@@ -192,3 +192,26 @@ fn truncations_of_a_valid_file_never_panic() {
         }
     }
 }
+
+#[test]
+fn the_deepest_accepted_nesting_parses_on_a_small_stack() {
+    // 127 levels of `Transform { children [` plus a leaf: 255 brackets, just inside the limit.
+    let mut text = String::from("#VRML V2.0 utf8\n");
+    for _ in 0..127 {
+        text.push_str("Transform { children [ ");
+    }
+    text.push_str("Shape { }");
+    for _ in 0..127 {
+        text.push_str(" ] }");
+    }
+    // Test threads have 2 MiB of stack; a browser's wasm stack is about 1 MiB.
+    let t = std::thread::Builder::new()
+        .stack_size(1 << 20)
+        .spawn(move || {
+            let doc = parse(&text, "deep.wrl").unwrap();
+            assert_eq!(doc.node_count(), 128);
+            let again = parse(&doc.to_pretty(), "deep2.wrl").unwrap();
+            assert!(again.same_meaning(&doc));
+        });
+    t.unwrap().join().unwrap();
+}
