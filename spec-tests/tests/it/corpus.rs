@@ -59,7 +59,9 @@ fn run_folder(folder: &str, floor: usize) -> Option<Vec<Record>> {
     // A parser fix makes a known failure hold; say so loudly, but do not fail the parser's
     // landing for it (the entry is then removed from expectations.toml).
     for key in &stale {
-        eprintln!("NOTE: known failure {key} now holds; remove it from expectations.toml");
+        crate::loud(&format!(
+            "NOTE: known failure {key} now holds; remove it from expectations.toml"
+        ));
     }
     for r in records.iter().filter(|r| !r.held()) {
         eprintln!(
