@@ -185,9 +185,18 @@ impl Image {
     }
 }
 
+/// Largest image side rendered; larger requests are clamped to it, so a
+/// typo in a size cannot ask for unbounded memory.
+pub const MAX_IMAGE_SIDE: u32 = 8_192;
+
+/// Most samples one render holds (16 bytes each): supersampling is lowered
+/// for images so large that it would need more.
+const MAX_SAMPLES: u64 = 1 << 26;
+
 /// How to render.
 #[derive(Clone, Debug, PartialEq)]
 pub struct RenderOptions {
+    /// Image size in pixels, 1 ..= [`MAX_IMAGE_SIDE`] each (clamped).
     pub width: u32,
     pub height: u32,
     pub background: [u8; 3],
@@ -195,8 +204,9 @@ pub struct RenderOptions {
     pub fov_y: f32,
     /// Extra room around the framed bounding box, as a fraction of its size.
     pub margin: f32,
-    /// Samples per pixel along each axis (2 = 4 samples a pixel); the
-    /// samples are averaged, which smooths edges.
+    /// Samples per pixel along each axis, 1 ..= 4 (2 = 4 samples a pixel);
+    /// the samples are averaged, which smooths edges. Lowered for images
+    /// too large to hold that many samples.
     pub supersampling: u32,
     /// Direction toward the key light, in camera space (+z toward the
     /// viewer); a dimmer fill light comes from the camera.
@@ -239,7 +249,8 @@ impl Camera {
 
     /// A front camera framing the box `min`..`max`.
     pub fn framing_box(min: Vec3, max: Vec3, options: &RenderOptions) -> Camera {
-        let aspect = options.width.max(1) as f32 / options.height.max(1) as f32;
+        let aspect = options.width.clamp(1, MAX_IMAGE_SIDE) as f32
+            / options.height.clamp(1, MAX_IMAGE_SIDE) as f32;
         let (min, max) = if min.x <= max.x {
             (min, max)
         } else {
@@ -370,8 +381,15 @@ impl Renderer {
 
     /// Renders `face` seen by `camera`.
     pub fn render(&self, face: &DeformedFace, camera: &Camera, options: &RenderOptions) -> Image {
-        let ss = options.supersampling.clamp(1, 4);
-        let (w, h) = (options.width.max(1) * ss, options.height.max(1) * ss);
+        let (iw, ih) = (
+            options.width.clamp(1, MAX_IMAGE_SIDE),
+            options.height.clamp(1, MAX_IMAGE_SIDE),
+        );
+        let mut ss = options.supersampling.clamp(1, 4);
+        while ss > 1 && u64::from(iw * ss) * u64::from(ih * ss) > MAX_SAMPLES {
+            ss -= 1;
+        }
+        let (w, h) = (iw * ss, ih * ss);
         let mut target = Target {
             width: w,
             height: h,
@@ -510,7 +528,10 @@ impl Target {
     }
 
     fn resolve(&self, ss: u32, options: &RenderOptions) -> Image {
-        let (w, h) = (options.width.max(1), options.height.max(1));
+        let (w, h) = (
+            options.width.clamp(1, MAX_IMAGE_SIDE),
+            options.height.clamp(1, MAX_IMAGE_SIDE),
+        );
         let mut rgb = Vec::with_capacity((w * h * 3) as usize);
         let n = (ss * ss) as f32;
         for y in 0..h {

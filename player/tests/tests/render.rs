@@ -223,3 +223,20 @@ fn contact_sheets_lay_frames_in_a_grid() {
     assert!(contact_sheet(&odd, 2, 1, [0; 3]).is_err());
     assert!(contact_sheet(&[], 2, 1, [0; 3]).is_err());
 }
+
+#[test]
+fn oversized_requests_are_clamped() {
+    let m = scene();
+    let e = Engine::new(&m).unwrap();
+    let r = Renderer::new(&m, &Textures::new());
+    let o = RenderOptions {
+        width: 100_000,
+        height: 0,
+        supersampling: 9,
+        ..Default::default()
+    };
+    let face = e.new_output();
+    let img = r.render(&face, &Camera::framing(&face, &o), &o);
+    assert_eq!((img.width, img.height), (player::render::MAX_IMAGE_SIDE, 1));
+    assert_eq!(img.rgb.len(), img.width as usize * 3);
+}
