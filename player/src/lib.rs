@@ -33,6 +33,9 @@
 //! mouth would otherwise add up to twice the movement. The low-level FAPs
 //! add on top, unscaled, so a stream can refine a viseme with FAPs.
 //!
+//! The `viseme_def`, `expression_def` and `init_face` bits are not
+//! interpreted: the model's FATs define what visemes and expressions do.
+//!
 //! The same rule holds for transforms: the tables of a transform add their
 //! rotation vectors (axis x angle, as `fat::eval` evaluates them, so their
 //! order does not matter), add their translation offsets and multiply their

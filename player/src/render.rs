@@ -4,7 +4,9 @@
 //! shading from the deformed normals, perspective-correct texture
 //! coordinates and bilinear texture filtering. Everything runs on one
 //! thread in a fixed order, so the same frame gives the same pixels, and
-//! the PNG bytes are the same too.
+//! the PNG bytes are the same too. Surfaces are lit from both sides (a
+//! triangle seen from behind shows its lit back) and drawn opaque: material
+//! transparency is not rendered.
 //!
 //! The renderer does no file I/O: textures come in as bytes (decode them
 //! with [`Texture::from_png`]), and [`Image::to_png`] returns the encoded
