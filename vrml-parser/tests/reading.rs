@@ -229,3 +229,45 @@ fn huge_number_arrays_keep_spans_and_values() {
     let e = parse(&bad, "big.wrl").unwrap_err();
     assert_eq!((e.line, e.column, e.found.as_str()), (4003, 6, "'x3.5'"));
 }
+
+#[test]
+fn x3d_3x_files_read_the_names_x3d4_replaced() {
+    let curve = |v: &str, value: &str| {
+        parse(
+            &format!(
+                "#X3D V{v} utf8\nPROFILE Immersive\nShape {{ geometry NurbsCurve {{ controlPoint {value} }} }}\n"
+            ),
+            "n.x3dv",
+        )
+    };
+    let doc = curve("3.0", "[ 1 0 0, 0 1 0 ]").unwrap();
+    let n = doc.nodes().find(|n| n.type_name() == "NurbsCurve").unwrap();
+    assert_eq!(
+        n.field("controlPoint"),
+        Some(FieldValue::MFVec3d(vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
+    );
+    assert!(curve("3.1", "[ 1 0 0, 0 1 0 ]").is_err());
+    curve("3.3", "Coordinate { point [ 1 0 0 ] }").unwrap();
+    // Names X3D 4.0 replaced are read in 3.x files only.
+    let lod = |v: &str| {
+        parse(
+            &format!("#X3D V{v} utf8\nPROFILE Immersive\nLOD {{ level [ Group {{ }} ] }}\n"),
+            "l.x3dv",
+        )
+    };
+    let doc = lod("3.2").unwrap();
+    assert_eq!(
+        doc.roots()
+            .next()
+            .unwrap()
+            .fields()
+            .next()
+            .unwrap()
+            .field_type(),
+        FieldType::MFNode
+    );
+    assert_eq!(
+        lod("4.0").unwrap_err().kind,
+        vrml_parser::ErrorKind::UnknownField
+    );
+}
