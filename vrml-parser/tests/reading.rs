@@ -240,14 +240,9 @@ fn x3d_3x_files_read_the_names_x3d4_replaced() {
             "n.x3dv",
         )
     };
-    let doc = curve("3.0", "[ 1 0 0, 0 1 0 ]").unwrap();
-    let n = doc.nodes().find(|n| n.type_name() == "NurbsCurve").unwrap();
-    assert_eq!(
-        n.field("controlPoint"),
-        Some(FieldValue::MFVec3d(vec![[1.0, 0.0, 0.0], [0.0, 1.0, 0.0]]))
-    );
-    assert!(curve("3.1", "[ 1 0 0, 0 1 0 ]").is_err());
-    curve("3.3", "Coordinate { point [ 1 0 0 ] }").unwrap();
+    // NurbsCurve.controlPoint is an SFNode from X3D 3.0 on (x3d-3.0.dtd).
+    assert!(curve("3.0", "[ 1 0 0, 0 1 0 ]").is_err());
+    curve("3.0", "Coordinate { point [ 1 0 0 ] }").unwrap();
     // Names X3D 4.0 replaced are read in 3.x files only.
     let lod = |v: &str| {
         parse(
