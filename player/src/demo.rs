@@ -58,7 +58,7 @@ const MOUTH_Y: f32 = -0.48;
 const MOUTH_HALF: f32 = 0.2;
 const EYE_X: f32 = 0.29;
 const EYE_Y: f32 = 0.04;
-const EYE_R: f32 = 0.125;
+const EYE_R: f32 = 0.112;
 const LID_R: f32 = EYE_R * 1.06;
 /// Half the opening of the eyelids (azimuth) in radians.
 const EYE_AZ: f32 = 62.0 * PI / 180.0;
@@ -178,7 +178,7 @@ fn falloff(t: f32) -> f32 {
 /// Half width and half depth of the skull at height `y` (the jaw narrows).
 fn widths(y: f32) -> (f32, f32) {
     let jaw = smoothstep(0.0, -0.95, y);
-    (AX * (1.0 - 0.3 * jaw), AZ * (1.0 - 0.05 * jaw))
+    (AX * (1.0 - 0.24 * jaw), AZ * (1.0 - 0.05 * jaw))
 }
 
 /// The nose as a height field over the face plane.
@@ -238,7 +238,7 @@ fn front_z(x: f32, y: f32) -> f32 {
 }
 
 fn eye_centre(side: f32) -> Vec3 {
-    let z = front_z(side * EYE_X, EYE_Y) - 0.58 * EYE_R;
+    let z = front_z(side * EYE_X, EYE_Y) - 0.66 * EYE_R;
     Vec3::new(side * EYE_X, EYE_Y, z)
 }
 
@@ -445,7 +445,7 @@ fn surface_class(c: Vec3) -> usize {
     // The hair line runs from the forehead over the temples, above the
     // ears and down to the nape.
     let around = c.x.atan2(c.z).abs();
-    let front = 0.6 + 0.06 * (ax / 0.25).min(1.0).powi(2);
+    let front = 0.53 + 0.06 * (ax / 0.25).min(1.0).powi(2);
     let hairline = front + (-0.38 - front) * smoothstep(0.75, 2.3, around);
     let over_ear = (around - 1.5).abs() < 0.3 && (c.y - 0.0).abs() < 0.25;
     if c.y > hairline && !over_ear {

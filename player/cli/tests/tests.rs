@@ -325,6 +325,45 @@ mod play {
         let _ = std::fs::remove_dir_all(&dir);
     }
 
+    /// The importers through the command: CANDIDE-3 and MorphFaces from the
+    /// corpus to face model files that read back.
+    #[test]
+    fn corpus_imports_read_back() {
+        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
+            .map(PathBuf::from)
+            .filter(|p| p.is_dir())
+        else {
+            if std::env::var_os("CI").is_some() {
+                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
+            }
+            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+            return;
+        };
+        let dir = scratch("import");
+        let mut imported = 0;
+        for (kind, input) in [
+            (
+                "candide3",
+                corpus.join("faces/candide3/candide3-v3.1.6.wfm"),
+            ),
+            (
+                "candide3",
+                corpus.join("faces/candide3/candide3-hunger720-variant.wfm"),
+            ),
+            ("morphfaces", corpus.join("faces/wildmagic-morphfaces")),
+        ] {
+            let out = dir.join(format!("{imported}.wrl.gz"));
+            let o = facekit(&["import", kind, &s(&input), "--out", &s(&out)]);
+            ok(&o);
+            let o = facekit(&["info", &s(&out)]);
+            ok(&o);
+            assert!(stdout(&o).contains("FATs:"), "{}", stdout(&o));
+            imported += 1;
+        }
+        assert!(imported >= 3, "imported {imported} corpus faces");
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+
     /// CANDIDE-3 played with a real .fap file, as GLB (validated).
     #[test]
     fn corpus_candide3_with_a_corpus_fap_file() {
@@ -449,6 +488,83 @@ mod errors {
         let o = facekit(&["plugins", "list"]);
         ok(&o);
         assert!(stdout(&o).contains("search path"), "{}", stdout(&o));
+    }
+}
+
+mod plugins {
+    use super::*;
+
+    /// The example Rust plugin, where the workspace build put it (next to
+    /// the facekit binary). `cargo test --workspace` builds it; a build of
+    /// this crate alone does not, so without `CI` a missing library skips.
+    fn example_plugin() -> bool {
+        let exe = PathBuf::from(env!("CARGO_BIN_EXE_facekit"));
+        let lib = exe.parent().expect("bin dir").join(format!(
+            "{}example_rust_plugin{}",
+            std::env::consts::DLL_PREFIX,
+            std::env::consts::DLL_SUFFIX
+        ));
+        if lib.is_file() {
+            return true;
+        }
+        if std::env::var_os("CI").is_some() {
+            panic!(
+                "{} is missing: cargo test --workspace builds it",
+                lib.display()
+            );
+        }
+        eprintln!(
+            "skipped: {} is not built (cargo build -p example-rust-plugin)",
+            lib.display()
+        );
+        false
+    }
+
+    #[test]
+    fn a_plugin_is_listed_and_plays_by_name() {
+        if !example_plugin() {
+            return;
+        }
+        let o = facekit(&["plugins", "list"]);
+        ok(&o);
+        assert!(
+            stdout(&o).contains("org.facekit.example.procedural"),
+            "{}",
+            stdout(&o)
+        );
+        let dir = scratch("plugin");
+        let glb = dir.join("procedural.glb");
+        let o = facekit(&[
+            "play",
+            "demo",
+            "--source",
+            "example-rust-plugin",
+            "--config",
+            r#"{"fps": 10, "duration_s": 0.5}"#,
+            "--out",
+            &s(&glb),
+        ]);
+        ok(&o);
+        assert!(
+            stdout(&o).contains("animation of 5 samples"),
+            "{}",
+            stdout(&o)
+        );
+        node::check_glb(&glb);
+        // A configuration the plugin refuses is a usage error naming it.
+        let o = facekit(&[
+            "play",
+            "demo",
+            "--source",
+            "example-rust-plugin",
+            "--config",
+            r#"{"fps": "#,
+            "--out",
+            &s(&glb),
+        ]);
+        assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+        assert!(stderr(&o).contains("example"), "{}", stderr(&o));
+        let _ = std::fs::remove_dir_all(&dir);
     }
 }
 
