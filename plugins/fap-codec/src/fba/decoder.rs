@@ -399,17 +399,22 @@ impl<B: AsRef<[u8]>> Decoder<B> {
     }
 
     fn frame_data(&mut self, intra: bool) -> Result<FapFrame, FbaErrorKind> {
-        let mut state = self.state.take().expect("an intra frame came first");
-        let result = self.frame_data_with(&mut state, intra);
-        self.state = Some(state);
-        result
+        // Borrowed, not moved: the state is a few kilobytes.
+        let state = self.state.as_mut().expect("an intra frame came first");
+        Self::frame_data_with(&mut self.r, state, intra)
     }
 
     fn frame_data_with(
-        &mut self,
+        r: &mut BitReader<B>,
         state: &mut StreamState,
         intra: bool,
     ) -> Result<FapFrame, FbaErrorKind> {
+        let flag = |r: &mut BitReader<B>, what: &'static str| {
+            r.bit().map_err(|e| match e {
+                ReadFail::End => FbaErrorKind::Truncated(what),
+                ReadFail::StartCode => FbaErrorKind::StartCodeInPayload(what),
+            })
+        };
         let q = state.fap_quant;
         let mask = state.mask;
         let mut out = FapFrame {
@@ -440,15 +445,14 @@ impl<B: AsRef<[u8]>> Decoder<B> {
             } else {
                 "the expression segment"
             };
-            let mut d = arith::Decoder::start(&mut self.r);
+            let mut d = arith::Decoder::start(r);
             for k in range {
                 let max = ve_max(k, q);
                 let v = if intra {
-                    d.uniform(&mut self.r, max as u64 + 1)
-                        .map_err(|e| ar(e, what))? as i64
+                    d.uniform(r, max as u64 + 1).map_err(|e| ar(e, what))? as i64
                 } else {
                     let sym = d
-                        .coder(&mut self.r, &mut state.ve_models[k])
+                        .coder(r, &mut state.ve_models[k])
                         .map_err(|e| ar(e, what))? as i64;
                     state.ve[k] + sym - max
                 };
@@ -462,12 +466,12 @@ impl<B: AsRef<[u8]>> Decoder<B> {
                 }
                 state.ve[k] = v;
             }
-            d.finish(&mut self.r).map_err(|e| ar(e, what))?;
+            d.finish(r).map_err(|e| ar(e, what))?;
             if seg == 0 {
-                def_bits[0] = self.flag("viseme_def")?;
+                def_bits[0] = flag(r, "viseme_def")?;
             } else {
-                def_bits[1] = self.flag("init_face")?;
-                def_bits[2] = self.flag("expression_def")?;
+                def_bits[1] = flag(r, "init_face")?;
+                def_bits[2] = flag(r, "expression_def")?;
             }
         }
         if mask.contains(1) {
@@ -490,20 +494,20 @@ impl<B: AsRef<[u8]>> Decoder<B> {
         }
         if !state.low_level().is_empty() {
             const WHAT: &str = "the low-level FAP segment";
-            let mut d = arith::Decoder::start(&mut self.r);
+            let mut d = arith::Decoder::start(r);
             for i in 0..state.low_level().len() {
                 let fap = usize::from(state.low_level()[i]);
                 let s = state.step(fap);
                 if intra {
                     let (lo, hi) = state.i_range(fap);
                     let sym = d
-                        .uniform(&mut self.r, (hi - lo + 1) as u64)
+                        .uniform(r, (hi - lo + 1) as u64)
                         .map_err(|e| ar(e, WHAT))? as i64;
                     state.ll[fap - 1] = (lo + sym) * s;
                 } else {
                     let (lo, hi) = state.p_range(fap);
                     let model = state.p_model(fap);
-                    let sym = d.coder(&mut self.r, model).map_err(|e| ar(e, WHAT))? as i64;
+                    let sym = d.coder(r, model).map_err(|e| ar(e, WHAT))? as i64;
                     let qd = lo + sym;
                     if qd > hi {
                         return Err(FbaErrorKind::Corrupt(WHAT));
@@ -512,7 +516,7 @@ impl<B: AsRef<[u8]>> Decoder<B> {
                 }
                 out.values[fap - 1] = state.ll[fap - 1] as f32;
             }
-            d.finish(&mut self.r).map_err(|e| ar(e, WHAT))?;
+            d.finish(r).map_err(|e| ar(e, WHAT))?;
         }
         Ok(out)
     }
