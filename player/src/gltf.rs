@@ -12,7 +12,10 @@
 //!   `open_jaw+1` ... for the intervals above 0 (counted outward from 0),
 //!   `raise_l_i_eyebrow-0` ... for those below, `viseme_aa+0`, `joy+0`. The
 //!   names are in `mesh.extras.targetNames`, which three.js, Babylon.js and
-//!   Blender read;
+//!   Blender read. Each target also carries the change of the vertex
+//!   normals across its interval (the table acting alone), so lighting
+//!   follows the deformation in glTF viewers; positions are exact, normals a
+//!   first-order approximation (normals of a sum are not the sum of normals);
 //! - an animation (when given samples): a `weights` channel per mesh node
 //!   and `translation` / `rotation` / `scale` channels for every node whose
 //!   transform moves, with linear interpolation between the samples.
@@ -305,6 +308,75 @@ fn vec3_bytes(values: &[Vec3]) -> Vec<u8> {
     f32_bytes(values.iter().flat_map(|v| v.to_array()))
 }
 
+/// A sparse VEC3 float accessor of `count` elements, zero but for
+/// `entries` (glTF vertex, value); `bounds` adds min/max (POSITION needs them).
+fn sparse_vec3(
+    root: &mut json::Root,
+    bin: &mut Bin,
+    count: usize,
+    mut entries: Vec<(u32, Vec3)>,
+    bounds: bool,
+) -> Index<json::Accessor> {
+    use json::accessor::{ComponentType as C, Type as T};
+    entries.sort_by_key(|e| e.0);
+    if entries.is_empty() {
+        // A sparse accessor needs one entry; a zero delta is harmless.
+        entries.push((0, Vec3::ZERO));
+    }
+    let deltas: Vec<Vec3> = entries.iter().map(|e| e.1).collect();
+    let min_max = bounds.then(|| {
+        let (mut lo, mut hi) = bounds3(deltas.iter().copied());
+        if entries.len() < count {
+            for c in 0..3 {
+                lo[c] = lo[c].min(0.0);
+                hi[c] = hi[c].max(0.0);
+            }
+        }
+        (lo, hi)
+    });
+    let idx: Vec<u8> = entries.iter().flat_map(|e| e.0.to_le_bytes()).collect();
+    let idx_view = bin.view(root, &idx, None);
+    let val_view = bin.view(root, &vec3_bytes(&deltas), None);
+    let mut a = accessor(None, count, C::F32, T::Vec3, min_max);
+    a.sparse = Some(json::accessor::sparse::Sparse {
+        count: USize64::from(entries.len()),
+        indices: json::accessor::sparse::Indices {
+            buffer_view: idx_view,
+            byte_offset: USize64(0),
+            component_type: Valid(json::accessor::IndexComponentType(C::U32)),
+            extensions: None,
+            extras: Default::default(),
+        },
+        values: json::accessor::sparse::Values {
+            buffer_view: val_view,
+            byte_offset: USize64(0),
+            extensions: None,
+            extras: Default::default(),
+        },
+        extensions: None,
+        extras: Default::default(),
+    });
+    root.push(a)
+}
+
+/// Unit, area-weighted vertex normals (the engine's rule); a vertex with no
+/// area around it gets +z.
+fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
+    let mut n = vec![Vec3::ZERO; positions.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| positions.get(i as usize).copied().unwrap_or_default());
+        let f = (b - a).cross(c - a);
+        for &i in t {
+            if let Some(v) = n.get_mut(i as usize) {
+                *v += f;
+            }
+        }
+    }
+    n.into_iter()
+        .map(|v| v.try_normalize().unwrap_or(Vec3::Z))
+        .collect()
+}
+
 /// A node's local transform as glTF's translation, rotation, scale.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Trs {
@@ -509,6 +581,8 @@ pub fn write_glb(
             Vec::new()
         };
         let mut morphs = Vec::with_capacity(targets.len());
+        // Vertex normals of the mesh at each border of the table in hand.
+        let mut border_normals: Option<(&MeshTable, Vec<Vec<Vec3>>)> = None;
         for t in &targets {
             let tb = t.table;
             let n = tb.vertices.len();
@@ -522,46 +596,40 @@ pub fn write_glb(
                     entries.extend(gs.iter().map(|&g| (g, d)));
                 }
             }
-            entries.sort_by_key(|e| e.0);
-            let mut deltas: Vec<Vec3> = entries.iter().map(|e| e.1).collect();
-            let (mut lo, mut hi) = bounds3(deltas.iter().copied());
-            if entries.len() < count {
-                for c in 0..3 {
-                    lo[c] = lo[c].min(0.0);
-                    hi[c] = hi[c].max(0.0);
+            let positions = sparse_vec3(&mut root, &mut bin, count, entries, true);
+            // Normals: the change of the (unit) vertex normals across the
+            // interval, the table acting alone. Normals do not add up
+            // linearly, so this is the usual first-order approximation; the
+            // positions are exact.
+            if border_normals
+                .as_ref()
+                .is_none_or(|b| !std::ptr::eq(b.0, tb))
+            {
+                let per_border = (0..tb.borders.len())
+                    .map(|b| {
+                        let mut p = mesh.positions.clone();
+                        for (j, &v) in tb.vertices.iter().enumerate() {
+                            if let Some(q) = p.get_mut(v as usize) {
+                                *q += tb.displacements[b * n + j];
+                            }
+                        }
+                        vertex_normals(&p, &mesh.triangles)
+                    })
+                    .collect();
+                border_normals = Some((tb, per_border));
+            }
+            let normals_at = &border_normals.as_ref().expect("computed").1;
+            let mut entries: Vec<(u32, Vec3)> = Vec::new();
+            for (v, gs) in of_position.iter().enumerate() {
+                let d = (normals_at[k + 1][v] - normals_at[k][v]) * sign;
+                if d.length_squared() > 1e-8 {
+                    entries.extend(gs.iter().map(|&g| (g, d)));
                 }
             }
-            if entries.is_empty() {
-                // A sparse accessor needs one entry; a zero delta is harmless.
-                entries.push((0, Vec3::ZERO));
-                deltas.push(Vec3::ZERO);
-            }
-            let idx: Vec<u8> = entries.iter().flat_map(|e| e.0.to_le_bytes()).collect();
-            let idx_view = bin.view(&mut root, &idx, None);
-            let val_view = bin.view(&mut root, &vec3_bytes(&deltas), None);
-            let mut a = accessor(None, count, C::F32, T::Vec3, Some((lo, hi)));
-            a.sparse = Some(json::accessor::sparse::Sparse {
-                count: USize64::from(entries.len()),
-                indices: json::accessor::sparse::Indices {
-                    buffer_view: idx_view,
-                    byte_offset: USize64(0),
-                    component_type: Valid(json::accessor::IndexComponentType(C::U32)),
-                    extensions: None,
-                    extras: Default::default(),
-                },
-                values: json::accessor::sparse::Values {
-                    buffer_view: val_view,
-                    byte_offset: USize64(0),
-                    extensions: None,
-                    extras: Default::default(),
-                },
-                extensions: None,
-                extras: Default::default(),
-            });
-            let acc = root.push(a);
+            let normals = sparse_vec3(&mut root, &mut bin, count, entries, false);
             morphs.push(json::mesh::MorphTarget {
-                positions: Some(acc),
-                normals: None,
+                positions: Some(positions),
+                normals: Some(normals),
                 tangents: None,
             });
         }
@@ -670,10 +738,10 @@ pub fn write_glb(
                 }
             }
             for ((_, _, targets), w) in mesh_nodes.iter().zip(weights.iter_mut()) {
-                let mut cache: Option<(*const MeshTable, Vec<f32>)> = None;
+                let mut cache: Option<(&MeshTable, Vec<f32>)> = None;
                 for t in targets {
-                    let key = t.table as *const MeshTable;
-                    if cache.as_ref().is_none_or(|c| c.0 != key) {
+                    let key = t.table;
+                    if cache.as_ref().is_none_or(|c| !std::ptr::eq(c.0, key)) {
                         let (x, factor) = variable(t.target, state);
                         let ws = interval_weights(&t.table.borders, x)
                             .into_iter()
