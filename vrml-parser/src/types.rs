@@ -764,14 +764,35 @@ pub(crate) fn decode_numbers(b: &[u8], start: usize, end: usize, scalar: Scalar)
 
 /// Decodes an f32 array directly (the common large case), avoiding the f64 detour's memory.
 pub(crate) fn decode_f32s(b: &[u8], start: usize, end: usize) -> Vec<f32> {
-    let mut out = Vec::new();
-    let _ = scan_numbers(b, start, end, Scalar::Float, |tok, _| {
+    let mut out = Vec::with_capacity((end - start) / 8);
+    for_each_token(b, start, end, |tok| {
         out.push(fast_f32(tok).unwrap_or_else(|| {
             let s = std::str::from_utf8(tok).unwrap_or("0");
             s.parse::<f32>().unwrap_or(f32::NAN)
         }));
     });
     out
+}
+
+/// Splits already validated number text into its tokens (blanks, commas and comments between).
+#[inline]
+fn for_each_token(b: &[u8], start: usize, end: usize, mut f: impl FnMut(&[u8])) {
+    let b = &b[..end];
+    let mut i = start;
+    while i < end {
+        let c = b[i];
+        if is_blank(c) {
+            i += 1;
+        } else if c == b'#' {
+            i = memchr::memchr2(b'\n', b'\r', &b[i..]).map_or(end, |k| i + k);
+        } else {
+            let s = i;
+            while i < end && !is_blank(b[i]) && b[i] != b'#' {
+                i += 1;
+            }
+            f(&b[s..i]);
+        }
+    }
 }
 
 const POW10_F32: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
@@ -852,10 +873,15 @@ fn fast_int(tok: &[u8]) -> Option<i64> {
 
 /// Decodes an i32 array directly.
 pub(crate) fn decode_i32s(b: &[u8], start: usize, end: usize) -> Vec<i32> {
-    let mut out = Vec::new();
-    let _ = scan_numbers(b, start, end, Scalar::Int, |tok, kind| {
+    let mut out = Vec::with_capacity((end - start) / 4);
+    for_each_token(b, start, end, |tok| {
         let v = fast_int(tok).unwrap_or_else(|| {
             let s = std::str::from_utf8(tok).unwrap_or("0");
+            let kind = if s.contains(['x', 'X']) {
+                NumKind::Hex
+            } else {
+                NumKind::Int
+            };
             number_value(s, kind) as i64
         });
         out.push(v as i32);
