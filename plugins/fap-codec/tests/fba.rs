@@ -499,3 +499,14 @@ proptest! {
         }
     }
 }
+
+#[test]
+fn decoder_streams_from_a_reader() {
+    let frames = frames_at(25.0, 30, jaw_and_brows);
+    let enc = encoder(4, 25.0).encode_full(&frames).unwrap();
+    let d = Decoder::from_reader(std::io::Cursor::new(enc.bytes.clone())).unwrap();
+    let got: Vec<FapFrame> = d.map(Result::unwrap).collect();
+    assert_eq!(got, enc.reconstruction);
+    let e = Decoder::from_reader(&b"not fba"[..]).err().unwrap();
+    assert_eq!(e.kind, FbaErrorKind::NoObjectStart);
+}

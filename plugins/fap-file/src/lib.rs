@@ -21,8 +21,7 @@
 //! restarts the file and skips to the first frame at or after the time.
 //!
 //! ```no_run
-//! use fap_file::{FapFileSource, Format};
-//! use fap_plugin::{FapSource, Pull};
+//! use fap_file::{FapFileSource, FapSource, Format, Pull};
 //!
 //! // What the plugin does with the configuration {"path": "anger.fap"}:
 //! let mut source = FapFileSource::open("anger.fap".as_ref(), Format::Auto)?;
@@ -30,7 +29,7 @@
 //! while let Pull::Frame(frame) = source.pull()? {
 //!     println!("{} µs: open_jaw {:?}", frame.time_us, frame.get(3));
 //! }
-//! # Ok::<(), fap_plugin::SourceError>(())
+//! # Ok::<(), fap_file::SourceError>(())
 //! ```
 
 use std::ffi::CStr;
@@ -40,7 +39,9 @@ use std::path::{Path, PathBuf};
 
 use fap_codec::fba::Decoder;
 use fap_codec::text::FapFileReader;
-use fap_plugin::{FapFrame, FapSource, Plugin, Pull, SourceError, StreamInfo};
+use fap_plugin::{FapFrame, Plugin};
+/// The source trait and its types, as this plugin implements them.
+pub use fap_plugin::{FapSource, Pull, SourceError, StreamInfo};
 
 /// Which reader a file needs.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq, serde::Deserialize)]
