@@ -126,6 +126,9 @@ fn summary(m: &FaceModel) -> String {
             let _ = writeln!(s, "  - {line}");
         }
     }
+    if let Some(w) = m.metadata.get("candide3.winding") {
+        let _ = writeln!(s, "winding    {w}");
+    }
     if let Some(d) = m.metadata.get("candide3.deviations") {
         for line in d.lines() {
             let _ = writeln!(s, "deviation  {line}");

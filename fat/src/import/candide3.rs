@@ -5,9 +5,17 @@
 //! [`Wfm`] that mirrors the file; [`import`] turns it into a [`FaceModel`]:
 //!
 //! - **Mesh**: the 113 vertices and the triangles. CANDIDE's triangles run
-//!   clockwise seen from the front; when most of them face away from +z they
-//!   are reversed to the model's counter-clockwise order (recorded in the
-//!   metadata key `candide3.winding`). Texture coordinates are given in image
+//!   clockwise seen from the front, but v3.1.6 has 24 of them (71-76, 79,
+//!   80, 83, 84, 88-92, 95-98, 122-125, 143, on the cheeks, the mouth
+//!   corners and round the eyes) the other way round: 29 shared edges are
+//!   traversed the same way by both their triangles, vertex normals cancel
+//!   there and the cheeks render dark. [`mesh_fix::orient`] makes the
+//!   winding agree across shared edges and then turns the mask to face +z,
+//!   the model's counter-clockwise order (the Hunger720 variant has those 24
+//!   triangles already wound like their neighbours, and both files import
+//!   to the same triangles). What was flipped is recorded in the metadata key
+//!   `candide3.winding`, and a file's wrongly wound triangles also among the
+//!   corrections. Texture coordinates are given in image
 //!   rows (v = 0 at the top); they are stored with v = 0 at the bottom, as
 //!   VRML and the face model file have it.
 //! - **FATs**: every animation unit headed `# FAP n name` becomes a
@@ -45,6 +53,7 @@ use std::collections::{BTreeMap, BTreeSet};
 use glam::{Vec2, Vec3};
 
 use super::error::{ImportError, ImportErrorKind};
+use super::mesh_fix::{self, Facing};
 use super::text::{
     Token, decode_latin1_or_utf8, numbered_lines, parse_f32, parse_u32, show, tokens,
 };
@@ -915,24 +924,6 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
         }
     }
 
-    let mut triangles = wfm.faces.clone();
-    let facing: f32 = triangles
-        .iter()
-        .map(|t| {
-            let [a, b, c] = t.map(|i| positions[i as usize]);
-            (b - a).cross(c - a).z
-        })
-        .sum();
-    if facing < 0.0 {
-        for t in &mut triangles {
-            t.swap(1, 2);
-        }
-        metadata.insert(
-            "candide3.winding".to_owned(),
-            "reversed: the file's triangles run clockwise seen from the front".to_owned(),
-        );
-    }
-
     let mut tex_coords = Vec::new();
     if !wfm.tex_coords.is_empty() {
         tex_coords = vec![Vec2::ZERO; positions.len()];
@@ -1185,23 +1176,65 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
             format!("{merged} unit entries repeat a vertex of their unit; their displacements were added"),
         );
     }
+    let mut mesh = Mesh {
+        name: "candide3".to_owned(),
+        positions,
+        normals: Vec::new(),
+        tex_coords,
+        triangles: wfm.faces.clone(),
+        tex_triangles: Vec::new(),
+        material: Material {
+            texture: wfm.texture_file.clone(),
+            ..Material::default()
+        },
+        parent: None,
+    };
+    // The face looks along +z; CANDIDE is one open mask (face, eyes and
+    // mouth joined), so +z is its outside.
+    let o = mesh_fix::orient(&mut mesh, Facing::Toward(Vec3::Z));
+    if !o.unchanged() {
+        let mut parts = Vec::new();
+        if !o.against_neighbours.is_empty() {
+            let note = format!(
+                "{} of the file's {} triangles ({}, counted from 0) were wound against their neighbours: \
+                 {} shared edges were traversed the same way by both triangles, so the vertex normals \
+                 cancelled there; they were flipped to agree",
+                o.against_neighbours.len(),
+                o.triangles,
+                mesh_fix::ranges(&o.against_neighbours),
+                o.mismatched_edges
+            );
+            corrections.push(format!("winding: {note}"));
+            parts.push(note);
+        }
+        if o.turned_components > 0 {
+            parts.push(
+                "the file's triangles run clockwise seen from the front: reversed to the model's \
+                 counter-clockwise order"
+                    .to_owned(),
+            );
+        }
+        parts.push(format!(
+            "{} of {} triangles flipped in all",
+            o.flipped, o.triangles
+        ));
+        metadata.insert("candide3.winding".to_owned(), parts.join("; "));
+    }
+    if o.non_orientable_components > 0 || o.non_manifold_edges > 0 {
+        metadata.insert(
+            "candide3.winding_left".to_owned(),
+            format!(
+                "{} edges are shared by three or more triangles and {} components cannot be \
+                 oriented consistently: their winding is as the file has it",
+                o.non_manifold_edges, o.non_orientable_components
+            ),
+        );
+    }
     metadata.insert("candide3.corrections".to_owned(), corrections.join("\n"));
 
     let model = FaceModel {
         name,
-        meshes: vec![Mesh {
-            name: "candide3".to_owned(),
-            positions,
-            normals: Vec::new(),
-            tex_coords,
-            triangles,
-            tex_triangles: Vec::new(),
-            material: Material {
-                texture: wfm.texture_file.clone(),
-                ..Material::default()
-            },
-            parent: None,
-        }],
+        meshes: vec![mesh],
         transforms: Vec::new(),
         fdp,
         fapu_override: Some(fapu),

@@ -15,6 +15,13 @@
 //! - [`morphfaces`]: the Wild Magic MorphFaces morph-target set, as viseme,
 //!   expression and head-rotation tables.
 //!
+//! Every importer makes its meshes' triangle winding agree across shared
+//! edges ([`mesh_fix`]): a triangle wound against its neighbours makes the
+//! vertex normals cancel and shades dark. CANDIDE-3 faces its mask toward
+//! +z; the others keep the side their file's normals (or most of its
+//! triangles) give. What was flipped is noted in the metadata (`winding`,
+//! `candide3.winding`).
+//!
 //! ```
 //! use fat::import::{ImportErrorKind, obj};
 //!
@@ -30,6 +37,7 @@
 
 pub mod candide3;
 mod error;
+pub mod mesh_fix;
 pub mod morphfaces;
 pub mod obj;
 mod text;

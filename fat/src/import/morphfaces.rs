@@ -645,6 +645,7 @@ pub fn import(files: &[(&str, &[u8])]) -> Result<MorphFaces, ImportError> {
     if !angles.is_empty() {
         md.insert("morphfaces.head_angles".into(), angles.join("\n"));
     }
+    super::mesh_fix::orient_all(&mut model);
     let model = super::checked(model, shared_name)?;
     Ok(MorphFaces {
         model,

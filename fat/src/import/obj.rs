@@ -20,6 +20,12 @@
 //! before. Should `tobj` still refuse the file, the first line it refuses is
 //! found by reading ever longer prefixes.
 //!
+//! **Winding.** [`parse_obj`] and [`parse_obj_mesh`] keep the file's
+//! triangles as written; [`import`] (and the FDP importers) then make their
+//! winding agree across shared edges, on the side the file's normals give or
+//! else the one most of its triangles face ([`super::mesh_fix`]), and note
+//! any flipped triangle in the metadata key `winding`.
+//!
 //! **Materials.** `fat` reads no files, so the caller passes the `.mtl` files
 //! named by `mtllib` as `(name, bytes)` pairs; a `.mtl` not passed leaves the
 //! VRML default material (noted in the mesh scene's `missing_mtl`).
@@ -595,7 +601,8 @@ fn locate_tobj_error(file: &str, text: &str, e: tobj::LoadError) -> ImportError 
 /// [`super::visage_fdp`] and [`super::xface_fdp`] for OBJ with an FDP).
 pub fn import(bytes: &[u8], file: &str, mtl: &[(&str, &[u8])]) -> Result<FaceModel, ImportError> {
     let scene = parse_obj(bytes, file, mtl)?;
-    let model = scene_model(scene, file, "fat::import::obj");
+    let mut model = scene_model(scene, file, "fat::import::obj");
+    super::mesh_fix::orient_all(&mut model);
     super::checked(model, file)
 }
 

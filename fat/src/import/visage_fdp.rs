@@ -248,6 +248,7 @@ pub fn import_obj(
             .metadata
             .insert("obj.missing_mtl".into(), missing.join("\n"));
     }
+    super::mesh_fix::orient_all(&mut model);
     super::checked(model, fdp_file)
 }
 

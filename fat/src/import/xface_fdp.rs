@@ -701,5 +701,6 @@ pub fn import_obj(
             format!("{skipped} influences of weight 0 or over an empty region"),
         );
     }
+    super::mesh_fix::orient_all(&mut model);
     super::checked(model, fdp_file)
 }

@@ -1,7 +1,7 @@
 //! CANDIDE-3: the real v3.1.6 file and its variant from the corpus, and
 //! files written here to break the parser.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::fmt::Write as _;
 
 use fat::fap::{self, Motion};
@@ -434,6 +434,144 @@ fn candide3_triangles_face_the_viewer() {
         "{facing:?}"
     );
     assert!(m.metadata.contains_key("candide3.winding"));
+}
+
+/// The edges that two triangles traverse in the same direction: where
+/// neighbouring triangles face opposite sides and vertex normals cancel.
+fn same_way_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
+    let mut directed: BTreeMap<(u32, u32), usize> = BTreeMap::new();
+    for t in triangles {
+        for k in 0..3 {
+            *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
+        }
+    }
+    directed
+        .into_iter()
+        .filter(|&(_, n)| n > 1)
+        .map(|(e, _)| e)
+        .collect()
+}
+
+/// The triangles v3.1.6 winds against their neighbours (counted from 0):
+/// where its cheeks rendered dark.
+const V316_AGAINST_NEIGHBOURS: [u32; 24] = [
+    71, 72, 73, 74, 75, 76, 79, 80, 83, 84, 88, 89, 90, 91, 92, 95, 96, 97, 98, 122, 123, 124, 125,
+    143,
+];
+
+#[test]
+fn candide3_v316_winding_is_made_consistent_across_shared_edges() {
+    let test = "candide3_v316_winding_is_made_consistent_across_shared_edges";
+    let Some(dir) = corpus::dir(test) else { return };
+    let bytes = corpus::read(&dir, V316);
+    let w = candide3::parse_wfm(&bytes, V316).unwrap();
+    // As written: 29 shared edges run the same way in both their triangles.
+    assert_eq!(same_way_edges(&w.faces).len(), 29);
+    let m = candide3::import(&bytes, V316).unwrap();
+    let mesh = &m.meshes[0];
+    assert_eq!(same_way_edges(&mesh.triangles), []);
+    // The flipped triangles are those the file winds against their
+    // neighbours, and every other one is reversed from CANDIDE's clockwise order.
+    let mut kept = 0;
+    for (k, (t, f)) in mesh.triangles.iter().zip(&w.faces).enumerate() {
+        let reversed = [f[0], f[2], f[1]];
+        let rotations_of = |x: [u32; 3]| {
+            (0..3).any(|r| {
+                let mut y = x;
+                y.rotate_left(r);
+                y == *t
+            })
+        };
+        if V316_AGAINST_NEIGHBOURS.contains(&(k as u32)) {
+            assert!(
+                rotations_of(*f),
+                "triangle {k} {t:?} should keep the file's {f:?}"
+            );
+            kept += 1;
+        } else {
+            assert!(
+                rotations_of(reversed),
+                "triangle {k} {t:?} should reverse {f:?}"
+            );
+        }
+    }
+    assert_eq!(kept, 24);
+    let note = &m.metadata["candide3.winding"];
+    assert!(
+        note.starts_with("24 of the file's 184 triangles (71-76, 79-80, 83-84, 88-92, 95-98, 122-125, 143, counted from 0)"),
+        "{note}"
+    );
+    assert!(note.contains("29 shared edges"), "{note}");
+    assert!(
+        note.ends_with("160 of 184 triangles flipped in all"),
+        "{note}"
+    );
+    assert!(
+        m.metadata["candide3.corrections"]
+            .lines()
+            .any(|l| l.starts_with("winding: 24 of the file's 184 triangles")),
+        "{}",
+        m.metadata["candide3.corrections"]
+    );
+    // The variant's file has these triangles wound like their neighbours
+    // already (some starting at another corner): both import to the same
+    // triangles, wound the same way.
+    let variant = candide3::import(&corpus::read(&dir, VARIANT), VARIANT).unwrap();
+    let canonical = |ts: &[[u32; 3]]| -> Vec<[u32; 3]> {
+        ts.iter()
+            .map(|t| {
+                let mut t = *t;
+                let first = (0..3).min_by_key(|&k| t[k]).unwrap();
+                t.rotate_left(first);
+                t
+            })
+            .collect()
+    };
+    assert_eq!(
+        canonical(&variant.meshes[0].triangles),
+        canonical(&mesh.triangles)
+    );
+    let note = &variant.metadata["candide3.winding"];
+    assert!(
+        note.starts_with("the file's triangles run clockwise"),
+        "{note}"
+    );
+    assert!(!variant.metadata["candide3.corrections"].contains("winding"));
+}
+
+#[test]
+fn candide3_vertex_normals_no_longer_cancel_on_the_cheeks() {
+    let Some(m) = load(
+        V316,
+        "candide3_vertex_normals_no_longer_cancel_on_the_cheeks",
+    ) else {
+        return;
+    };
+    let mesh = &m.meshes[0];
+    // Area-weighted vertex normals, as a renderer computes them.
+    let mut normals = vec![Vec3::ZERO; mesh.positions.len()];
+    for t in &mesh.triangles {
+        let [a, b, c] = t.map(|i| mesh.positions[i as usize]);
+        let n = (b - a).cross(c - a);
+        for &i in t {
+            normals[i as usize] += n;
+        }
+    }
+    // Every vertex of the front of the face (z above the ears') has a
+    // normal toward the viewer; the cheek vertices among them are the ones
+    // v3.1.6's flipped triangles touch.
+    let cheek: BTreeSet<u32> = V316_AGAINST_NEIGHBOURS
+        .iter()
+        .flat_map(|&k| mesh.triangles[k as usize])
+        .collect();
+    assert!(cheek.len() >= 20, "{cheek:?}");
+    for &v in &cheek {
+        let n = normals[v as usize];
+        assert!(
+            n.length() > 1e-4 && n.normalize().z > 0.2,
+            "vertex {v}: normal {n}"
+        );
+    }
 }
 
 #[test]

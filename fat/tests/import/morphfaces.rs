@@ -130,6 +130,27 @@ fn morphfaces_set_imports_visemes_expressions_and_head_turns() {
         })
         .sum();
     assert!(outward > 0.0);
+    // The set's winding is consistent and agrees with its normals: the
+    // importer's orientation pass leaves every triangle as written.
+    assert!(
+        !m.metadata.contains_key("winding"),
+        "{:?}",
+        m.metadata.get("winding")
+    );
+    for mesh in &m.meshes {
+        let mut directed = std::collections::BTreeSet::new();
+        for t in &mesh.triangles {
+            for k in 0..3 {
+                assert!(
+                    directed.insert((t[k], t[(k + 1) % 3])),
+                    "mesh {}: edge {}-{} traversed twice the same way",
+                    mesh.name,
+                    t[k],
+                    t[(k + 1) % 3]
+                );
+            }
+        }
+    }
     let mouth = &m.meshes[3];
     let mouth_centre = mouth.positions.iter().sum::<Vec3>() / mouth.positions.len() as f32;
     assert!(

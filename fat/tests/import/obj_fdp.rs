@@ -63,6 +63,30 @@ fn obj_without_its_mtl_keeps_the_default_material_and_says_so() {
 }
 
 #[test]
+fn an_obj_face_wound_against_its_neighbours_is_flipped_and_noted() {
+    // Three faces of a strip in the z = 0 plane; the middle one runs the
+    // other way, so its two shared edges are traversed twice the same way.
+    let text = "o strip\nv 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nv 2 0 0\n\
+                vt 0 0\nvt 1 0\nvt 0 1\nvt 1 1\nvt 1 0.5\n\
+                f 1/1 2/2 3/3\nf 2/2 3/3 4/4\nf 2/2 5/5 4/4\n";
+    let model = obj::import(text.as_bytes(), "strip.obj", &[]).unwrap();
+    let mesh = &model.meshes[0];
+    assert_eq!(mesh.triangles, [[0, 1, 2], [1, 3, 2], [1, 4, 3]]);
+    assert_eq!(mesh.tex_triangles, [[0, 1, 2], [1, 3, 2], [1, 4, 3]]);
+    assert_eq!(
+        model.metadata["winding"],
+        "mesh `strip`: 1 of 3 triangles flipped; wound against their neighbours (counted \
+         from 0): 1; shared edges that both their triangles traversed the same way: 2"
+    );
+    // The raw layer keeps the file's order.
+    let scene = parse_obj(text.as_bytes(), "strip.obj", &[]).unwrap();
+    assert_eq!(scene.meshes[0].triangles[1], [1, 2, 3]);
+    // The fixture face is consistent: nothing to note.
+    let face = obj::import(&fixture("face-small.obj"), "face-small.obj", &[]).unwrap();
+    assert!(!face.metadata.contains_key("winding"));
+}
+
+#[test]
 fn objects_become_meshes_named_after_them() {
     let text = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 5 0 0\nv 6 0 0\nv 5 1 0\n\
                 o left_eye\nf 4 5 6\no skin\nf 1 2 3\ng skin\nf 3 2 1\n";
