@@ -24,9 +24,10 @@
 //! ([`TextError`]): a header that is not `<2.x> <name> <fps> <frames>`, a
 //! mask of the wrong length or with entries other than 0/1, a short or long
 //! frame line, a number that does not parse, a value out of range, frame
-//! numbers that do not increase, and a file that ends before the number of
-//! frames its header declares (a header count of 0 means "not known" and is
-//! not checked).
+//! numbers that do not increase (or that put a frame later than 142 years,
+//! [`MAX_TIME_US`]), a frame rate outside 0.001..=1000000, and a file that
+//! ends before the number of frames its header declares (a header count of
+//! 0 means "not known" and is not checked).
 //!
 //! The ranges: viseme selects 0..=14, blend 0..=63; expression selects 0..=6,
 //! intensities 0..=63; the def and init bits 0/1; a low-level FAP at most
@@ -50,6 +51,15 @@ use fat::{Expression, FAP_COUNT, FapFrame, FapMask, Viseme};
 /// The longest line the reader takes (a frame line of 68 values is well under
 /// 2 KiB); longer lines are an error rather than unbounded memory.
 pub const MAX_LINE_BYTES: usize = 1 << 20;
+
+/// The frame rates the reader takes: at most a frame per microsecond (so
+/// that every frame number has its own `time_us`), at least one per 1000 s.
+pub const MIN_FPS: f64 = 1e-3;
+pub const MAX_FPS: f64 = 1e6;
+
+/// The latest frame time the reader takes, 2^52 µs (142 years): below it a
+/// frame's time converts back to its frame number exactly.
+pub const MAX_TIME_US: i64 = 1 << 52;
 
 /// The first line of a .fap file.
 #[derive(Clone, Debug, PartialEq)]
@@ -321,14 +331,14 @@ impl<R: BufRead> FapFileReader<R> {
         let fps = std::str::from_utf8(fps_tok)
             .ok()
             .and_then(|s| s.parse::<f64>().ok())
-            .filter(|f| f.is_finite() && *f > 0.0)
+            .filter(|f| (MIN_FPS..=MAX_FPS).contains(f))
             .ok_or_else(|| {
                 self.error(
                     fcol + 1,
                     TextErrorKind::BadNumber {
                         what: "the frame rate".into(),
                         found: lossy(fps_tok),
-                        expected: "a positive number of frames per second",
+                        expected: "frames per second in 0.001..=1000000",
                     },
                 )
             })?;
@@ -480,6 +490,18 @@ impl<R: BufRead> FapFileReader<R> {
             return Err(self.error(
                 toks[expected + 1].0 + 1,
                 TextErrorKind::LongFrameLine { expected, found },
+            ));
+        }
+        let max_number = (MAX_TIME_US as f64 * self.header.fps / 1e6).floor();
+        if number as f64 > max_number {
+            return Err(self.error(
+                ncol + 1,
+                TextErrorKind::OutOfRange {
+                    what: "the frame number".into(),
+                    value: number as f64,
+                    min: 0.0,
+                    max: max_number,
+                },
             ));
         }
         let mut frame = FapFrame {
@@ -658,10 +680,10 @@ impl<W: Write> FapFileWriter<W> {
     /// Writes `header`. Its `frame_count` must be the number of frames that
     /// will follow (or 0 for "not known").
     pub fn new(mut out: W, header: &FapHeader) -> Result<Self, WriteError> {
-        if !(header.fps.is_finite() && header.fps > 0.0) {
+        if !(MIN_FPS..=MAX_FPS).contains(&header.fps) {
             return Err(WriteError::BadHeader {
                 field: "frame rate",
-                reason: format!("{} is not a positive number", header.fps),
+                reason: format!("{} is not in {MIN_FPS}..={MAX_FPS}", header.fps),
             });
         }
         if header.version.split('.').next() != Some("2") || header.version.parse::<f64>().is_err() {

@@ -481,3 +481,21 @@ proptest! {
         prop_assert_eq!(back, frames);
     }
 }
+
+#[test]
+fn frame_rates_and_numbers_whose_times_cannot_be_told_apart_are_refused() {
+    let frame = |n: u64| format!("{}\n{n} 1\n", mask_line(&[3], 68));
+    let e = error_of(&format!("2.1 x 1e300 1\n{}", frame(0)));
+    assert!(matches!(e.kind, TextErrorKind::BadNumber { .. }), "{e}");
+    let e = error_of(&format!("2.1 x 25 1\n{}", frame(u64::MAX)));
+    assert!(
+        matches!(&e.kind, TextErrorKind::OutOfRange { what, .. } if what == "the frame number"),
+        "{e}"
+    );
+    assert_eq!((e.line, e.column), (3, 1));
+    // The largest frame number taken converts back exactly.
+    let max = (fap_codec::text::MAX_TIME_US as f64 * 25.0 / 1e6) as u64;
+    let (h, frames) = read_str(&format!("2.1 x 25 1\n{}", frame(max))).unwrap();
+    let (_, back) = round_trip(&h, &frames);
+    assert_eq!(back, frames);
+}

@@ -22,9 +22,6 @@ fuzz_target!(|data: &[u8]| {
     let header = reader.header().clone();
     let written = match write_fap_file(Vec::new(), &header, &frames) {
         Ok(w) => w,
-        // Frame numbers that do not survive the time round trip at an odd
-        // frame rate are the writer's to refuse.
-        Err(fap_codec::text::WriteError::FrameOrder { .. }) => return,
         Err(e) => panic!("a frame the reader accepted cannot be written: {e}"),
     };
     let again: Vec<_> = FapFileReader::new(&written[..])
