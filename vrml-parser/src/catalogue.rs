@@ -45,6 +45,78 @@ pub fn vrml97_node(name: &str) -> Option<&'static NodeSpec> {
         .map(|i| &crate::catalogue_data::VRML97_NODES[i])
 }
 
+/// The VRML97 children nodes (ISO/IEC 14772-1 4.6.5): what grouping nodes may hold.
+pub static VRML97_CHILD_NODES: &[&str] = &[
+    "Anchor",
+    "Background",
+    "Billboard",
+    "Collision",
+    "ColorInterpolator",
+    "CoordinateInterpolator",
+    "CylinderSensor",
+    "DirectionalLight",
+    "Fog",
+    "Group",
+    "Inline",
+    "LOD",
+    "NavigationInfo",
+    "NormalInterpolator",
+    "OrientationInterpolator",
+    "PlaneSensor",
+    "PointLight",
+    "PositionInterpolator",
+    "ProximitySensor",
+    "ScalarInterpolator",
+    "Script",
+    "Shape",
+    "Sound",
+    "SphereSensor",
+    "SpotLight",
+    "Switch",
+    "TimeSensor",
+    "TouchSensor",
+    "Transform",
+    "Viewpoint",
+    "VisibilitySensor",
+    "WorldInfo",
+];
+
+const GEOMETRY: &[&str] = &[
+    "Box",
+    "Cone",
+    "Cylinder",
+    "ElevationGrid",
+    "Extrusion",
+    "IndexedFaceSet",
+    "IndexedLineSet",
+    "PointSet",
+    "Sphere",
+    "Text",
+];
+
+/// The node types a VRML97 node field may hold (clause 6, each node's description), or `None`
+/// for fields that may hold any node (Script fields, PROTO interfaces) or are not node fields.
+pub fn vrml97_role(node: &str, field: &str) -> Option<&'static [&'static str]> {
+    Some(match (node, field) {
+        ("Anchor" | "Billboard" | "Collision" | "Group" | "Transform", "children")
+        | ("Collision", "proxy")
+        | ("LOD", "level")
+        | ("Switch", "choice") => VRML97_CHILD_NODES,
+        ("Shape", "appearance") => &["Appearance"],
+        ("Shape", "geometry") => GEOMETRY,
+        ("Appearance", "material") => &["Material"],
+        ("Appearance", "texture") => &["ImageTexture", "MovieTexture", "PixelTexture"],
+        ("Appearance", "textureTransform") => &["TextureTransform"],
+        ("IndexedFaceSet" | "IndexedLineSet" | "PointSet" | "ElevationGrid", "color") => &["Color"],
+        ("IndexedFaceSet" | "IndexedLineSet" | "PointSet", "coord") => &["Coordinate"],
+        ("IndexedFaceSet" | "ElevationGrid", "normal") => &["Normal"],
+        ("IndexedFaceSet" | "ElevationGrid", "texCoord") => &["TextureCoordinate"],
+        ("Text", "fontStyle") => &["FontStyle"],
+        ("Sound", "source") => &["AudioClip", "MovieTexture"],
+        _ => return None,
+    })
+}
+
 /// The X3D node types (ISO/IEC 19775-1 3.0 to 4.0, 263 types including the VRML97 ones with
 /// their X3D fields), generated from X_ITE 16.5's node definitions; used for `#X3D` files.
 pub fn x3d_nodes() -> &'static [NodeSpec] {
@@ -139,6 +211,15 @@ mod tests {
             x3d_node("RenderedTexture").is_none(),
             "4.1 drafts are not X3D yet"
         );
+        assert!(
+            vrml97_role("Shape", "geometry")
+                .unwrap()
+                .contains(&"IndexedFaceSet")
+        );
+        assert!(vrml97_role("Script", "url").is_none());
+        for n in VRML97_CHILD_NODES {
+            assert!(vrml97_node(n).is_some(), "{n}");
+        }
         assert_eq!(component_max_level("Grouping"), Some(3));
         assert_eq!(component_max_level("xj3d_Layering"), Some(5));
         assert_eq!(component_max_level("Foo"), None);

@@ -7,8 +7,9 @@
 //! - [`parse`]`(text, file) -> Result<`[`Document`]`, `[`ParseError`]`>`: parses text. The
 //!   document is fully checked: the header, the grammar (a pest grammar, `src/vrml.pest`), node
 //!   types (the 54 VRML97 types, PROTO/EXTERNPROTO in scope, X3D types in X3D files), field
-//!   names and value types, DEF/USE (a USE before its DEF is an error), IS, and ROUTEs (both
-//!   ends exist, eventOut -> eventIn, same type).
+//!   names and value types, node roles in VRML97 (`Shape.geometry` holds a geometry node, ...),
+//!   DEF/USE (a USE before its DEF is an error), IS, and ROUTEs (both ends exist,
+//!   eventOut -> eventIn, same type).
 //! - [`parse_bytes`]`(bytes, file, &`[`Limits`]`) -> Result<Document, `[`Error`]`>`: the same from
 //!   bytes: gzip (detected by its magic bytes 1f 8b, decompressed up to
 //!   [`Limits::max_decompressed`]), a UTF-8 BOM (kept), UTF-16 with a BOM (decoded).

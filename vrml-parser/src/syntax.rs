@@ -1040,6 +1040,12 @@ impl<'t> Builder<'t> {
         }
         let (vspan, shape) = self.field_value(vp)?;
         self.check_value(ty, &shape, vspan)?;
+        if let (NodeClass::Standard(spec), Shape::Nodes { items, .. }, false) =
+            (class, &shape, self.x3d)
+            && let Some(allowed) = catalogue::vrml97_role(spec.name, &name)
+        {
+            self.check_roles(spec.name, &name, allowed, items)?;
+        }
         Ok(FieldItem {
             name,
             name_span,
@@ -1049,6 +1055,70 @@ impl<'t> Builder<'t> {
             declared: false,
             span,
         })
+    }
+
+    /// The standard node type a node stands for: its own, or for a PROTO instance the type of
+    /// the first node of the PROTO's body; `None` for EXTERNPROTO instances (unknown).
+    fn effective_type(&self, n: NodeId) -> Option<&'static str> {
+        let mut n = n;
+        // PROTO bodies cannot contain their own PROTO, so this ends; the bound is for safety.
+        for _ in 0..self.protos.len() + 1 {
+            match self.nodes[n.0 as usize].class {
+                NodeClass::Standard(spec) => return Some(spec.name),
+                NodeClass::Proto(p) => {
+                    let pd = &self.protos[p.0 as usize];
+                    n = pd.body.iter().find_map(|s| match s {
+                        Statement::Node(ns) => Some(ns.node),
+                        _ => None,
+                    })?;
+                }
+            }
+        }
+        None
+    }
+
+    /// Checks that the nodes given to a VRML97 node field are of a type it may hold.
+    fn check_roles(
+        &self,
+        node: &str,
+        field: &str,
+        allowed: &[&str],
+        items: &[NodeStatement],
+    ) -> R<()> {
+        for it in items {
+            let Some(t) = self.effective_type(it.node) else {
+                continue;
+            };
+            if !allowed.contains(&t) {
+                let d = &self.nodes[it.node.0 as usize];
+                let at = if it.is_use {
+                    it.span.start
+                } else {
+                    d.type_span.start
+                };
+                let what = if allowed.len() > 4 {
+                    if allowed.contains(&"Shape") {
+                        "a children node".to_string()
+                    } else {
+                        "a geometry node".to_string()
+                    }
+                } else {
+                    allowed.join(" or ")
+                };
+                let shown = if d.type_name == t {
+                    format!("'{t}'")
+                } else {
+                    format!("'{}' (a {t})", d.type_name)
+                };
+                return Err(self.err(
+                    at,
+                    ErrorKind::TypeMismatch,
+                    format!("{what} for {node}.{field}"),
+                    shown,
+                ));
+            }
+        }
+        Ok(())
     }
 
     /// The PROTO whose body we are in, and the access/type of its interface field `name`.

@@ -215,3 +215,30 @@ fn the_deepest_accepted_nesting_parses_on_a_small_stack() {
         });
     t.unwrap().join().unwrap();
 }
+
+#[test]
+fn node_fields_hold_nodes_of_their_role() {
+    let e = err("#VRML V2.0 utf8\nShape { geometry Material { } }\n");
+    assert_eq!((e.kind, e.line, e.column), (ErrorKind::TypeMismatch, 2, 18));
+    assert!(
+        e.expected.contains("geometry node for Shape.geometry"),
+        "{e}"
+    );
+    let e = err("#VRML V2.0 utf8\nGroup { children [ Shape { } Box { } ] }\n");
+    assert_eq!((e.column, e.found.as_str()), (30, "'Box'"));
+    let e = err("#VRML V2.0 utf8\nDEF M Material { }\nShape { appearance USE M }\n");
+    assert_eq!((e.line, e.column), (3, 20));
+    // A PROTO instance stands for the first node of its body; EXTERNPROTOs for anything.
+    let e = err(
+        "#VRML V2.0 utf8\nPROTO Red [] { Material { diffuseColor 1 0 0 } }\nShape { geometry Red { } }\n",
+    );
+    assert_eq!(e.found, "'Red' (a Material)");
+    parse("#VRML V2.0 utf8\nPROTO Red [] { Material { diffuseColor 1 0 0 } }\nShape { appearance Appearance { material Red { } } }\n", "ok.wrl").unwrap();
+    parse(
+        "#VRML V2.0 utf8\nEXTERNPROTO E [] \"e.wrl\"\nShape { geometry E { } appearance E { } }\n",
+        "ok.wrl",
+    )
+    .unwrap();
+    // Script and PROTO fields hold any node.
+    parse("#VRML V2.0 utf8\nScript { field SFNode n Material { } }\nPROTO Q [ field MFNode k [ Box { } ] ] { Group { } }\n", "ok.wrl").unwrap();
+}

@@ -51,7 +51,7 @@ fn scene() -> impl Strategy<Value = String> {
             )
         });
     prop::collection::vec(node, 1..5).prop_map(|nodes| {
-        let mut text = String::from("#VRML V2.0 utf8\nPROTO P [ field SFFloat r 1 exposedField MFString s [ \"x\" ] ] { Sphere { radius IS r } }\n");
+        let mut text = String::from("#VRML V2.0 utf8\nPROTO P [ field SFFloat r 1 exposedField MFString s [ \"x\" ] ] { Shape { geometry Sphere { radius IS r } } }\n");
         for (i, n) in nodes.iter().enumerate() {
             text.push_str(&format!("DEF N{i} {n}"));
         }
