@@ -259,6 +259,24 @@ mod codec {
             assert_eq!(a.values, b.values);
             assert_eq!(a.time_us, b.time_us);
         }
+        // The bitstream plays directly, in-process.
+        let glb = dir.join("smile.glb");
+        let o = facekit(&["play", "demo", "--source", &s(&fba), "--out", &s(&glb)]);
+        ok(&o);
+        assert!(
+            stdout(&o).contains("animation of 8 samples"),
+            "{}",
+            stdout(&o)
+        );
+        // A truncated bitstream is a malformed input, and nothing is written.
+        let bytes = std::fs::read(&fba).unwrap();
+        let cut = dir.join("cut.fba");
+        std::fs::write(&cut, &bytes[..bytes.len() / 2]).unwrap();
+        let cut_out = dir.join("cut.fap");
+        let o = facekit(&["decode", &s(&cut), &s(&cut_out)]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(stderr(&o).contains("cut.fba"), "{}", stderr(&o));
+        assert!(!cut_out.exists());
         // A coarser quantiser costs fewer bits and reports its error.
         let coarse = dir.join("coarse.fba");
         let o = facekit(&["encode", &data("smile.fap"), &s(&coarse), "--quant", "8"]);
