@@ -221,6 +221,7 @@ fn the_baked_demo_animation_equals_the_engine_at_every_sample() {
     assert_eq!(anim.times.len(), 150);
     let samples: Vec<usize> = (0..anim.times.len()).step_by(7).collect();
     let err = max_relative_error(&model, &anim, &samples);
+    eprintln!("demo GLB against the engine: largest error {err:e} of the model's size");
     assert!(err < 1e-4, "largest error {err} of the model's size");
 }
 
@@ -353,6 +354,7 @@ fn piecewise_tables_bake_exactly_inside_and_beyond_their_borders() {
         anim.states.push(s);
     }
     let err = max_relative_error(&model, &anim, &(0..60).collect::<Vec<_>>());
+    eprintln!("piecewise GLB against the engine: largest error {err:e} of the model's size");
     assert!(err < 1e-5, "largest error {err} of the model's size");
 }
 
