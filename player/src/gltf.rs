@@ -16,6 +16,9 @@
 //!   normals across its interval (the table acting alone), so lighting
 //!   follows the deformation in glTF viewers; positions are exact, normals a
 //!   first-order approximation (normals of a sum are not the sum of normals);
+//! - materials as metallic-roughness from the VRML material, with the
+//!   texture embedded when [`write_glb_with_images`] is given its bytes
+//!   (PNG or JPEG);
 //! - an animation (when given samples): a `weights` channel per mesh node
 //!   and `translation` / `rotation` / `scale` channels for every node whose
 //!   transform moves, with linear interpolation between the samples.
@@ -405,6 +408,34 @@ pub fn write_glb(
     engine: &Engine,
     animation: Option<&Animation>,
 ) -> Result<Glb, GltfError> {
+    write_glb_with_images(model, engine, animation, &Images::new())
+}
+
+/// Texture images by the name a material gives (`Material::texture`): the
+/// file's bytes, PNG or JPEG (the formats glTF carries).
+pub type Images = BTreeMap<String, Vec<u8>>;
+
+/// The image format of `bytes`, by its signature.
+fn image_mime(bytes: &[u8]) -> Option<&'static str> {
+    if bytes.starts_with(b"\x89PNG\r\n\x1a\n") {
+        Some("image/png")
+    } else if bytes.starts_with(&[0xFF, 0xD8, 0xFF]) {
+        Some("image/jpeg")
+    } else {
+        None
+    }
+}
+
+/// [`write_glb`], embedding the textures the materials name from `images`.
+/// A texture that is not in `images`, or is neither PNG nor JPEG, is left
+/// out (the surface keeps its colour), and so is any texture on a mesh
+/// without texture coordinates.
+pub fn write_glb_with_images(
+    model: &FaceModel,
+    engine: &Engine,
+    animation: Option<&Animation>,
+    images: &Images,
+) -> Result<Glb, GltfError> {
     use json::accessor::{ComponentType as C, Type as T};
 
     let mut out = engine.new_output();
@@ -482,6 +513,8 @@ pub fn write_glb(
     }
 
     // Meshes.
+    let mut texture_of: BTreeMap<String, Index<json::Texture>> = BTreeMap::new();
+    let mut sampler: Option<Index<json::texture::Sampler>> = None;
     let mut mesh_nodes: Vec<(usize, Index<json::Node>, Vec<TargetRef<'_>>)> = Vec::new();
     for (m, mesh) in model.meshes.iter().enumerate() {
         // glTF vertices: one per (position, texture coordinate) corner.
@@ -634,7 +667,62 @@ pub fn write_glb(
             });
         }
 
-        let material = root.push(material(&mesh.material, &mesh.name));
+        let mut look = material(&mesh.material, &mesh.name);
+        if textured
+            && let Some(name) = &mesh.material.texture
+            && let Some(bytes) = images.get(name)
+            && let Some(mime) = image_mime(bytes)
+        {
+            let index = match texture_of.get(name) {
+                Some(&i) => i,
+                None => {
+                    let view = bin.view(&mut root, bytes, None);
+                    let image = root.push(json::Image {
+                        buffer_view: Some(view),
+                        mime_type: Some(json::image::MimeType(mime.to_string())),
+                        name: Some(name.clone()),
+                        uri: None,
+                        extensions: None,
+                        extras: Default::default(),
+                    });
+                    let sampler = *sampler.get_or_insert_with(|| {
+                        use json::texture::{MagFilter, MinFilter, WrappingMode};
+                        root.push(json::texture::Sampler {
+                            mag_filter: Some(Valid(MagFilter::Linear)),
+                            min_filter: Some(Valid(MinFilter::LinearMipmapLinear)),
+                            name: None,
+                            wrap_s: Valid(WrappingMode::Repeat),
+                            wrap_t: Valid(WrappingMode::Repeat),
+                            extensions: None,
+                            extras: Default::default(),
+                        })
+                    });
+                    let t = root.push(json::Texture {
+                        name: Some(name.clone()),
+                        sampler: Some(sampler),
+                        source: image,
+                        extensions: None,
+                        extras: Default::default(),
+                    });
+                    texture_of.insert(name.clone(), t);
+                    t
+                }
+            };
+            look.pbr_metallic_roughness.base_color_texture = Some(json::texture::Info {
+                index,
+                tex_coord: 0,
+                extensions: None,
+                extras: Default::default(),
+            });
+            // The texture carries the colour; VRML multiplies it by nothing.
+            look.pbr_metallic_roughness.base_color_factor.0 = [
+                1.0,
+                1.0,
+                1.0,
+                look.pbr_metallic_roughness.base_color_factor.0[3],
+            ];
+        }
+        let material = root.push(look);
         let names: Vec<&str> = targets.iter().map(|t| t.name.as_str()).collect();
         let extras = if targets.is_empty() {
             Default::default()

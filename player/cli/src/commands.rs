@@ -108,7 +108,10 @@ struct Stage<'a> {
 
 impl<'a> Stage<'a> {
     fn new(loaded: &LoadedModel, engine: &'a Engine, options: RenderOptions) -> Stage<'a> {
-        let textures = load::textures(loaded, &mut |w| eprintln!("{w}"));
+        let images = load::image_files(&loaded.model, loaded.dir.as_deref(), &mut |w| {
+            eprintln!("{w}")
+        });
+        let textures = load::textures(&images, &mut |w| eprintln!("{w}"));
         let renderer = Renderer::new(&loaded.model, &textures);
         // Frame the neutral face so the camera stays put over an animation.
         let camera = Camera::framing(&engine.new_output(), &options);
@@ -311,15 +314,18 @@ fn write_sheet(stage: &Stage<'_>, states: &[FapState], n: usize, path: &Path) ->
 
 fn glb_bytes(
     model: &FaceModel,
+    dir: Option<&Path>,
     engine: &Engine,
     samples: Option<(&Samples, &str)>,
 ) -> Result<player::gltf::Glb> {
+    let images = load::image_files(model, dir, &mut |w| eprintln!("{w}"));
     let anim = samples.map(|(s, name)| player::gltf::Animation {
         name: name.to_string(),
         times: s.times.clone(),
         states: s.states.clone(),
     });
-    player::gltf::write_glb(model, engine, anim.as_ref()).map_err(fail::runtime)
+    player::gltf::write_glb_with_images(model, engine, anim.as_ref(), &images)
+        .map_err(fail::runtime)
 }
 
 fn glb_note(glb: &player::gltf::Glb) -> String {
@@ -450,7 +456,12 @@ fn play(args: &PlayArgs) -> Result<()> {
     let seconds = samples.times.last().copied().unwrap_or(0.0);
     match kind {
         OutputKind::Glb(path) => {
-            let glb = glb_bytes(&loaded.model, &engine, Some((&samples, &label)))?;
+            let glb = glb_bytes(
+                &loaded.model,
+                loaded.dir.as_deref(),
+                &engine,
+                Some((&samples, &label)),
+            )?;
             output::write_file(&path, &glb.bytes)?;
             println!("wrote {} ({})", path.display(), glb_note(&glb));
         }
@@ -553,13 +564,13 @@ fn render(args: &RenderArgs) -> Result<()> {
 }
 
 /// Writes `model` to `out` by its extension: .glb, .wrl or .wrl.gz.
-fn write_model(model: &FaceModel, out: &str) -> Result<String> {
+fn write_model(model: &FaceModel, dir: Option<&Path>, out: &str) -> Result<String> {
     let path = PathBuf::from(out);
     match output::extension(&path).as_deref() {
         Some("glb") => {
             let engine = Engine::new(model)
                 .map_err(|e| fail::invalid(anyhow::anyhow!("{}: {e}", model.name)))?;
-            let glb = glb_bytes(model, &engine, None)?;
+            let glb = glb_bytes(model, dir, &engine, None)?;
             output::write_file(&path, &glb.bytes)?;
             Ok(format!("wrote {} ({})", path.display(), glb_note(&glb)))
         }
@@ -589,7 +600,10 @@ fn write_model(model: &FaceModel, out: &str) -> Result<String> {
 
 fn convert(model: &str, out: &str) -> Result<()> {
     let loaded = load::model(model)?;
-    println!("{}", write_model(&loaded.model, out)?);
+    println!(
+        "{}",
+        write_model(&loaded.model, loaded.dir.as_deref(), out)?
+    );
     Ok(())
 }
 
@@ -612,13 +626,11 @@ fn mtl_files(obj_path: &Path, bytes: &[u8]) -> Vec<(String, Vec<u8>)> {
 }
 
 fn import(kind: ImportKind) -> Result<()> {
-    let (model, out) = match kind {
+    let (model, out, dir) = match kind {
         ImportKind::Candide3 { wfm, out } => {
             let bytes = fail::read_file(Path::new(&wfm))?;
-            (
-                fat::import::candide3::import(&bytes, &wfm).map_err(fail::invalid)?,
-                out,
-            )
+            let model = fat::import::candide3::import(&bytes, &wfm).map_err(fail::invalid)?;
+            (model, out, Path::new(&wfm).parent().map(Path::to_owned))
         }
         ImportKind::Obj { objs, fdp, out } => {
             let mut files = Vec::new();
@@ -668,7 +680,10 @@ fn import(kind: ImportKind) -> Result<()> {
                     }
                 }
             };
-            (model, out)
+            let dir = objs
+                .first()
+                .and_then(|o| Path::new(o).parent().map(Path::to_owned));
+            (model, out, dir)
         }
         ImportKind::Morphfaces { dir, out } => {
             let entries =
@@ -687,12 +702,10 @@ fn import(kind: ImportKind) -> Result<()> {
                 .iter()
                 .map(|(n, b)| (n.as_str(), b.as_slice()))
                 .collect();
-            (
-                fat::import::morphfaces::import(&refs)
-                    .map_err(fail::invalid)?
-                    .model,
-                out,
-            )
+            let model = fat::import::morphfaces::import(&refs)
+                .map_err(fail::invalid)?
+                .model;
+            (model, out, Some(PathBuf::from(&dir)))
         }
     };
     println!(
@@ -701,7 +714,7 @@ fn import(kind: ImportKind) -> Result<()> {
         model.meshes.len(),
         model.fats.len()
     );
-    println!("{}", write_model(&model, &out)?);
+    println!("{}", write_model(&model, dir.as_deref(), &out)?);
     Ok(())
 }
 
@@ -849,7 +862,7 @@ fn demo(out: &str, size: u32) -> Result<()> {
     let samples = sample(opened, None, None)?;
 
     let glb_path = dir.join("demo.glb");
-    let glb = glb_bytes(&loaded.model, &engine, Some((&samples, "demo")))?;
+    let glb = glb_bytes(&loaded.model, None, &engine, Some((&samples, "demo")))?;
     output::write_file(&glb_path, &glb.bytes)?;
 
     let options = RenderOptions {

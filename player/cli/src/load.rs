@@ -52,13 +52,16 @@ pub fn model(arg: &str) -> Result<LoadedModel> {
     })
 }
 
-/// Decodes the PNG textures the model's materials name, from files beside
-/// the model. Textures that are missing or unreadable are reported and the
-/// surfaces render in their diffuse colour.
-pub fn textures(loaded: &LoadedModel, warn: &mut dyn FnMut(String)) -> Textures {
-    let mut out = Textures::new();
-    let Some(dir) = &loaded.dir else { return out };
-    for mesh in &loaded.model.meshes {
+/// The texture files the model's materials name, read from `dir` (the
+/// model file's folder). Missing files are reported and left out.
+pub fn image_files(
+    model: &FaceModel,
+    dir: Option<&Path>,
+    warn: &mut dyn FnMut(String),
+) -> player::gltf::Images {
+    let mut out = player::gltf::Images::new();
+    let Some(dir) = dir else { return out };
+    for mesh in &model.meshes {
         let Some(name) = &mesh.material.texture else {
             continue;
         };
@@ -67,17 +70,29 @@ pub fn textures(loaded: &LoadedModel, warn: &mut dyn FnMut(String)) -> Textures 
         }
         let path = dir.join(name);
         match std::fs::read(&path) {
-            Ok(bytes) => match Texture::from_png(name, &bytes) {
-                Ok(t) => {
-                    out.insert(name.clone(), t);
-                }
-                Err(e) => warn(format!("warning: {e}; {} renders untextured", mesh.name)),
-            },
+            Ok(bytes) => {
+                out.insert(name.clone(), bytes);
+            }
             Err(e) => warn(format!(
-                "warning: texture {}: {e}; {} renders untextured",
+                "warning: texture {}: {e}; {} shows its colour only",
                 path.display(),
                 mesh.name
             )),
+        }
+    }
+    out
+}
+
+/// Decodes the PNG textures among `images` for the renderer; others are
+/// reported and the surfaces render in their diffuse colour.
+pub fn textures(images: &player::gltf::Images, warn: &mut dyn FnMut(String)) -> Textures {
+    let mut out = Textures::new();
+    for (name, bytes) in images {
+        match Texture::from_png(name, bytes) {
+            Ok(t) => {
+                out.insert(name.clone(), t);
+            }
+            Err(e) => warn(format!("warning: {e}; it renders untextured")),
         }
     }
     out

@@ -586,6 +586,26 @@ mod plugins {
     }
 }
 
+mod import {
+    use super::*;
+
+    /// An OBJ with a textured material: the GLB embeds the PNG the .mtl
+    /// names (found beside the OBJ).
+    #[test]
+    fn a_textured_obj_to_glb_embeds_its_texture() {
+        let dir = scratch("import-obj");
+        let glb = dir.join("quad.glb");
+        let o = facekit(&["import", "obj", &data("quad.obj"), "--out", &s(&glb)]);
+        ok(&o);
+        assert!(stdout(&o).contains("4 vertices"), "{}", stdout(&o));
+        let bytes = std::fs::read(&glb).unwrap();
+        let png_at = bytes.windows(8).position(|w| w == b"\x89PNG\r\n\x1a\n");
+        assert!(png_at.is_some(), "the PNG is inside the GLB");
+        node::check_glb(&glb);
+        let _ = std::fs::remove_dir_all(&dir);
+    }
+}
+
 mod render {
     use super::*;
 

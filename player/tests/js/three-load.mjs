@@ -1,12 +1,23 @@
 // node three-load.mjs FILE.glb -> one JSON line: what three.js GLTFLoader
 // makes of the file (vertices, morph targets, their names, animations).
 import fs from 'node:fs';
+import { Texture } from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
 
 const file = process.argv[2];
 const bytes = fs.readFileSync(file);
 const buffer = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byteLength);
-const gltf = await new Promise((resolve, reject) => new GLTFLoader().parse(buffer, '', resolve, reject));
+// Node has no image decoder: a loader plugin stands in a blank texture for
+// each glTF texture (the validator checks the image data itself).
+let textures = 0;
+const loader = new GLTFLoader().register(() => ({
+  name: 'facekit_blank_textures',
+  loadTexture: () => {
+    textures += 1;
+    return Promise.resolve(new Texture());
+  },
+}));
+const gltf = await new Promise((resolve, reject) => loader.parse(buffer, '', resolve, reject));
 let meshes = 0, vertices = 0, morphTargets = 0, named = 0;
 gltf.scene.traverse((o) => {
   if (!o.isMesh) return;
@@ -17,4 +28,4 @@ gltf.scene.traverse((o) => {
   named += Object.keys(o.morphTargetDictionary || {}).length;
 });
 const animations = gltf.animations.map((a) => ({ name: a.name, duration: a.duration, tracks: a.tracks.length }));
-console.log(JSON.stringify({ meshes, vertices, morphTargets, namedMorphTargets: named, animations }));
+console.log(JSON.stringify({ meshes, vertices, morphTargets, namedMorphTargets: named, textures, animations }));

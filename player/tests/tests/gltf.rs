@@ -445,14 +445,33 @@ fn every_glb_passes_the_khronos_validator_and_loads_in_three_js() {
     let scratch = std::env::temp_dir().join(format!("facekit-gltf-{}", std::process::id()));
     std::fs::create_dir_all(&scratch).expect("scratch dir");
     let demo_face = demo::face();
+    let mut textured = multi_interval_model();
+    textured.meshes[0].material.texture = Some("skin.png".into());
+    let mut images = player::gltf::Images::new();
+    let png = player::render::Image::filled(8, 8, [200, 120, 90])
+        .to_png()
+        .expect("PNG");
+    images.insert("skin.png".into(), png);
     let cases: Vec<(&str, FaceModel, Option<Animation>)> = vec![
         ("demo-animated", demo_face.clone(), Some(demo_animation())),
         ("demo-static", demo_face, None),
         ("intervals", multi_interval_model(), None),
+        ("textured", textured, None),
     ];
     for (name, model, anim) in cases {
         let engine = Engine::new(&model).expect("engine");
-        let glb = write_glb(&model, &engine, anim.as_ref()).expect("GLB");
+        let glb = player::gltf::write_glb_with_images(&model, &engine, anim.as_ref(), &images)
+            .expect("GLB");
+        if name == "textured" {
+            let parsed = parse(&glb.bytes);
+            assert_eq!(parsed.root.images.len(), 1, "the PNG is embedded");
+            assert!(
+                parsed.root.materials[0]
+                    .pbr_metallic_roughness
+                    .base_color_texture
+                    .is_some()
+            );
+        }
         let file = scratch.join(format!("{name}.glb"));
         std::fs::write(&file, &glb.bytes).expect("write");
         let report = run_node(&dir, "validate.mjs", &file);
