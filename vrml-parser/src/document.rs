@@ -356,6 +356,10 @@ impl Document {
                     FieldType::MFInt32 => {
                         FieldValue::MFInt32(crate::types::decode_i32s(b, body.start, body.end))
                     }
+                    _ if scalar == Scalar::Float => FieldValue::from_f32s(
+                        ty,
+                        &crate::types::decode_f32s(b, body.start, body.end),
+                    ),
                     _ => {
                         let s = if matches!(scalar, Scalar::Int | Scalar::Image) {
                             Scalar::Int

@@ -53,6 +53,11 @@ pub(crate) fn parse_default(ty: FieldType, text: &str) -> Option<FieldValue> {
                 FieldValue::SFString(v.into_iter().next().unwrap_or_default())
             })
         }
+        Scalar::Float => {
+            let inner = t.trim_start_matches('[').trim_end_matches(']');
+            let f = crate::types::decode_f32s(inner.as_bytes(), 0, inner.len());
+            Some(FieldValue::from_f32s(ty, &f))
+        }
         s => {
             let inner = t.trim_start_matches('[').trim_end_matches(']');
             let b = inner.as_bytes();

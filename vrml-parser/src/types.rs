@@ -316,12 +316,25 @@ impl FieldValue {
     }
 
     /// Builds a numeric value of type `ty` from its scalars (already checked for count and kind).
+    /// For f32-typed fields use [`FieldValue::from_f32s`] with values parsed straight to f32:
+    /// a decimal rounded to f64 and then to f32 can land one ulp away from the nearest f32.
     pub(crate) fn from_numbers(ty: FieldType, nums: &[f64]) -> FieldValue {
+        Self::build(ty, nums, &[])
+    }
+
+    /// Builds an f32-typed value (`ty.shape().0 == Scalar::Float`) from its scalars, each
+    /// already the f32 nearest to its text.
+    pub(crate) fn from_f32s(ty: FieldType, f: &[f32]) -> FieldValue {
+        debug_assert_eq!(ty.shape().0, Scalar::Float);
+        Self::build(ty, &[], f)
+    }
+
+    fn build(ty: FieldType, nums: &[f64], f: &[f32]) -> FieldValue {
         use FieldType as T;
         use FieldValue as V;
         let f: Vec<f32> = match ty.shape().0 {
-            Scalar::Float => nums.iter().map(|&x| x as f32).collect(),
-            _ => Vec::new(),
+            Scalar::Float if f.is_empty() => nums.iter().map(|&x| x as f32).collect(),
+            _ => f.to_vec(),
         };
         let i: Vec<i32> = match ty.shape().0 {
             Scalar::Int => nums.iter().map(|&x| x as i64 as i32).collect(),

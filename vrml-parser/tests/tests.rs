@@ -2,6 +2,7 @@
 
 mod corpus;
 mod errors;
+mod exactness;
 mod lossless;
 mod props;
 mod reading;

@@ -85,35 +85,6 @@ pub(crate) struct Fields<'a> {
     pub node: NodeView<'a>,
 }
 
-/// The floats written in a value's text. The parser decodes some float
-/// types through f64, which can round differently from a direct f32 parse;
-/// reading the text keeps every shortest round-trip spelling exact.
-fn floats_in(text: &str) -> Vec<f32> {
-    let mut out = Vec::new();
-    let mut rest = text;
-    while !rest.is_empty() {
-        let c = rest.as_bytes()[0];
-        match c {
-            b'#' => rest = rest.find(['\n', '\r']).map_or("", |k| &rest[k..]),
-            b' ' | b'\t' | b'\n' | b'\r' | b',' | b'[' | b']' => rest = &rest[1..],
-            _ => {
-                let end = rest
-                    .find(|c: char| c.is_whitespace() || matches!(c, ',' | '[' | ']' | '#'))
-                    .unwrap_or(rest.len());
-                let tok = &rest[..end];
-                let v = if tok.starts_with("0x") || tok.starts_with("0X") {
-                    i64::from_str_radix(&tok[2..], 16).map_or(f32::NAN, |v| v as f32)
-                } else {
-                    tok.parse::<f32>().unwrap_or(f32::NAN)
-                };
-                out.push(v);
-                rest = &rest[end..];
-            }
-        }
-    }
-    out
-}
-
 impl<'a> Fields<'a> {
     pub fn new(ctx: &'a Ctx<'a>, node: NodeView<'a>) -> Self {
         Fields { ctx, node }
@@ -127,15 +98,9 @@ impl<'a> Fields<'a> {
         self.ctx.field_err(self.node, name, message)
     }
 
-    /// The floats of a float-typed field: from its text when written, else its default.
+    /// The floats of a number-typed field (its default when not written); the parser gives
+    /// each f32 as the nearest to its text, so shortest spellings read back exactly.
     pub fn floats(&self, name: &str) -> Result<Vec<f32>, FormatError> {
-        if let Some(f) = self
-            .node
-            .fields()
-            .find(|f| f.name() == name && f.is_target().is_none())
-        {
-            return Ok(floats_in(f.value_text()));
-        }
         Ok(match self.value(name) {
             None => Vec::new(),
             Some(FieldValue::SFFloat(x)) => vec![x],
@@ -963,19 +928,4 @@ fn read_transform_table<'a>(
         None => f.floats("key")?,
     };
     Ok(table)
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn float_tokens_with_comments_and_commas() {
-        assert_eq!(
-            floats_in("[ 1 2.5, -3e2 # c 9\n 4 ]"),
-            vec![1.0, 2.5, -300.0, 4.0]
-        );
-        assert_eq!(floats_in("0.1"), vec![0.1]);
-        assert_eq!(floats_in(""), Vec::<f32>::new());
-    }
 }
