@@ -475,9 +475,9 @@ fn longitudes() -> Vec<f32> {
     let corner = (MOUTH_HALF / (wx * phi_m.cos())).asin();
     let mut v: Vec<f32> = Vec::new();
     v.extend(steps(-PI, -1.2, 14));
-    v.extend(steps(-1.2, -corner, 24));
-    v.extend(steps(-corner, corner, 24));
-    v.extend(steps(corner, 1.2, 24));
+    v.extend(steps(-1.2, -corner, 30));
+    v.extend(steps(-corner, corner, 40));
+    v.extend(steps(corner, 1.2, 30));
     v.extend(steps(1.2, PI, 14));
     v
 }
@@ -494,7 +494,7 @@ fn latitudes() -> Vec<f32> {
     v.extend(steps(-1.2, below, 12));
     v.extend(steps(below, phi_m, 11));
     v.extend(steps(phi_m, above, 10));
-    v.extend(steps(above, 0.4, 36));
+    v.extend(steps(above, 0.4, 56));
     v.extend(steps(0.4, FRAC_PI_2, 14));
     v.push(FRAC_PI_2);
     v
