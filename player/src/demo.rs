@@ -1577,35 +1577,14 @@ fn jaw_angle(chin: Vec3, drop: f32) -> f32 {
     0.5 * (lo + hi)
 }
 
-/// A mesh table's displacement of its `m`-th vertex at `x`.
-fn table_at(t: &MeshTable, m: usize, x: f32) -> Vec3 {
-    let b = &t.borders;
-    let n = t.vertices.len();
-    let above = b.partition_point(|&v| v <= x);
-    let i = above.saturating_sub(1).min(b.len() - 2);
-    let s = (x - b[i]) / (b[i + 1] - b[i]);
-    t.displacements[i * n + m] * (1.0 - s) + t.displacements[(i + 1) * n + m] * s
-}
-
-/// A transform table's rotation (as a quaternion) and translation at `x`.
+/// A transform table's rotation (as a quaternion) and translation at `x`,
+/// evaluated by `fat`.
 fn transform_at(t: &TransformTable, x: f32) -> (Quat, Vec3) {
-    let b = &t.borders;
-    let above = b.partition_point(|&v| v <= x);
-    let i = above.saturating_sub(1).min(b.len() - 2);
-    let s = (x - b[i]) / (b[i + 1] - b[i]);
-    let rot = if t.rotations.is_empty() {
-        Quat::IDENTITY
-    } else {
-        let (r0, r1) = (t.rotations[i], t.rotations[i + 1]);
-        let axis = Vec3::new(r0[0], r0[1], r0[2]).normalize_or(Vec3::X);
-        Quat::from_axis_angle(axis, r0[3] * (1.0 - s) + r1[3] * s)
-    };
-    let tr = if t.translations.is_empty() {
-        Vec3::ZERO
-    } else {
-        t.translations[i] * (1.0 - s) + t.translations[i + 1] * s
-    };
-    (rot, tr)
+    let rot = t.rotation_at(x).map_or(Quat::IDENTITY, |r| {
+        let axis = Vec3::new(r[0], r[1], r[2]).normalize_or(Vec3::X);
+        Quat::from_axis_angle(axis, r[3])
+    });
+    (rot, t.translation_at(x).unwrap_or(Vec3::ZERO))
 }
 
 /// A viseme's or expression's table: the sum of the low-level tables at
@@ -1630,7 +1609,7 @@ fn composite(
             for t in &f.meshes {
                 let entry = per_mesh.entry(t.mesh).or_default();
                 for (m, &v) in t.vertices.iter().enumerate() {
-                    entry.entry(v).or_insert([Vec3::ZERO; 4])[k] += table_at(t, m, x);
+                    entry.entry(v).or_insert([Vec3::ZERO; 4])[k] += t.displacement_at(m, x);
                 }
             }
             for t in &f.transforms {
