@@ -45,6 +45,20 @@ pub fn vrml97_node(name: &str) -> Option<&'static NodeSpec> {
         .map(|i| &crate::catalogue_data::VRML97_NODES[i])
 }
 
+/// The MPEG-4 BIFS face node types that [`crate::Limits::mpeg4_face_nodes`] admits, sorted by name.
+pub fn mpeg4_face_nodes() -> &'static [NodeSpec] {
+    crate::catalogue_mpeg4::MPEG4_FACE_NODES
+}
+
+/// Looks up an MPEG-4 BIFS face node type.
+pub fn mpeg4_face_node(name: &str) -> Option<&'static NodeSpec> {
+    let nodes = crate::catalogue_mpeg4::MPEG4_FACE_NODES;
+    nodes
+        .binary_search_by(|n| n.name.cmp(name))
+        .ok()
+        .map(|i| &nodes[i])
+}
+
 /// The VRML97 children nodes (ISO/IEC 14772-1 4.6.5): what grouping nodes may hold.
 pub static VRML97_CHILD_NODES: &[&str] = &[
     "Anchor",

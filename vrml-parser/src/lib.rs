@@ -81,6 +81,7 @@
 pub mod catalogue;
 #[allow(clippy::all)]
 mod catalogue_data;
+mod catalogue_mpeg4;
 mod document;
 mod error;
 mod pretty;
@@ -126,6 +127,12 @@ pub struct Limits {
     pub max_depth: usize,
     /// Most nodes [`Document::scene`] may create when expanding PROTOs. Default 10 million.
     pub max_scene_nodes: usize,
+    /// Also accept the MPEG-4 BIFS face node types (`Face`, `FDP`, `FaceDefTables`,
+    /// `FaceDefMesh`, `FaceDefTransform`, `FAP`, `Viseme`, `Expression`, `FIT`;
+    /// [`catalogue::mpeg4_face_nodes`]) without a PROTO, typed by their BIFS fields. A PROTO
+    /// of the same name still wins. They may stand wherever a node may (BIFS places them as
+    /// children). Default false: a VRML97 file that uses them is in error.
+    pub mpeg4_face_nodes: bool,
 }
 
 impl Default for Limits {
@@ -135,6 +142,7 @@ impl Default for Limits {
             max_decompressed: 1 << 30,
             max_depth: 256,
             max_scene_nodes: 10_000_000,
+            mpeg4_face_nodes: false,
         }
     }
 }

@@ -432,6 +432,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         units: Vec::new(),
         depth: 0,
         max_depth: limits.max_depth,
+        mpeg4_face_nodes: limits.mpeg4_face_nodes,
         holes: &holes,
         holes_used: 0,
     };
@@ -515,6 +516,7 @@ struct Builder<'t> {
     units: Vec<(String, String, f64)>,
     depth: usize,
     max_depth: usize,
+    mpeg4_face_nodes: bool,
     holes: &'t Holes,
     holes_used: usize,
 }
@@ -848,6 +850,10 @@ impl<'t> Builder<'t> {
             catalogue::vrml97_node(&type_name)
         } {
             NodeClass::Standard(spec)
+        } else if let Some(spec) =
+            catalogue::mpeg4_face_node(&type_name).filter(|_| self.mpeg4_face_nodes)
+        {
+            NodeClass::Standard(spec)
         } else {
             return Err(self.err(
                 type_span.start,
@@ -1094,7 +1100,9 @@ impl<'t> Builder<'t> {
             let Some(t) = self.effective_type(it.node) else {
                 continue;
             };
-            if !allowed.contains(&t) {
+            // BIFS face nodes are MPEG-4's own children nodes; VRML97 roles do not name them.
+            let bifs = self.mpeg4_face_nodes && catalogue::mpeg4_face_node(t).is_some();
+            if !allowed.contains(&t) && !bifs {
                 let d = &self.nodes[it.node.0 as usize];
                 let at = if it.is_use {
                     it.span.start

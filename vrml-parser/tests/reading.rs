@@ -266,3 +266,74 @@ fn x3d_3x_files_read_the_names_x3d4_replaced() {
         vrml_parser::ErrorKind::UnknownField
     );
 }
+
+#[test]
+fn mpeg4_face_nodes_read_undeclared_only_when_asked() {
+    let text = "#VRML V2.0 utf8\n\
+        Group { children [ DEF F FDP {\n\
+          featurePointsCoord Coordinate { point [ 0 0 0 ] }\n\
+          faceDefTables [ FaceDefTables { fapID 3 highLevelSelect 0 faceDefMesh [\n\
+            FaceDefMesh { intervalBorders [ -1000 0 1000 ] coordIndex [ 0 ]\n\
+                          displacements [ 0 -1 0, 0 -0.5 0 ] } ] } ]\n\
+          faceSceneGraph [ Shape { } ] } ] }\n\
+        Face { fap FAP { open_jaw 100 viseme Viseme { viseme_select1 3 } } fdp USE F }\n";
+    let e = parse(text, "f.wrl").unwrap_err();
+    assert_eq!(e.kind, vrml_parser::ErrorKind::UnknownNodeType);
+    assert_eq!((e.line, e.found.as_str()), (2, "'FDP'"));
+
+    let on = Limits {
+        mpeg4_face_nodes: true,
+        ..Limits::default()
+    };
+    let doc = parse_bytes(text.as_bytes(), "f.wrl", &on).unwrap();
+    assert_eq!(doc.write_lossless(), text);
+    let f = doc.find_def("F").unwrap();
+    assert_eq!(
+        f.field_or_default("useOrthoTexture"),
+        Some(FieldValue::SFBool(false))
+    );
+    let tables = doc
+        .nodes()
+        .find(|n| n.type_name() == "FaceDefTables")
+        .unwrap();
+    assert_eq!(tables.field("fapID"), Some(FieldValue::SFInt32(3)));
+    let mesh = doc
+        .nodes()
+        .find(|n| n.type_name() == "FaceDefMesh")
+        .unwrap();
+    assert_eq!(
+        mesh.field("displacements"),
+        Some(FieldValue::MFVec3f(vec![
+            [0.0, -1.0, 0.0],
+            [0.0, -0.5, 0.0]
+        ]))
+    );
+    let fap = doc.nodes().find(|n| n.type_name() == "FAP").unwrap();
+    assert_eq!(fap.field("open_jaw"), Some(FieldValue::SFInt32(100)));
+    assert_eq!(
+        fap.field_or_default("raise_b_midlip"),
+        Some(FieldValue::SFInt32(0))
+    );
+
+    // Fields are still checked against the BIFS interface.
+    let bad = text.replace("fapID 3", "fapID 3.5");
+    let e = parse_bytes(bad.as_bytes(), "f.wrl", &on)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("f.wrl:4:"), "{e}");
+    let bad = text.replace("open_jaw", "open_jaws");
+    let e = parse_bytes(bad.as_bytes(), "f.wrl", &on)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("a field or event of FAP"), "{e}");
+
+    // A file's own PROTO of the name wins over the catalogue.
+    let declared = text.replace(
+        "#VRML V2.0 utf8\n",
+        "#VRML V2.0 utf8\nPROTO FDP [ field MFNode faceSceneGraph [] field SFNode featurePointsCoord NULL \
+         field MFNode faceDefTables [] field SFFloat extra 1 ] { Group { } }\n",
+    );
+    let doc = parse_bytes(declared.as_bytes(), "f.wrl", &on).unwrap();
+    let f = doc.find_def("F").unwrap();
+    assert_eq!(f.field_or_default("extra"), Some(FieldValue::SFFloat(1.0)));
+}

@@ -3,13 +3,11 @@
 //! `FaceDefMesh` and `FaceDefTransform` tables (`reference/mpeg4-fba.md` §6).
 //!
 //! BIFS nodes are not VRML97 node types. A file may declare them by PROTO
-//! (then the parser reads it as it is) or use them without declaration. In
-//! the second case the parser rejects the first undeclared BIFS node, and
-//! [`super::read`] parses the text again with the declarations of [`declarations_line`] inserted as
-//! one line after the header; error lines are shifted back, so they still
-//! point into the file as written. This works for UTF-8 text (the parser does
-//! not expose its gzip and UTF-16 decoding); a gzip or UTF-16 file that uses
-//! BIFS nodes undeclared gets the parser's error.
+//! or use them without declaration: [`super::read`] parses with
+//! `vrml_parser::Limits::mpeg4_face_nodes`, so the parser types undeclared
+//! ones by its MPEG-4 catalogue (the same fields as [`declaration`]) in any
+//! encoding it reads (UTF-8, UTF-16, gzip), and errors point into the file as
+//! written.
 //!
 //! What the BIFS tables mean (⚠ from the reference, not the ISO text):
 //! - `featurePointsCoord` lists the 84 feature points in ascending label
@@ -111,68 +109,6 @@ pub fn declarations_line(skip: &dyn Fn(&str) -> bool) -> String {
         .filter_map(|n| declaration(n))
         .collect::<Vec<_>>()
         .join(" ")
-}
-
-/// Whether `text` declares `name` by PROTO or EXTERNPROTO (a word search:
-/// good enough to avoid declaring a node twice).
-fn declares(text: &str, name: &str) -> bool {
-    for kw in ["PROTO", "EXTERNPROTO"] {
-        let mut rest = text;
-        while let Some(k) = rest.find(kw) {
-            let after = rest[k + kw.len()..].trim_start();
-            let word: String = after
-                .chars()
-                .take_while(|c| !c.is_whitespace() && *c != '[')
-                .collect();
-            if word == name {
-                return true;
-            }
-            rest = &rest[k + kw.len()..];
-        }
-    }
-    false
-}
-
-/// Parses `bytes` again with the BIFS declarations inserted after the header
-/// line (see the module docs), then reads the model.
-pub(crate) fn read_undeclared(
-    bytes: &[u8],
-    file: &str,
-    first: vrml_parser::ParseError,
-) -> Result<FaceModel, FormatError> {
-    let bytes = bytes.strip_prefix(b"\xEF\xBB\xBF").unwrap_or(bytes);
-    let Ok(text) = std::str::from_utf8(bytes) else {
-        return Err(FormatError::Parse(Box::new(vrml_parser::Error::Parse(
-            first,
-        ))));
-    };
-    let Some(eol) = text.find('\n') else {
-        return Err(FormatError::Parse(Box::new(vrml_parser::Error::Parse(
-            first,
-        ))));
-    };
-    let decls = declarations_line(&|n| declares(text, n));
-    let inserted = decls.len() + 1;
-    let mut patched = String::with_capacity(text.len() + inserted);
-    patched.push_str(&text[..=eol]);
-    patched.push_str(&decls);
-    patched.push('\n');
-    patched.push_str(&text[eol + 1..]);
-    let doc = match vrml_parser::parse(&patched, file) {
-        Ok(doc) => doc,
-        Err(mut e) => {
-            if e.offset > eol {
-                e.offset = e.offset.saturating_sub(inserted);
-                e.line = e.line.saturating_sub(1).max(1);
-            }
-            return Err(FormatError::Parse(Box::new(vrml_parser::Error::Parse(e))));
-        }
-    };
-    super::read::read_document(&Ctx {
-        doc: &doc,
-        file,
-        line_shift: 1,
-    })
 }
 
 /// Whether the document holds an `FDP` node (outside PROTO bodies).
@@ -505,10 +441,27 @@ mod tests {
         assert_eq!(names.len(), 66);
     }
 
+    /// The parser's built-in BIFS catalogue (used for undeclared nodes) and these PROTO
+    /// declarations (for writing declared files) give every node the same fields.
     #[test]
-    fn finds_declarations() {
-        assert!(declares("PROTO FDP [ ]", "FDP"));
-        assert!(declares("EXTERNPROTO FaceDefMesh [", "FaceDefMesh"));
-        assert!(!declares("PROTO FDPX [ ]", "FDP"));
+    fn parser_catalogue_matches_the_declarations() {
+        let text = format!("#VRML V2.0 utf8\n{}\n", declarations_line(&|_| false));
+        let doc = vrml_parser::parse(&text, "decl.wrl").unwrap();
+        let cat = vrml_parser::catalogue::mpeg4_face_nodes();
+        assert_eq!(cat.len(), BIFS_NODES.len());
+        for p in doc.protos() {
+            let spec = vrml_parser::catalogue::mpeg4_face_node(p.name())
+                .unwrap_or_else(|| panic!("{} not in the parser's catalogue", p.name()));
+            let ours: Vec<_> = p
+                .interface()
+                .map(|f| (f.name().to_string(), f.access(), f.field_type()))
+                .collect();
+            let theirs: Vec<_> = spec
+                .fields
+                .iter()
+                .map(|f| (f.name.to_string(), f.access, f.ty))
+                .collect();
+            assert_eq!(ours, theirs, "{}", p.name());
+        }
     }
 }

@@ -18,29 +18,20 @@ use crate::validate::{ModelError, TableKind};
 /// file's bytes (UTF-8, UTF-16 with a BOM, or gzip); `file` names it in errors.
 pub fn read(input: impl AsRef<[u8]>, file: &str) -> Result<FaceModel, FormatError> {
     let bytes = input.as_ref();
-    let doc = match vrml_parser::parse_bytes(bytes, file, &vrml_parser::Limits::default()) {
-        Ok(doc) => doc,
-        Err(vrml_parser::Error::Parse(e))
-            if e.kind == vrml_parser::ErrorKind::UnknownNodeType
-                && super::bifs::is_bifs_node_name(e.found.trim_matches(['\'', '"', '`'])) =>
-        {
-            return super::bifs::read_undeclared(bytes, file, e);
-        }
-        Err(e) => return Err(FormatError::Parse(Box::new(e))),
+    // BIFS face nodes may appear undeclared; a file's own PROTO of the same name still wins.
+    let limits = vrml_parser::Limits {
+        mpeg4_face_nodes: true,
+        ..vrml_parser::Limits::default()
     };
-    read_document(&Ctx {
-        doc: &doc,
-        file,
-        line_shift: 0,
-    })
+    let doc = vrml_parser::parse_bytes(bytes, file, &limits)
+        .map_err(|e| FormatError::Parse(Box::new(e)))?;
+    read_document(&Ctx { doc: &doc, file })
 }
 
-/// Where errors point: the document, the file name, and how many lines the
-/// BIFS reader added in front of the file's own text.
+/// Where errors point: the document and the file name.
 pub(crate) struct Ctx<'a> {
     pub doc: &'a Document,
     pub file: &'a str,
-    pub line_shift: usize,
 }
 
 impl<'a> Ctx<'a> {
@@ -48,7 +39,7 @@ impl<'a> Ctx<'a> {
         let (line, column) = vrml_parser::line_col(self.doc.text(), offset);
         FormatError::At {
             file: self.file.to_string(),
-            line: line.saturating_sub(self.line_shift).max(1),
+            line,
             column,
             message: message.into(),
         }

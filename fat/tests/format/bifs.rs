@@ -110,6 +110,29 @@ fn undeclared_bifs_nodes_read() {
     assert_eq!(m.name, "bifs-undeclared");
 }
 
+/// Undeclared BIFS nodes read in every encoding the parser reads, not only UTF-8 text.
+#[test]
+fn undeclared_bifs_nodes_read_from_gzip_and_utf16() {
+    use std::io::Write;
+    let plain = data("bifs-undeclared.wrl");
+    let want = fat::format::read(&plain, "bifs-undeclared.wrl").unwrap();
+    let mut enc = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
+    enc.write_all(&plain).unwrap();
+    let gz = enc.finish().unwrap();
+    assert_eq!(&gz[..2], b"\x1f\x8b");
+    let m = fat::format::read(&gz, "bifs-undeclared.wrl.gz").unwrap();
+    check(&m);
+    assert_eq!(m, want);
+
+    let text = String::from_utf8(plain).unwrap();
+    let mut utf16 = vec![0xFF, 0xFE];
+    utf16.extend(text.encode_utf16().flat_map(u16::to_le_bytes));
+    assert_eq!(
+        fat::format::read(&utf16, "bifs-undeclared.wrl").unwrap(),
+        want
+    );
+}
+
 #[test]
 fn declared_bifs_nodes_read_the_same() {
     let a = fat::format::read(data("bifs-declared.wrl"), "bifs-declared.wrl").unwrap();
