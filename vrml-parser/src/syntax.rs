@@ -1917,3 +1917,35 @@ fn skip_ws(text: &str, mut i: usize) -> usize {
     }
     i
 }
+
+#[cfg(test)]
+mod tests {
+    use super::{Rule, VrmlGrammar};
+    use pest::Parser;
+
+    /// Annex A.3: IdRestChars are every character but 0x00-0x20 `" # ' , . [ \ ] { }` 0x7f;
+    /// IdFirstChars also exclude digits, `+` and `-`.
+    fn annex_rest(c: char) -> bool {
+        !(c <= ' ' || c == '\u{7f}' || "\"#',.[\\]{}".contains(c))
+    }
+    fn annex_first(c: char) -> bool {
+        annex_rest(c) && !c.is_ascii_digit() && c != '+' && c != '-'
+    }
+
+    /// The range-based identifier rules accept exactly the characters of the standard's classes.
+    #[test]
+    fn identifier_characters_are_annex_a() {
+        let chars = (0u32..0x300)
+            .chain([0x7ff, 0x800, 0xfffd, 0x1_0000, 0x10_ffff])
+            .filter_map(char::from_u32);
+        for c in chars {
+            let first = VrmlGrammar::parse(Rule::id, &c.to_string())
+                .is_ok_and(|mut p| p.next().unwrap().as_str().len() == c.len_utf8());
+            assert_eq!(first, annex_first(c), "first {c:?} U+{:04X}", c as u32);
+            let text = format!("a{c}");
+            let rest = VrmlGrammar::parse(Rule::id, &text)
+                .is_ok_and(|mut p| p.next().unwrap().as_str() == text);
+            assert_eq!(rest, annex_rest(c), "rest {c:?} U+{:04X}", c as u32);
+        }
+    }
+}
