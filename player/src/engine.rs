@@ -85,6 +85,20 @@ impl Slot {
     }
 }
 
+/// What one FAT reads from a frame's [`FapState`] (see
+/// [`Engine::table_inputs`]): the result of each of its tables is the
+/// table's value at `variable`, times `factor`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct TableInput {
+    /// Index of the FAT in the model's `fats`.
+    pub fat: usize,
+    /// The tables' variable: a FAP value in FAPU counts, or 63 x a viseme
+    /// weight or an expression intensity.
+    pub variable: f32,
+    /// The factor on the tables' result.
+    pub factor: f32,
+}
+
 /// One mesh table and what its variable is. The displacements stay
 /// border-major as in [`fat::MeshTable`], so a frame reads one or two
 /// contiguous runs, but are widened to 16-byte `Vec3A`s: one aligned SIMD
@@ -92,7 +106,8 @@ impl Slot {
 /// 12-byte `Vec3`s for a third more bytes.
 #[derive(Clone, Debug)]
 struct MeshTablePlan {
-    slot: Slot,
+    /// The table's FAT (index into the model's `fats`).
+    fat: usize,
     /// Index of the border 0, whose displacements are zero and never read.
     zero: usize,
     borders: Vec<f32>,
@@ -154,8 +169,12 @@ type Blocks = (Option<(usize, f32)>, Option<(usize, f32)>);
 impl MeshTablePlan {
     /// Which border runs `state` reads and with what weights (the runs of
     /// the border 0 are zero and skipped); `None` when the table is idle.
-    fn blocks(&self, state: &FapState, high: f32) -> Option<Blocks> {
-        let (x, factor) = self.slot.variable(state, high);
+    fn blocks(&self, inputs: &[TableInput]) -> Option<Blocks> {
+        let TableInput {
+            variable: x,
+            factor,
+            ..
+        } = inputs[self.fat];
         if x == 0.0 || factor == 0.0 {
             return None;
         }
@@ -250,7 +269,7 @@ impl MeshPlan {
 
 #[derive(Clone, Debug)]
 struct TransformTablePlan {
-    slot: Slot,
+    fat: usize,
     table: TransformTable,
 }
 
@@ -297,6 +316,9 @@ pub struct Engine {
     mesh_parents: Vec<Option<usize>>,
     transforms: Vec<TransformPlan>,
     head_std: HeadStd,
+    /// What each of the model's FATs reads from a [`FapState`], in the
+    /// model's order.
+    fat_slots: Vec<Slot>,
     /// Feature point 7.1 in model coordinates.
     head_pivot: Vec3,
     /// `true` when no transform has the Head role: the standard head
@@ -380,8 +402,7 @@ impl Engine {
                 head_pivot: None,
             })
             .collect();
-        for fat in &model.fats {
-            let slot = Slot::from_target(fat.target);
+        for (fi, fat) in model.fats.iter().enumerate() {
             for t in &fat.meshes {
                 let Some(zero) = t.borders.iter().position(|&b| b == 0.0) else {
                     continue;
@@ -390,7 +411,7 @@ impl Engine {
                     continue;
                 }
                 meshes[t.mesh].tables.push(MeshTablePlan {
-                    slot,
+                    fat: fi,
                     zero,
                     borders: t.borders.clone(),
                     vertices: t.vertices.clone(),
@@ -401,7 +422,7 @@ impl Engine {
             for t in &fat.transforms {
                 if t.borders.len() >= 2 {
                     transforms[t.transform].tables.push(TransformTablePlan {
-                        slot,
+                        fat: fi,
                         table: t.clone(),
                     });
                 }
@@ -448,6 +469,11 @@ impl Engine {
                 yaw: std_fap(49),
                 roll: std_fap(50),
             },
+            fat_slots: model
+                .fats
+                .iter()
+                .map(|f| Slot::from_target(f.target))
+                .collect(),
             head_pivot,
             implicit_head: !has_head,
         })
@@ -503,11 +529,11 @@ impl Engine {
     /// compute their own normals.
     pub fn deform(&self, state: &FapState, out: &mut DeformedFace, threads: Threads) {
         self.ensure_shape(out);
-        let high = high_level_factor(state);
+        let inputs: Vec<TableInput> = self.table_inputs(state).collect();
         let mut active: Vec<Option<Blocks>> = Vec::new();
         for (plan, dm) in self.meshes.iter().zip(out.meshes.iter_mut()) {
             active.clear();
-            active.extend(plan.tables.iter().map(|t| t.blocks(state, high)));
+            active.extend(plan.tables.iter().map(|t| t.blocks(&inputs)));
             let work = |(ci, chunk): (usize, &mut [Vec3])| deform_chunk(plan, &active, ci, chunk);
             match threads {
                 #[cfg(feature = "parallel")]
@@ -547,17 +573,48 @@ impl Engine {
     /// runs of consecutive vertices, where the table has them). The
     /// neutral positions copied and the positions written come on top.
     pub fn fat_bytes_touched(&self, state: &FapState) -> usize {
-        let high = high_level_factor(state);
+        let inputs: Vec<TableInput> = self.table_inputs(state).collect();
         let mut bytes = 0;
         for plan in &self.meshes {
             for t in &plan.tables {
-                if let Some((a, b)) = t.blocks(state, high) {
+                if let Some((a, b)) = t.blocks(&inputs) {
                     let blocks = usize::from(a.is_some()) + usize::from(b.is_some());
                     bytes += t.index_bytes + t.vertices.len() * blocks * size_of::<Vec3A>();
                 }
             }
         }
         bytes
+    }
+
+    /// For each of the model's FATs, in the model's order, the variable its
+    /// tables are evaluated at in `state` and the factor on their result:
+    /// the FAP value (factor 1) for a low-level FAP; 63 x the weight or
+    /// intensity for a viseme or an expression, with factor 1/2 when both a
+    /// viseme and an expression are active (their movements are averaged),
+    /// else 1. This is the one place the rule is written; the engine's
+    /// evaluation and [`crate::gltf`]'s animation baking both read it.
+    pub fn table_inputs<'a>(
+        &'a self,
+        state: &'a FapState,
+    ) -> impl Iterator<Item = TableInput> + 'a {
+        let high = if state.viseme_active() && state.expression_active() {
+            0.5
+        } else {
+            1.0
+        };
+        self.fat_slots.iter().enumerate().map(move |(fat, slot)| {
+            let (variable, factor) = slot.variable(state, high);
+            TableInput {
+                fat,
+                variable,
+                factor,
+            }
+        })
+    }
+
+    /// How many FATs the engine was built with (the model's `fats.len()`).
+    pub fn fat_count(&self) -> usize {
+        self.fat_slots.len()
     }
 
     fn ensure_shape(&self, out: &mut DeformedFace) {
@@ -574,7 +631,7 @@ impl Engine {
     }
 
     fn transforms_into(&self, state: &FapState, out: &mut DeformedFace) {
-        let high = high_level_factor(state);
+        let inputs: Vec<TableInput> = self.table_inputs(state).collect();
         let s = &self.head_std;
         let head_rot = {
             let angle = |on: bool, fap: usize| if on { state.fap(fap) * AU } else { 0.0 };
@@ -610,7 +667,11 @@ impl Engine {
             // tables), so their order does not matter.
             let mut turn = Vec3::ZERO;
             for plan in &t.tables {
-                let (x, factor) = plan.slot.variable(state, high);
+                let TableInput {
+                    variable: x,
+                    factor,
+                    ..
+                } = inputs[plan.fat];
                 if x == 0.0 || factor == 0.0 {
                     continue;
                 }
@@ -640,16 +701,6 @@ impl Engine {
         for (w, parent) in out.mesh_world.iter_mut().zip(&self.mesh_parents) {
             *w = parent.map_or(root, |p| out.transforms[p]);
         }
-    }
-}
-
-/// The factor on every viseme and expression table: the high-level
-/// movements are averaged when both a viseme and an expression are active.
-fn high_level_factor(state: &FapState) -> f32 {
-    if state.viseme_active() && state.expression_active() {
-        0.5
-    } else {
-        1.0
     }
 }
 

@@ -34,7 +34,8 @@
 //! not clamped on their outer side, which continues their slope exactly as
 //! the table does past its outermost borders. The engine's rule for visemes
 //! and expressions (`D(63 w)`, halved when both kinds are active) becomes a
-//! factor on the weights. So at every sample time the morphed mesh, placed
+//! factor on the weights, read from [`Engine::table_inputs`] so that the
+//! rule has one copy. So at every sample time the morphed mesh, placed
 //! by the animated nodes, is the engine's mesh up to float rounding.
 //!
 //! ```
@@ -167,36 +168,11 @@ pub fn interval_weights(borders: &[f32], x: f32) -> Vec<f32> {
         .collect()
 }
 
-/// The variable a FAT target is evaluated at in `state`, and the factor
-/// the engine's high-level rule puts on its result (see the crate docs).
-fn variable(target: FatTarget, state: &FapState) -> (f32, f32) {
-    let high = if state.viseme_active() && state.expression_active() {
-        0.5
-    } else {
-        1.0
-    };
-    match target {
-        FatTarget::LowLevel(n) => (state.fap(usize::from(n)), 1.0),
-        FatTarget::Viseme(v) => (
-            state.visemes.get(usize::from(v)).copied().unwrap_or(0.0) * 63.0,
-            high,
-        ),
-        FatTarget::Expression(e) => (
-            state
-                .expressions
-                .get(usize::from(e))
-                .copied()
-                .unwrap_or(0.0)
-                * 63.0,
-            high,
-        ),
-    }
-}
-
 /// One morph target of a mesh: which table interval it is.
 struct TargetRef<'a> {
     name: String,
-    target: FatTarget,
+    /// Index of the table's FAT in the model's `fats`.
+    fat: usize,
     table: &'a MeshTable,
     interval: usize,
 }
@@ -204,7 +180,7 @@ struct TargetRef<'a> {
 fn mesh_targets(model: &FaceModel, mesh: usize) -> Vec<TargetRef<'_>> {
     let mut out: Vec<TargetRef<'_>> = Vec::new();
     let mut used: BTreeMap<String, usize> = BTreeMap::new();
-    for fat in &model.fats {
+    for (fi, fat) in model.fats.iter().enumerate() {
         for table in fat.meshes.iter().filter(|t| t.mesh == mesh) {
             let Some(zero) = zero_border(&table.borders) else {
                 continue;
@@ -226,7 +202,7 @@ fn mesh_targets(model: &FaceModel, mesh: usize) -> Vec<TargetRef<'_>> {
                 }
                 out.push(TargetRef {
                     name,
-                    target: fat.target,
+                    fat: fi,
                     table,
                     interval: k,
                 });
@@ -439,13 +415,18 @@ pub fn write_glb_with_images(
     use json::accessor::{ComponentType as C, Type as T};
 
     let mut out = engine.new_output();
-    if out.meshes.len() != model.meshes.len() || out.transforms.len() != model.transforms.len() {
+    if out.meshes.len() != model.meshes.len()
+        || out.transforms.len() != model.transforms.len()
+        || engine.fat_count() != model.fats.len()
+    {
         return Err(GltfError::EngineMismatch(format!(
-            "the engine has {} meshes and {} transforms, the model {} and {}",
+            "the engine has {} meshes, {} transforms and {} FATs, the model {}, {} and {}",
             out.meshes.len(),
             out.transforms.len(),
+            engine.fat_count(),
             model.meshes.len(),
-            model.transforms.len()
+            model.transforms.len(),
+            model.fats.len()
         )));
     }
     if let Some(a) = animation {
@@ -804,6 +785,7 @@ pub fn write_glb_with_images(
             .collect();
         for state in &anim.states {
             engine.evaluate(state, &mut out);
+            let inputs: Vec<crate::TableInput> = engine.table_inputs(state).collect();
             for (i, track) in node_tracks.iter_mut().enumerate() {
                 let mut trs = Trs::of(transform_local(&out, i));
                 if let Some(prev) = track.last()
@@ -830,10 +812,10 @@ pub fn write_glb_with_images(
                 for t in targets {
                     let key = t.table;
                     if cache.as_ref().is_none_or(|c| !std::ptr::eq(c.0, key)) {
-                        let (x, factor) = variable(t.target, state);
-                        let ws = interval_weights(&t.table.borders, x)
+                        let input = inputs[t.fat];
+                        let ws = interval_weights(&t.table.borders, input.variable)
                             .into_iter()
-                            .map(|w| w * factor)
+                            .map(|w| w * input.factor)
                             .collect();
                         cache = Some((key, ws));
                     }

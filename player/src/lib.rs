@@ -112,6 +112,6 @@ pub mod render;
 mod state;
 mod timeline;
 
-pub use engine::{AU, DeformedFace, DeformedMesh, Engine, EngineError, Threads};
+pub use engine::{AU, DeformedFace, DeformedMesh, Engine, EngineError, TableInput, Threads};
 pub use state::{EXPRESSION_COUNT, FapState, VISEME_COUNT};
 pub use timeline::{OutputFrame, Step, Timeline, TimelineError};

@@ -106,6 +106,37 @@ fn viseme_and_expression_together_are_averaged() {
 }
 
 #[test]
+fn table_inputs_state_each_fats_variable_and_factor() {
+    let e = engine();
+    let mut f = with_viseme(1, 2, 63);
+    with_expression(&mut f, 1, 63, 0, 0);
+    f.set(3, 40.0);
+    let mut state = FapState::default();
+    state.apply(&f);
+    let got: Vec<(usize, f32, f32)> = e
+        .table_inputs(&state)
+        .map(|i| (i.fat, i.variable, i.factor))
+        .collect();
+    // Viseme 1 and expression 1 at 63, both halved; FAP 3 whole.
+    assert_eq!(
+        got,
+        vec![
+            (0, 63.0, 0.5),
+            (1, 0.0, 0.5),
+            (2, 63.0, 0.5),
+            (3, 0.0, 0.5),
+            (4, 40.0, 1.0),
+            (5, 0.0, 1.0),
+        ]
+    );
+    assert_eq!(e.fat_count(), 6);
+    // With the expression gone nothing is halved.
+    let mut state = FapState::default();
+    state.apply(&with_viseme(1, 2, 63));
+    assert!(e.table_inputs(&state).all(|i| i.factor == 1.0));
+}
+
+#[test]
 fn low_level_faps_add_up() {
     let e = engine();
     let mut a = FapFrame::default();
