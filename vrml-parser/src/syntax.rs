@@ -578,6 +578,14 @@ impl<'t> Builder<'t> {
                     }
                     seen_statement = true;
                     if let Some(s) = self.statement(item)? {
+                        // ISO/IEC 14772-1 4.4.2.1: a file's root nodes are children nodes.
+                        if let (Statement::Node(ns), false) = (&s, self.x3d) {
+                            self.check_roles(
+                                "a root node of the file",
+                                catalogue::VRML97_CHILD_NODES,
+                                std::slice::from_ref(ns),
+                            )?;
+                        }
                         out.push(s);
                     }
                 }
@@ -1055,7 +1063,7 @@ impl<'t> Builder<'t> {
             (class, &shape, self.x3d)
             && let Some(allowed) = catalogue::vrml97_role(spec.name, &name)
         {
-            self.check_roles(spec.name, &name, allowed, items)?;
+            self.check_roles(&format!("{}.{name}", spec.name), allowed, items)?;
         }
         Ok(FieldItem {
             name,
@@ -1089,13 +1097,7 @@ impl<'t> Builder<'t> {
     }
 
     /// Checks that the nodes given to a VRML97 node field are of a type it may hold.
-    fn check_roles(
-        &self,
-        node: &str,
-        field: &str,
-        allowed: &[&str],
-        items: &[NodeStatement],
-    ) -> R<()> {
+    fn check_roles(&self, place: &str, allowed: &[&str], items: &[NodeStatement]) -> R<()> {
         for it in items {
             let Some(t) = self.effective_type(it.node) else {
                 continue;
@@ -1126,7 +1128,7 @@ impl<'t> Builder<'t> {
                 return Err(self.err(
                     at,
                     ErrorKind::TypeMismatch,
-                    format!("{what} for {node}.{field}"),
+                    format!("{what} for {place}"),
                     shown,
                 ));
             }

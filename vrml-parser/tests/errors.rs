@@ -50,7 +50,9 @@ fn names_are_checked_with_positions() {
         (ErrorKind::UndefinedName, 2, 22)
     );
     // A PROTO body is its own name scope.
-    let e = err("#VRML V2.0 utf8\nDEF B Box { }\nPROTO P [] { Shape { geometry USE B } }\n");
+    let e = err(
+        "#VRML V2.0 utf8\nShape { geometry DEF B Box { } }\nPROTO P [] { Shape { geometry USE B } }\n",
+    );
     assert_eq!(e.kind, ErrorKind::UndefinedName);
 }
 
@@ -226,8 +228,30 @@ fn node_fields_hold_nodes_of_their_role() {
     );
     let e = err("#VRML V2.0 utf8\nGroup { children [ Shape { } Box { } ] }\n");
     assert_eq!((e.column, e.found.as_str()), (30, "'Box'"));
-    let e = err("#VRML V2.0 utf8\nDEF M Material { }\nShape { appearance USE M }\n");
+    let e = err(
+        "#VRML V2.0 utf8\nShape { appearance Appearance { material DEF M Material { } } }\nShape { appearance USE M }\n",
+    );
     assert_eq!((e.line, e.column), (3, 20));
+    // Root nodes are children nodes (ISO/IEC 14772-1 4.4.2.1), in VRML97 files.
+    let e = err("#VRML V2.0 utf8\nGroup { }\n  Coordinate { point [ 0 0 0 ] }\n");
+    assert_eq!((e.kind, e.line, e.column), (ErrorKind::TypeMismatch, 3, 3));
+    assert!(
+        e.expected
+            .contains("children node for a root node of the file"),
+        "{e}"
+    );
+    let e = err("#VRML V2.0 utf8\nPROTO Red [] { Material { } }\nRed { }\n");
+    assert_eq!((e.line, e.found.as_str()), (3, "'Red' (a Material)"));
+    parse(
+        "#VRML V2.0 utf8\nPROTO G [] { Group { } Material { } }\nEXTERNPROTO E [] \"e.wrl\"\nG { } E { }\n",
+        "ok.wrl",
+    )
+    .unwrap();
+    parse(
+        "#X3D V3.0 utf8\nPROFILE Immersive\nCoordinate { }\n",
+        "ok.x3dv",
+    )
+    .unwrap();
     // A PROTO instance stands for the first node of its body; EXTERNPROTOs for anything.
     let e = err(
         "#VRML V2.0 utf8\nPROTO Red [] { Material { diffuseColor 1 0 0 } }\nShape { geometry Red { } }\n",

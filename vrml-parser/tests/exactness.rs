@@ -33,13 +33,15 @@ fn scene(t: &str) -> String {
     format!(
         "#VRML V2.0 utf8\n\
          DEF T Transform {{ translation {t} {t} {t} rotation {t} {t} {t} {t} }}\n\
-         DEF M Material {{ transparency {t} diffuseColor {t} {t} {t} }}\n\
-         DEF X TextureTransform {{ center {t} {t} }}\n\
+         Shape {{ appearance Appearance {{\n\
+           material DEF M Material {{ transparency {t} diffuseColor {t} {t} {t} }}\n\
+           textureTransform DEF X TextureTransform {{ center {t} {t} }} }}\n\
+         geometry IndexedFaceSet {{\n\
+           coord DEF C Coordinate {{ point [ {t} {t} {t} ] }}\n\
+           color DEF K Color {{ color [ {t} {t} {t} ] }}\n\
+           texCoord DEF U TextureCoordinate {{ point [ {t} {t} ] }} }} }}\n\
          DEF S ScalarInterpolator {{ key [ {t} {t} ] }}\n\
-         DEF O OrientationInterpolator {{ keyValue [ {t} {t} {t} {t} ] }}\n\
-         DEF C Coordinate {{ point [ {t} {t} {t} ] }}\n\
-         DEF K Color {{ color [ {t} {t} {t} ] }}\n\
-         DEF U TextureCoordinate {{ point [ {t} {t} ] }}\n"
+         DEF O OrientationInterpolator {{ keyValue [ {t} {t} {t} {t} ] }}\n"
     )
 }
 

@@ -205,11 +205,15 @@ fn utf16_with_bom_is_decoded() {
 #[test]
 fn huge_number_arrays_keep_spans_and_values() {
     // Larger than the size at which arrays are cut out of pest's input.
-    let mut text = String::from("#VRML V2.0 utf8\nDEF C Coordinate { point [\n");
+    let mut text = String::from(
+        "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord DEF C Coordinate { point [\n",
+    );
     for i in 0..5000 {
         text.push_str(&format!("{i} {}.5 -{i}e-1,\n", i % 7));
     }
-    text.push_str("] }\nDEF I IndexedFaceSet { coordIndex [ 0 1 2 -1 ] coord USE C }\n");
+    text.push_str(
+        "] } } }\nShape { geometry DEF I IndexedFaceSet { coordIndex [ 0 1 2 -1 ] coord USE C } }\n",
+    );
     let doc = parse(&text, "big.wrl").unwrap();
     assert_eq!(doc.write_lossless(), text);
     let Some(FieldValue::MFVec3f(p)) = doc.find_def("C").unwrap().field("point") else {
