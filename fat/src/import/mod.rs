@@ -14,6 +14,9 @@
 //!   turned into FATs.
 //! - [`morphfaces`]: the Wild Magic MorphFaces morph-target set, as viseme,
 //!   expression and head-rotation tables.
+//! - [`vrml`]: plain VRML97 scenes (Shapes with IndexedFaceSets, transforms
+//!   applied, CoordinateInterpolators kept as deformations), for `.wrl`
+//!   files that are not facekit face models.
 //!
 //! Every importer makes its meshes' triangle winding agree across shared
 //! edges ([`mesh_fix`]): a triangle wound against its neighbours makes the
@@ -42,6 +45,7 @@ pub mod morphfaces;
 pub mod obj;
 mod text;
 pub mod visage_fdp;
+pub mod vrml;
 pub mod xface_fdp;
 
 pub use error::{ImportError, ImportErrorKind, Location};

@@ -381,6 +381,9 @@ fn info(model: &str) -> Result<()> {
     }
     let _ = writeln!(w, "feature points: {} bound", m.fdp.points.len());
     match m.fapu() {
+        _ if m.fdp.points.is_empty() && m.fapu_override.is_none() => {
+            let _ = writeln!(w, "FAPU: none (no FDP, no FAPU)");
+        }
         Ok(f) => {
             let _ = writeln!(
                 w,
@@ -684,6 +687,11 @@ fn import(kind: ImportKind) -> Result<()> {
                 .first()
                 .and_then(|o| Path::new(o).parent().map(Path::to_owned));
             (model, out, dir)
+        }
+        ImportKind::Vrml { wrl, out } => {
+            let bytes = fail::read_file(Path::new(&wrl))?;
+            let model = fat::import::vrml::import(&bytes, &wrl).map_err(fail::invalid)?;
+            (model, out, Path::new(&wrl).parent().map(Path::to_owned))
         }
         ImportKind::Morphfaces { dir, out } => {
             let entries =

@@ -32,11 +32,9 @@ pub fn model(arg: &str) -> Result<LoadedModel> {
     let name = path.display().to_string();
     let model = match extension(path).as_deref() {
         Some("wfm") => fat::import::candide3::import(&bytes, &name).map_err(fail::invalid)?,
-        Some("wrl" | "wrl.gz" | "gz" | "x3dv") => {
-            fat::format::read(&bytes, &name).map_err(fail::invalid)?
-        }
+        Some("wrl" | "wrl.gz" | "gz" | "x3dv") => vrml_model(&bytes, &name)?,
         _ if bytes.starts_with(b"#VRML") || bytes.starts_with(&[0x1f, 0x8b]) => {
-            fat::format::read(&bytes, &name).map_err(fail::invalid)?
+            vrml_model(&bytes, &name)?
         }
         _ => {
             return Err(fail::usage(format!(
@@ -50,6 +48,22 @@ pub fn model(arg: &str) -> Result<LoadedModel> {
         dir,
         label: name,
     })
+}
+
+/// A VRML file: a facekit face model (or MPEG-4 BIFS face) through
+/// `fat::format::read`, otherwise a plain VRML97 scene through
+/// `fat::import::vrml`, said on stderr.
+fn vrml_model(bytes: &[u8], name: &str) -> Result<FaceModel> {
+    let doc = fat::import::vrml::parse(bytes, name).map_err(fail::invalid)?;
+    if fat::import::vrml::is_face_model(&doc) {
+        return fat::format::read(bytes, name).map_err(fail::invalid);
+    }
+    let model = fat::import::vrml::import_document(&doc, name).map_err(fail::invalid)?;
+    eprintln!(
+        "{name}: not a facekit face model; imported as a plain VRML97 scene: {} meshes",
+        model.meshes.len()
+    );
+    Ok(model)
 }
 
 /// The texture files the model's materials name, read from `dir` (the

@@ -170,6 +170,13 @@ pub enum ImportKind {
         #[arg(long)]
         out: String,
     },
+    /// A plain VRML97 scene (.wrl, .wrl.gz): its IndexedFaceSet Shapes as meshes.
+    Vrml {
+        wrl: String,
+        /// OUT.wrl, OUT.wrl.gz (or OUT.glb).
+        #[arg(long)]
+        out: String,
+    },
     /// A Wild Magic MorphFaces folder (M0BasePosNor.txt, SharedTexTri.txt, ...).
     Morphfaces {
         dir: String,
