@@ -6,3 +6,4 @@ mod import;
 mod strategies;
 mod tables;
 mod validation;
+mod vrml_scene;

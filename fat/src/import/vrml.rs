@@ -135,9 +135,9 @@ pub fn parse_error(e: &vrml_parser::Error, file: &str) -> ImportError {
 
 /// Imports an already parsed scene (see the module docs).
 pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportError> {
-    let scene = doc.scene().map_err(|e| {
-        parse_error(&vrml_parser::Error::Parse(e), file)
-    })?;
+    let scene = doc
+        .scene()
+        .map_err(|e| parse_error(&vrml_parser::Error::Parse(e), file))?;
     let mut w = Walker {
         doc,
         scene: &scene,
@@ -151,10 +151,15 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
         concave: 0,
         normals_dropped: 0,
         inlines: 0,
+        empty_shapes: 0,
         other_geometry: BTreeMap::new(),
     };
-    let mut stack: Vec<(NodeId, Mat4, usize)> =
-        scene.roots.iter().rev().map(|&r| (r, Mat4::IDENTITY, 0)).collect();
+    let mut stack: Vec<(NodeId, Mat4, usize)> = scene
+        .roots
+        .iter()
+        .rev()
+        .map(|&r| (r, Mat4::IDENTITY, 0))
+        .collect();
     while let Some((id, m, depth)) = stack.pop() {
         if depth > MAX_DEPTH {
             return Err(ImportError::in_file(
@@ -247,13 +252,19 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
     if w.concave > 0 {
         md.insert(
             "vrml.concave_polygons".into(),
-            format!("{} polygons were concave and triangulated by ear clipping", w.concave),
+            format!(
+                "{} polygons were concave and triangulated by ear clipping",
+                w.concave
+            ),
         );
     }
     if w.dropped_polygons > 0 {
         md.insert(
             "vrml.dropped_polygons".into(),
-            format!("{} polygons with fewer than three distinct corners dropped", w.dropped_polygons),
+            format!(
+                "{} polygons with fewer than three distinct corners dropped",
+                w.dropped_polygons
+            ),
         );
     }
     if w.normals_dropped > 0 {
@@ -262,6 +273,15 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
             format!(
                 "{} meshes had normals that are not one per coordinate (per face, or a normalIndex that disagrees); they are computed instead",
                 w.normals_dropped
+            ),
+        );
+    }
+    if w.empty_shapes > 0 {
+        md.insert(
+            "vrml.empty_shapes".into(),
+            format!(
+                "{} IndexedFaceSets without a triangle left out",
+                w.empty_shapes
             ),
         );
     }
@@ -279,7 +299,10 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
             .collect();
         md.insert(
             "vrml.skipped_geometry".into(),
-            format!("Shapes whose geometry is not an IndexedFaceSet: {}", list.join(", ")),
+            format!(
+                "Shapes whose geometry is not an IndexedFaceSet: {}",
+                list.join(", ")
+            ),
         );
     }
     if !model.extra_deformations.is_empty() {
@@ -308,6 +331,7 @@ struct Walker<'a> {
     concave: usize,
     normals_dropped: usize,
     inlines: usize,
+    empty_shapes: usize,
     other_geometry: BTreeMap<String, usize>,
 }
 
@@ -527,13 +551,24 @@ impl Walker<'_> {
             }
         }
 
+        if triangles.is_empty() {
+            // Nothing to draw (an empty or all-degenerate IndexedFaceSet).
+            self.empty_shapes += 1;
+            self.names.remove(&name);
+            self.vertices -= points.len();
+            return Ok(());
+        }
         let normals = self.normals(geom, points.len(), coord_index, m);
         let material = self.material(node);
         let mesh = Mesh {
             name,
             positions,
             normals,
-            tex_coords: if tex_polygons.is_some() { tex_points } else { Vec::new() },
+            tex_coords: if tex_polygons.is_some() {
+                tex_points
+            } else {
+                Vec::new()
+            },
             triangles,
             tex_triangles,
             material,
@@ -758,7 +793,9 @@ fn ear_or_fan(poly: &[u32], positions: &[Vec3], concave: &mut usize) -> Vec<[usi
     let fan = || {
         (1..n - 1)
             .map(|i| [0, i, i + 1])
-            .filter(|t| poly[t[0]] != poly[t[1]] && poly[t[1]] != poly[t[2]] && poly[t[0]] != poly[t[2]])
+            .filter(|t| {
+                poly[t[0]] != poly[t[1]] && poly[t[1]] != poly[t[2]] && poly[t[0]] != poly[t[2]]
+            })
             .collect::<Vec<_>>()
     };
     if n == 3 {

@@ -18,7 +18,7 @@ pub struct LoadedModel {
 }
 
 /// Opens MODEL: `demo` (the built-in face), a facekit face model file
-/// (`.wrl`, `.wrl.gz`), or a CANDIDE-3 `.wfm`.
+/// (`.wrl`, `.wrl.gz`; a plain VRML97 scene otherwise), or a CANDIDE-3 `.wfm`.
 pub fn model(arg: &str) -> Result<LoadedModel> {
     if arg == "demo" {
         return Ok(LoadedModel {

@@ -640,3 +640,98 @@ mod render {
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
+
+mod vrml_scene {
+    //! Plain VRML97 scenes (no FaceKitModel, no FDP) through `fat::import::vrml`.
+    use super::*;
+
+    #[test]
+    fn info_reads_a_plain_scene_and_says_so() {
+        let o = facekit(&["info", &data("plain-scene.wrl")]);
+        ok(&o);
+        assert!(
+            stderr(&o)
+                .contains("not a facekit face model; imported as a plain VRML97 scene: 2 meshes"),
+            "{}",
+            stderr(&o)
+        );
+        let out = stdout(&o);
+        assert!(out.contains("meshes: 2 (8 vertices, 4 triangles)"), "{out}");
+        assert!(out.contains("Card_2"), "{out}");
+        assert!(out.contains("no FDP, no FAPU"), "{out}");
+        assert!(out.contains("other deformations: 4"), "{out}");
+    }
+
+    #[test]
+    fn convert_and_import_a_plain_scene() {
+        let dir = scratch("vrml-scene");
+        let glb = dir.join("scene.glb");
+        let o = facekit(&["convert", &data("plain-scene.wrl"), &s(&glb)]);
+        ok(&o);
+        node::check_glb(&glb);
+        let wrl = dir.join("scene-model.wrl");
+        let o = facekit(&[
+            "import",
+            "vrml",
+            &data("plain-scene.wrl"),
+            "--out",
+            &s(&wrl),
+        ]);
+        ok(&o);
+        // The written file is a facekit face model now: read without the fallback.
+        let o = facekit(&["info", &s(&wrl)]);
+        ok(&o);
+        assert!(
+            !stderr(&o).contains("not a facekit face model"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(stdout(&o).contains("meshes: 2 (8 vertices, 4 triangles)"));
+        assert!(leftovers(&dir).is_empty());
+    }
+
+    #[test]
+    fn a_bad_index_is_malformed_input_with_its_position() {
+        let dir = scratch("vrml-bad");
+        let bad = dir.join("bad.wrl");
+        std::fs::write(
+            &bad,
+            "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n  coord Coordinate { point [0 0 0] }\n  coordIndex [0 1 2] } }\n",
+        )
+        .unwrap();
+        let out = dir.join("bad.glb");
+        let o = facekit(&["convert", &s(&bad), &s(&out)]);
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        assert!(
+            stderr(&o).contains("bad.wrl:4:14: coordinate 1 is out of range"),
+            "{}",
+            stderr(&o)
+        );
+        assert!(!out.exists());
+    }
+
+    #[test]
+    fn corpus_wuson_converts_to_a_valid_glb() {
+        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
+            .map(PathBuf::from)
+            .filter(|p| p.is_dir())
+        else {
+            if std::env::var_os("CI").is_some() {
+                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
+            }
+            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+            return;
+        };
+        let dir = scratch("vrml-wuson");
+        let glb = dir.join("wuson.glb");
+        let wuson = corpus.join("vrml/assimp-wrl/WRL/Wuson.wrl");
+        let o = facekit(&["convert", &s(&wuson), &s(&glb)]);
+        ok(&o);
+        assert!(
+            stdout(&o).contains("1 meshes, 3205 vertices"),
+            "{}",
+            stdout(&o)
+        );
+        node::check_glb(&glb);
+    }
+}
