@@ -162,7 +162,7 @@ fn errors_name_file_line_and_column() {
         "tex.wrl:6:17: texture coordinate 3 is out of range: there are 1"
     );
 
-    let text = "#VRML V2.0 utf8\nDEF C Coordinate { point [0 0 0] }\nDEF I CoordinateInterpolator { key [0 1] keyValue [0 0 0] }\nShape { geometry IndexedFaceSet { coord USE C coordIndex [0 0 0] } }\nROUTE I.value_changed TO C.set_point\n";
+    let text = "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet { coord Coordinate { point [0 0 0] } coordIndex [0 0 0] } }\n";
     // The only polygon is degenerate: nothing to import, said plainly.
     let e = vrml::import(text.as_bytes(), "empty.wrl").unwrap_err();
     assert!(matches!(e.kind, ImportErrorKind::Unsupported(_)), "{e}");
