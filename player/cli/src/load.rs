@@ -84,6 +84,17 @@ pub fn image_files(
         }
         let path = dir.join(name);
         match std::fs::read(&path) {
+            // The GLB and the renderer take PNG; an uncompressed BMP is converted.
+            Ok(bytes) if crate::bmp::is_bmp(&bytes) => match crate::bmp::to_png(&bytes) {
+                Ok(png) => {
+                    out.insert(name.clone(), png);
+                }
+                Err(e) => warn(format!(
+                    "warning: texture {}: {e}; {} shows its colour only",
+                    path.display(),
+                    mesh.name
+                )),
+            },
             Ok(bytes) => {
                 out.insert(name.clone(), bytes);
             }

@@ -7,6 +7,7 @@
 //! writes outputs atomically and turns errors into exit codes (see
 //! [`fail::Kind`]).
 
+mod bmp;
 mod commands;
 mod fail;
 mod load;

@@ -735,3 +735,39 @@ mod vrml_scene {
         node::check_glb(&glb);
     }
 }
+
+mod bmp_textures {
+    //! BMP textures (MorphFaces' Eye.bmp) are converted to PNG in the GLB.
+    use super::*;
+
+    fn glb_json(path: &Path) -> serde_json::Value {
+        let b = std::fs::read(path).unwrap();
+        let n = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+        serde_json::from_slice(&b[20..20 + n]).unwrap()
+    }
+
+    #[test]
+    fn corpus_morphfaces_bmp_texture_is_embedded_as_png() {
+        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
+            .map(PathBuf::from)
+            .filter(|p| p.is_dir())
+        else {
+            if std::env::var_os("CI").is_some() {
+                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
+            }
+            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+            return;
+        };
+        let dir = scratch("bmp");
+        let glb = dir.join("mf.glb");
+        let input = corpus.join("faces/wildmagic-morphfaces");
+        let o = facekit(&["import", "morphfaces", &s(&input), "--out", &s(&glb)]);
+        ok(&o);
+        let json = glb_json(&glb);
+        let images = json["images"].as_array().expect("an image");
+        assert_eq!(images.len(), 1, "{json}");
+        assert_eq!(images[0]["name"], "Eye.bmp");
+        assert_eq!(images[0]["mimeType"], "image/png");
+        node::check_glb(&glb);
+    }
+}
