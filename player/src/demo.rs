@@ -21,13 +21,17 @@
 //! * The eyeballs and the head are rotated by `TransformTable`s (FAPs 23-28
 //!   on the eye transforms, 48-50 on `Head` about feature point 7.1); the jaw
 //!   transform carries the lower teeth and the tongue for FAPs 3, 14, 15.
+//!   The neck is no child of `Head`: mesh tables in the FATs of 48-50 bend
+//!   it, its top ring (hidden in the head) taking all of the head's rotation
+//!   and its cut end none, so the head never slides over a still neck.
 //! * A viseme or expression table is the sum of the low-level tables at the
 //!   FAP values listed in [`VISEME_FAPS`] and [`EXPRESSION_FAPS`], sampled at
 //!   weights 0, 21, 42 and 63 so the jaw's arc carries over.
 //!
 //! [`sequence`] is a [`FapSource`] of [`SEQUENCE_SECONDS`] seconds at 25 fps:
-//! speech-like visemes, expressions fading in and out, blinks, gaze shifts
-//! and head motion.
+//! speech-like visemes, expressions fading in and out, blinks (one of them
+//! slow, so a 16-frame contact sheet shows the eyes closed), gaze shifts and
+//! head motion.
 //!
 //! ```
 //! let face = player::demo::face();
@@ -67,6 +71,17 @@ const IRIS_ANGLE: f32 = 30.0 * PI / 180.0;
 const PUPIL_ANGLE: f32 = 11.0 * PI / 180.0;
 /// 7.1, the top of the spine: the centre of head rotation.
 const SPINE_TOP: Vec3 = Vec3::new(0.0, -0.45, -0.15);
+/// The neck's top ring (inside the head, under the jaw) and its cut end.
+const NECK_TOP: f32 = -0.5;
+const NECK_BOTTOM: f32 = -1.2;
+
+/// How much of the head's rotation a neck vertex at height `y` takes: all
+/// of it at the top ring, which stays hidden inside the head, none at the
+/// cut end, smoothly between, so the neck bends instead of the head's
+/// underside sliding over a still neck.
+fn neck_follow(y: f32) -> f32 {
+    smoothstep(NECK_BOTTOM, NECK_TOP, y)
+}
 const JAW_HINGE: Vec3 = Vec3::new(0.0, -0.35, -0.3);
 
 /// Length of the built-in sequence.
@@ -795,7 +810,14 @@ fn build_head() -> Head {
     }
     let mut neck = Part::new("Neck", Kind::Neck, skin, 0.1);
     let mut pts = Vec::new();
-    let (ring, heights) = (24, [-0.5f32, -0.85, -1.2]);
+    // Rings close enough for the neck to bend smoothly when its top follows
+    // the head (see `neck_follow`).
+    let (ring, heights): (usize, Vec<f32>) = (
+        24,
+        steps(NECK_TOP, NECK_BOTTOM, 8)
+            .chain([NECK_BOTTOM])
+            .collect(),
+    );
     for &y in &heights {
         for s in 0..ring {
             let b = 2.0 * PI * s as f32 / ring as f32;
@@ -1475,6 +1497,20 @@ impl FatBuilder<'_> {
             How::Head => {
                 fat.transforms
                     .push(self.transform_table(T_HEAD, info, unit, dir));
+                if let fat::fap::Motion::Rotation { axis } = info.motion {
+                    // The neck is no child of Head: its top follows the
+                    // head's rotation (about the same centre) by
+                    // `neck_follow`, sampled every 0.25 rad up to 1.5 rad
+                    // either way.
+                    let axis = axis.normalize_or_zero();
+                    let field = move |part: &Part, v: usize, x: f32| {
+                        let p = part.mesh.positions[v];
+                        let q = Quat::from_axis_angle(axis, x * unit * neck_follow(p.y));
+                        SPINE_TOP + q * (p - SPINE_TOP) - p
+                    };
+                    let borders: Vec<f32> = (-6..=6).map(|k| k as f32 * 25_000.0).collect();
+                    fat.meshes = self.mesh_tables(&borders, &|k| k == Kind::Neck, &field);
+                }
             }
             How::Pupil { side } => {
                 let c = eye_centre(side.sign());
@@ -1733,6 +1769,12 @@ pub fn face() -> FaceModel {
 // ---------------------------------------------------------------------------
 // The built-in sequence
 
+/// Blinks of the demo sequence: when each starts closing (s) and how long it
+/// stays closed (s).
+/// The slow one comes in sadness (which lowers the lids a little), not in
+/// surprise, which raises them and would keep the eye from closing.
+const BLINKS: [(f32, f32); 3] = [(1.28, 0.0), (3.18, 0.0), (4.2, 0.3)];
+
 /// A built-in FAP stream for the demo face: speech-like visemes, expressions
 /// fading in and out, blinks, gaze shifts and head motion.
 ///
@@ -1818,9 +1860,16 @@ impl DemoSequence {
         };
         f.mask.set(2, true);
         // Blinks: the upper lids close fully, the lower ones a little.
-        let blink = [1.4f32, 3.3, 5.0]
+        // Each closes in 0.12 s, holds, and opens in 0.12 s; the last one is
+        // a slow blink held long enough (0.3 s) that sixteen frames spread
+        // evenly over the sequence (a contact sheet's) catch it closed.
+        let blink = BLINKS
             .iter()
-            .map(|&b| (1.0 - ((t - b) / 0.12).abs()).max(0.0))
+            .map(|&(start, hold)| {
+                let closing = (t - start) / 0.12;
+                let opening = 1.0 - (t - start - 0.12 - hold) / 0.12;
+                closing.min(opening).clamp(0.0, 1.0)
+            })
             .fold(0.0, f32::max);
         let close = 1.0 - (1.0 - blink).powi(2);
         f.set(19, 1024.0 * close);
@@ -1971,6 +2020,67 @@ mod tests {
             let moved = out.transforms[transform].transform_point3(front) - front;
             assert!(moved.dot(front_moves) > 0.05, "FAP {fap}: {moved}");
         }
+    }
+
+    #[test]
+    fn the_neck_top_follows_the_head_and_its_end_stays() {
+        let face = face();
+        let engine = Engine::new(&face).expect("engine");
+        let neck = face
+            .meshes
+            .iter()
+            .position(|m| m.name == "Neck")
+            .expect("a neck");
+        assert_eq!(face.meshes[neck].parent, None);
+        for (fap, value) in [(48usize, -50_000.0f32), (49, 75_000.0), (50, 40_000.0)] {
+            let mut state = FapState::default();
+            state.set_fap(fap, value);
+            let mut out = engine.new_output();
+            engine.evaluate(&state, &mut out);
+            let moved = out.world_positions(neck);
+            let head = out.transforms[T_HEAD];
+            for (p, q) in face.meshes[neck].positions.iter().zip(&moved) {
+                if p.y == NECK_TOP {
+                    // Where the head's rotation takes it, up to the
+                    // sampling of the arc between borders (0.25 rad apart).
+                    let want = head.transform_point3(*p);
+                    assert!((*q - want).length() < 5e-3, "FAP {fap}: {q} vs {want}");
+                } else if p.y == NECK_BOTTOM {
+                    assert_eq!(q, p, "FAP {fap}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_contact_sheet_of_the_sequence_catches_a_blink() {
+        // The CLI's sheet: sixteen frames spread evenly over the 150. An eye
+        // shows closed when its upper lid (3.1) comes down to its lower lid
+        // (3.3), with whatever expression is on at the time.
+        let face = face();
+        let engine = Engine::new(&face).expect("engine");
+        let mut out = engine.new_output();
+        let lid = |out: &crate::DeformedFace, g, i| {
+            let FeaturePointBinding::Vertex { mesh, vertex } =
+                face.fdp.points[&FeaturePoint::new(g, i)]
+            else {
+                panic!()
+            };
+            out.world_positions(mesh)[vertex as usize]
+        };
+        let closed = (0..16u32)
+            .map(|k| k * 149 / 15)
+            .filter(|&i| {
+                let mut state = FapState::default();
+                for j in 0..=i {
+                    state.apply(&DemoSequence::frame(j));
+                }
+                engine.evaluate(&state, &mut out);
+                // Open the gap is about 0.1; closing lids may overlap.
+                lid(&out, 3, 1).y - lid(&out, 3, 3).y < 0.005
+            })
+            .count();
+        assert!(closed >= 1, "no sheet frame shows a closed eye");
     }
 
     #[test]
