@@ -510,3 +510,87 @@ fn decoder_streams_from_a_reader() {
     let e = Decoder::from_reader(&b"not fba"[..]).err().unwrap();
     assert_eq!(e.kind, FbaErrorKind::NoObjectStart);
 }
+
+/// FNV-1a, 64 bits: a fixed hash (std's hashers may change between
+/// releases), so that pinned values stay valid.
+fn fnv1a(h: &mut u64, bytes: &[u8]) {
+    for &b in bytes {
+        *h ^= u64::from(b);
+        *h = h.wrapping_mul(0x0100_0000_01b3);
+    }
+}
+
+/// Everything a decoded frame says, in a fixed byte order.
+fn hash_frames(frames: &[FapFrame]) -> u64 {
+    let mut h = 0xcbf2_9ce4_8422_2325;
+    for f in frames {
+        fnv1a(&mut h, &f.time_us.to_le_bytes());
+        for k in 1..=68 {
+            fnv1a(&mut h, &[u8::from(f.mask.contains(k))]);
+            fnv1a(&mut h, &f.values[k - 1].to_bits().to_le_bytes());
+        }
+        let (v, e) = (&f.viseme, &f.expression);
+        fnv1a(&mut h, &[v.select1, v.select2, v.blend, u8::from(v.def)]);
+        fnv1a(&mut h, &[e.select1, e.intensity1, e.select2, e.intensity2]);
+        fnv1a(&mut h, &[u8::from(e.init_face), u8::from(e.def)]);
+    }
+    h
+}
+
+/// The bitstream is pinned: these corpus files encode to the same bytes and
+/// decode to the same frames as when the decoder was made faster (the hashes
+/// were taken from the decoder before that change).
+#[test]
+fn corpus_streams_encode_and_decode_as_pinned() {
+    let Some(dir) = corpus("corpus_streams_encode_and_decode_as_pinned") else {
+        return;
+    };
+    const PINNED: &[(&str, u8, u64, u64)] = &[
+        ("xface/joy.fap", 1, 0xcacfadf40c2a641f, 0xc8150911095e8c82),
+        ("xface/joy.fap", 0, 0x70a88e2857906191, 0x6c2b7024d7f37ed1),
+        ("xface/anger.fap", 1, 0xbfbbf00c34425acd, 0xdad6b7cc3645fba9),
+        ("xface/test.fap", 4, 0xfee540f13731441d, 0x0bef4550ba626baf),
+        (
+            "greta/AU_Interpolation_1111.fap",
+            1,
+            0x47f1d1b8874f328a,
+            0x57b4ffecbd0e1b41,
+        ),
+        (
+            "greta/AU_Interpolation_1134.fap",
+            0,
+            0x79f155fe7a2b87e0,
+            0x65c6ac16f2b228b5,
+        ),
+        ("vreng/joy.fap", 1, 0x67658524c214ba66, 0x706c6f8cebd14612),
+        ("vreng/eyes.fap", 31, 0xe456bb1f7413b631, 0xab88f256505cfebb),
+        (
+            "synthetic/highlevel_example.fap",
+            1,
+            0xdad3f9eb0dd4ada9,
+            0xe4d6a242980b4edc,
+        ),
+        (
+            "synthetic/highlevel_example.fap",
+            0,
+            0x29525a3a5276840d,
+            0xe4d6a242980b4edc,
+        ),
+    ];
+    let mut checked = 0;
+    for &(file, q, bytes_hash, frames_hash) in PINNED {
+        let (h, frames) = read_fap_file(dir.join("fap").join(file)).unwrap();
+        let bytes = encoder(q, h.fps).encode(&frames).unwrap();
+        let mut bh = 0xcbf2_9ce4_8422_2325;
+        fnv1a(&mut bh, &bytes);
+        let dec = decode(&bytes).unwrap();
+        assert_eq!(bh, bytes_hash, "{file} at fap_quant {q}: encoded bytes");
+        assert_eq!(
+            hash_frames(&dec),
+            frames_hash,
+            "{file} at fap_quant {q}: decoded frames"
+        );
+        checked += 1;
+    }
+    assert!(checked >= 8, "only {checked} pinned streams checked");
+}
