@@ -34,6 +34,12 @@ fn main() -> Result<()> {
         .map(PathBuf::from)
         .filter(|p| p.is_dir())
         .ok_or("set FACEKIT_CORPUS to the shared corpus folder (e.g. /work/shared/corpus)")?;
+    let args: Vec<String> = std::env::args().skip(1).collect();
+    if let [mode, file, times] = &args[..]
+        && mode == "--decode-only"
+    {
+        return decode_only(&corpus.join("fap").join(file), times.parse()?);
+    }
     let files = fap_files(&corpus.join("fap"));
     if files.is_empty() {
         return Err(format!("no .fap files under {}", corpus.join("fap").display()).into());
@@ -294,6 +300,23 @@ fn time_decodes(bytes: &[u8]) -> Result<Timing> {
         wall,
         decodes: n,
     })
+}
+
+/// `--decode-only FILE TIMES`: encodes FILE (under `$FACEKIT_CORPUS/fap`) at
+/// `fap_quant` 1 and decodes it TIMES times, for counting instructions
+/// under callgrind (the difference of two counts is the decoding alone).
+fn decode_only(path: &Path, times: usize) -> Result<()> {
+    let (h, frames) = read_fap_file(path)?;
+    let bytes = encoder(1, h.fps)?.encode(&frames)?;
+    let mut n = 0usize;
+    for _ in 0..times {
+        for f in Decoder::new(&bytes[..])? {
+            std::hint::black_box(f?);
+            n += 1;
+        }
+    }
+    std::hint::black_box(n);
+    Ok(())
 }
 
 fn report_speed(label: &str, frames: usize, duration: f64, bytes: usize, t: &Timing) {

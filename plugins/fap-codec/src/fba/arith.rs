@@ -8,7 +8,7 @@
 //! coding a symbol costs O(log n) instead of the linear search and update
 //! over the whole alphabet.
 
-use super::bits::{BitReader, BitWriter, Checkpoint, ReadFail};
+use super::bits::{BitReader, BitWriter, Checkpoint, ReadFail, STUFF_AFTER_ZEROS};
 
 const TOP: u32 = 65535;
 const Q1: u32 = 16384;
@@ -275,8 +275,11 @@ pub struct Decoder {
     /// Bits taken before the first failed read.
     valid: u32,
     fail: Option<ReadFail>,
-    /// Reader states before each of the last 16 bits taken.
-    ring: [Checkpoint; 16],
+    /// The reader's state before each of the last 16 reads, and `taken`
+    /// then. A read takes at least one bit, so the last
+    /// [`DECODER_OVERREAD`] bits start at or after the oldest.
+    ring: [(Checkpoint, u32); 16],
+    reads: u32,
 }
 
 impl Decoder {
@@ -288,30 +291,46 @@ impl Decoder {
             taken: 0,
             valid: 0,
             fail: None,
-            ring: [Checkpoint::default(); 16],
+            ring: [(Checkpoint::default(), 0); 16],
+            reads: 0,
         };
-        for _ in 0..16 {
-            d.code = (d.code << 1) | d.next_bit(r);
-        }
+        d.code = d.next_bits(r, 16);
         d
     }
 
-    fn next_bit<B: AsRef<[u8]>>(&mut self, r: &mut BitReader<B>) -> u32 {
-        self.ring[(self.taken & 15) as usize] = r.checkpoint();
-        self.taken += 1;
-        if self.fail.is_some() {
-            return 0;
-        }
-        match r.bit() {
-            Ok(b) => {
-                self.valid += 1;
-                u32::from(b)
-            }
-            Err(e) => {
-                self.fail = Some(e);
-                0
+    /// The next `n` (1..=31) bits of the code; after a failed read, 0s.
+    #[inline]
+    fn next_bits<B: AsRef<[u8]>>(&mut self, r: &mut BitReader<B>, n: u32) -> u32 {
+        self.ring[(self.reads & 15) as usize] = (r.checkpoint(), self.taken);
+        self.reads += 1;
+        self.taken += n;
+        if self.fail.is_none() {
+            if n <= STUFF_AFTER_ZEROS
+                && let Some(v) = r.plain_bits(n)
+            {
+                self.valid += n;
+                return v;
             }
         }
+        // Bit by bit: the stuffing, the end and start codes.
+        let mut v = 0;
+        for _ in 0..n {
+            let bit = match self.fail {
+                Some(_) => 0,
+                None => match r.bit() {
+                    Ok(b) => {
+                        self.valid += 1;
+                        u32::from(b)
+                    }
+                    Err(e) => {
+                        self.fail = Some(e);
+                        0
+                    }
+                },
+            };
+            v = (v << 1) | bit;
+        }
+        v
     }
 
     /// The count `cum` with `cumul[s+1] <= cum < cumul[s]` for the coded `s`.
@@ -336,22 +355,27 @@ impl Decoder {
         if self.code < self.low || self.code > self.high {
             return Err(ArFail::Corrupt);
         }
-        loop {
-            if self.high < Q2 {
-            } else if self.low >= Q2 {
-                self.code -= Q2;
-                self.low -= Q2;
-                self.high -= Q2;
-            } else if self.low >= Q1 && self.high < Q3 {
-                self.code -= Q1;
-                self.low -= Q1;
-                self.high -= Q1;
-            } else {
-                break;
-            }
-            self.low <<= 1;
-            self.high = (self.high << 1) | 1;
-            self.code = (self.code << 1) | self.next_bit(r);
+        // The description's renormalisation shifts one bit at a time while
+        // the interval lies in one half (E1, E2), then while it straddles
+        // the middle within the middle half (E3); once an E3 shift happened
+        // neither half can hold it. Both runs are counted and shifted at once.
+        let same = (((self.low ^ self.high) << 16).leading_zeros()).min(16);
+        if same > 0 {
+            let ones = (1u32 << same) - 1;
+            self.low = (self.low << same) & TOP;
+            self.high = ((self.high << same) | ones) & TOP;
+            self.code = ((self.code << same) & TOP) | self.next_bits(r, same);
+        }
+        // E3 while bit 14 of low is 1 and of high 0 (top bits 0 and 1):
+        // each shift drops bit 14 and keeps the top bit.
+        let straddle = ((self.low & !self.high & 0x7FFF) << 17).leading_ones();
+        if straddle > 0 {
+            let ones = (1u32 << straddle) - 1;
+            self.low = (self.low << straddle) & 0x7FFF;
+            self.high = ((self.high << straddle) & 0x7FFF) | Q2 | ones;
+            self.code = (self.code & Q2)
+                | ((self.code << straddle) & 0x7FFF)
+                | self.next_bits(r, straddle);
         }
         Ok(())
     }
@@ -422,8 +446,21 @@ impl Decoder {
         if keep > self.valid {
             return Err(ArFail::Truncated(self.fail.unwrap_or(ReadFail::End)));
         }
-        r.restore(self.ring[(keep & 15) as usize]);
-        Ok(())
+        // The latest read that started at or before `keep`; its bits up to
+        // `keep` were valid, so reading them again gives the same.
+        let oldest = self.reads.saturating_sub(16);
+        for i in (oldest..self.reads).rev() {
+            let (at, taken) = self.ring[(i & 15) as usize];
+            if taken <= keep {
+                r.restore(at);
+                r.bits(keep - taken).map_err(ArFail::Truncated)?;
+                return Ok(());
+            }
+        }
+        // Every read takes a bit or more, so the last DECODER_OVERREAD bits
+        // span at most that many reads, all in the ring.
+        debug_assert!(false, "the read at bit {keep} left the ring");
+        Err(ArFail::Corrupt)
     }
 }
 

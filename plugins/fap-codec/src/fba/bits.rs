@@ -185,6 +185,38 @@ impl<B: AsRef<[u8]>> BitReader<B> {
         Ok(bit)
     }
 
+    /// `n` ≤ 22 payload bits at once, when that is certain to be plain: the
+    /// bits are in the data and no run of zeros in them (counted on from the
+    /// run before) reaches the stuffing length, so there is no stuffed bit
+    /// to remove and no start code. `None` (and nothing read) otherwise; the
+    /// caller then reads bit by bit, which finds the stuffing or the error.
+    #[inline]
+    pub fn plain_bits(&mut self, n: u32) -> Option<u32> {
+        debug_assert!(n <= STUFF_AFTER_ZEROS);
+        if n == 0 {
+            return Some(0);
+        }
+        let data = self.data.as_ref();
+        let byte = (self.pos >> 3) as usize;
+        let window = data.get(byte..byte + 8)?;
+        let word = u64::from_be_bytes(window.try_into().ok()?) << (self.pos & 7);
+        // 8 bytes from a byte boundary hold at least 57 bits past `pos`.
+        let chunk = (word >> (64 - n)) as u32;
+        let leading_zeros = (chunk << (32 - n)).leading_zeros().min(n);
+        // A run that reaches STUFF_AFTER_ZEROS can only start the chunk:
+        // after a 1, fewer than n <= 22 bits remain.
+        if self.zero_run + leading_zeros >= STUFF_AFTER_ZEROS {
+            return None;
+        }
+        self.zero_run = if chunk == 0 {
+            self.zero_run + n
+        } else {
+            chunk.trailing_zeros()
+        };
+        self.pos += u64::from(n);
+        Some(chunk)
+    }
+
     /// `n` ≤ 32 payload bits, most significant first.
     pub fn bits(&mut self, n: u32) -> Result<u32, ReadFail> {
         let mut v = 0u32;
