@@ -13,7 +13,10 @@
 //! (skipped frames). Beside each, the figures of Pandzic 2002, Table 1: about
 //! 2-6 kbit/s for low-level FAP streams, about 0.3 kbit/s for viseme-only
 //! streams. Last, the decode speed in multiples of real time for the longest
-//! streams (target: at least 10,000x).
+//! streams (target: at least 10,000x), from the thread's CPU time and from
+//! the wall clock, and, where valgrind is installed, the instructions a
+//! decode and a frame take under callgrind (the same on a loaded machine).
+//! `--decode-only FILE TIMES` only decodes FILE TIMES times, for profilers.
 
 use std::path::{Path, PathBuf};
 use std::time::Instant;
@@ -207,6 +210,13 @@ fn main() -> Result<()> {
             bytes.len(),
             &time_decodes(&bytes)?,
         );
+        match callgrind_instructions(&name) {
+            Some(per_decode) => println!(
+                "  {name} under callgrind: {per_decode:.0} instructions a decode, {:.0} a frame",
+                per_decode / frames.len() as f64
+            ),
+            None => println!("  (valgrind not found: no instruction counts)"),
+        }
     }
     // A long stream: the Xface files one after the other (about 40 s).
     let mut long = Vec::new();
@@ -300,6 +310,29 @@ fn time_decodes(bytes: &[u8]) -> Result<Timing> {
         wall,
         decodes: n,
     })
+}
+
+/// Instructions one decode of FILE takes (fap_quant 1), counted by
+/// callgrind: the difference between 11 decodes and 1 (so reading and
+/// encoding the file are left out). Deterministic, unlike the timings on a
+/// shared machine. `None` without valgrind.
+fn callgrind_instructions(file: &str) -> Option<f64> {
+    let exe = std::env::current_exe().ok()?;
+    let count = |times: u32| -> Option<f64> {
+        let out = std::process::Command::new("valgrind")
+            .args(["--tool=callgrind", "--callgrind-out-file=/dev/null"])
+            .arg(&exe)
+            .args(["--decode-only", file, &times.to_string()])
+            .output()
+            .ok()?;
+        if !out.status.success() {
+            return None;
+        }
+        let err = String::from_utf8_lossy(&out.stderr);
+        let line = err.lines().find(|l| l.contains("Collected :"))?;
+        line.rsplit(':').next()?.trim().parse().ok()
+    };
+    Some((count(11)? - count(1)?) / 10.0)
 }
 
 /// `--decode-only FILE TIMES`: encodes FILE (under `$FACEKIT_CORPUS/fap`) at
