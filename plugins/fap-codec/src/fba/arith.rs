@@ -304,13 +304,12 @@ impl Decoder {
         self.ring[(self.reads & 15) as usize] = (r.checkpoint(), self.taken);
         self.reads += 1;
         self.taken += n;
-        if self.fail.is_none() {
-            if n <= STUFF_AFTER_ZEROS
-                && let Some(v) = r.plain_bits(n)
-            {
-                self.valid += n;
-                return v;
-            }
+        if self.fail.is_none()
+            && n <= STUFF_AFTER_ZEROS
+            && let Some(v) = r.plain_bits(n)
+        {
+            self.valid += n;
+            return v;
         }
         // Bit by bit: the stuffing, the end and start codes.
         let mut v = 0;
@@ -373,9 +372,8 @@ impl Decoder {
             let ones = (1u32 << straddle) - 1;
             self.low = (self.low << straddle) & 0x7FFF;
             self.high = ((self.high << straddle) & 0x7FFF) | Q2 | ones;
-            self.code = (self.code & Q2)
-                | ((self.code << straddle) & 0x7FFF)
-                | self.next_bits(r, straddle);
+            self.code =
+                (self.code & Q2) | ((self.code << straddle) & 0x7FFF) | self.next_bits(r, straddle);
         }
         Ok(())
     }
