@@ -359,21 +359,20 @@ impl Decoder {
         // the middle within the middle half (E3); once an E3 shift happened
         // neither half can hold it. Both runs are counted and shifted at once.
         let same = (((self.low ^ self.high) << 16).leading_zeros()).min(16);
-        if same > 0 {
-            let ones = (1u32 << same) - 1;
-            self.low = (self.low << same) & TOP;
-            self.high = ((self.high << same) | ones) & TOP;
-            self.code = ((self.code << same) & TOP) | self.next_bits(r, same);
-        }
+        let low = (self.low << same) & TOP;
+        let high = ((self.high << same) | ((1u32 << same) - 1)) & TOP;
         // E3 while bit 14 of low is 1 and of high 0 (top bits 0 and 1):
         // each shift drops bit 14 and keeps the top bit.
-        let straddle = ((self.low & !self.high & 0x7FFF) << 17).leading_ones();
-        if straddle > 0 {
-            let ones = (1u32 << straddle) - 1;
-            self.low = (self.low << straddle) & 0x7FFF;
-            self.high = ((self.high << straddle) & 0x7FFF) | Q2 | ones;
-            self.code =
-                (self.code & Q2) | ((self.code << straddle) & 0x7FFF) | self.next_bits(r, straddle);
+        let straddle = ((low & !high & 0x7FFF) << 17).leading_ones();
+        let ones = (1u32 << straddle) - 1;
+        self.low = (low << straddle) & 0x7FFF;
+        self.high = ((high << straddle) & 0x7FFF) | Q2 | ones;
+        // One read for both runs (at most 16 + 15 bits).
+        let n = same + straddle;
+        if n > 0 {
+            let bits = self.next_bits(r, n);
+            let code = ((self.code << same) & TOP) | (bits >> straddle);
+            self.code = (code & Q2) | ((code << straddle) & 0x7FFF) | (bits & ones);
         }
         Ok(())
     }
