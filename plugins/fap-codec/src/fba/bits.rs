@@ -351,6 +351,52 @@ mod tests {
     }
 
     #[test]
+    fn plain_bits_read_what_bit_by_bit_reads() {
+        // Payload with zero runs of every length around the stuffing one.
+        let mut w = BitWriter::new();
+        w.start_code(0xBA);
+        let mut payload = Vec::new();
+        for i in 0..400u32 {
+            let run = (i * 7) % 30;
+            payload.extend(std::iter::repeat_n(false, run as usize));
+            payload.push(true);
+            payload.extend((0..(i % 5)).map(|k| (i >> k) & 1 == 1));
+        }
+        for &b in &payload {
+            w.bit(b);
+        }
+        w.next_start_code();
+        w.start_code(0xB1);
+        let bytes = w.into_bytes();
+        let mut r = BitReader::new(&bytes[..]);
+        assert_eq!(r.take_start_code(), Some(0xBA));
+        let (mut at, mut plain, mut i) = (0usize, 0, 0u32);
+        while at < payload.len() {
+            let n = (1 + (i * 5) % STUFF_AFTER_ZEROS).min((payload.len() - at) as u32);
+            let want = payload[at..at + n as usize]
+                .iter()
+                .fold(0u32, |v, &b| (v << 1) | u32::from(b));
+            let before = r.checkpoint();
+            let got = match r.plain_bits(n) {
+                Some(v) => {
+                    plain += 1;
+                    v
+                }
+                None => {
+                    assert_eq!(r.checkpoint(), before, "a refused read reads nothing");
+                    r.bits(n).unwrap()
+                }
+            };
+            assert_eq!(got, want, "{n} bits at payload bit {at}");
+            at += n as usize;
+            i += 1;
+        }
+        assert!(plain > i / 2, "{plain} of {i} reads were plain");
+        assert_eq!(r.take_start_code(), Some(0xB1));
+        assert!(r.at_end());
+    }
+
+    #[test]
     fn fork_and_join_continue_the_stream() {
         let mut a = BitWriter::new();
         a.bits(0b101, 3);
