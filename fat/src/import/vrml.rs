@@ -10,7 +10,9 @@
 //!   [`Mesh`], once per path that reaches it (a USE'd Shape or a USE'd
 //!   Transform above it gives one mesh per use). Names are the Shape's DEF
 //!   name (else the IndexedFaceSet's, else `Shape<n>`), made unique with
-//!   `_2`, `_3` ...;
+//!   `_2`, `_3` ...; X3D's `IndexedTriangleSet`, `TriangleSet` and
+//!   `IndexedQuadSet` are read the same way (their `index` cut into triangles
+//!   or quads; an incomplete last one left out);
 //! - **transforms are flattened**: each mesh's positions (and normals, and
 //!   interpolator displacements) are in world coordinates, with the
 //!   accumulated `Transform` matrices applied. [`crate::Transform`] is
@@ -216,7 +218,7 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
         return Err(ImportError::in_file(
             file,
             ImportErrorKind::Unsupported(
-                "no Shape with an IndexedFaceSet geometry: nothing to import".into(),
+                "no Shape with an IndexedFaceSet (or X3D triangle or quad set) geometry: nothing to import".into(),
             ),
         ));
     }
@@ -241,7 +243,7 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
     md.insert(
         "vrml.shapes".into(),
         format!(
-            "{} meshes from {} Shapes with an IndexedFaceSet (one per use), transforms applied to the positions",
+            "{} meshes from {} Shapes with an IndexedFaceSet (or an X3D triangle or quad set; one mesh per use), transforms applied to the positions",
             model.meshes.len(),
             w.shapes
         ),
@@ -404,7 +406,15 @@ impl Walker<'_> {
             return Ok(());
         };
         let geom = self.scene.node(g);
-        if geom.type_name != "IndexedFaceSet" {
+        // X3D's triangle and quad sets are fixed-size polygons over the same fields.
+        let (index_field, corners) = match geom.type_name.as_str() {
+            "IndexedFaceSet" => ("coordIndex", 0),
+            "IndexedTriangleSet" => ("index", 3),
+            "IndexedQuadSet" => ("index", 4),
+            "TriangleSet" => ("", 3),
+            _ => ("", 0),
+        };
+        if index_field.is_empty() && corners == 0 {
             *self
                 .other_geometry
                 .entry(geom.type_name.clone())
@@ -453,16 +463,19 @@ impl Walker<'_> {
                 )),
             ));
         }
-        let coord_index = ints(geom, "coordIndex");
-        let polygons = split(coord_index);
-        // Check every index before triangulating.
-        if let Some(&bad) = coord_index
+        let raw: Vec<i32> = match (index_field, corners) {
+            ("", _) => (0..points.len().min(i32::MAX as usize) as i32).collect(),
+            (f, _) => ints(geom, f).to_vec(),
+        };
+        // Check every index before triangulating (a set's own index has no -1).
+        let lowest = if corners == 0 { -1 } else { 0 };
+        if let Some(&bad) = raw
             .iter()
-            .find(|&&i| i < -1 || (i >= 0 && i as usize >= points.len()))
+            .find(|&&i| i < lowest || (i >= 0 && i as usize >= points.len()))
         {
             return Err(self.field_error(
-                "IndexedFaceSet",
-                "coordIndex",
+                &geom.type_name,
+                index_field,
                 Some(geom),
                 ImportErrorKind::IndexOutOfRange {
                     what: "coordinate",
@@ -471,6 +484,15 @@ impl Walker<'_> {
                 },
             ));
         }
+        let owned: Vec<i32> = if corners == 0 {
+            raw
+        } else {
+            raw.chunks_exact(corners)
+                .flat_map(|c| c.iter().copied().chain([-1]))
+                .collect()
+        };
+        let coord_index: &[i32] = &owned;
+        let polygons = split(coord_index);
         let ccw = boolean(geom, "ccw", true) != (m.determinant() < 0.0);
 
         // Texture coordinates: their own index, or the coordinate index.
@@ -489,8 +511,8 @@ impl Walker<'_> {
                     .find(|&&i| i >= 0 && i as usize >= tex_points.len())
             {
                 return Err(self.field_error(
-                    "IndexedFaceSet",
-                    "coordIndex",
+                    &geom.type_name,
+                    index_field,
                     Some(geom),
                     ImportErrorKind::IndexOutOfRange {
                         what: "texture coordinate (no texCoordIndex, so coordIndex indexes them)",
@@ -506,7 +528,7 @@ impl Walker<'_> {
                 .find(|&&i| i < -1 || (i >= 0 && i as usize >= tex_points.len()))
             {
                 return Err(self.field_error(
-                    "IndexedFaceSet",
+                    &geom.type_name,
                     "texCoordIndex",
                     Some(geom),
                     ImportErrorKind::IndexOutOfRange {
@@ -521,7 +543,7 @@ impl Walker<'_> {
                 || tp.iter().zip(&polygons).any(|(a, b)| a.len() != b.len())
             {
                 return Err(self.field_error(
-                    "IndexedFaceSet",
+                    &geom.type_name,
                     "texCoordIndex",
                     Some(geom),
                     ImportErrorKind::Inconsistent(format!(

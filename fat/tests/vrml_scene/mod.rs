@@ -196,7 +196,8 @@ fn face_models_are_told_apart_from_plain_scenes() {
 }
 
 /// Meshes and vertices per file, counted independently (a Python count of
-/// the Coordinate points and the polygons of each coordIndex, USEs placed).
+/// the Coordinate points and the polygons of each coordIndex or X3D
+/// IndexedTriangleSet index, USEs placed).
 const CORPUS: &[(&str, usize, usize, usize)] = &[
     ("vrml/assimp-wrl/WRL/Wuson.wrl", 1, 3205, 3732),
     ("vrml/threejs-vrml/creaseAngle.wrl", 2, 21, 28),
@@ -215,10 +216,17 @@ const CORPUS: &[(&str, usize, usize, usize)] = &[
     ),
     (
         "vrml/xj3d-parsetest/filter/IFSToITS/pyramids_ifs.x3dv",
-        3,
-        54,
-        18,
+        4,
+        72,
+        24,
     ),
+    (
+        "vrml/xj3d-parsetest/geometry/indexedtriangleset.x3dv",
+        3,
+        12,
+        6,
+    ),
+    ("vrml/xj3d-parsetest/filter/obj/its.x3dv", 1, 4160, 4096),
     (
         "vrml/xj3d-parsetest/filter/CombineTransform/shapeuse13.x3dv",
         3,
@@ -245,7 +253,7 @@ fn corpus_scenes_import_with_the_counted_meshes() {
         );
         checked += 1;
     }
-    assert!(checked >= 12, "checked {checked} files");
+    assert!(checked >= 14, "checked {checked} files");
 }
 
 #[test]
@@ -352,4 +360,20 @@ fn truncated_corpus_file_fails_cleanly() {
         cuts += 1;
     }
     assert_eq!(cuts, 24);
+}
+
+#[test]
+fn x3d_triangle_sets_become_meshes() {
+    let text = "#X3D V3.0 utf8\nPROFILE Interchange\nShape { geometry IndexedTriangleSet { index [0 1 2 2 3 0] coord Coordinate { point [0 0 0, 1 0 0, 1 1 0, 0 1 0] } } }\nShape { geometry TriangleSet { coord Coordinate { point [0 0 0, 1 0 0, 0 1 0, 5 5 5] } } }\n";
+    let m = vrml::import(text.as_bytes(), "its.x3dv").unwrap();
+    assert_eq!(m.meshes[0].triangles, [[0, 1, 2], [2, 3, 0]]);
+    // The incomplete trailing triangle of a TriangleSet is left out.
+    assert_eq!(m.meshes[1].triangles, [[0, 1, 2]]);
+    let bad = "#X3D V3.0 utf8\nPROFILE Interchange\nShape { geometry IndexedTriangleSet { index [0 1 9] coord Coordinate { point [0 0 0, 1 0 0, 0 1 0] } } }\n";
+    let e = vrml::import(bad.as_bytes(), "bad.x3dv").unwrap_err();
+    assert_eq!(e.line(), Some(3), "{e}");
+    assert!(
+        matches!(e.kind, ImportErrorKind::IndexOutOfRange { index: 9, .. }),
+        "{e}"
+    );
 }
