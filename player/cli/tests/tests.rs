@@ -212,7 +212,21 @@ mod convert {
         ok(&facekit(&["convert", "demo", &s(&glb)]));
         node::check_glb(&glb);
         if let Some(n) = node::morph_targets(&glb) {
-            assert_eq!(n, 400, "one morph target per FAT interval of the demo face");
+            // The count `info` reports for the demo face (436 since the neck follows the head).
+            let info = stdout(&facekit(&["info", "demo"]));
+            let intervals: u64 = info
+                .lines()
+                .find_map(|l| {
+                    l.trim()
+                        .strip_suffix(" mesh-table intervals (= GLB morph targets)")
+                })
+                .and_then(|n| n.parse().ok())
+                .expect("info reports the intervals");
+            assert_eq!(intervals, 436);
+            assert_eq!(
+                n, intervals,
+                "one morph target per FAT interval of the demo face"
+            );
         }
         // The face model file reads back with the same tables.
         let wrl = dir.join("demo.wrl.gz");
