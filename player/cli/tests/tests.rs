@@ -705,6 +705,17 @@ mod vrml_scene {
     }
 
     #[test]
+    fn render_draws_a_plain_scene() {
+        let dir = scratch("vrml-render");
+        let png = dir.join("scene.png");
+        let o = facekit(&["render", &data("plain-scene.wrl"), "--out", &s(&png)]);
+        ok(&o);
+        let bytes = std::fs::read(&png).unwrap();
+        assert!(bytes.starts_with(&[0x89, b'P', b'N', b'G']));
+        assert!(leftovers(&dir).is_empty());
+    }
+
+    #[test]
     fn a_bad_index_is_malformed_input_with_its_position() {
         let dir = scratch("vrml-bad");
         let bad = dir.join("bad.wrl");
