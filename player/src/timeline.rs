@@ -19,6 +19,11 @@ pub enum TimelineError {
         "source frame at {found_us} us comes after a frame at {previous_us} us: frames must be in time order"
     )]
     OutOfOrder { previous_us: i64, found_us: i64 },
+    /// A seek back in time on a source that can neither seek nor restart.
+    #[error(
+        "cannot seek back from {from_us} us to {to_us} us: the FAP source supports neither seeking nor restarting"
+    )]
+    CannotSeekBack { from_us: i64, to_us: i64 },
 }
 
 /// One output frame of a [`Timeline`].
@@ -133,6 +138,72 @@ impl<S: FapSource> Timeline<S> {
     /// The source, for example to ask for its audio.
     pub fn source_mut(&mut self) -> &mut S {
         &mut self.source
+    }
+
+    /// The first output frame at or after `time_us` (0 for times before 0).
+    pub fn index_at(&self, time_us: i64) -> u64 {
+        if time_us <= 0 {
+            return 0;
+        }
+        let per = 1_000_000u128 * u128::from(self.fps_den);
+        let k = (time_us as u128 * u128::from(self.fps_num)).div_ceil(per);
+        u64::try_from(k).unwrap_or(u64::MAX)
+    }
+
+    /// Moves so that the next [`Timeline::step`] gives the first output
+    /// frame at or after `time_us`.
+    pub fn seek(&mut self, time_us: i64) -> Result<(), TimelineError> {
+        self.seek_to_frame(self.index_at(time_us))
+    }
+
+    /// Moves so that the next [`Timeline::step`] gives output frame `index`.
+    ///
+    /// - Forward (`index` at or after the next frame) the timeline reads on
+    ///   through the source, applying every frame it skips: the frames that
+    ///   follow are exactly those a full play gives, on any source.
+    /// - Back, it asks the source to [`FapSource::seek`] to one source frame
+    ///   before the target (so the frame before it is there to interpolate
+    ///   from) and starts the running state from neutral there: the result
+    ///   is exact when the frames from that point on carry every FAP that
+    ///   matters (as [`crate::demo::sequence`]'s do); a FAP masked off in all
+    ///   of them reads neutral, not the value an earlier frame left.
+    /// - A source whose `seek` is unsupported is restarted with `seek(0)`
+    ///   where it supports that, and read forward (exact); one that supports
+    ///   neither gives [`TimelineError::CannotSeekBack`] and is left as it
+    ///   was.
+    pub fn seek_to_frame(&mut self, index: u64) -> Result<(), TimelineError> {
+        if index >= self.next_index {
+            self.next_index = index;
+            return Ok(());
+        }
+        let target = self.time_of(index);
+        let period = (1_000_000u64 * u64::from(self.info.fps_den))
+            .div_ceil(u64::from(self.info.fps_num.max(1)));
+        let from = target
+            .saturating_sub(i64::try_from(period).unwrap_or(i64::MAX))
+            .max(0);
+        match self.source.seek(from) {
+            Ok(()) => {}
+            Err(SourceError::Unsupported(_)) => match self.source.seek(0) {
+                Ok(()) => {}
+                Err(SourceError::Unsupported(_)) => {
+                    return Err(TimelineError::CannotSeekBack {
+                        from_us: self.time_of(self.next_index),
+                        to_us: target,
+                    });
+                }
+                Err(e) => return Err(e.into()),
+            },
+            Err(e) => return Err(e.into()),
+        }
+        self.next_index = index;
+        self.running = FapState::default();
+        self.last_time = None;
+        self.before = None;
+        self.after = None;
+        self.source_ended = false;
+        self.finished = false;
+        Ok(())
     }
 
     /// The next output frame, `Pending` when a live source has nothing yet,

@@ -177,3 +177,153 @@ fn zero_frame_rate_is_rejected() {
         Err(TimelineError::InvalidFrameRate { .. })
     ));
 }
+
+fn collect<S: fap_source::FapSource>(tl: &mut Timeline<S>) -> Vec<player::OutputFrame> {
+    let mut out = Vec::new();
+    loop {
+        match tl.step().unwrap() {
+            Step::Frame(f) => out.push(f),
+            Step::Pending => continue,
+            Step::End => return out,
+        }
+    }
+}
+
+#[test]
+fn seeking_the_demo_sequence_gives_the_frames_of_a_full_play() {
+    // 30 fps output over a 25 fps source: every frame interpolates.
+    let full = collect(&mut Timeline::new(player::demo::sequence(), 30, 1).unwrap());
+    assert_eq!(full.len(), 180);
+    let mut tl = Timeline::new(player::demo::sequence(), 30, 1).unwrap();
+    // Back and forth, to a frame time, between frame times, to the start.
+    for (time_us, want) in [
+        (3_000_000, 90usize),
+        (1_000_001, 31),
+        (5_500_000, 165),
+        (0, 0),
+        (2_033_333, 61),
+        (-5, 0),
+    ] {
+        tl.seek(time_us).unwrap();
+        for (k, expected) in full.iter().enumerate().skip(want).take(5) {
+            let Step::Frame(f) = tl.step().unwrap() else {
+                panic!("frame {k} after seeking to {time_us}")
+            };
+            assert_eq!(&f, expected, "frame {k} after seeking to {time_us} us");
+        }
+    }
+    tl.seek(6_000_000).unwrap();
+    assert_eq!(tl.step().unwrap(), Step::End);
+    tl.seek(5_950_000).unwrap();
+    assert_eq!(collect(&mut tl), full[180 - 1..].to_vec());
+}
+
+/// Frames where FAP 3 is sent only in the first one (it holds after) and
+/// FAP 4 ramps.
+fn sparse_frames() -> Vec<FapFrame> {
+    (0..10)
+        .map(|i| {
+            let mut f = frame(i * 100_000, &[(4, i as f32 * 10.0)]);
+            if i == 0 {
+                f.set(3, 77.0);
+            }
+            f
+        })
+        .collect()
+}
+
+#[test]
+fn seeking_forward_on_a_source_that_cannot_seek_reads_on_exactly() {
+    let full = run(VecSource::new(10, Some(1_000_000), sparse_frames()), 20);
+    let mut tl =
+        Timeline::new(VecSource::new(10, Some(1_000_000), sparse_frames()), 20, 1).unwrap();
+    tl.seek(525_000).unwrap();
+    let rest: Vec<(i64, FapState)> = collect(&mut tl)
+        .into_iter()
+        .map(|f| (f.time_us, f.state))
+        .collect();
+    assert_eq!(rest, full[11..].to_vec());
+    // FAP 3, sent only at 0, still holds.
+    assert_eq!(rest[0].1.fap(3), 77.0);
+}
+
+#[test]
+fn seeking_back_on_a_source_that_cannot_seek_is_an_error() {
+    let mut tl =
+        Timeline::new(VecSource::new(10, Some(1_000_000), sparse_frames()), 20, 1).unwrap();
+    for _ in 0..6 {
+        tl.step().unwrap();
+    }
+    let err = tl.seek(100_000).unwrap_err();
+    assert!(
+        matches!(
+            err,
+            TimelineError::CannotSeekBack {
+                from_us: 300_000,
+                to_us: 100_000
+            }
+        ),
+        "{err}"
+    );
+    // The timeline is left where it was.
+    let Step::Frame(f) = tl.step().unwrap() else {
+        panic!()
+    };
+    assert_eq!(f.time_us, 300_000);
+}
+
+/// A source that can only go back to its start (`seek(0)`).
+struct Rewindable {
+    frames: Vec<FapFrame>,
+    next: usize,
+}
+
+impl fap_source::FapSource for Rewindable {
+    fn info(&self) -> fap_source::StreamInfo {
+        fap_source::StreamInfo {
+            fps_num: 10,
+            fps_den: 1,
+            duration_us: Some(1_000_000),
+        }
+    }
+    fn pull(&mut self) -> Result<fap_source::Pull, fap_source::SourceError> {
+        self.next += 1;
+        Ok(match self.frames.get(self.next - 1) {
+            Some(&f) => fap_source::Pull::Frame(f),
+            None => fap_source::Pull::End,
+        })
+    }
+    fn seek(&mut self, time_us: i64) -> Result<(), fap_source::SourceError> {
+        if time_us != 0 {
+            return Err(fap_source::SourceError::Unsupported("seeking"));
+        }
+        self.next = 0;
+        Ok(())
+    }
+}
+
+#[test]
+fn seeking_back_restarts_a_source_that_can_restart_and_stays_exact() {
+    let full = run(VecSource::new(10, Some(1_000_000), sparse_frames()), 20);
+    let mut tl = Timeline::new(
+        Rewindable {
+            frames: sparse_frames(),
+            next: 0,
+        },
+        20,
+        1,
+    )
+    .unwrap();
+    let all: Vec<(i64, FapState)> = collect(&mut tl)
+        .into_iter()
+        .map(|f| (f.time_us, f.state))
+        .collect();
+    assert_eq!(all, full);
+    tl.seek(350_000).unwrap();
+    let rest: Vec<(i64, FapState)> = collect(&mut tl)
+        .into_iter()
+        .map(|f| (f.time_us, f.state))
+        .collect();
+    assert_eq!(rest, full[7..].to_vec());
+    assert_eq!(rest[0].1.fap(3), 77.0, "held from the first frame");
+}
