@@ -612,6 +612,21 @@ impl Engine {
         })
     }
 
+    /// The engine's vertex normals (unit, area-weighted, the model's
+    /// normals where a vertex has no area around it) of mesh `mesh` with
+    /// its vertices at `positions`; `None` when there is no such mesh or
+    /// `positions` is not one per vertex of it.
+    pub fn normals_of(&self, mesh: usize, positions: &[Vec3]) -> Option<Vec<Vec3>> {
+        let plan = self.meshes.get(mesh)?;
+        if positions.len() != plan.neutral.len() {
+            return None;
+        }
+        let mut face = vec![Vec3A::ZERO; plan.triangles.len()];
+        let mut normals = vec![Vec3::ZERO; positions.len()];
+        compute_normals(plan, positions, &mut face, &mut normals, Threads::Single);
+        Some(normals)
+    }
+
     /// How many FATs the engine was built with (the model's `fats.len()`).
     pub fn fat_count(&self) -> usize {
         self.fat_slots.len()

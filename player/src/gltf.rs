@@ -338,24 +338,6 @@ fn sparse_vec3(
     root.push(a)
 }
 
-/// Unit, area-weighted vertex normals (the engine's rule); a vertex with no
-/// area around it gets +z.
-fn vertex_normals(positions: &[Vec3], triangles: &[[u32; 3]]) -> Vec<Vec3> {
-    let mut n = vec![Vec3::ZERO; positions.len()];
-    for t in triangles {
-        let [a, b, c] = t.map(|i| positions.get(i as usize).copied().unwrap_or_default());
-        let f = (b - a).cross(c - a);
-        for &i in t {
-            if let Some(v) = n.get_mut(i as usize) {
-                *v += f;
-            }
-        }
-    }
-    n.into_iter()
-        .map(|v| v.try_normalize().unwrap_or(Vec3::Z))
-        .collect()
-}
-
 /// A node's local transform as glTF's translation, rotation, scale.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct Trs {
@@ -611,10 +593,12 @@ pub fn write_glb_with_images(
                 }
             }
             let positions = sparse_vec3(&mut root, &mut bin, count, entries, true);
-            // Normals: the change of the (unit) vertex normals across the
-            // interval, the table acting alone. Normals do not add up
-            // linearly, so this is the usual first-order approximation; the
-            // positions are exact.
+            // Normals: the change of the engine's vertex normals across the
+            // interval, the table acting alone, so at every border of a table
+            // acting alone the morphed normal is the engine's exactly. Normals
+            // do not add up linearly (nor along an interval), so in between
+            // and where several tables act it is a first-order approximation;
+            // the positions are exact.
             if border_normals
                 .as_ref()
                 .is_none_or(|b| !std::ptr::eq(b.0, tb))
@@ -627,9 +611,15 @@ pub fn write_glb_with_images(
                                 *q += tb.displacements[b * n + j];
                             }
                         }
-                        vertex_normals(&p, &mesh.triangles)
+                        engine.normals_of(m, &p).ok_or_else(|| {
+                            GltfError::EngineMismatch(format!(
+                                "mesh {m} has {} vertices in the model, {} in the engine",
+                                mesh.positions.len(),
+                                engine.vertex_count(m)
+                            ))
+                        })
                     })
-                    .collect();
+                    .collect::<Result<_, _>>()?;
                 border_normals = Some((tb, per_border));
             }
             let normals_at = &border_normals.as_ref().expect("computed").1;

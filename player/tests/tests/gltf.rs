@@ -155,6 +155,28 @@ impl Parsed {
         }
         p.into_iter().map(|q| world.transform_point3(q)).collect()
     }
+
+    /// Mesh `mesh`'s normals morphed by `weights`, in world coordinates and
+    /// unit length (as a renderer normalises them).
+    fn morphed_normals(&self, node: usize, weights: &[f32], world: Mat4) -> Vec<Vec3> {
+        let mesh = &self.root.meshes[self.root.nodes[node].mesh.expect("a mesh node").value()];
+        let prim = &mesh.primitives[0];
+        let nor = self.floats(prim.attributes[&Valid(json::mesh::Semantic::Normals)].value());
+        let mut n: Vec<Vec3> = nor.chunks_exact(3).map(Vec3::from_slice).collect();
+        for (t, w) in prim.targets.iter().flatten().zip(weights) {
+            if *w == 0.0 {
+                continue;
+            }
+            let d = self.floats(t.normals.expect("normal deltas").value());
+            for (q, d) in n.iter_mut().zip(d.chunks_exact(3)) {
+                *q += Vec3::from_slice(d) * *w;
+            }
+        }
+        let m = world.inverse().transpose();
+        n.into_iter()
+            .map(|q| m.transform_vector3(q).normalize_or_zero())
+            .collect()
+    }
 }
 
 fn demo_animation() -> Animation {
@@ -175,15 +197,29 @@ fn size_of(face: &player::DeformedFace) -> f32 {
     (hi - lo).length()
 }
 
+/// How far a GLB is from the engine over some samples.
+struct Errors {
+    /// Largest vertex distance, relative to the model's size.
+    position: f32,
+    /// Largest and mean angle between a vertex normal and the engine's, in
+    /// degrees.
+    normal_max_deg: f32,
+    normal_mean_deg: f32,
+    /// The share of vertex normals more than 5 degrees off.
+    normals_over_5_deg: f64,
+}
+
 /// Compares the GLB's morphed and animated meshes with the engine at the
-/// given samples; returns the largest error relative to the model's size.
-fn max_relative_error(model: &FaceModel, anim: &Animation, samples: &[usize]) -> f32 {
+/// given samples.
+fn errors(model: &FaceModel, anim: &Animation, samples: &[usize]) -> Errors {
     let engine = Engine::new(model).expect("engine");
     let glb = write_glb(model, &engine, Some(anim)).expect("GLB");
     let parsed = parse(&glb.bytes);
     let size = size_of(&engine.new_output());
     let mut out = engine.new_output();
     let mut worst = 0.0f32;
+    let (mut worst_angle, mut angle_sum, mut angles) = (0.0f32, 0.0f64, 0usize);
+    let mut over_5 = 0usize;
     for &k in samples {
         engine.evaluate(&anim.states[k], &mut out);
         let world = parsed.world(Some(k));
@@ -209,9 +245,27 @@ fn max_relative_error(model: &FaceModel, anim: &Animation, samples: &[usize]) ->
             for (g, w) in got.iter().zip(&want) {
                 worst = worst.max((*g - *w).length() / size);
             }
+            let got = parsed.morphed_normals(node, &weights, world[node]);
+            let want = out.world_normals(m);
+            for (g, w) in got.iter().zip(&want) {
+                let angle = g.dot(*w).clamp(-1.0, 1.0).acos().to_degrees();
+                worst_angle = worst_angle.max(angle);
+                over_5 += usize::from(angle > 5.0);
+                angle_sum += f64::from(angle);
+                angles += 1;
+            }
         }
     }
-    worst
+    Errors {
+        position: worst,
+        normal_max_deg: worst_angle,
+        normal_mean_deg: (angle_sum / angles.max(1) as f64) as f32,
+        normals_over_5_deg: over_5 as f64 / angles.max(1) as f64,
+    }
+}
+
+fn max_relative_error(model: &FaceModel, anim: &Animation, samples: &[usize]) -> f32 {
+    errors(model, anim, samples).position
 }
 
 #[test]
@@ -220,9 +274,49 @@ fn the_baked_demo_animation_equals_the_engine_at_every_sample() {
     let anim = demo_animation();
     assert_eq!(anim.times.len(), 150);
     let samples: Vec<usize> = (0..anim.times.len()).step_by(7).collect();
-    let err = max_relative_error(&model, &anim, &samples);
-    eprintln!("demo GLB against the engine: largest error {err:e} of the model's size");
+    let e = errors(&model, &anim, &samples);
+    let err = e.position;
+    eprintln!(
+        "demo GLB against the engine: largest error {err:e} of the model's size; normals {:.3} deg at most, {:.4} deg on average, {:.4}% over 5 deg",
+        e.normal_max_deg,
+        e.normal_mean_deg,
+        e.normals_over_5_deg * 100.0
+    );
     assert!(err < 1e-4, "largest error {err} of the model's size");
+    // Normals are first-order where several tables act (the mouth with the
+    // jaw, a viseme and an expression): far off only at a few folds.
+    assert!(
+        e.normal_mean_deg < 1.0,
+        "mean normal error {}",
+        e.normal_mean_deg
+    );
+    assert!(e.normals_over_5_deg < 0.01, "{}", e.normals_over_5_deg);
+}
+
+#[test]
+fn at_a_border_of_a_table_acting_alone_the_glb_normals_are_the_engines() {
+    let model = demo::face();
+    let mut anim = Animation {
+        name: "borders".into(),
+        ..Default::default()
+    };
+    let mut jaw = FapState::default();
+    jaw.set_fap(3, 800.0);
+    let mut brow = FapState::default();
+    brow.set_fap(31, 1000.0);
+    let mut aa = FapState::default();
+    aa.visemes[10] = 1.0;
+    for (i, s) in [FapState::default(), jaw, brow, aa].into_iter().enumerate() {
+        anim.times.push(i as f32);
+        anim.states.push(s);
+    }
+    let e = errors(&model, &anim, &[0, 1, 2, 3]);
+    eprintln!(
+        "demo GLB at table borders: normals {:.5} deg at most",
+        e.normal_max_deg
+    );
+    assert!(e.position < 1e-5, "{}", e.position);
+    assert!(e.normal_max_deg < 0.05, "{} deg", e.normal_max_deg);
 }
 
 /// A mesh whose tables have several intervals on both sides of 0, driven
