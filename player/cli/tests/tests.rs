@@ -526,37 +526,42 @@ mod errors {
 mod plugins {
     use super::*;
 
-    /// The example Rust plugin, where the workspace build put it (next to
-    /// the facekit binary). `cargo test --workspace` builds it; a build of
-    /// this crate alone does not, so without `CI` a missing library skips.
-    fn example_plugin() -> bool {
+    /// The example Rust plugin, built next to the facekit binary (where the
+    /// plugin search path looks). `cargo test --workspace` does not build a
+    /// `cdylib` that no test links, so build it here, once per test process,
+    /// into the same target directory.
+    fn build_example_plugin() {
+        static BUILT: std::sync::OnceLock<()> = std::sync::OnceLock::new();
         let exe = PathBuf::from(env!("CARGO_BIN_EXE_facekit"));
-        let lib = exe.parent().expect("bin dir").join(format!(
+        let profile_dir = exe.parent().expect("bin dir").to_path_buf();
+        let lib = profile_dir.join(format!(
             "{}example_rust_plugin{}",
             std::env::consts::DLL_PREFIX,
             std::env::consts::DLL_SUFFIX
         ));
-        if lib.is_file() {
-            return true;
-        }
-        if std::env::var_os("CI").is_some() {
-            panic!(
-                "{} is missing: cargo test --workspace builds it",
-                lib.display()
+        BUILT.get_or_init(|| {
+            let target_dir = profile_dir.parent().expect("target dir");
+            let mut cargo = std::process::Command::new(env!("CARGO"));
+            cargo
+                .args(["build", "--quiet", "-p", "example-rust-plugin"])
+                .env("CARGO_TARGET_DIR", target_dir)
+                .current_dir(env!("CARGO_MANIFEST_DIR"));
+            let profile = profile_dir.file_name().and_then(|p| p.to_str());
+            if let Some(profile) = profile.filter(|p| *p != "debug") {
+                cargo.args(["--profile", profile]);
+            }
+            let status = cargo.status().expect("cannot run cargo");
+            assert!(
+                status.success(),
+                "cargo build -p example-rust-plugin failed: {status}"
             );
-        }
-        eprintln!(
-            "skipped: {} is not built (cargo build -p example-rust-plugin)",
-            lib.display()
-        );
-        false
+        });
+        assert!(lib.is_file(), "{} was not built", lib.display());
     }
 
     #[test]
     fn a_plugin_is_listed_and_plays_by_name() {
-        if !example_plugin() {
-            return;
-        }
+        build_example_plugin();
         let o = facekit(&["plugins", "list"]);
         ok(&o);
         assert!(
