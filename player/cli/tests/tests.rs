@@ -51,6 +51,21 @@ fn s(p: &Path) -> String {
     p.display().to_string()
 }
 
+/// The shared corpus (`FACEKIT_CORPUS`), or `None` after saying the test
+/// skipped; under `CI` a missing corpus fails the test instead.
+fn corpus() -> Option<PathBuf> {
+    let corpus = std::env::var_os("FACEKIT_CORPUS")
+        .map(PathBuf::from)
+        .filter(|p| p.is_dir());
+    if corpus.is_none() {
+        if std::env::var_os("CI").is_some() {
+            panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
+        }
+        eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+    }
+    corpus
+}
+
 /// Files in `dir` whose names start with `.` (temporary files left behind).
 fn leftovers(dir: &Path) -> Vec<String> {
     std::fs::read_dir(dir)
@@ -361,14 +376,7 @@ mod play {
     /// corpus to face model files that read back.
     #[test]
     fn corpus_imports_read_back() {
-        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
-            .map(PathBuf::from)
-            .filter(|p| p.is_dir())
-        else {
-            if std::env::var_os("CI").is_some() {
-                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
-            }
-            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+        let Some(corpus) = corpus() else {
             return;
         };
         let dir = scratch("import");
@@ -399,14 +407,7 @@ mod play {
     /// CANDIDE-3 played with a real .fap file, as GLB (validated).
     #[test]
     fn corpus_candide3_with_a_corpus_fap_file() {
-        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
-            .map(PathBuf::from)
-            .filter(|p| p.is_dir())
-        else {
-            if std::env::var_os("CI").is_some() {
-                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
-            }
-            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+        let Some(corpus) = corpus() else {
             return;
         };
         let wfm = corpus.join("faces/candide3/candide3-v3.1.6.wfm");
@@ -742,14 +743,7 @@ mod vrml_scene {
 
     #[test]
     fn corpus_wuson_converts_to_a_valid_glb() {
-        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
-            .map(PathBuf::from)
-            .filter(|p| p.is_dir())
-        else {
-            if std::env::var_os("CI").is_some() {
-                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
-            }
-            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+        let Some(corpus) = corpus() else {
             return;
         };
         let dir = scratch("vrml-wuson");
@@ -778,14 +772,7 @@ mod bmp_textures {
 
     #[test]
     fn corpus_morphfaces_bmp_texture_is_embedded_as_png() {
-        let Some(corpus) = std::env::var_os("FACEKIT_CORPUS")
-            .map(PathBuf::from)
-            .filter(|p| p.is_dir())
-        else {
-            if std::env::var_os("CI").is_some() {
-                panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
-            }
-            eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
+        let Some(corpus) = corpus() else {
             return;
         };
         let dir = scratch("bmp");
