@@ -1,5 +1,6 @@
 //! Integration tests of the `fat` crate, one module per area.
 
+mod corpus;
 mod eval;
 mod format;
 mod import;

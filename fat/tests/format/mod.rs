@@ -88,18 +88,7 @@ fn the_documented_example_reads_as_the_sample_model() {
 /// survives the facekit file exactly.
 #[test]
 fn candide3_round_trips_through_the_file() {
-    let dir = std::env::var_os("FACEKIT_CORPUS")
-        .map(std::path::PathBuf::from)
-        .filter(|p| p.is_dir());
-    let Some(dir) = dir else {
-        if std::env::var_os("CI").is_some() {
-            panic!(
-                "candide3_round_trips_through_the_file: the corpus is missing: set FACEKIT_CORPUS"
-            );
-        }
-        eprintln!(
-            "candide3_round_trips_through_the_file: SKIPPED, FACEKIT_CORPUS is not set to a folder"
-        );
+    let Some(dir) = crate::corpus::dir("candide3_round_trips_through_the_file") else {
         return;
     };
     let path = dir.join("faces/candide3/candide3-v3.1.6.wfm");

@@ -14,7 +14,7 @@ use fat::{FaceModel, Fapu, FatTarget, FeaturePoint, FeaturePointBinding, MeshTab
 use glam::Vec3;
 use proptest::prelude::*;
 
-use super::corpus;
+use crate::corpus;
 
 const V316: &str = "faces/candide3/candide3-v3.1.6.wfm";
 const VARIANT: &str = "faces/candide3/candide3-hunger720-variant.wfm";

@@ -8,7 +8,7 @@ use fat::{FaceModel, FatTarget, MeshTable};
 use glam::Vec3;
 use proptest::prelude::*;
 
-use super::corpus;
+use crate::corpus;
 
 const DIR: &str = "faces/wildmagic-morphfaces";
 

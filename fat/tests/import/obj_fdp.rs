@@ -7,7 +7,7 @@ use fat::{FeaturePoint, FeaturePointBinding};
 use glam::Vec3;
 use proptest::prelude::*;
 
-use super::corpus::fixture;
+use crate::corpus::fixture;
 
 fn mtl() -> Vec<u8> {
     fixture("face-small.mtl")

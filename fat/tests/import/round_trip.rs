@@ -4,7 +4,7 @@
 use fat::FaceModel;
 use fat::import::{candide3, morphfaces, visage_fdp, xface_fdp};
 
-use super::corpus::{self, fixture};
+use crate::corpus::{self, fixture};
 
 fn round_trip(m: &FaceModel, what: &str) {
     let text = fat::format::write(m).unwrap_or_else(|e| panic!("{what}: {e}"));

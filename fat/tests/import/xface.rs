@@ -12,7 +12,7 @@ use fat::{FaceModel, FatTarget, FeaturePoint, FeaturePointBinding, MeshTable, Tr
 use glam::Vec3;
 use proptest::prelude::*;
 
-use super::corpus::{self, fixture};
+use crate::corpus::{self, fixture};
 
 fn table(m: &FaceModel, fap: u8, mesh: usize) -> &MeshTable {
     m.fats

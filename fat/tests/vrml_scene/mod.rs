@@ -14,25 +14,6 @@ fn fixture(name: &str) -> Vec<u8> {
     std::fs::read(&p).unwrap_or_else(|e| panic!("cannot read fixture {}: {e}", p.display()))
 }
 
-/// The corpus folder, or `None` (after saying so) outside CI.
-fn corpus(test: &str) -> Option<PathBuf> {
-    let found = std::env::var_os("FACEKIT_CORPUS")
-        .map(PathBuf::from)
-        .filter(|p| p.is_dir());
-    match found {
-        Some(p) => Some(p),
-        None if std::env::var_os("CI").is_some() => {
-            panic!("{test}: the corpus is missing: set FACEKIT_CORPUS to the shared corpus folder")
-        }
-        None => {
-            eprintln!(
-                "{test}: SKIPPED, FACEKIT_CORPUS is not set to a folder (use /work/shared/corpus)"
-            );
-            None
-        }
-    }
-}
-
 fn close(a: Vec3, b: Vec3) -> bool {
     (a - b).length() < 1e-5
 }
@@ -237,7 +218,7 @@ const CORPUS: &[(&str, usize, usize, usize)] = &[
 
 #[test]
 fn corpus_scenes_import_with_the_counted_meshes() {
-    let Some(dir) = corpus("corpus_scenes_import_with_the_counted_meshes") else {
+    let Some(dir) = crate::corpus::dir("corpus_scenes_import_with_the_counted_meshes") else {
         return;
     };
     let mut checked = 0;
@@ -258,7 +239,7 @@ fn corpus_scenes_import_with_the_counted_meshes() {
 
 #[test]
 fn corpus_coordmorph_keeps_its_keyframes() {
-    let Some(dir) = corpus("corpus_coordmorph_keeps_its_keyframes") else {
+    let Some(dir) = crate::corpus::dir("corpus_coordmorph_keeps_its_keyframes") else {
         return;
     };
     let rel = "vrml/xj3d-parsetest/events/coordmorph_ifs.wrl";
@@ -271,7 +252,7 @@ fn corpus_coordmorph_keeps_its_keyframes() {
 /// assimp folders either imports or fails with a positioned, typed error.
 #[test]
 fn corpus_ifs_files_import_or_fail_cleanly() {
-    let Some(dir) = corpus("corpus_ifs_files_import_or_fail_cleanly") else {
+    let Some(dir) = crate::corpus::dir("corpus_ifs_files_import_or_fail_cleanly") else {
         return;
     };
     let mut files = Vec::new();
@@ -347,7 +328,7 @@ proptest! {
 /// Truncations of a corpus file (Wuson, 222 KB) at a few dozen places.
 #[test]
 fn truncated_corpus_file_fails_cleanly() {
-    let Some(dir) = corpus("truncated_corpus_file_fails_cleanly") else {
+    let Some(dir) = crate::corpus::dir("truncated_corpus_file_fails_cleanly") else {
         return;
     };
     let bytes = std::fs::read(dir.join("vrml/assimp-wrl/WRL/Wuson.wrl")).unwrap();
