@@ -12,7 +12,6 @@ use fap_plugin_abi::{
     FapStreamInfo,
 };
 use fap_source::{Audio, FapSource, Pull, SourceError, StreamInfo};
-use fat::{Expression, FapFrame, FapMask, Viseme};
 
 use crate::error::{HostError, PluginRef};
 use crate::library::{Loaded, PluginInfo};
@@ -105,7 +104,7 @@ unsafe fn lossy(s: FapStr) -> String {
 /// plugin. Destroys the instance when dropped; the library stays loaded.
 ///
 /// What the plugin sends is checked (ABI.md §4): frames are validated with
-/// [`FapFrame::validate`], frame times must not go backwards between seeks,
+/// [`fat::FapFrame::validate`], frame times must not go backwards between seeks,
 /// statuses must be known ones. After the plugin panics, every call fails
 /// without reaching the plugin again.
 pub struct PluginSource {
@@ -337,28 +336,9 @@ fn take_error(context: NonNull<HostContext>) -> Option<String> {
 }
 
 /// The frame for an ABI frame, keeping every mask bit so that
-/// `FapFrame::validate` can refuse bits beyond FAP 68.
-pub fn frame_from_abi(frame: &abi::FapFrame) -> FapFrame {
-    FapFrame {
-        time_us: frame.time_us,
-        mask: FapMask(u128::from(frame.mask[1]) << 64 | u128::from(frame.mask[0])),
-        values: frame.values,
-        viseme: Viseme {
-            select1: frame.viseme.select1,
-            select2: frame.viseme.select2,
-            blend: frame.viseme.blend,
-            def: frame.viseme.def != 0,
-        },
-        expression: Expression {
-            select1: frame.expression.select1,
-            intensity1: frame.expression.intensity1,
-            select2: frame.expression.select2,
-            intensity2: frame.expression.intensity2,
-            init_face: frame.expression.init_face != 0,
-            def: frame.expression.def != 0,
-        },
-    }
-}
+/// `FapFrame::validate` can refuse bits beyond FAP 68. The conversion is the
+/// SDK's, so plugin and host read the ABI frame the same way.
+pub use fap_plugin::frame_from_abi_keeping_all_bits as frame_from_abi;
 
 impl FapSource for PluginSource {
     fn info(&self) -> StreamInfo {

@@ -158,10 +158,18 @@ pub fn frame_to_abi(frame: &FapFrame) -> abi::FapFrame {
 /// and non-zero flags read as `true`, but values and ranges are not checked
 /// (the host checks what plugins send).
 pub fn frame_from_abi(frame: &abi::FapFrame) -> FapFrame {
-    let mask = (u128::from(frame.mask[1]) << 64 | u128::from(frame.mask[0])) & FapMask::ALL.0;
+    let mut out = frame_from_abi_keeping_all_bits(frame);
+    out.mask.0 &= FapMask::ALL.0;
+    out
+}
+
+/// Like [`frame_from_abi`], but keeping every mask bit, also those beyond
+/// FAP 68, so that a host can refuse them with `FapFrame::validate` instead
+/// of silently dropping what a plugin sent.
+pub fn frame_from_abi_keeping_all_bits(frame: &abi::FapFrame) -> FapFrame {
     FapFrame {
         time_us: frame.time_us,
-        mask: FapMask(mask),
+        mask: FapMask(u128::from(frame.mask[1]) << 64 | u128::from(frame.mask[0])),
         values: frame.values,
         viseme: Viseme {
             select1: frame.viseme.select1,
