@@ -68,23 +68,28 @@
 //! ```
 
 pub mod eval;
-pub mod expression;
-pub mod fap;
 pub mod fapu;
-pub mod feature_points;
 pub mod format;
-pub mod frame;
 pub mod import;
 pub mod model;
+pub mod open;
+mod summary;
 pub mod validate;
-pub mod viseme;
+
+// The MPEG-4 vocabulary lives in its own dependency-free crate; the face
+// model re-exports it so that `fat` alone is enough to build faces.
+pub use mpeg4_fap::{expression, fap, feature_points, frame, viseme};
 
 pub use eval::{Segment, SlopeError, TransformField, TransformValue};
 pub use fap::{FapInfo, FapuKind};
 pub use fapu::FapuError;
-pub use frame::{Expression, FAP_COUNT, FapFrame, FapMask, FrameError, RangeCheck, Viseme};
 pub use model::{
-    Deformation, FaceAnimationTable, FaceModel, Fapu, FatTarget, Fdp, FeaturePoint,
-    FeaturePointBinding, Material, Mesh, MeshTable, Transform, TransformRole, TransformTable,
+    Deformation, FaceAnimationTable, FaceModel, Fapu, FatTarget, Fdp, FeaturePointBinding,
+    Material, Mesh, MeshTable, Transform, TransformRole, TransformTable,
 };
+pub use mpeg4_fap::{
+    Expression, FAP_COUNT, FapFrame, FapMask, FapNumberError, FeaturePoint, FrameError, RangeCheck,
+    Viseme,
+};
+pub use summary::{MeshSummary, ModelSummary};
 pub use validate::{ModelError, TableKind, TableProblem, TableRef};

@@ -4,8 +4,8 @@
 //! Coordinates follow MPEG-4 FBA: right-handed, y up, the face looks along +z,
 //! +x is the face's own left.
 
+pub use mpeg4_fap::FeaturePoint;
 use std::collections::BTreeMap;
-use std::fmt;
 
 use glam::{Vec2, Vec3};
 use serde::{Deserialize, Serialize};
@@ -128,25 +128,6 @@ impl Default for Transform {
             scale: Vec3::ONE,
             center: Vec3::ZERO,
         }
-    }
-}
-
-/// A feature point label such as 2.1 (`group` 2, `index` 1).
-#[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
-pub struct FeaturePoint {
-    pub group: u8,
-    pub index: u8,
-}
-
-impl FeaturePoint {
-    pub const fn new(group: u8, index: u8) -> Self {
-        FeaturePoint { group, index }
-    }
-}
-
-impl fmt::Display for FeaturePoint {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        write!(f, "{}.{}", self.group, self.index)
     }
 }
 

@@ -105,13 +105,12 @@
 //! # Ok::<(), player::EngineError>(())
 //! ```
 
-pub mod demo;
 mod engine;
-pub mod gltf;
-pub mod render;
+mod recording;
 mod state;
 mod timeline;
 
 pub use engine::{AU, DeformedFace, DeformedMesh, Engine, EngineError, TableInput, Threads};
+pub use recording::{NotAfter, RecordLimits, Recording, Sample};
 pub use state::{EXPRESSION_COUNT, FapState, VISEME_COUNT};
 pub use timeline::{OutputFrame, Step, Timeline, TimelineError};

@@ -1,6 +1,6 @@
 //! The FAP values in force at one instant, and how frames update them.
 
-use fat::{FAP_COUNT, FapFrame};
+use fat::{FAP_COUNT, FapFrame, FapNumberError};
 
 /// Visemes 0 ..= 14 (0 is neutral and has no table).
 pub const VISEME_COUNT: usize = 15;
@@ -50,11 +50,12 @@ impl FapState {
         }
     }
 
-    /// Sets low-level FAP `fap` (3 ..= 68); other numbers are ignored.
-    pub fn set_fap(&mut self, fap: usize, value: f32) {
-        if (3..=FAP_COUNT).contains(&fap) {
-            self.low[fap - 1] = value;
-        }
+    /// Sets low-level FAP `fap` (3..=68); another number is a
+    /// [`FapNumberError`] and changes nothing, as [`FapFrame::set`] does.
+    pub fn set_fap(&mut self, fap: usize, value: f32) -> Result<(), FapNumberError> {
+        let fap = fat::frame::low_level(fap)?;
+        self.low[fap - 1] = value;
+        Ok(())
     }
 
     /// Updates the state with the FAPs that `frame` carries. FAPs that are
@@ -187,8 +188,8 @@ mod tests {
     fn lerp_reproduces_both_ends() {
         let mut a = FapState::default();
         let mut b = FapState::default();
-        a.set_fap(3, 0.1);
-        b.set_fap(3, 0.7);
+        a.set_fap(3, 0.1).unwrap();
+        b.set_fap(3, 0.7).unwrap();
         assert_eq!(FapState::lerp(&a, &b, 0.0).fap(3), 0.1);
         assert_eq!(FapState::lerp(&a, &b, 1.0).fap(3), 0.7);
     }

@@ -24,6 +24,9 @@ pub enum TimelineError {
         "cannot seek back from {from_us} us to {to_us} us: the FAP source supports neither seeking nor restarting"
     )]
     CannotSeekBack { from_us: i64, to_us: i64 },
+    /// A live source sent no frame for this long ([`Timeline::record`]).
+    #[error("the FAP source sent no frame for {waited_s} s")]
+    Stalled { waited_s: f64 },
 }
 
 /// One output frame of a [`Timeline`].

@@ -132,7 +132,7 @@ fn states(count: usize) -> Vec<FapState> {
                 } else {
                     50.0 + rng.unit() * 900.0
                 };
-                f.set(fap, v);
+                f.set(fap, v).unwrap();
             }
             let mut s = FapState::default();
             s.apply(&f);

@@ -201,10 +201,13 @@ impl Procedural {
             time_us,
             ..FapFrame::default()
         };
-        frame.set(FAP_OPEN_JAW, self.open_jaw(t) as f32);
+        // Constant low-level FAP numbers: `set` cannot refuse them.
+        frame
+            .set(FAP_OPEN_JAW, self.open_jaw(t) as f32)
+            .expect("FAP 3");
         let eyelids = (EYELID_CLOSED * self.blink(t)) as f32;
         for fap in FAP_CLOSE_TOP_EYELIDS {
-            frame.set(fap, eyelids);
+            frame.set(fap, eyelids).expect("FAPs 19, 20");
         }
         frame
     }

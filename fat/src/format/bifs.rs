@@ -301,13 +301,7 @@ pub(crate) fn read_bifs<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> 
                     .unit
                     .expect("low-level FAPs have a unit");
                 if kind.is_angle() {
-                    kind.value(&Fapu {
-                        irisd0: 1.0,
-                        es0: 1.0,
-                        ens0: 1.0,
-                        mns0: 1.0,
-                        mw0: 1.0,
-                    })
+                    crate::fap::AU_RADIANS
                 } else {
                     match &fapu {
                         Some(fu) => fu.unit(kind),

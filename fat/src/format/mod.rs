@@ -22,7 +22,7 @@ pub mod bifs;
 mod read;
 mod write;
 
-pub use read::read;
+pub use read::{read, read_document};
 pub use write::write;
 
 use thiserror::Error;

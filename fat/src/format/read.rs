@@ -25,7 +25,14 @@ pub fn read(input: impl AsRef<[u8]>, file: &str) -> Result<FaceModel, FormatErro
     };
     let doc = vrml_parser::parse_bytes(bytes, file, &limits)
         .map_err(|e| FormatError::Parse(Box::new(e)))?;
-    read_document(&Ctx { doc: &doc, file })
+    read_document(&doc, file)
+}
+
+/// Reads a face model from a parsed document (what [`read`] does after
+/// parsing), so a caller that parsed the file to find out what it holds
+/// (see [`crate::open`]) does not parse it twice.
+pub fn read_document(doc: &Document, file: &str) -> Result<FaceModel, FormatError> {
+    read_ctx(&Ctx { doc, file })
 }
 
 /// Where errors point: the document and the file name.
@@ -483,7 +490,7 @@ fn is_facekit(n: NodeView<'_>) -> bool {
     n.proto().is_some() && n.type_name().starts_with("FaceKit")
 }
 
-pub(crate) fn read_document<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> {
+pub(crate) fn read_ctx<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> {
     let doc = ctx.doc;
     let models: Vec<NodeView<'_>> = doc
         .roots()

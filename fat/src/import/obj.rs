@@ -691,3 +691,27 @@ mod tests {
         assert!(e.to_string().contains("non-zero w"), "{e}");
     }
 }
+
+/// The material libraries an OBJ names with `mtllib` (file names relative to
+/// the OBJ, in the order written), for a caller that reads them.
+pub fn mtllib_names(bytes: &[u8]) -> Vec<String> {
+    let text = String::from_utf8_lossy(bytes);
+    text.lines()
+        .filter_map(|l| l.trim().strip_prefix("mtllib"))
+        .filter(|rest| rest.starts_with(char::is_whitespace))
+        .flat_map(|rest| {
+            rest.split_whitespace()
+                .map(str::to_string)
+                .collect::<Vec<_>>()
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod mtllib_tests {
+    #[test]
+    fn mtllib_names_lists_every_library_and_ignores_lookalikes() {
+        let obj = b"# mtllib not.mtl\nmtllib a.mtl b.mtl\nv 0 0 0\n  mtllib c.mtl\nmtllibx d.mtl\n";
+        assert_eq!(super::mtllib_names(obj), ["a.mtl", "b.mtl", "c.mtl"]);
+    }
+}

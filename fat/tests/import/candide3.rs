@@ -254,7 +254,7 @@ fn candide3_every_fap_table_moves_its_feature_point_in_the_standard_direction() 
             checked += 1;
             continue;
         }
-        let dir = info.direction.expect("a translation or rotation direction");
+        let dir = Vec3::from(info.direction.expect("a translation or rotation direction"));
         assert!(
             !info.feature_points.is_empty(),
             "FAP {n} names a feature point"

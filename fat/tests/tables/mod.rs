@@ -146,7 +146,7 @@ fn fap_rows_match_the_reference() {
         assert_eq!(f.name, name);
         assert_eq!(f.unit, Some(unit), "{name}");
         assert_eq!(f.is_bidirectional(), bi, "{name}");
-        assert_eq!(f.direction, Some(dir), "{name}");
+        assert_eq!(f.direction.map(Vec3::from), Some(dir), "{name}");
         assert_eq!(f.group, group, "{name}");
         assert_eq!(f.feature_points, &[FeaturePoint::new(g, i)], "{name}");
         assert_eq!(
@@ -178,15 +178,21 @@ fn angle_faps_rotate_about_the_standard_axes() {
     assert_eq!(au, vec![23, 24, 25, 26, 47, 48, 49, 50]);
     assert_eq!(
         fap::info(48).unwrap().motion,
-        Motion::Rotation { axis: Vec3::X }
+        Motion::Rotation {
+            axis: [1.0, 0.0, 0.0]
+        }
     );
     assert_eq!(
         fap::info(49).unwrap().motion,
-        Motion::Rotation { axis: Vec3::Y }
+        Motion::Rotation {
+            axis: [0.0, 1.0, 0.0]
+        }
     );
     assert_eq!(
         fap::info(50).unwrap().motion,
-        Motion::Rotation { axis: Vec3::Z }
+        Motion::Rotation {
+            axis: [0.0, 0.0, 1.0]
+        }
     );
     // A positive rotation about the axis moves the front of the face in +dir.
     for n in [23, 24, 25, 26, 48, 49, 50] {
@@ -194,14 +200,16 @@ fn angle_faps_rotate_about_the_standard_axes() {
         let Motion::Rotation { axis } = f.motion else {
             panic!("FAP {n}")
         };
+        let axis = Vec3::from(axis);
+        let direction = f.direction.map(Vec3::from);
         let front = glam::Quat::from_axis_angle(axis, 0.1) * Vec3::Z;
         let moved = front - Vec3::Z;
         if n == 50 {
             // Roll moves the top of the head, not the front.
             let top = glam::Quat::from_axis_angle(axis, 0.1) * Vec3::Y - Vec3::Y;
-            assert!(top.dot(f.direction.unwrap()) > 0.0);
+            assert!(top.dot(direction.unwrap()) > 0.0);
         } else {
-            assert!(moved.dot(f.direction.unwrap()) > 0.0, "FAP {n}");
+            assert!(moved.dot(direction.unwrap()) > 0.0, "FAP {n}");
         }
     }
 }

@@ -1,17 +1,17 @@
 //! The subcommands.
 
-use std::io::{IsTerminal, Write};
+use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
-use std::time::{Duration, Instant};
+use std::time::Instant;
 
-use fat::{FaceModel, FatTarget};
+use facekit_io::FrameDir;
+use facekit_render::{Camera, Image, RenderOptions, Renderer, Texture, Textures, contact_sheet};
 use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
-use player::render::{Camera, Image, RenderOptions, Renderer, contact_sheet};
-use player::{Engine, FapState, Step, Threads, Timeline};
+use player::{Engine, FapState, RecordLimits, Recording, Threads, Timeline};
 
 use crate::fail::{self, Kind, Result};
 use crate::load::{self, LoadedModel};
-use crate::output::{self, FrameDir, OutputKind};
+use crate::output::{self, OutputKind};
 use crate::{Command, ImportKind, Look, PlayArgs, PluginsCommand, RenderArgs};
 
 pub fn run(command: Command) -> Result<()> {
@@ -108,10 +108,15 @@ struct Stage<'a> {
 
 impl<'a> Stage<'a> {
     fn new(loaded: &LoadedModel, engine: &'a Engine, options: RenderOptions) -> Stage<'a> {
-        let images = load::image_files(&loaded.model, loaded.dir.as_deref(), &mut |w| {
-            eprintln!("{w}")
-        });
-        let textures = load::textures(&images, &mut |w| eprintln!("{w}"));
+        let mut textures = Textures::new();
+        for (name, bytes) in &loaded.images {
+            match Texture::decode(name, bytes) {
+                Ok(t) => {
+                    textures.insert(name.clone(), t);
+                }
+                Err(e) => eprintln!("warning: {e}; it renders untextured"),
+            }
+        }
         let renderer = Renderer::new(&loaded.model, &textures);
         // Frame the neutral face so the camera stays put over an animation.
         let camera = Camera::framing(&engine.new_output(), &options);
@@ -129,52 +134,28 @@ impl<'a> Stage<'a> {
     }
 
     /// Renders `states` on every core; `done` gets each image in order.
-    fn images(
+    fn images<'s>(
         &self,
-        states: &[FapState],
+        states: impl IntoIterator<Item = &'s FapState>,
         bar: &ProgressBar,
         done: &mut dyn FnMut(usize, Image) -> Result<()>,
     ) -> Result<()> {
-        let threads = std::thread::available_parallelism()
-            .map_or(1, |n| n.get())
-            .clamp(1, 16);
-        let batch = threads * 2;
-        for (b, chunk) in states.chunks(batch).enumerate() {
-            let per = chunk.len().div_ceil(threads);
-            let images: Vec<Image> = std::thread::scope(|s| {
-                let handles: Vec<_> = chunk
-                    .chunks(per)
-                    .map(|part| {
-                        s.spawn(move || {
-                            let mut out = self.engine.new_output();
-                            part.iter()
-                                .map(|st| self.image(st, &mut out))
-                                .collect::<Vec<_>>()
-                        })
-                    })
-                    .collect();
-                handles
-                    .into_iter()
-                    .flat_map(|h| h.join().expect("render thread"))
-                    .collect()
-            });
-            for (i, img) in images.into_iter().enumerate() {
-                done(b * batch + i, img)?;
+        let states: Vec<FapState> = states.into_iter().cloned().collect();
+        self.renderer.render_states(
+            self.engine,
+            &states,
+            &self.camera,
+            &self.options,
+            &mut |i, img| {
                 bar.inc(1);
-            }
-        }
-        Ok(())
+                done(i, img)
+            },
+        )
     }
 }
 
 fn png_of(image: &Image) -> Result<Vec<u8>> {
     image.to_png().map_err(fail::runtime)
-}
-
-/// Samples of a stream: times (s) and states at the output rate.
-struct Samples {
-    times: Vec<f32>,
-    states: Vec<FapState>,
 }
 
 /// A frame rate as a fraction.
@@ -191,10 +172,13 @@ fn ratio(fps: f64) -> Result<(u32, u32)> {
     Ok(((fps * f64::from(den)).round() as u32, den))
 }
 
-/// Plays the source through a timeline and keeps every output state.
-fn sample(opened: load::OpenedSource, fps: Option<f64>, duration: Option<f64>) -> Result<Samples> {
+/// Plays the source through a timeline and records every output state.
+fn sample(
+    opened: load::OpenedSource,
+    fps: Option<f64>,
+    duration: Option<f64>,
+) -> Result<Recording> {
     let label = opened.label.clone();
-    let is_file = opened.is_file;
     let info = opened.source.info();
     let mut timeline = match fps {
         Some(f) => {
@@ -224,65 +208,38 @@ fn sample(opened: load::OpenedSource, fps: Option<f64>, duration: Option<f64>) -
         None => n,
     });
     let bar = progress(expected, "playing");
-    let mut samples = Samples {
-        times: Vec::new(),
-        states: Vec::new(),
+    let limits = RecordLimits {
+        duration_s: limit_s,
+        ..RecordLimits::default()
     };
-    let mut waited = Instant::now();
-    loop {
-        match timeline.step() {
-            Ok(Step::Frame(f)) => {
-                let t = f.time_us as f64 * 1e-6;
-                if limit_s.is_some_and(|l| t >= l) {
-                    break;
-                }
-                samples.times.push(t as f32);
-                samples.states.push(f.state);
-                bar.inc(1);
-                waited = Instant::now();
+    let recording = timeline
+        .record(&limits, &mut |_| bar.inc(1))
+        .map_err(|e| match e {
+            player::TimelineError::Source(e) => load::source_error(&label, e),
+            e @ player::TimelineError::OutOfOrder { .. } => {
+                fail::Failure::new(Kind::Invalid, anyhow::anyhow!("{label}: {e}"))
             }
-            Ok(Step::Pending) => {
-                if waited.elapsed() > Duration::from_secs(30) {
-                    return Err(fail::runtime(format!("{label} sent no frame for 30 s")));
-                }
-                std::thread::sleep(Duration::from_millis(2));
-            }
-            Ok(Step::End) => break,
-            Err(player::TimelineError::Source(e)) => {
-                return Err(load::source_error(&label, e, is_file));
-            }
-            Err(e) => {
-                let kind = if is_file {
-                    Kind::Invalid
-                } else {
-                    Kind::Runtime
-                };
-                return Err(fail::Failure::new(kind, anyhow::anyhow!("{label}: {e}")));
-            }
-        }
-    }
+            e => fail::runtime(format!("{label}: {e}")),
+        })?;
     bar.finish_and_clear();
-    if samples.states.is_empty() {
-        let kind = if is_file {
-            Kind::Invalid
-        } else {
-            Kind::Runtime
-        };
+    if recording.is_empty() {
         return Err(fail::Failure::new(
-            kind,
+            Kind::Invalid,
             anyhow::anyhow!("{label} gave no frames"),
         ));
     }
-    Ok(samples)
+    Ok(recording)
 }
 
 /// Writes the frames of `states` as PNGs into the folder `dir`.
-fn write_frames(stage: &Stage<'_>, states: &[FapState], dir: &Path) -> Result<PathBuf> {
-    let mut frames = FrameDir::create(dir)?;
-    let bar = progress(Some(states.len() as u64), "frames");
-    stage.images(states, &bar, &mut |i, img| frames.write(i, &png_of(&img)?))?;
+fn write_frames(stage: &Stage<'_>, recording: &Recording, dir: &Path) -> Result<PathBuf> {
+    let mut frames = FrameDir::create(dir).map_err(load::io_failure)?;
+    let bar = progress(Some(recording.len() as u64), "frames");
+    stage.images(recording.states(), &bar, &mut |i, img| {
+        frames.write(i, &png_of(&img)?).map_err(load::io_failure)
+    })?;
     bar.finish_and_clear();
-    frames.commit()
+    frames.commit().map_err(load::io_failure)
 }
 
 /// Picks up to `n` sample indices spread evenly over `len` samples.
@@ -294,10 +251,11 @@ fn sheet_indices(len: usize, n: usize) -> Vec<usize> {
     (0..n).map(|k| k * (len - 1) / (n - 1)).collect()
 }
 
-fn write_sheet(stage: &Stage<'_>, states: &[FapState], n: usize, path: &Path) -> Result<()> {
-    let picks: Vec<FapState> = sheet_indices(states.len(), n)
+fn write_sheet(stage: &Stage<'_>, recording: &Recording, n: usize, path: &Path) -> Result<()> {
+    let samples = recording.samples();
+    let picks: Vec<FapState> = sheet_indices(samples.len(), n)
         .into_iter()
-        .map(|i| states[i].clone())
+        .map(|i| samples[i].state.clone())
         .collect();
     let bar = progress(Some(picks.len() as u64), "sheet");
     let mut images = Vec::with_capacity(picks.len());
@@ -309,26 +267,27 @@ fn write_sheet(stage: &Stage<'_>, states: &[FapState], n: usize, path: &Path) ->
     let columns = (picks.len() as f64).sqrt().ceil() as u32;
     let sheet = contact_sheet(&images, columns.max(1), 6, stage.options.background)
         .map_err(fail::runtime)?;
-    output::write_file(path, &png_of(&sheet)?)
+    write_file(path, &png_of(&sheet)?)
+}
+
+fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    facekit_io::write_atomically(path, bytes).map_err(load::io_failure)
 }
 
 fn glb_bytes(
-    model: &FaceModel,
-    dir: Option<&Path>,
+    loaded: &LoadedModel,
     engine: &Engine,
-    samples: Option<(&Samples, &str)>,
-) -> Result<player::gltf::Glb> {
-    let images = load::image_files(model, dir, &mut |w| eprintln!("{w}"));
-    let anim = samples.map(|(s, name)| player::gltf::Animation {
+    recording: Option<(&Recording, &str)>,
+) -> Result<facekit_gltf::Glb> {
+    let anim = recording.map(|(r, name)| facekit_gltf::Animation {
         name: name.to_string(),
-        times: s.times.clone(),
-        states: s.states.clone(),
+        recording: r.clone(),
     });
-    player::gltf::write_glb_with_images(model, engine, anim.as_ref(), &images)
+    facekit_gltf::write_glb_with_images(&loaded.model, engine, anim.as_ref(), &loaded.images)
         .map_err(fail::runtime)
 }
 
-fn glb_note(glb: &player::gltf::Glb) -> String {
+fn glb_note(glb: &facekit_gltf::Glb) -> String {
     let s = &glb.summary;
     let mut note = format!(
         "{} meshes, {} vertices, {} morph targets",
@@ -346,103 +305,7 @@ fn glb_note(glb: &player::gltf::Glb) -> String {
 fn info(model: &str) -> Result<()> {
     let loaded = load::model(model)?;
     let m = &loaded.model;
-    let mut o = String::new();
-    let w = &mut o;
-    use std::fmt::Write as _;
-    let _ = writeln!(w, "{}: {}", loaded.label, m.name);
-    let verts: usize = m.meshes.iter().map(|x| x.positions.len()).sum();
-    let tris: usize = m.meshes.iter().map(|x| x.triangles.len()).sum();
-    let _ = writeln!(
-        w,
-        "meshes: {} ({verts} vertices, {tris} triangles)",
-        m.meshes.len()
-    );
-    for mesh in &m.meshes {
-        let parent = mesh
-            .parent
-            .and_then(|p| m.transforms.get(p))
-            .map_or("-".to_string(), |t| t.name.clone());
-        let tex = mesh
-            .material
-            .texture
-            .as_deref()
-            .map_or(String::new(), |t| format!(", texture {t}"));
-        let _ = writeln!(
-            w,
-            "  {:<16} {:>6} vertices {:>6} triangles  under {parent}{tex}",
-            mesh.name,
-            mesh.positions.len(),
-            mesh.triangles.len()
-        );
-    }
-    let _ = writeln!(w, "transforms: {}", m.transforms.len());
-    for t in &m.transforms {
-        let _ = writeln!(w, "  {:<16} {:?}, pivot {}", t.name, t.role, t.center);
-    }
-    let _ = writeln!(w, "feature points: {} bound", m.fdp.points.len());
-    match m.fapu() {
-        _ if m.fdp.points.is_empty() && m.fapu_override.is_none() => {
-            let _ = writeln!(w, "FAPU: none (no FDP, no FAPU)");
-        }
-        Ok(f) => {
-            let _ = writeln!(
-                w,
-                "FAPU (model units): IRISD0 {:.4}  ES0 {:.4}  ENS0 {:.4}  MNS0 {:.4}  MW0 {:.4}{}",
-                f.irisd0,
-                f.es0,
-                f.ens0,
-                f.mns0,
-                f.mw0,
-                if m.fapu_override.is_some() {
-                    " (given)"
-                } else {
-                    " (from the FDP)"
-                }
-            );
-        }
-        Err(e) => {
-            let _ = writeln!(w, "FAPU: not available: {e}");
-        }
-    }
-    let low: Vec<u8> = (3..=68)
-        .filter(|&f| m.fats.iter().any(|t| t.target == FatTarget::LowLevel(f)))
-        .collect();
-    let vis = (1..=14)
-        .filter(|&v| m.fats.iter().any(|t| t.target == FatTarget::Viseme(v)))
-        .count();
-    let exp = (1..=6)
-        .filter(|&e| m.fats.iter().any(|t| t.target == FatTarget::Expression(e)))
-        .count();
-    let _ = writeln!(
-        w,
-        "FATs: {} tables: {} of 66 low-level FAPs, {vis} of 14 visemes, {exp} of 6 expressions",
-        m.fats.len(),
-        low.len()
-    );
-    let missing: Vec<String> = (3..=68u8)
-        .filter(|f| !low.contains(f))
-        .map(|f| f.to_string())
-        .collect();
-    if !missing.is_empty() && missing.len() < 66 {
-        let _ = writeln!(w, "  no table for FAPs {}", missing.join(" "));
-    }
-    let intervals: usize = m
-        .fats
-        .iter()
-        .flat_map(|f| &f.meshes)
-        .map(|t| t.borders.len().saturating_sub(1))
-        .sum();
-    let _ = writeln!(
-        w,
-        "  {intervals} mesh-table intervals (= GLB morph targets)"
-    );
-    if !m.extra_deformations.is_empty() {
-        let _ = writeln!(w, "other deformations: {}", m.extra_deformations.len());
-    }
-    for (k, v) in &m.metadata {
-        let _ = writeln!(w, "{k}: {v}");
-    }
-    print!("{o}");
+    print!("{}: {}\n{}", loaded.label, m.name, m.summary());
     Ok(())
 }
 
@@ -455,36 +318,31 @@ fn play(args: &PlayArgs) -> Result<()> {
     let engine = engine_of(&loaded)?;
     let opened = load::source(&args.source, args.config.as_deref())?;
     let label = opened.label.clone();
-    let samples = sample(opened, args.fps, args.duration)?;
-    let seconds = samples.times.last().copied().unwrap_or(0.0);
+    let recording = sample(opened, args.fps, args.duration)?;
+    let seconds = recording.samples().last().map_or(0.0, |s| s.time_s);
     match kind {
         OutputKind::Glb(path) => {
-            let glb = glb_bytes(
-                &loaded.model,
-                loaded.dir.as_deref(),
-                &engine,
-                Some((&samples, &label)),
-            )?;
-            output::write_file(&path, &glb.bytes)?;
+            let glb = glb_bytes(&loaded, &engine, Some((&recording, &label)))?;
+            write_file(&path, &glb.bytes)?;
             println!("wrote {} ({})", path.display(), glb_note(&glb));
         }
         OutputKind::Frames(dir) => {
             let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
-            let dir = write_frames(&stage, &samples.states, &dir)?;
+            let dir = write_frames(&stage, &recording, &dir)?;
             println!(
                 "wrote {} PNG frames ({seconds:.2} s) to {}",
-                samples.states.len(),
+                recording.len(),
                 dir.display()
             );
         }
         OutputKind::Sheet(path) => {
             let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
-            write_sheet(&stage, &samples.states, args.sheet_frames, &path)?;
+            write_sheet(&stage, &recording, args.sheet_frames, &path)?;
             println!(
                 "wrote {} (contact sheet of {} of {} frames)",
                 path.display(),
-                args.sheet_frames.min(samples.states.len()),
-                samples.states.len()
+                args.sheet_frames.min(recording.len()),
+                recording.len()
             );
         }
     }
@@ -514,7 +372,7 @@ fn parse_fap(s: &str) -> Result<(usize, f32)> {
 
 fn render(args: &RenderArgs) -> Result<()> {
     let path = PathBuf::from(&args.out);
-    if output::extension(&path).as_deref() != Some("png") {
+    if facekit_io::extension(&path).as_deref() != Some("png") {
         return Err(fail::usage(format!(
             "--out {}: render writes a .png",
             args.out
@@ -525,7 +383,9 @@ fn render(args: &RenderArgs) -> Result<()> {
     let mut state = FapState::default();
     for f in &args.faps {
         let (fap, value) = parse_fap(f)?;
-        state.set_fap(fap, value);
+        state
+            .set_fap(fap, value)
+            .map_err(|e| fail::usage(format!("--fap {f}: {e}")))?;
     }
     if let Some(v) = &args.viseme {
         let n = v
@@ -556,7 +416,7 @@ fn render(args: &RenderArgs) -> Result<()> {
     let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
     let mut out = engine.new_output();
     let image = stage.image(&state, &mut out);
-    output::write_file(&path, &png_of(&image)?)?;
+    write_file(&path, &png_of(&image)?)?;
     println!(
         "wrote {} ({} x {})",
         path.display(),
@@ -566,163 +426,59 @@ fn render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-/// Writes `model` to `out` by its extension: .glb, .wrl or .wrl.gz.
-fn write_model(model: &FaceModel, dir: Option<&Path>, out: &str) -> Result<String> {
-    let path = PathBuf::from(out);
-    match output::extension(&path).as_deref() {
-        Some("glb") => {
-            let engine = Engine::new(model)
-                .map_err(|e| fail::invalid(anyhow::anyhow!("{}: {e}", model.name)))?;
-            let glb = glb_bytes(model, dir, &engine, None)?;
-            output::write_file(&path, &glb.bytes)?;
-            Ok(format!("wrote {} ({})", path.display(), glb_note(&glb)))
-        }
-        Some(ext @ ("wrl" | "wrl.gz")) => {
-            let text = fat::format::write(model)
-                .map_err(|e| fail::invalid(anyhow::anyhow!("{}: {e}", model.name)))?;
-            let bytes = if ext == "wrl.gz" {
-                let mut gz =
-                    flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::default());
-                gz.write_all(text.as_bytes()).map_err(fail::runtime)?;
-                gz.finish().map_err(fail::runtime)?
-            } else {
-                text.into_bytes()
-            };
-            output::write_file(&path, &bytes)?;
-            Ok(format!(
-                "wrote {} (facekit face model file, {} bytes)",
-                path.display(),
-                bytes.len()
-            ))
-        }
-        _ => Err(fail::usage(format!(
-            "{out}: write a .glb, a .wrl or a .wrl.gz"
-        ))),
-    }
-}
-
 fn convert(model: &str, out: &str) -> Result<()> {
     let loaded = load::model(model)?;
-    println!(
-        "{}",
-        write_model(&loaded.model, loaded.dir.as_deref(), out)?
-    );
+    let note = facekit_io::write_model(&loaded.model, &loaded.images, Path::new(out))
+        .map_err(load::io_failure)?;
+    println!("{note}");
     Ok(())
 }
 
 // ---------------------------------------------------------------------------
 // import
 
-/// The `.mtl` files an OBJ names with `mtllib`, read from beside it.
-fn mtl_files(obj_path: &Path, bytes: &[u8]) -> Vec<(String, Vec<u8>)> {
-    let dir = obj_path.parent().unwrap_or(Path::new("."));
-    let text = String::from_utf8_lossy(bytes);
-    text.lines()
-        .filter_map(|l| l.trim().strip_prefix("mtllib"))
-        .flat_map(|rest| {
-            rest.split_whitespace()
-                .map(str::to_string)
-                .collect::<Vec<_>>()
-        })
-        .filter_map(|name| std::fs::read(dir.join(&name)).ok().map(|b| (name, b)))
-        .collect()
-}
-
 fn import(kind: ImportKind) -> Result<()> {
+    use facekit_io::import;
     let (model, out, dir) = match kind {
         ImportKind::Candide3 { wfm, out } => {
-            let bytes = fail::read_file(Path::new(&wfm))?;
-            let model = fat::import::candide3::import(&bytes, &wfm).map_err(fail::invalid)?;
-            (model, out, Path::new(&wfm).parent().map(Path::to_owned))
+            let path = PathBuf::from(&wfm);
+            (
+                import::candide3(&path),
+                out,
+                path.parent().map(Path::to_owned),
+            )
         }
         ImportKind::Obj { objs, fdp, out } => {
-            let mut files = Vec::new();
-            let mut mtls: Vec<(String, Vec<u8>)> = Vec::new();
-            for o in &objs {
-                let bytes = fail::read_file(Path::new(o))?;
-                mtls.extend(mtl_files(Path::new(o), &bytes));
-                files.push((o.clone(), bytes));
-            }
-            let mtl: Vec<(&str, &[u8])> = mtls
-                .iter()
-                .map(|(n, b)| (n.as_str(), b.as_slice()))
-                .collect();
-            let model = match fdp {
-                None => {
-                    if files.len() != 1 {
-                        return Err(fail::usage("without --fdp, import obj takes one OBJ file"));
-                    }
-                    fat::import::obj::import(&files[0].1, &files[0].0, &mtl)
-                        .map_err(fail::invalid)?
-                }
-                Some(fdp) => {
-                    let fdp_bytes = fail::read_file(Path::new(&fdp))?;
-                    let xml = fdp_bytes.iter().find(|b| !b.is_ascii_whitespace()) == Some(&b'<');
-                    if xml {
-                        // Xface names its submeshes by file name.
-                        let subs: Vec<(String, &[u8])> = files
-                            .iter()
-                            .map(|(n, b)| {
-                                let base = Path::new(n)
-                                    .file_name()
-                                    .map_or(n.clone(), |f| f.to_string_lossy().into_owned());
-                                (base, b.as_slice())
-                            })
-                            .collect();
-                        let subs: Vec<(&str, &[u8])> =
-                            subs.iter().map(|(n, b)| (n.as_str(), *b)).collect();
-                        fat::import::xface_fdp::import_obj(&fdp_bytes, &fdp, &subs, &mtl)
-                            .map_err(fail::invalid)?
-                    } else {
-                        let objs: Vec<(&str, &[u8])> = files
-                            .iter()
-                            .map(|(n, b)| (n.as_str(), b.as_slice()))
-                            .collect();
-                        fat::import::visage_fdp::import_obj(&objs, &mtl, &fdp_bytes, &fdp)
-                            .map_err(fail::invalid)?
-                    }
-                }
-            };
-            let dir = objs
-                .first()
-                .and_then(|o| Path::new(o).parent().map(Path::to_owned));
-            (model, out, dir)
+            let paths: Vec<PathBuf> = objs.iter().map(PathBuf::from).collect();
+            let dir = paths.first().and_then(|p| p.parent().map(Path::to_owned));
+            (import::obj(&paths, fdp.as_deref().map(Path::new)), out, dir)
         }
         ImportKind::Vrml { wrl, out } => {
-            let bytes = fail::read_file(Path::new(&wrl))?;
-            let model = fat::import::vrml::import(&bytes, &wrl).map_err(fail::invalid)?;
-            (model, out, Path::new(&wrl).parent().map(Path::to_owned))
+            let path = PathBuf::from(&wrl);
+            (import::vrml(&path), out, path.parent().map(Path::to_owned))
         }
         ImportKind::Morphfaces { dir, out } => {
-            let entries =
-                std::fs::read_dir(&dir).map_err(|e| fail::read_error(Path::new(&dir), e))?;
-            let mut files = Vec::new();
-            for entry in entries {
-                let entry = entry.map_err(|e| fail::read_error(Path::new(&dir), e))?;
-                let path = entry.path();
-                if path.is_file() && path.extension().is_some_and(|e| e == "txt") {
-                    let bytes = fail::read_file(&path)?;
-                    files.push((path.display().to_string(), bytes));
-                }
-            }
-            files.sort();
-            let refs: Vec<(&str, &[u8])> = files
-                .iter()
-                .map(|(n, b)| (n.as_str(), b.as_slice()))
-                .collect();
-            let model = fat::import::morphfaces::import(&refs)
-                .map_err(fail::invalid)?
-                .model;
-            (model, out, Some(PathBuf::from(&dir)))
+            let path = PathBuf::from(&dir);
+            (import::morphfaces(&path).map(|m| m.model), out, Some(path))
         }
     };
+    let model = model.map_err(load::io_failure)?;
     println!(
         "imported {} ({} meshes, {} FATs)",
         model.name,
         model.meshes.len(),
         model.fats.len()
     );
-    println!("{}", write_model(&model, dir.as_deref(), &out)?);
+    let dir = dir
+        .filter(|d| !d.as_os_str().is_empty())
+        .unwrap_or_else(|| ".".into());
+    let (images, warnings) = facekit_io::read_images(&model, &dir);
+    for w in warnings {
+        eprintln!("{w}");
+    }
+    let note =
+        facekit_io::write_model(&model, &images, Path::new(&out)).map_err(load::io_failure)?;
+    println!("{note}");
     Ok(())
 }
 
@@ -796,7 +552,7 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
     let encoded = encoder
         .encode_full(&frames)
         .map_err(|e| fail::invalid(anyhow::anyhow!("{input}: {e}")))?;
-    output::write_file(Path::new(output), &encoded.bytes)?;
+    write_file(Path::new(output), &encoded.bytes)?;
     let s = CodecSummary::compare(
         &frames,
         &encoded.reconstruction,
@@ -841,7 +597,7 @@ fn decode(input: &str, output: &str) -> Result<()> {
     let header = fap_codec::text::FapHeader::new(name, fps, frames.len() as u64);
     let text =
         fap_codec::text::write_fap_file(Vec::new(), &header, &frames).map_err(fail::runtime)?;
-    output::write_file(Path::new(output), &text)?;
+    write_file(Path::new(output), &text)?;
     let s = fap_codec::fba::CodecSummary::compare(&frames, &frames, size, fps);
     println!(
         "wrote {output}: {} frames, {:.2} s at {fps} fps; the stream is {size} bytes, {:.3} kbit/s{}",
@@ -867,11 +623,11 @@ fn demo(out: &str, size: u32) -> Result<()> {
     let loaded = load::model("demo")?;
     let engine = engine_of(&loaded)?;
     let opened = load::source("demo", None)?;
-    let samples = sample(opened, None, None)?;
+    let recording = sample(opened, None, None)?;
 
     let glb_path = dir.join("demo.glb");
-    let glb = glb_bytes(&loaded.model, None, &engine, Some((&samples, "demo")))?;
-    output::write_file(&glb_path, &glb.bytes)?;
+    let glb = glb_bytes(&loaded, &engine, Some((&recording, "demo")))?;
+    write_file(&glb_path, &glb.bytes)?;
 
     let options = RenderOptions {
         width: size,
@@ -880,7 +636,7 @@ fn demo(out: &str, size: u32) -> Result<()> {
         ..Default::default()
     };
     let stage = Stage::new(&loaded, &engine, options);
-    let frames = write_frames(&stage, &samples.states, &dir.join("frames"))?;
+    let frames = write_frames(&stage, &recording, &dir.join("frames"))?;
     let sheet_path = dir.join("contact-sheet.png");
     let sheet_stage = Stage::new(
         &loaded,
@@ -892,17 +648,17 @@ fn demo(out: &str, size: u32) -> Result<()> {
             ..Default::default()
         },
     );
-    write_sheet(&sheet_stage, &samples.states, 16, &sheet_path)?;
+    write_sheet(&sheet_stage, &recording, 16, &sheet_path)?;
 
     println!(
         "facekit demo: the built-in face played by the built-in sequence ({:.1} s at 25 fps)",
-        samples.times.last().copied().unwrap_or(0.0) + 0.04
+        recording.samples().last().map_or(0.0, |s| s.time_s) + 0.04
     );
     println!("  {}  ({})", glb_path.display(), glb_note(&glb));
     println!(
         "  {}/  ({} PNG frames, {size} x {size})",
         frames.display(),
-        samples.states.len()
+        recording.len()
     );
     println!("  {}  (16 frames)", sheet_path.display());
     println!("done in {:.1} s", start.elapsed().as_secs_f64());

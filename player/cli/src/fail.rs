@@ -52,9 +52,16 @@ impl fmt::Display for Failure {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         // The library errors already say file:line:column; the context
         // chain adds what we were doing.
-        write!(f, "error: {}", self.error)?;
+        // A cause whose text the message already holds (a library error that
+        // both says and keeps its cause) is not repeated.
+        let mut said = self.error.to_string();
+        write!(f, "error: {said}")?;
         for cause in self.error.chain().skip(1) {
-            write!(f, "\n  caused by: {cause}")?;
+            let text = cause.to_string();
+            if !said.contains(&text) {
+                write!(f, "\n  caused by: {text}")?;
+                said = text;
+            }
         }
         Ok(())
     }

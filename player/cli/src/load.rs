@@ -1,134 +1,61 @@
-//! Opening the inputs: face models and FAP sources.
+//! Opening the inputs: face models and FAP sources, and sorting the
+//! libraries' errors into exit codes.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
+use facekit_gltf::Images;
 use fap_source::FapSource;
 use fat::FaceModel;
-use player::render::{Texture, Textures};
 
 use crate::fail::{self, Kind, Result};
-use crate::output::extension;
 
-/// A face model and where it came from (for textures and messages).
+/// A face model and what came with it.
 pub struct LoadedModel {
     pub model: FaceModel,
-    /// The model file's folder; `None` for the built-in demo face.
-    pub dir: Option<PathBuf>,
+    /// The textures its materials name (PNG or JPEG bytes).
+    pub images: Images,
     pub label: String,
 }
 
-/// Opens MODEL: `demo` (the built-in face), a facekit face model file
-/// (`.wrl`, `.wrl.gz`; a plain VRML97 scene otherwise), or a CANDIDE-3 `.wfm`.
+/// Opens MODEL: `demo` (the built-in face) or any model file
+/// `facekit_io::open_model` reads; its warnings go to stderr.
 pub fn model(arg: &str) -> Result<LoadedModel> {
     if arg == "demo" {
         return Ok(LoadedModel {
-            model: player::demo::face(),
-            dir: None,
+            model: facekit_demo::face(),
+            images: Images::new(),
             label: "the demo face".into(),
         });
     }
-    let path = Path::new(arg);
-    let bytes = fail::read_file(path)?;
-    let name = path.display().to_string();
-    let model = match extension(path).as_deref() {
-        Some("wfm") => fat::import::candide3::import(&bytes, &name).map_err(fail::invalid)?,
-        Some("wrl" | "wrl.gz" | "gz" | "x3dv") => vrml_model(&bytes, &name)?,
-        _ if bytes.starts_with(b"#VRML") || bytes.starts_with(&[0x1f, 0x8b]) => {
-            vrml_model(&bytes, &name)?
-        }
-        _ => {
-            return Err(fail::usage(format!(
-                "{name}: not a face model this command reads (a facekit face model file .wrl / .wrl.gz, a CANDIDE-3 .wfm, or `demo`)"
-            )));
-        }
-    };
-    let dir = path.parent().map(Path::to_owned);
+    let opened = facekit_io::open_model(Path::new(arg)).map_err(io_failure)?;
+    for w in &opened.warnings {
+        eprintln!("{w}");
+    }
     Ok(LoadedModel {
-        model,
-        dir,
-        label: name,
+        model: opened.model,
+        images: opened.images,
+        label: opened.label,
     })
 }
 
-/// A VRML file: a facekit face model (or MPEG-4 BIFS face) through
-/// `fat::format::read`, otherwise a plain VRML97 scene through
-/// `fat::import::vrml`, said on stderr.
-fn vrml_model(bytes: &[u8], name: &str) -> Result<FaceModel> {
-    let doc = fat::import::vrml::parse(bytes, name).map_err(fail::invalid)?;
-    if fat::import::vrml::is_face_model(&doc) {
-        return fat::format::read(bytes, name).map_err(fail::invalid);
-    }
-    let model = fat::import::vrml::import_document(&doc, name).map_err(fail::invalid)?;
-    eprintln!(
-        "{name}: not a facekit face model; imported as a plain VRML97 scene: {} meshes",
-        model.meshes.len()
-    );
-    Ok(model)
-}
-
-/// The texture files the model's materials name, read from `dir` (the
-/// model file's folder). Missing files are reported and left out.
-pub fn image_files(
-    model: &FaceModel,
-    dir: Option<&Path>,
-    warn: &mut dyn FnMut(String),
-) -> player::gltf::Images {
-    let mut out = player::gltf::Images::new();
-    let Some(dir) = dir else { return out };
-    for mesh in &model.meshes {
-        let Some(name) = &mesh.material.texture else {
-            continue;
-        };
-        if out.contains_key(name) {
-            continue;
-        }
-        let path = dir.join(name);
-        match std::fs::read(&path) {
-            // The GLB and the renderer take PNG; an uncompressed BMP is converted.
-            Ok(bytes) if crate::bmp::is_bmp(&bytes) => match crate::bmp::to_png(&bytes) {
-                Ok(png) => {
-                    out.insert(name.clone(), png);
-                }
-                Err(e) => warn(format!(
-                    "warning: texture {}: {e}; {} shows its colour only",
-                    path.display(),
-                    mesh.name
-                )),
-            },
-            Ok(bytes) => {
-                out.insert(name.clone(), bytes);
-            }
-            Err(e) => warn(format!(
-                "warning: texture {}: {e}; {} shows its colour only",
-                path.display(),
-                mesh.name
-            )),
-        }
-    }
-    out
-}
-
-/// Decodes the PNG textures among `images` for the renderer; others are
-/// reported and the surfaces render in their diffuse colour.
-pub fn textures(images: &player::gltf::Images, warn: &mut dyn FnMut(String)) -> Textures {
-    let mut out = Textures::new();
-    for (name, bytes) in images {
-        match Texture::from_png(name, bytes) {
-            Ok(t) => {
-                out.insert(name.clone(), t);
-            }
-            Err(e) => warn(format!("warning: {e}; it renders untextured")),
-        }
-    }
-    out
+/// Sorts a facekit-io error into an exit code.
+pub fn io_failure(e: facekit_io::Error) -> fail::Failure {
+    let kind = if e.is_missing_input() {
+        Kind::Missing
+    } else if e.is_malformed_input() {
+        Kind::Invalid
+    } else if e.is_usage() {
+        Kind::Usage
+    } else {
+        Kind::Runtime
+    };
+    fail::Failure::new(kind, e)
 }
 
 /// A FAP source and a name for it.
 pub struct OpenedSource {
     pub source: Box<dyn FapSource>,
     pub label: String,
-    /// Whether the source reads a file whose failures mean the file is malformed.
-    pub is_file: bool,
 }
 
 /// Opens `--source`: `demo` (the built-in sequence), a `.fap` / `.fba`
@@ -141,31 +68,22 @@ pub fn source(arg: &str, config: Option<&str>) -> Result<OpenedSource> {
             ));
         }
         return Ok(OpenedSource {
-            source: Box::new(player::demo::sequence()),
+            source: Box::new(facekit_demo::sequence()),
             label: "the demo sequence".into(),
-            is_file: false,
         });
     }
     let path = Path::new(arg);
-    let ext = extension(path);
-    if matches!(ext.as_deref(), Some("fap" | "fba")) {
+    if matches!(facekit_io::extension(path).as_deref(), Some("fap" | "fba")) {
         if config.is_some() {
             return Err(fail::usage(
                 "--config is for plugins; a .fap or .fba file takes none",
             ));
         }
-        if !path.exists() {
-            return Err(fail::Failure::new(
-                Kind::Missing,
-                anyhow::anyhow!("{arg}: no such file"),
-            ));
-        }
-        let source = fap_file::FapFileSource::open(path, fap_file::Format::Auto)
-            .map_err(|e| source_error(arg, e, true))?;
+        let source = fap_codec::source::FapFileSource::open(path, fap_codec::source::Format::Auto)
+            .map_err(|e| source_error(arg, e))?;
         return Ok(OpenedSource {
             source: Box::new(source),
             label: arg.to_string(),
-            is_file: true,
         });
     }
     let plugin = fap_plugin_host::load(arg, config.unwrap_or("{}")).map_err(host_error)?;
@@ -173,7 +91,6 @@ pub fn source(arg: &str, config: Option<&str>) -> Result<OpenedSource> {
     Ok(OpenedSource {
         source: Box::new(plugin),
         label,
-        is_file: false,
     })
 }
 
@@ -188,20 +105,28 @@ pub fn host_error(e: fap_plugin_host::HostError) -> fail::Failure {
     fail::Failure::new(kind, e)
 }
 
-/// Sorts a source's error: for a file source a failure means the file is
-/// malformed (its message gives the position).
-pub fn source_error(label: &str, e: fap_source::SourceError, is_file: bool) -> fail::Failure {
+/// Sorts a source's error into an exit code by what the source says it is:
+/// malformed input (3), a missing input (4), a bad configuration (2), or a
+/// failure (1).
+pub fn source_error(label: &str, e: fap_source::SourceError) -> fail::Failure {
     use fap_source::SourceError as S;
     let kind = match &e {
-        S::Io(io) if io.kind() == std::io::ErrorKind::NotFound => Kind::Missing,
-        S::Failed(_) if is_file => Kind::Invalid,
+        S::Io(io)
+            if matches!(
+                io.kind(),
+                std::io::ErrorKind::NotFound | std::io::ErrorKind::PermissionDenied
+            ) =>
+        {
+            Kind::Missing
+        }
+        S::Malformed(_) => Kind::Invalid,
         S::InvalidConfig(_) => Kind::Usage,
         _ => Kind::Runtime,
     };
     // A file source's messages already start with the file (and line:column).
-    if is_file {
+    if e.to_string().starts_with(label) {
         fail::Failure::new(kind, e)
     } else {
-        fail::Failure::new(kind, anyhow::anyhow!("{label}: {e}"))
+        fail::Failure::new(kind, anyhow::Error::new(e).context(label.to_string()))
     }
 }

@@ -2,12 +2,11 @@
 //! PNG frames, contact sheets and GLB files; imports, converts and inspects
 //! face models; encodes and decodes FAP streams.
 //!
-//! Everything it does is library code (`player`, `fat`, `fap-codec`,
-//! `fap-plugin-host`); this binary parses the command line, shows progress,
-//! writes outputs atomically and turns errors into exit codes (see
-//! [`fail::Kind`]).
+//! Everything it does is library code (`fat`, `player`, `facekit-io`,
+//! `facekit-render`, `facekit-gltf`, `fap-codec`, `fap-plugin-host`); this
+//! binary parses the command line, shows progress and turns errors into exit
+//! codes (see [`fail::Kind`]).
 
-mod bmp;
 mod commands;
 mod fail;
 mod load;

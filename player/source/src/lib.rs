@@ -7,7 +7,7 @@
 
 use std::path::PathBuf;
 
-pub use fat::FapFrame;
+pub use mpeg4_fap::FapFrame;
 
 /// What a source says about its stream before the first frame.
 #[derive(Clone, Debug, PartialEq)]
@@ -56,18 +56,40 @@ pub enum Pull {
 /// Why a source failed.
 #[derive(Debug, thiserror::Error)]
 pub enum SourceError {
-    /// The source cannot do this (for example seeking in a live stream).
+    /// The source cannot do this (seeking a live stream, audio).
     #[error("{0} is not supported by this source")]
     Unsupported(&'static str),
-    /// The configuration given to the source is wrong.
+    /// The configuration is wrong; the message names the key (and, for
+    /// JSON, the line and column).
     #[error("invalid configuration: {0}")]
     InvalidConfig(String),
-    /// Reading the source's input failed.
-    #[error("I/O error: {0}")]
+    /// Reading the source's input (a file, a device) failed.
+    #[error(transparent)]
     Io(#[from] std::io::Error),
-    /// The source's input is malformed, or the source failed otherwise.
-    #[error("{0}")]
-    Failed(String),
+    /// The source's input is malformed. The cause is the reader's own typed
+    /// error (e.g. fap-codec's `TextError`, reachable by downcasting), whose
+    /// message says where: file:line:column or a byte offset.
+    #[error(transparent)]
+    Malformed(BoxError),
+    /// Any other failure (a plugin's internal error, a lost connection);
+    /// the cause says what.
+    #[error(transparent)]
+    Failed(BoxError),
+}
+
+/// A boxed error that can cross threads: the cause a [`SourceError`] keeps.
+pub type BoxError = Box<dyn std::error::Error + Send + Sync + 'static>;
+
+impl SourceError {
+    /// The input is malformed: `cause` (a typed error, or a message) says where.
+    pub fn malformed(cause: impl Into<BoxError>) -> SourceError {
+        SourceError::Malformed(cause.into())
+    }
+
+    /// The source failed: `cause` (a typed error, or a message) says why.
+    pub fn failed(cause: impl Into<BoxError>) -> SourceError {
+        SourceError::Failed(cause.into())
+    }
 }
 
 /// A stream of FAP frames: files, text-to-speech, speech synchronisation,

@@ -110,7 +110,7 @@ fn table_inputs_state_each_fats_variable_and_factor() {
     let e = engine();
     let mut f = with_viseme(1, 2, 63);
     with_expression(&mut f, 1, 63, 0, 0);
-    f.set(3, 40.0);
+    f.set(3, 40.0).unwrap();
     let mut state = FapState::default();
     state.apply(&f);
     let got: Vec<(usize, f32, f32)> = e
@@ -140,11 +140,11 @@ fn table_inputs_state_each_fats_variable_and_factor() {
 fn low_level_faps_add_up() {
     let e = engine();
     let mut a = FapFrame::default();
-    a.set(3, 50.0);
+    a.set(3, 50.0).unwrap();
     let mut b = FapFrame::default();
-    b.set(4, 30.0);
+    b.set(4, 30.0).unwrap();
     let mut both = a;
-    both.set(4, 30.0);
+    both.set(4, 30.0).unwrap();
     let (va, vb, vab) = (vertex0(&e, &a), vertex0(&e, &b), vertex0(&e, &both));
     assert_close(va, -UP * 0.5, 1e-6);
     assert_close(vb, FWD * 0.3, 1e-6);
@@ -155,7 +155,7 @@ fn low_level_faps_add_up() {
 fn low_level_adds_unscaled_to_the_averaged_high_level() {
     let mut f = with_viseme(1, 2, 63);
     with_expression(&mut f, 1, 63, 0, 0);
-    f.set(3, 100.0);
+    f.set(3, 100.0).unwrap();
     assert_close(vertex0(&engine(), &f), (UP + FWD * 2.0) * 0.5 - UP, 1e-6);
 }
 
@@ -170,7 +170,7 @@ fn several_tables_for_one_target_add_up() {
     fats.push(linear(FatTarget::LowLevel(3), vec![1], 100.0, vec![LEFT]));
     let e = Engine::new(&model(grid(2, 2), fats)).unwrap();
     let mut s = FapState::default();
-    s.set_fap(3, 100.0);
+    s.set_fap(3, 100.0).unwrap();
     let out = eval(&e, &s);
     assert_eq!(out.meshes[0].positions[0], UP);
     assert_eq!(out.meshes[0].positions[1], Vec3::X + UP + LEFT);
@@ -186,7 +186,7 @@ fn piecewise_tables_follow_their_intervals_and_extrapolate() {
     let e = Engine::new(&model(grid(2, 2), vec![t])).unwrap();
     let at = |v: f32| {
         let mut s = FapState::default();
-        s.set_fap(5, v);
+        s.set_fap(5, v).unwrap();
         eval(&e, &s).meshes[0].positions[0].y
     };
     assert_eq!(at(0.0), 0.0);
@@ -202,11 +202,11 @@ fn masked_off_faps_hold_their_value() {
     let e = engine();
     let mut s = FapState::default();
     let mut first = FapFrame::default();
-    first.set(3, 40.0);
-    first.set(4, 10.0);
+    first.set(3, 40.0).unwrap();
+    first.set(4, 10.0).unwrap();
     s.apply(&first);
     let mut second = FapFrame::default();
-    second.set(4, 20.0);
+    second.set(4, 20.0).unwrap();
     s.apply(&second);
     assert_eq!(s.fap(3), 40.0, "FAP 3 was masked off in the second frame");
     assert_eq!(s.fap(4), 20.0);
@@ -270,11 +270,11 @@ mod properties {
         ) {
             let mut s = FapState::default();
             let mut f = FapFrame::default();
-            f.set(3, first);
+            f.set(3, first).unwrap();
             s.apply(&f);
             for (fap, v) in later {
                 let mut g = FapFrame::default();
-                g.set(fap, v);
+                g.set(fap, v).unwrap();
                 s.apply(&g);
                 prop_assert_eq!(s.fap(3), first);
                 prop_assert_eq!(s.fap(fap), v);

@@ -135,7 +135,7 @@ pub fn frame(time_us: i64, faps: &[(usize, f32)]) -> fat::FapFrame {
         ..Default::default()
     };
     for &(n, v) in faps {
-        f.set(n, v);
+        f.set(n, v).unwrap();
     }
     f
 }

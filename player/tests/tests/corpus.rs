@@ -4,10 +4,10 @@
 
 use std::path::{Path, PathBuf};
 
+use facekit_render::{Camera, Image, RenderOptions, Renderer, Textures};
 use fap_codec::text::read_fap_file;
 use fat::{FaceModel, FapFrame, FeaturePoint};
 use glam::Vec3;
-use player::render::{Camera, Image, RenderOptions, Renderer, Textures};
 use player::{DeformedFace, Engine, FapState, Step, Timeline};
 
 use crate::common::VecSource;

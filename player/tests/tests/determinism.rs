@@ -68,7 +68,7 @@ fn busy_state(seed: u64) -> FapState {
     let mut rng = Lcg(seed);
     let mut f = FapFrame::default();
     for fap in 3..=68 {
-        f.set(fap, rng.unit() * 1200.0);
+        f.set(fap, rng.unit() * 1200.0).unwrap();
     }
     f.mask.set(1, true);
     f.viseme = Viseme {
@@ -124,7 +124,7 @@ proptest! {
         let e = small_engine();
         let mut f = FapFrame::default();
         for (i, v) in values.iter().enumerate() {
-            f.set(i + 3, *v);
+            f.set(i + 3, *v).unwrap();
         }
         f.mask.set(1, true);
         f.viseme = Viseme { select1: 1, select2: 5, blend, def: false };
@@ -199,7 +199,7 @@ fn engine_matches_the_plain_fat_sum_on_scattered_and_contiguous_tables() {
     for _ in 0..3 {
         let mut s = FapState::default();
         for fap in 3..=20 {
-            s.set_fap(fap, rng.unit() * 700.0);
+            s.set_fap(fap, rng.unit() * 700.0).unwrap();
         }
         // The reference: fat's own evaluation, table by table in model order.
         let mut want = m.meshes[0].positions.clone();

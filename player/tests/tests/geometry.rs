@@ -35,14 +35,14 @@ fn normals_of_a_tilted_patch_follow_the_tilt() {
     ))
     .unwrap();
     let mut s = FapState::default();
-    s.set_fap(39, 100.0);
+    s.set_fap(39, 100.0).unwrap();
     let out = eval(&e, &s);
     let want = Vec3::new(-0.5, 0.0, 1.0).normalize();
     for n in &out.meshes[0].normals {
         assert_close(*n, want, 1e-6);
     }
     // Half way, half the tilt.
-    s.set_fap(39, 50.0);
+    s.set_fap(39, 50.0).unwrap();
     let half = Vec3::new(-0.25, 0.0, 1.0).normalize();
     for n in &eval(&e, &s).meshes[0].normals {
         assert_close(*n, half, 1e-6);
@@ -119,7 +119,7 @@ fn eyeball_rotation_keeps_its_pivot_fixed() {
     for with_fat in [false, true] {
         let e = Engine::new(&eye_model(with_fat)).unwrap();
         let mut s = FapState::default();
-        s.set_fap(23, 50_000.0); // 0.5 rad with the standard AU, 0.25 rad by the FAT
+        s.set_fap(23, 50_000.0).unwrap(); // 0.5 rad with the standard AU, 0.25 rad by the FAT
         let out = eval(&e, &s);
         let pivot = Vec3::new(3.0, 4.0, 1.0);
         let world = out.transforms[1];
@@ -156,8 +156,8 @@ fn eyeball_pitch_and_thrust_use_the_standard_units() {
     });
     let e = Engine::new(&m).unwrap();
     let mut s = FapState::default();
-    s.set_fap(25, 10_000.0); // pitch down 0.1 rad
-    s.set_fap(27, 2.0); // 2 ES forward, ES = 1
+    s.set_fap(25, 10_000.0).unwrap(); // pitch down 0.1 rad
+    s.set_fap(27, 2.0).unwrap(); // 2 ES forward, ES = 1
     let world = eval(&e, &s).transforms[1];
     let pivot = Vec3::new(3.0, 4.0, 1.0);
     assert_close(
@@ -173,9 +173,9 @@ fn eyeball_pitch_and_thrust_use_the_standard_units() {
 fn head_turns_about_feature_point_7_1() {
     let e = Engine::new(&eye_model(false)).unwrap();
     let mut s = FapState::default();
-    s.set_fap(48, 20_000.0); // pitch down 0.2 rad
-    s.set_fap(49, -10_000.0); // yaw right
-    s.set_fap(50, 5_000.0);
+    s.set_fap(48, 20_000.0).unwrap(); // pitch down 0.2 rad
+    s.set_fap(49, -10_000.0).unwrap(); // yaw right
+    s.set_fap(50, 5_000.0).unwrap();
     let out = eval(&e, &s);
     let p71 = Vec3::new(0.0, -5.0, -2.0);
     assert_close(out.transforms[0].transform_point3(p71), p71, 1e-5);
@@ -187,7 +187,7 @@ fn head_turns_about_feature_point_7_1() {
     );
     // Pitch alone sends the face's forward direction down.
     let mut s = FapState::default();
-    s.set_fap(48, 20_000.0);
+    s.set_fap(48, 20_000.0).unwrap();
     let ahead = eval(&e, &s).transforms[0].transform_vector3(Vec3::Z);
     assert_close(ahead, Vec3::new(0.0, -(0.2f32).sin(), (0.2f32).cos()), 1e-6);
 }
@@ -201,7 +201,7 @@ fn without_a_head_transform_the_head_rotation_moves_root_meshes() {
     );
     let e = Engine::new(&m).unwrap();
     let mut s = FapState::default();
-    s.set_fap(49, 157_079.63); // yaw a quarter turn to the left
+    s.set_fap(49, 157_079.63).unwrap(); // yaw a quarter turn to the left
     let out = eval(&e, &s);
     let world = out.world_positions(0);
     // (1, 0, 0) is on the yaw axis through 7.1 and stays; (0, 0, 0), on the
@@ -228,7 +228,7 @@ fn a_model_fat_replaces_the_standard_head_rotation() {
     );
     let e = Engine::new(&m).unwrap();
     let mut s = FapState::default();
-    s.set_fap(48, 500.0);
+    s.set_fap(48, 500.0).unwrap();
     let out = eval(&e, &s);
     assert_eq!(out.head, Mat4::IDENTITY);
     assert_eq!(out.meshes[0].positions[0], Vec3::new(0.0, 0.5, 0.0));
@@ -288,7 +288,7 @@ fn jaw_and_tongue_follow_their_tables() {
     });
     let e = Engine::new(&m).unwrap();
     let mut s = FapState::default();
-    s.set_fap(3, 500.0);
+    s.set_fap(3, 500.0).unwrap();
     s.expressions[1] = 10.0 / 63.0; // variable 10: 1% of the table's top
     let out = eval(&e, &s);
     // The jaw opens 0.15 rad about its hinge; the hinge stays.

@@ -4,14 +4,15 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
+use facekit_demo as demo;
+use facekit_gltf::{Animation, write_glb};
 use fat::{
     FaceAnimationTable, FaceModel, FatTarget, Mesh, MeshTable, Transform, TransformRole,
     TransformTable,
 };
 use glam::{Mat4, Quat, Vec2, Vec3};
 use gltf::json::{self, validation::Checked::Valid};
-use player::gltf::{Animation, write_glb};
-use player::{Engine, FapState, Step, Timeline, demo};
+use player::{Engine, FapState, Step, Timeline};
 
 /// A GLB read back with nothing but the glTF JSON types and the bytes.
 struct Parsed {
@@ -186,14 +187,13 @@ fn demo_animation() -> Animation {
         ..Default::default()
     };
     while let Step::Frame(f) = timeline.step().expect("step") {
-        anim.times.push(f.time_us as f32 * 1e-6);
-        anim.states.push(f.state);
+        anim.recording.push_frame(f).expect("frames in time order");
     }
     anim
 }
 
 fn size_of(face: &player::DeformedFace) -> f32 {
-    let (lo, hi) = player::render::bounding_box(face);
+    let (lo, hi) = facekit_render::bounding_box(face);
     (hi - lo).length()
 }
 
@@ -221,7 +221,7 @@ fn errors(model: &FaceModel, anim: &Animation, samples: &[usize]) -> Errors {
     let (mut worst_angle, mut angle_sum, mut angles) = (0.0f32, 0.0f64, 0usize);
     let mut over_5 = 0usize;
     for &k in samples {
-        engine.evaluate(&anim.states[k], &mut out);
+        engine.evaluate(&anim.recording.samples()[k].state, &mut out);
         let world = parsed.world(Some(k));
         for (m, _) in model.meshes.iter().enumerate() {
             let node = parsed
@@ -272,8 +272,8 @@ fn max_relative_error(model: &FaceModel, anim: &Animation, samples: &[usize]) ->
 fn the_baked_demo_animation_equals_the_engine_at_every_sample() {
     let model = demo::face();
     let anim = demo_animation();
-    assert_eq!(anim.times.len(), 150);
-    let samples: Vec<usize> = (0..anim.times.len()).step_by(7).collect();
+    assert_eq!(anim.recording.len(), 150);
+    let samples: Vec<usize> = (0..anim.recording.len()).collect();
     let e = errors(&model, &anim, &samples);
     let err = e.position;
     eprintln!(
@@ -301,14 +301,13 @@ fn at_a_border_of_a_table_acting_alone_the_glb_normals_are_the_engines() {
         ..Default::default()
     };
     let mut jaw = FapState::default();
-    jaw.set_fap(3, 800.0);
+    jaw.set_fap(3, 800.0).unwrap();
     let mut brow = FapState::default();
-    brow.set_fap(31, 1000.0);
+    brow.set_fap(31, 1000.0).unwrap();
     let mut aa = FapState::default();
     aa.visemes[10] = 1.0;
     for (i, s) in [FapState::default(), jaw, brow, aa].into_iter().enumerate() {
-        anim.times.push(i as f32);
-        anim.states.push(s);
+        anim.recording.push(i as f32, s).unwrap();
     }
     let e = errors(&model, &anim, &[0, 1, 2, 3]);
     eprintln!(
@@ -439,13 +438,12 @@ fn piecewise_tables_bake_exactly_inside_and_beyond_their_borders() {
     for k in 0..60 {
         let t = k as f32 / 59.0;
         let mut s = FapState::default();
-        s.set_fap(3, -200.0 + 1400.0 * t);
-        s.set_fap(31, 900.0 - 1800.0 * t);
-        s.set_fap(48, 30_000.0 * (t * 6.0).sin());
+        s.set_fap(3, -200.0 + 1400.0 * t).unwrap();
+        s.set_fap(31, 900.0 - 1800.0 * t).unwrap();
+        s.set_fap(48, 30_000.0 * (t * 6.0).sin()).unwrap();
         s.visemes[4] = t;
         s.expressions[2] = if k % 3 == 0 { 0.0 } else { 1.0 - t };
-        anim.times.push(k as f32 / 25.0);
-        anim.states.push(s);
+        anim.recording.push(k as f32 / 25.0, s).unwrap();
     }
     let err = max_relative_error(&model, &anim, &(0..60).collect::<Vec<_>>());
     eprintln!("piecewise GLB against the engine: largest error {err:e} of the model's size");
@@ -541,8 +539,8 @@ fn every_glb_passes_the_khronos_validator_and_loads_in_three_js() {
     let demo_face = demo::face();
     let mut textured = multi_interval_model();
     textured.meshes[0].material.texture = Some("skin.png".into());
-    let mut images = player::gltf::Images::new();
-    let png = player::render::Image::filled(8, 8, [200, 120, 90])
+    let mut images = facekit_gltf::Images::new();
+    let png = facekit_render::Image::filled(8, 8, [200, 120, 90])
         .to_png()
         .expect("PNG");
     images.insert("skin.png".into(), png);
@@ -554,7 +552,7 @@ fn every_glb_passes_the_khronos_validator_and_loads_in_three_js() {
     ];
     for (name, model, anim) in cases {
         let engine = Engine::new(&model).expect("engine");
-        let glb = player::gltf::write_glb_with_images(&model, &engine, anim.as_ref(), &images)
+        let glb = facekit_gltf::write_glb_with_images(&model, &engine, anim.as_ref(), &images)
             .expect("GLB");
         if name == "textured" {
             let parsed = parse(&glb.bytes);

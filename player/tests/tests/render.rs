@@ -1,8 +1,8 @@
 //! The software renderer: deterministic, z-buffered, follows the mesh.
 
+use facekit_render::{Camera, Image, RenderOptions, Renderer, Texture, Textures, contact_sheet};
 use fat::{FatTarget, Material, Mesh};
 use glam::{Vec2, Vec3};
-use player::render::{Camera, Image, RenderOptions, Renderer, Texture, Textures, contact_sheet};
 use player::{Engine, FapState};
 
 use crate::common::{eval, linear, model};
@@ -55,7 +55,7 @@ fn options() -> RenderOptions {
 
 fn render(engine: &Engine, renderer: &Renderer, camera: &Camera, fap3: f32) -> Image {
     let mut s = FapState::default();
-    s.set_fap(3, fap3);
+    s.set_fap(3, fap3).unwrap();
     renderer.render(&eval(engine, &s), camera, &options())
 }
 
@@ -170,7 +170,7 @@ fn textures_are_sampled() {
     }
     m.meshes[0].tex_triangles = vec![[1, 1, 1]];
     m.meshes[1].tex_triangles = vec![[0, 0, 0], [0, 0, 0]];
-    let tex = Texture::from_png("skin.png", &png_bytes(2, 1, &[0, 255, 0, 0, 0, 255])).unwrap();
+    let tex = Texture::decode("skin.png", &png_bytes(2, 1, &[0, 255, 0, 0, 0, 255])).unwrap();
     assert_eq!(tex.rgba, [0, 255, 0, 255, 0, 0, 255, 255]);
     let textures = Textures::from([("skin.png".to_string(), tex)]);
     let e = Engine::new(&m).unwrap();
@@ -200,7 +200,7 @@ fn textures_are_sampled() {
 
 #[test]
 fn bad_texture_bytes_are_an_error() {
-    let err = Texture::from_png("eye.png", b"not a png")
+    let err = Texture::decode("eye.png", b"not a png")
         .unwrap_err()
         .to_string();
     assert!(err.contains("eye.png"), "{err}");
@@ -237,6 +237,6 @@ fn oversized_requests_are_clamped() {
     };
     let face = e.new_output();
     let img = r.render(&face, &Camera::framing(&face, &o), &o);
-    assert_eq!((img.width, img.height), (player::render::MAX_IMAGE_SIDE, 1));
+    assert_eq!((img.width, img.height), (facekit_render::MAX_IMAGE_SIDE, 1));
     assert_eq!(img.rgb.len(), img.width as usize * 3);
 }

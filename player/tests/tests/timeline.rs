@@ -192,9 +192,9 @@ fn collect<S: fap_source::FapSource>(tl: &mut Timeline<S>) -> Vec<player::Output
 #[test]
 fn seeking_the_demo_sequence_gives_the_frames_of_a_full_play() {
     // 30 fps output over a 25 fps source: every frame interpolates.
-    let full = collect(&mut Timeline::new(player::demo::sequence(), 30, 1).unwrap());
+    let full = collect(&mut Timeline::new(facekit_demo::sequence(), 30, 1).unwrap());
     assert_eq!(full.len(), 180);
-    let mut tl = Timeline::new(player::demo::sequence(), 30, 1).unwrap();
+    let mut tl = Timeline::new(facekit_demo::sequence(), 30, 1).unwrap();
     // Back and forth, to a frame time, between frame times, to the start.
     for (time_us, want) in [
         (3_000_000, 90usize),
@@ -225,7 +225,7 @@ fn sparse_frames() -> Vec<FapFrame> {
         .map(|i| {
             let mut f = frame(i * 100_000, &[(4, i as f32 * 10.0)]);
             if i == 0 {
-                f.set(3, 77.0);
+                f.set(3, 77.0).unwrap();
             }
             f
         })

@@ -1,5 +1,5 @@
 /*
- * fap_plugin.h: the C ABI of facekit content-source plugins, version 1.0.
+ * fap_plugin.h: the C ABI of facekit content-source plugins, version 1.1 (1.1 added FAP_STATUS_MALFORMED).
  *
  * This header mirrors the Rust crate fap-plugin-abi (plugins/abi/src/lib.rs)
  * type for type; the _Static_asserts below mirror its const layout
@@ -24,7 +24,7 @@ extern "C" {
 #endif
 
 #define FAP_ABI_MAJOR 1
-#define FAP_ABI_MINOR 0
+#define FAP_ABI_MINOR 1
 #define FAP_ENTRY_SYMBOL "fap_plugin_entry_v1"
 /* FAP 1 (viseme), FAP 2 (expression), low-level FAPs 3..68. */
 #define FAP_COUNT 68
@@ -40,6 +40,7 @@ typedef int32_t FapStatus;
 #define FAP_STATUS_FAILED (-3)
 #define FAP_STATUS_PANICKED (-4)    /* instance poisoned; every later call fails */
 #define FAP_STATUS_UNSUPPORTED (-5) /* e.g. seeking a live stream */
+#define FAP_STATUS_MALFORMED (-6)   /* the input is malformed; the message says where (ABI 1.1) */
 
 /* Borrowed UTF-8, NOT NUL-terminated; ptr may be NULL when len is 0. */
 typedef struct FapStr {

@@ -43,7 +43,7 @@ use core::mem::{offset_of, size_of};
 pub const FAP_ABI_MAJOR: u16 = 1;
 /// The ABI minor version: bumped when optional slots are appended to a
 /// table (ABI.md §3).
-pub const FAP_ABI_MINOR: u16 = 0;
+pub const FAP_ABI_MINOR: u16 = 1;
 /// The one symbol a plugin exports, a [`FapEntryFn`].
 pub const FAP_ENTRY_SYMBOL: &CStr = c"fap_plugin_entry_v1";
 /// FAP 1 (viseme), FAP 2 (expression) and the 66 low-level FAPs 3..=68.
@@ -75,13 +75,17 @@ impl FapStatus {
     pub const INVALID_CONFIG: FapStatus = FapStatus(-1);
     /// Reading the plugin's input (a file, a device) failed.
     pub const IO: FapStatus = FapStatus(-2);
-    /// Any other failure (malformed input, internal errors).
+    /// Any other failure (an internal error, a lost connection).
     pub const FAILED: FapStatus = FapStatus(-3);
     /// The plugin panicked (or otherwise broke an invariant); the instance is
     /// poisoned and every later call on it fails the same way.
     pub const PANICKED: FapStatus = FapStatus(-4);
     /// The instance cannot do this (seeking a live stream, audio).
     pub const UNSUPPORTED: FapStatus = FapStatus(-5);
+    /// The plugin's input (a file, a stream) is malformed; the message says
+    /// where (file:line:column or a byte offset). Since ABI 1.1: a 1.0 host
+    /// reports it as an unknown failure.
+    pub const MALFORMED: FapStatus = FapStatus(-6);
 
     /// Whether the status is a success (`OK`, `END`, `PENDING`).
     pub const fn is_ok(self) -> bool {
@@ -100,6 +104,7 @@ impl FapStatus {
             -3 => "FAILED",
             -4 => "PANICKED",
             -5 => "UNSUPPORTED",
+            -6 => "MALFORMED",
             _ => "unknown",
         }
     }
@@ -180,7 +185,7 @@ pub struct FapExpression {
 }
 
 /// One frame of FAPs, written by the plugin into host memory (ABI.md §1).
-/// Mirrors `fat::FapFrame`.
+/// Mirrors `mpeg4_fap::FapFrame`.
 #[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FapFrame {

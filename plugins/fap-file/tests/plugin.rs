@@ -3,8 +3,9 @@
 use std::path::Path;
 
 use fap_codec::fba::{Encoder, EncoderConfig, decode};
+use fap_codec::source::{FapFileSource, Format};
 use fap_codec::text::read_fap_file;
-use fap_file::{FapFileSource, Format};
+use fap_file::FapFilePlugin;
 use fap_plugin::{FapFrame, FapSource, Plugin, Pull, SourceError};
 
 use crate::common::{corpus, plugin_library, scratch};
@@ -49,7 +50,7 @@ fn in_process_plays_fap_and_fba_like_the_library() {
         return;
     };
     for (path, expected) in files {
-        let mut s = FapFileSource::new(&config(&path)).unwrap();
+        let mut s = FapFilePlugin::new(&config(&path)).unwrap();
         let info = s.info();
         assert_eq!((info.fps_num, info.fps_den), (25, 1));
         assert_eq!(info.duration_us, Some(108 * 40_000));
@@ -103,15 +104,15 @@ fn through_the_host_every_corpus_fap_file_plays() {
 #[test]
 fn bad_configurations_and_files_are_errors() {
     assert!(matches!(
-        FapFileSource::new("{}"),
+        FapFilePlugin::new("{}"),
         Err(SourceError::InvalidConfig(_))
     ));
     assert!(matches!(
-        FapFileSource::new(r#"{"path": "x.fap", "speed": 2}"#),
+        FapFilePlugin::new(r#"{"path": "x.fap", "speed": 2}"#),
         Err(SourceError::InvalidConfig(_))
     ));
     let missing = scratch().join("missing.fap");
-    let e = FapFileSource::new(&config(&missing)).err().unwrap();
+    let e = FapFilePlugin::new(&config(&missing)).err().unwrap();
     assert!(matches!(e, SourceError::Io(_)), "{e}");
     assert!(e.to_string().contains("missing.fap"), "{e}");
     // A text file read as FBA, and a malformed .fap file.
@@ -119,6 +120,16 @@ fn bad_configurations_and_files_are_errors() {
     std::fs::write(&bad, "2.1 bad 25 1\n0 1 0\n").unwrap();
     let e = FapFileSource::open(&bad, Format::Fba).err().unwrap();
     assert!(e.to_string().contains("fba_object_start_code"), "{e}");
+    // Typed: the cause is the decoder's own error, and the variant says the
+    // input is malformed (not that the source failed).
+    let SourceError::Malformed(cause) = &e else {
+        panic!("not Malformed: {e:?}");
+    };
+    assert!(
+        cause
+            .downcast_ref::<fap_codec::source::FbaFileError>()
+            .is_some()
+    );
     let e = FapFileSource::open(&bad, Format::Auto)
         .err()
         .map(|e| e.to_string());

@@ -47,7 +47,7 @@ pub use library::{Plugin, PluginInfo};
 pub use search::{
     Discovery, PATH_SEPARATOR, PLUGIN_PATH_VAR, SearchPath, is_path, library_file_name,
 };
-pub use source::{LogLevel, Logger, PluginSource, frame_from_abi, set_logger};
+pub use source::{LogLevel, Logger, PluginFailure, PluginSource, set_logger};
 
 /// Opens the plugin `name_or_path` from [`SearchPath::from_env`] and starts
 /// an instance with `config_json` (UTF-8 JSON; empty means `{}`).

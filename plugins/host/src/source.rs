@@ -104,7 +104,7 @@ unsafe fn lossy(s: FapStr) -> String {
 /// plugin. Destroys the instance when dropped; the library stays loaded.
 ///
 /// What the plugin sends is checked (ABI.md §4): frames are validated with
-/// [`fat::FapFrame::validate`], frame times must not go backwards between seeks,
+/// [`mpeg4_fap::FapFrame::validate`], frame times must not go backwards between seeks,
 /// statuses must be known ones. After the plugin panics, every call fails
 /// without reaching the plugin again.
 pub struct PluginSource {
@@ -256,10 +256,14 @@ impl PluginSource {
 
     fn check_poisoned(&self) -> Result<(), SourceError> {
         match &self.poisoned {
-            Some(message) => Err(SourceError::Failed(format!(
-                "{} is poisoned: it panicked earlier ({message})",
-                self.plugin_ref()
-            ))),
+            Some(message) => Err(SourceError::failed(PluginFailure {
+                plugin: self.plugin_ref(),
+                operation: "calling",
+                message: format!(
+                    "{} is poisoned: it panicked earlier ({message})",
+                    self.plugin_ref()
+                ),
+            })),
             None => Ok(()),
         }
     }
@@ -268,28 +272,53 @@ impl PluginSource {
     fn failure(&mut self, operation: &'static str, status: FapStatus) -> SourceError {
         let message = take_error(self.context).unwrap_or_else(|| "no message".to_owned());
         let plugin = self.plugin_ref();
+        let failure = |message: String| PluginFailure {
+            plugin: plugin.clone(),
+            operation,
+            message,
+        };
         match status {
             FapStatus::PANICKED => {
                 self.poisoned = Some(message.clone());
-                SourceError::Failed(format!("{plugin} panicked: {message}"))
+                SourceError::failed(failure(format!("{plugin} panicked: {message}")))
             }
-            FapStatus::IO => SourceError::Io(std::io::Error::other(format!(
+            FapStatus::IO => SourceError::Io(std::io::Error::other(failure(format!(
                 "{plugin}: {operation}: {message}"
-            ))),
+            )))),
             FapStatus::UNSUPPORTED => SourceError::Unsupported(operation),
+            FapStatus::MALFORMED => SourceError::malformed(failure(format!(
+                "{plugin}: {operation}: malformed input: {message}"
+            ))),
             FapStatus::FAILED | FapStatus::INVALID_CONFIG => {
-                SourceError::Failed(format!("{plugin}: {operation} failed: {message}"))
+                SourceError::failed(failure(format!("{plugin}: {operation} failed: {message}")))
             }
-            other => SourceError::Failed(format!(
+            other => SourceError::failed(failure(format!(
                 "{plugin}: {operation} returned an unknown status {} ({message})",
                 other.0
-            )),
+            ))),
         }
     }
 
     fn invalid(&self, what: String) -> SourceError {
-        SourceError::Failed(format!("{} {what}", self.plugin_ref()))
+        SourceError::failed(PluginFailure {
+            plugin: self.plugin_ref(),
+            operation: "reading frames",
+            message: format!("{} {what}", self.plugin_ref()),
+        })
     }
+}
+
+/// What a plugin instance reported, or did wrong, while it played: the cause
+/// inside the [`SourceError`]s that a [`PluginSource`] returns.
+#[derive(Debug, thiserror::Error)]
+#[error("{message}")]
+pub struct PluginFailure {
+    /// The plugin.
+    pub plugin: PluginRef,
+    /// The call that failed (`reading frames`, `seeking`, ...).
+    pub operation: &'static str,
+    /// The whole message: the plugin, the call, and what the plugin said.
+    pub message: String,
 }
 
 /// The error for a failed `create` or `stream_info`.
@@ -335,11 +364,6 @@ fn take_error(context: NonNull<HostContext>) -> Option<String> {
         .take()
 }
 
-/// The frame for an ABI frame, keeping every mask bit so that
-/// `FapFrame::validate` can refuse bits beyond FAP 68. The conversion is the
-/// SDK's, so plugin and host read the ABI frame the same way.
-pub use fap_plugin::frame_from_abi_keeping_all_bits as frame_from_abi;
-
 impl FapSource for PluginSource {
     fn info(&self) -> StreamInfo {
         self.info.clone()
@@ -362,7 +386,9 @@ impl FapSource for PluginSource {
             FapStatus::PENDING => return Ok(Pull::Pending),
             status => return Err(self.failure("reading frames", status)),
         }
-        let frame = frame_from_abi(&raw);
+        // The SDK's conversion keeps every mask bit, so `validate` below
+        // refuses bits beyond FAP 68 instead of dropping them unseen.
+        let frame = fap_plugin::frame_from_abi(&raw);
         if let Err(e) = frame.validate() {
             return Err(self.invalid(format!(
                 "sent an invalid frame at {} us: {e}",

@@ -136,7 +136,7 @@ mod rust_plugin {
         Plugin::open(build::rust_plugin())?.create(config)
     }
 
-    fn frames(source: &mut impl FapSource) -> Vec<fat::FapFrame> {
+    fn frames(source: &mut impl FapSource) -> Vec<mpeg4_fap::FapFrame> {
         let mut frames = Vec::new();
         loop {
             match source.pull().unwrap() {
@@ -728,6 +728,7 @@ mod layout {
             abi::FapStatus::FAILED,
             abi::FapStatus::PANICKED,
             abi::FapStatus::UNSUPPORTED,
+            abi::FapStatus::MALFORMED,
         ];
         let statuses: Vec<String> = statuses.iter().map(|s| s.0.to_string()).collect();
         assert_eq!(consts["FAP_STATUS"], statuses.join(" "));
@@ -742,55 +743,5 @@ mod layout {
         ];
         let others: Vec<String> = others.iter().map(u32::to_string).collect();
         assert_eq!(consts["FAP_CONSTS"], others.join(" "));
-    }
-}
-
-mod conversion {
-    use fat::{Expression, FapFrame, FapMask, Viseme};
-    use proptest::prelude::*;
-
-    fn frame() -> impl Strategy<Value = FapFrame> {
-        (
-            any::<i64>(),
-            any::<u128>(),
-            proptest::collection::vec(-1000.0f32..1000.0, 68),
-            (0u8..=14, 0u8..=14, 0u8..=63, any::<bool>()),
-            (
-                0u8..=6,
-                0u8..=63,
-                0u8..=6,
-                0u8..=63,
-                any::<bool>(),
-                any::<bool>(),
-            ),
-        )
-            .prop_map(|(time_us, mask, values, v, e)| FapFrame {
-                time_us,
-                mask: FapMask(mask & FapMask::ALL.0),
-                values: values.try_into().unwrap(),
-                viseme: Viseme {
-                    select1: v.0,
-                    select2: v.1,
-                    blend: v.2,
-                    def: v.3,
-                },
-                expression: Expression {
-                    select1: e.0,
-                    intensity1: e.1,
-                    select2: e.2,
-                    intensity2: e.3,
-                    init_face: e.4,
-                    def: e.5,
-                },
-            })
-    }
-
-    proptest! {
-        #[test]
-        fn sdk_to_abi_then_host_from_abi_is_identity(frame in frame()) {
-            let abi = fap_plugin::frame_to_abi(&frame);
-            prop_assert_eq!(fap_plugin_host::frame_from_abi(&abi), frame);
-            prop_assert_eq!(fap_plugin::frame_from_abi(&abi), frame);
-        }
     }
 }

@@ -9,7 +9,7 @@
 //! type. Each shim catches panics: a panic is reported to the host as
 //! `PANICKED` with its message, and the instance is poisoned, so every later
 //! call on it fails the same way (plugins/ABI.md §4). The shims also convert
-//! `fat::FapFrame` to the ABI frame ([`frame_to_abi`]), copy error messages to
+//! `mpeg4_fap::FapFrame` to the ABI frame ([`frame_to_abi`]), copy error messages to
 //! the host, and keep audio buffers alive as the ABI requires.
 //!
 //! [`parse_config`] reads a configuration with serde, reporting errors
@@ -91,7 +91,7 @@ use std::ptr;
 
 pub use fap_plugin_abi as abi;
 pub use fap_source::{Audio, FapFrame, FapSource, Pull, SourceError, StreamInfo};
-pub use fat::{Expression, FAP_COUNT, FapMask, Viseme};
+pub use mpeg4_fap::{Expression, FAP_COUNT, FapMask, Viseme};
 
 use abi::{FapAudio, FapHost, FapInstance, FapPluginVTable, FapStatus, FapStr, FapStreamInfo};
 
@@ -154,19 +154,12 @@ pub fn frame_to_abi(frame: &FapFrame) -> abi::FapFrame {
     }
 }
 
-/// The frame for an ABI frame, as is: mask bits beyond FAP 68 are dropped
-/// and non-zero flags read as `true`, but values and ranges are not checked
-/// (the host checks what plugins send).
+/// The frame for an ABI frame, as is: every mask bit is kept, also those
+/// beyond FAP 68, and non-zero flags read as `true`; values and ranges are not
+/// checked. This is the one conversion both sides of the ABI use: whoever
+/// receives a frame checks it with `FapFrame::validate`, which refuses bits
+/// beyond FAP 68 instead of silently dropping what the sender meant.
 pub fn frame_from_abi(frame: &abi::FapFrame) -> FapFrame {
-    let mut out = frame_from_abi_keeping_all_bits(frame);
-    out.mask.0 &= FapMask::ALL.0;
-    out
-}
-
-/// Like [`frame_from_abi`], but keeping every mask bit, also those beyond
-/// FAP 68, so that a host can refuse them with `FapFrame::validate` instead
-/// of silently dropping what a plugin sent.
-pub fn frame_from_abi_keeping_all_bits(frame: &abi::FapFrame) -> FapFrame {
     FapFrame {
         time_us: frame.time_us,
         mask: FapMask(u128::from(frame.mask[1]) << 64 | u128::from(frame.mask[0])),
@@ -458,7 +451,8 @@ mod shims {
             ),
             SourceError::InvalidConfig(m) => (FapStatus::INVALID_CONFIG, m.clone()),
             SourceError::Io(e) => (FapStatus::IO, e.to_string()),
-            SourceError::Failed(m) => (FapStatus::FAILED, m.clone()),
+            SourceError::Malformed(e) => (FapStatus::MALFORMED, e.to_string()),
+            SourceError::Failed(e) => (FapStatus::FAILED, e.to_string()),
         };
         set_error(host, &message);
         status
@@ -838,7 +832,7 @@ mod tests {
                 time_us: i64::from(self.n) * 33_367,
                 ..FapFrame::default()
             };
-            frame.set(68, self.n as f32);
+            frame.set(68, self.n as f32).unwrap();
             frame.viseme = Viseme {
                 select1: 3,
                 select2: 14,
@@ -852,7 +846,7 @@ mod tests {
 
         fn seek(&mut self, time_us: i64) -> Result<(), SourceError> {
             if time_us < 0 {
-                return Err(SourceError::Failed(format!("cannot seek to {time_us} us")));
+                return Err(SourceError::failed(format!("cannot seek to {time_us} us")));
             }
             self.n = (time_us / 33_367) as u32;
             Ok(())
@@ -1059,13 +1053,13 @@ mod tests {
     }
 
     #[test]
-    fn frame_conversion_round_trips_and_clears_bits_beyond_fap_68() {
+    fn frame_conversion_round_trips_and_keeps_bits_beyond_fap_68() {
         let mut frame = FapFrame {
             time_us: -5,
             ..FapFrame::default()
         };
-        frame.set(3, 1.5);
-        frame.set(68, -2.0);
+        frame.set(3, 1.5).unwrap();
+        frame.set(68, -2.0).unwrap();
         frame.expression = Expression {
             select1: 6,
             intensity1: 63,

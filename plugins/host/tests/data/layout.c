@@ -68,9 +68,9 @@ int main(void) {
     FIELD(FapPluginVTable, seek);
     FIELD(FapPluginVTable, audio);
     printf("FAP_ABI %d %d %s %d\n", FAP_ABI_MAJOR, FAP_ABI_MINOR, FAP_ENTRY_SYMBOL, FAP_COUNT);
-    printf("FAP_STATUS %d %d %d %d %d %d %d %d\n", FAP_STATUS_OK, FAP_STATUS_END, FAP_STATUS_PENDING,
+    printf("FAP_STATUS %d %d %d %d %d %d %d %d %d\n", FAP_STATUS_OK, FAP_STATUS_END, FAP_STATUS_PENDING,
            FAP_STATUS_INVALID_CONFIG, FAP_STATUS_IO, FAP_STATUS_FAILED, FAP_STATUS_PANICKED,
-           FAP_STATUS_UNSUPPORTED);
+           FAP_STATUS_UNSUPPORTED, FAP_STATUS_MALFORMED);
     printf("FAP_CONSTS %u %u %u %u %u %u %u\n", FAP_AUDIO_NONE, FAP_AUDIO_WAV_PATH, FAP_AUDIO_PCM_S16,
            FAP_LOG_ERROR, FAP_LOG_WARN, FAP_LOG_INFO, FAP_LOG_DEBUG);
     return 0;

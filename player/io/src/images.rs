@@ -1,0 +1,77 @@
+//! Texture files: read from beside the model, kept as PNG or JPEG bytes (what
+//! a GLB embeds and the renderer decodes).
+
+use std::path::Path;
+
+use facekit_gltf::Images;
+use fat::FaceModel;
+
+/// Something that did not stop the work but that a person should hear of.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Warning(pub String);
+
+impl std::fmt::Display for Warning {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "warning: {}", self.0)
+    }
+}
+
+/// The texture files the model's materials name, read from `dir` (the model
+/// file's folder). PNG and JPEG are kept as they are; BMP, GIF and the other
+/// formats the `image` crate reads are converted to PNG, because a GLB holds
+/// PNG or JPEG. A texture that is missing or does not decode is left out and
+/// said in a warning: its surfaces show their colour only.
+pub fn read_images(model: &FaceModel, dir: &Path) -> (Images, Vec<Warning>) {
+    let mut out = Images::new();
+    let mut warnings = Vec::new();
+    for mesh in &model.meshes {
+        let Some(name) = &mesh.material.texture else {
+            continue;
+        };
+        if out.contains_key(name) || warnings.iter().any(|w: &(String, Warning)| &w.0 == name) {
+            continue;
+        }
+        let path = dir.join(name);
+        let bytes = match std::fs::read(&path) {
+            Ok(b) => b,
+            Err(e) => {
+                warnings.push((
+                    name.clone(),
+                    Warning(format!(
+                        "texture {}: {e}; {} shows its colour only",
+                        path.display(),
+                        mesh.name
+                    )),
+                ));
+                continue;
+            }
+        };
+        match to_png_or_jpeg(&bytes) {
+            Ok(b) => {
+                out.insert(name.clone(), b);
+            }
+            Err(e) => warnings.push((
+                name.clone(),
+                Warning(format!(
+                    "texture {}: {e}; {} shows its colour only",
+                    path.display(),
+                    mesh.name
+                )),
+            )),
+        }
+    }
+    (out, warnings.into_iter().map(|(_, w)| w).collect())
+}
+
+/// PNG and JPEG bytes as they are; any other image the `image` crate
+/// decodes, re-encoded as PNG.
+fn to_png_or_jpeg(bytes: &[u8]) -> Result<Vec<u8>, image::ImageError> {
+    let format = image::guess_format(bytes)?;
+    if matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg) {
+        return Ok(bytes.to_vec());
+    }
+    let img = image::load_from_memory_with_format(bytes, format)?;
+    let mut png = Vec::new();
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
+    Ok(png)
+}
