@@ -1,0 +1,79 @@
+//! Building workspace libraries (plugin `cdylib`s) from a test, with the
+//! cargo that runs the tests, into the same target directory and profile.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// `target/<profile>/`: where cargo put this test binary's `deps/` folder
+/// and puts the workspace's `cdylib`s.
+pub fn profile_dir() -> PathBuf {
+    let exe = std::env::current_exe()
+        .and_then(|e| e.canonicalize())
+        .expect("the test binary's path");
+    let deps = exe.parent().expect("the test binary's folder");
+    assert_eq!(
+        deps.file_name().and_then(|n| n.to_str()),
+        Some("deps"),
+        "test binary {} is not in target/<profile>/deps",
+        exe.display()
+    );
+    deps.parent().expect("target/<profile>").to_owned()
+}
+
+/// The file name of package `package`'s shared library on this platform
+/// (`libfap_file.so` for `fap-file` on Linux).
+pub fn library_file_name(package: &str) -> String {
+    format!(
+        "{}{}{}",
+        std::env::consts::DLL_PREFIX,
+        package.replace('-', "_"),
+        std::env::consts::DLL_SUFFIX
+    )
+}
+
+/// Runs `cargo build --quiet -p <package> <extra>` (the cargo that built
+/// this crate, `CARGO_TARGET_DIR` = the parent of `profile_dir`, the
+/// profile of `profile_dir`, in `manifest_dir`) and returns
+/// `profile_dir/<library_file_name(package)>`, which must then exist.
+/// Callers keep the result in a `OnceLock` to build once per process.
+pub fn cargo_build_library(
+    package: &str,
+    extra: &[&str],
+    profile_dir: &Path,
+    manifest_dir: &Path,
+) -> PathBuf {
+    let mut cmd = Command::new(env!("CARGO"));
+    cmd.args(["build", "--quiet", "-p", package])
+        .args(extra)
+        .env(
+            "CARGO_TARGET_DIR",
+            profile_dir.parent().expect("target dir"),
+        )
+        .current_dir(manifest_dir);
+    let profile = profile_dir
+        .file_name()
+        .and_then(|p| p.to_str())
+        .expect("profile folder name");
+    if profile != "debug" {
+        cmd.args(["--profile", profile]);
+    }
+    let status = cmd.status().expect("cannot run cargo");
+    assert!(
+        status.success(),
+        "cargo build -p {package} failed: {status}"
+    );
+    let lib = profile_dir.join(library_file_name(package));
+    assert!(lib.is_file(), "{} was not built", lib.display());
+    lib
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn library_names_follow_cargo() {
+        if cfg!(target_os = "linux") {
+            assert_eq!(super::library_file_name("fap-file"), "libfap_file.so");
+        }
+        assert!(super::library_file_name("a-b").contains("a_b"));
+    }
+}
