@@ -77,6 +77,9 @@
 //! `fap_plugin_entry_v1`, so at most one such crate may be linked into any
 //! one binary (ABI.md §9).
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
 // The Rust example in plugins/ABI.md §9 is compiled as a doctest, so the
 // document stays true to the SDK.
 #[cfg(doctest)]
@@ -1075,6 +1078,9 @@ mod tests {
         assert_eq!(frame_from_abi(&abi), frame);
         let mut wide = abi;
         wide.mask[1] = u64::MAX;
-        assert_eq!(frame_from_abi(&wide).mask.0, frame.mask.0 | 0xf << 64);
+        // Bits beyond FAP 68 are kept, for the receiver's `validate` to refuse.
+        let read = frame_from_abi(&wide);
+        assert_eq!(read.mask.0, frame.mask.0 | u128::from(u64::MAX) << 64);
+        assert!(read.validate().is_err());
     }
 }
