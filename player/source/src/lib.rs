@@ -5,6 +5,9 @@
 //! `fap-plugin-host`. This crate has no dynamic loading, so the player that
 //! depends on it builds for `wasm32-unknown-unknown`.
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 use std::path::PathBuf;
 
 pub use mpeg4_fap::FapFrame;
@@ -14,6 +17,7 @@ pub use mpeg4_fap::FapFrame;
 pub struct StreamInfo {
     /// Frame rate as a rational, `fps_num / fps_den` frames per second.
     pub fps_num: u32,
+    /// The seconds that `fps_num` frames take.
     pub fps_den: u32,
     /// Length of the stream in microseconds, when known.
     pub duration_us: Option<i64>,
@@ -33,8 +37,11 @@ pub enum Audio {
     WavPath(PathBuf),
     /// Interleaved 16-bit PCM.
     Pcm {
+        /// Samples a second, per channel.
         sample_rate: u32,
+        /// Channels, interleaved in `samples`.
         channels: u16,
+        /// The samples, channel by channel within each instant.
         samples: Vec<i16>,
     },
 }
