@@ -345,6 +345,7 @@ pub struct DeformedFace {
 /// A deformed mesh, in the mesh's own coordinates (before `mesh_world`).
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct DeformedMesh {
+    /// Deformed vertex positions, one per vertex of the model mesh.
     pub positions: Vec<Vec3>,
     /// Unit, area-weighted vertex normals of the deformed surface.
     pub normals: Vec<Vec3>,
@@ -592,7 +593,7 @@ impl Engine {
     /// intensity for a viseme or an expression, with factor 1/2 when both a
     /// viseme and an expression are active (their movements are averaged),
     /// else 1. This is the one place the rule is written; the engine's
-    /// evaluation and [`crate::gltf`]'s animation baking both read it.
+    /// evaluation and `facekit_gltf`'s animation baking both read it.
     pub fn table_inputs<'a>(
         &'a self,
         state: &'a FapState,
@@ -758,6 +759,13 @@ fn deform_chunk(plan: &MeshPlan, active: &[Option<Blocks>], chunk: usize, out: &
         match blocks {
             (Some((ka, wa)), Some((kb, wb))) => {
                 for ((&v, &da), &db) in idx.iter().zip(run(ka)).zip(run(kb)) {
+                    debug_assert!(
+                        (v as usize) >= start && (v as usize) - start < acc.len(),
+                        "vertex {v} outside chunk {start}..{end}: index_chunks files a \
+                         table's entries lo..hi under the chunk holding them (vertices \
+                         ascending and in range, checked by FaceModel::validate in \
+                         Engine::new)"
+                    );
                     // SAFETY: index_chunks put every entry lo..hi of this
                     // table in this chunk, so start <= v < end, and acc holds
                     // end - start entries.
@@ -766,6 +774,13 @@ fn deform_chunk(plan: &MeshPlan, active: &[Option<Blocks>], chunk: usize, out: &
             }
             (Some((k, w)), None) | (None, Some((k, w))) => {
                 for (&v, &d) in idx.iter().zip(run(k)) {
+                    debug_assert!(
+                        (v as usize) >= start && (v as usize) - start < acc.len(),
+                        "vertex {v} outside chunk {start}..{end}: index_chunks files a \
+                         table's entries lo..hi under the chunk holding them (vertices \
+                         ascending and in range, checked by FaceModel::validate in \
+                         Engine::new)"
+                    );
                     // SAFETY: as above.
                     unsafe { *acc.get_unchecked_mut(v as usize - start) += d * w };
                 }
@@ -831,6 +846,13 @@ fn compute_normals(
                 // bouncing through the array on every add.
                 let mut acc = Vec3A::ZERO;
                 for &t in &plan.vertex_triangles[s..e] {
+                    debug_assert!(
+                        (t as usize) < face_ro.len(),
+                        "triangle {t} of {}: vertex_triangle_lists lists only indices \
+                         of plan.triangles, and face has one entry per triangle \
+                         (asserted on entry)",
+                        face_ro.len()
+                    );
                     // SAFETY: vertex_triangle_lists only lists indices of
                     // `plan.triangles`, and `face_ro` has one entry each.
                     acc += unsafe { *face_ro.get_unchecked(t as usize) };

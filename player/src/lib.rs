@@ -105,6 +105,9 @@
 //! # Ok::<(), player::EngineError>(())
 //! ```
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
 mod engine;
 mod recording;
 mod state;

@@ -13,20 +13,38 @@ pub enum TimelineError {
     Source(#[from] SourceError),
     /// The output frame rate is not a positive number.
     #[error("invalid output frame rate {num}/{den}: both must be positive")]
-    InvalidFrameRate { num: u32, den: u32 },
+    InvalidFrameRate {
+        /// Numerator of the requested rate (`num / den` frames a second).
+        num: u32,
+        /// Denominator of the requested rate.
+        den: u32,
+    },
     /// A source frame came earlier than the one before it.
     #[error(
         "source frame at {found_us} us comes after a frame at {previous_us} us: frames must be in time order"
     )]
-    OutOfOrder { previous_us: i64, found_us: i64 },
+    OutOfOrder {
+        /// Time of the frame before, in microseconds.
+        previous_us: i64,
+        /// Time of the offending frame, in microseconds.
+        found_us: i64,
+    },
     /// A seek back in time on a source that can neither seek nor restart.
     #[error(
         "cannot seek back from {from_us} us to {to_us} us: the FAP source supports neither seeking nor restarting"
     )]
-    CannotSeekBack { from_us: i64, to_us: i64 },
+    CannotSeekBack {
+        /// Where the timeline was, in microseconds.
+        from_us: i64,
+        /// The earlier time asked for, in microseconds.
+        to_us: i64,
+    },
     /// A live source sent no frame for this long ([`Timeline::record`]).
     #[error("the FAP source sent no frame for {waited_s} s")]
-    Stalled { waited_s: f64 },
+    Stalled {
+        /// How long the timeline waited, in seconds.
+        waited_s: f64,
+    },
 }
 
 /// One output frame of a [`Timeline`].
@@ -45,6 +63,7 @@ pub struct OutputFrame {
 #[allow(clippy::large_enum_variant)]
 #[derive(Clone, Debug, PartialEq)]
 pub enum Step {
+    /// The next output frame.
     Frame(OutputFrame),
     /// The source has no frame yet (a live source); ask again later.
     Pending,
@@ -168,7 +187,7 @@ impl<S: FapSource> Timeline<S> {
     ///   before the target (so the frame before it is there to interpolate
     ///   from) and starts the running state from neutral there: the result
     ///   is exact when the frames from that point on carry every FAP that
-    ///   matters (as [`crate::demo::sequence`]'s do); a FAP masked off in all
+    ///   matters (as `facekit_demo::sequence`'s do); a FAP masked off in all
     ///   of them reads neutral, not the value an earlier frame left.
     /// - A source whose `seek` is unsupported is restarted with `seek(0)`
     ///   where it supports that, and read forward (exact); one that supports
