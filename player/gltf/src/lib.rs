@@ -48,6 +48,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 
@@ -88,22 +91,31 @@ pub struct Animation {
 /// What a written GLB holds.
 #[derive(Clone, Debug, Default, PartialEq, Eq)]
 pub struct GlbSummary {
+    /// glTF meshes: one per model mesh.
     pub meshes: usize,
     /// glTF vertices over all meshes (a model vertex with several texture
     /// coordinates becomes several).
     pub vertices: usize,
+    /// Triangles over all meshes.
     pub triangles: usize,
+    /// Morph targets over all meshes: one per interval between borders of
+    /// each FAT table that moves a mesh.
     pub morph_targets: usize,
+    /// glTF nodes: the model's transforms and one per mesh.
     pub nodes: usize,
     /// Samples of the animation, 0 without one.
     pub animation_samples: usize,
+    /// Animated node properties (translation, rotation, scale, morph
+    /// weights), 0 without an animation.
     pub animation_channels: usize,
 }
 
 /// A GLB file in memory.
 #[derive(Clone, Debug)]
 pub struct Glb {
+    /// The whole binary glTF file, header and chunks.
     pub bytes: Vec<u8>,
+    /// What `bytes` holds.
     pub summary: GlbSummary,
 }
 
