@@ -38,6 +38,9 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
 use std::collections::BTreeMap;
 
 use fat::FaceModel;
@@ -78,8 +81,11 @@ pub enum RenderError {
 /// A decoded texture: 8-bit RGBA, rows top to bottom.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Texture {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// `width * height` pixels of four bytes (red, green, blue, alpha).
     pub rgba: Vec<u8>,
 }
 
@@ -153,8 +159,11 @@ pub type Textures = BTreeMap<String, Texture>;
 /// An 8-bit RGB image, rows top to bottom.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Image {
+    /// Width in pixels.
     pub width: u32,
+    /// Height in pixels.
     pub height: u32,
+    /// `width * height` pixels of three bytes (red, green, blue).
     pub rgb: Vec<u8>,
 }
 
@@ -203,7 +212,9 @@ const MAX_SAMPLES: u64 = 1 << 26;
 pub struct RenderOptions {
     /// Image size in pixels, 1 ..= [`MAX_IMAGE_SIDE`] each (clamped).
     pub width: u32,
+    /// Image height in pixels (see `width`).
     pub height: u32,
+    /// RGB colour of the pixels no triangle covers.
     pub background: [u8; 3],
     /// Vertical field of view in radians.
     pub fov_y: f32,
@@ -237,6 +248,7 @@ impl Default for RenderOptions {
 pub struct Camera {
     /// World to camera.
     pub view: Mat4,
+    /// Vertical field of view in radians.
     pub fov_y: f32,
     /// Width / height.
     pub aspect: f32,
