@@ -34,6 +34,8 @@
 //! ```
 
 #![no_std]
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
 
 use core::ffi::{CStr, c_char, c_void};
 use core::mem::{offset_of, size_of};
@@ -116,7 +118,9 @@ impl FapStatus {
 #[repr(C)]
 #[derive(Clone, Copy, Debug)]
 pub struct FapStr {
+    /// The first byte; null only when `len` is 0.
     pub ptr: *const u8,
+    /// Length in bytes.
     pub len: usize,
 }
 
@@ -246,6 +250,7 @@ pub struct FapStreamInfo {
     /// Frame rate as a rational, `fps_num / fps_den` frames per second;
     /// both non-zero.
     pub fps_num: u32,
+    /// The seconds that `fps_num` frames take; non-zero.
     pub fps_den: u32,
     /// Length of the stream in microseconds, or -1 when unknown.
     pub duration_us: i64,
@@ -281,6 +286,8 @@ pub struct FapAudio {
     pub wav_path: FapStr,
     /// PCM: `pcm_len` samples (all channels counted), interleaved.
     pub pcm: *const i16,
+    /// PCM: the number of samples at `pcm`, a multiple of `channels`;
+    /// otherwise 0.
     pub pcm_len: usize,
 }
 
@@ -319,8 +326,9 @@ pub const FAP_LOG_DEBUG: u32 = 4;
 /// function slots are always filled by hosts of ABI 1.x.
 #[repr(C)]
 pub struct FapHost {
-    /// The host's ABI version.
+    /// Major version of the ABI the host follows ([`FAP_ABI_MAJOR`]).
     pub abi_major: u16,
+    /// Minor version of the ABI the host follows.
     pub abi_minor: u16,
     /// `size_of::<FapHost>()` as the host knows it; a plugin reads no field
     /// that lies beyond it.
@@ -352,8 +360,9 @@ pub struct FapHost {
 /// `create` may run concurrently with anything.
 #[repr(C)]
 pub struct FapPluginVTable {
-    /// The ABI the table follows: `FAP_ABI_MAJOR`, and the plugin's minor.
+    /// Major version of the ABI the table follows: [`FAP_ABI_MAJOR`].
     pub abi_major: u16,
+    /// Minor version of the ABI the plugin was built for.
     pub abi_minor: u16,
     /// `size_of::<FapPluginVTable>()` as the plugin knows it.
     pub struct_size: u32,
