@@ -221,9 +221,13 @@ pub mod log {
     /// How much a message matters.
     #[derive(Clone, Copy, Debug, PartialEq, Eq)]
     pub enum Level {
+        /// Something failed.
         Error,
+        /// Something looks wrong but the work goes on.
         Warn,
+        /// Progress a user may want to see.
         Info,
+        /// Detail for plugin developers.
         Debug,
     }
 
