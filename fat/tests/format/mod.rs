@@ -66,8 +66,120 @@ proptest! {
         let back = fat::format::read(text.as_bytes(), "random.wrl");
         prop_assert!(back.is_ok(), "{:?}\n{}", back.err(), text);
         let back = back.unwrap();
-        // Bit-exact floats: compare the debug forms too (PartialEq treats -0 and 0 alike).
         prop_assert_eq!(&back, &m);
+        // Bit-exact floats: PartialEq treats -0.0 and 0.0 alike, so compare
+        // every float's bits too (the strategies make both zeros).
+        prop_assert_eq!(float_bits(&back), float_bits(&m));
+    }
+}
+
+/// Every f32 of a model, in a fixed order, as bits (`f32::to_bits`), so a
+/// comparison sees the sign of a zero.
+fn float_bits(m: &fat::FaceModel) -> Vec<u32> {
+    let mut out = Vec::new();
+    let mut put = |v: &[f32]| out.extend(v.iter().map(|x| x.to_bits()));
+    for mesh in &m.meshes {
+        for p in mesh.positions.iter().chain(&mesh.normals) {
+            put(&p.to_array());
+        }
+        for t in &mesh.tex_coords {
+            put(&t.to_array());
+        }
+        let mat = &mesh.material;
+        put(&mat.diffuse);
+        put(&mat.specular);
+        put(&mat.emissive);
+        put(&[mat.ambient_intensity, mat.shininess, mat.transparency]);
+    }
+    for t in &m.transforms {
+        put(&t.translation.to_array());
+        put(&t.rotation);
+        put(&t.scale.to_array());
+        put(&t.center.to_array());
+    }
+    for b in m.fdp.points.values() {
+        if let fat::FeaturePointBinding::Position(p) = b {
+            put(&p.to_array());
+        }
+    }
+    if let Some(f) = &m.fapu_override {
+        put(&[f.irisd0, f.es0, f.ens0, f.mns0, f.mw0]);
+    }
+    for fat in &m.fats {
+        for t in &fat.meshes {
+            put(&t.borders);
+            for d in &t.displacements {
+                put(&d.to_array());
+            }
+        }
+        for t in &fat.transforms {
+            put(&t.borders);
+            for r in &t.rotations {
+                put(r);
+            }
+            for v in t.translations.iter().chain(&t.scales) {
+                put(&v.to_array());
+            }
+        }
+    }
+    for d in &m.extra_deformations {
+        for v in &d.displacements {
+            put(&v.to_array());
+        }
+    }
+    out
+}
+
+/// A model whose floats include -0.0 in every kind of place the file
+/// writes (positions, normals, texture coordinates, material, transform,
+/// feature point, FAPU, table displacements) comes back with each sign bit.
+/// (The -0.0s sit in fields the writer writes because another component
+/// differs from the default; see the ignored test below for the others.)
+#[test]
+fn negative_zero_keeps_its_sign_bit_through_the_file() {
+    let mut m = sample::sample_face();
+    let mesh = &mut m.meshes[0];
+    mesh.positions[0].x = -0.0;
+    if let Some(n) = mesh.normals.first_mut() {
+        n.x = -0.0;
+    }
+    if let Some(t) = mesh.tex_coords.first_mut() {
+        t.y = -0.0;
+    }
+    mesh.material.diffuse = [0.9, -0.0, 0.6];
+    if let Some(t) = m.transforms.first_mut() {
+        t.center.x = -0.0;
+    }
+    for b in m.fdp.points.values_mut() {
+        if let fat::FeaturePointBinding::Position(p) = b {
+            p.x = -0.0;
+        }
+    }
+    if let Some(f) = &mut m.fapu_override {
+        f.irisd0 = -0.0;
+    }
+    let table = &mut m.fats[0].meshes[0];
+    let last = table.displacements.len() - 1;
+    table.displacements[last].z = -0.0;
+    let before = float_bits(&m);
+    let negative_zeros = before.iter().filter(|&&b| b == (-0.0f32).to_bits()).count();
+    assert!(
+        negative_zeros >= 3,
+        "the model holds only {negative_zeros} -0.0s"
+    );
+    let text = fat::format::write(&m).unwrap();
+    let back = fat::format::read(&text, "negative-zero.wrl").unwrap();
+    assert_eq!(back, m);
+    let after = float_bits(&back);
+    assert_eq!(after.len(), before.len());
+    for (k, (a, b)) in after.iter().zip(&before).enumerate() {
+        assert_eq!(
+            a,
+            b,
+            "float {k}: read back {} (bits {a:#010x}), written {} (bits {b:#010x})",
+            f32::from_bits(*a),
+            f32::from_bits(*b)
+        );
     }
 }
 
@@ -91,8 +203,7 @@ fn candide3_round_trips_through_the_file() {
     let Some(dir) = crate::corpus::dir("candide3_round_trips_through_the_file") else {
         return;
     };
-    let path = dir.join("faces/candide3/candide3-v3.1.6.wfm");
-    let bytes = std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()));
+    let bytes = crate::corpus::read(&dir, "faces/candide3/candide3-v3.1.6.wfm");
     let m = fat::import::candide3::import(&bytes, "candide3-v3.1.6.wfm").unwrap();
     assert_eq!(m.fats.len(), 54);
     let text = fat::format::write(&m).unwrap();
@@ -136,4 +247,21 @@ proptest! {
             Err(e) => prop_assert!(!e.to_string().is_empty()),
         }
     }
+}
+
+/// Known failure (reported, library code): `format::write` leaves out a
+/// Material or Transform field equal to its default, compared with `==`,
+/// so `specularColor 0 -0 0` (or a `center` of zeros with a -0.0) is not
+/// written and reads back as +0.0.
+#[test]
+#[ignore = "fat::format::write omits fields equal to their default by ==, dropping -0.0 (reported)"]
+fn negative_zero_in_a_field_equal_to_its_default_keeps_its_sign_bit() {
+    let mut m = sample::sample_face();
+    m.meshes[0].material.specular = [0.0, -0.0, 0.0];
+    let text = fat::format::write(&m).unwrap();
+    let back = fat::format::read(&text, "negative-zero.wrl").unwrap();
+    assert_eq!(
+        back.meshes[0].material.specular.map(f32::to_bits),
+        m.meshes[0].material.specular.map(f32::to_bits)
+    );
 }

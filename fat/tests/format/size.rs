@@ -3,27 +3,12 @@
 //! the tables' cost does not grow with the mesh, only with the vertices they
 //! move. Run with `--nocapture` to see the figures.
 
+use facekit_test_support::Lcg;
 use fat::{
     FaceAnimationTable, FaceModel, FatTarget, Mesh, MeshTable, Transform, TransformRole,
     TransformTable,
 };
 use glam::{Vec2, Vec3};
-
-/// A deterministic generator (no dependency, same numbers everywhere).
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> f32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        ((self.0 >> 40) as f32) / ((1u64 << 24) as f32)
-    }
-    fn range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.next()
-    }
-}
 
 /// A head-sized ellipsoid patch of `rows × cols` vertices with texture
 /// coordinates, two transforms for the eyes, and `tables` FATs.

@@ -12,33 +12,15 @@ fn xite_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/xite")
 }
 
-fn node_available() -> Result<(), String> {
-    let ok = Command::new("node")
-        .arg("--version")
-        .output()
-        .map(|o| o.status.success())
-        .unwrap_or(false);
-    if !ok {
-        return Err("`node` is not on PATH".into());
-    }
-    if !xite_dir().join("node_modules/x_ite-node").is_dir() {
-        return Err(format!(
-            "{} has no node_modules/x_ite-node",
-            xite_dir().display()
-        ));
-    }
-    Ok(())
-}
-
 #[test]
 fn xite_parses_written_models() {
-    if let Err(why) = node_available() {
-        if std::env::var_os("CI").is_some() {
-            panic!("X_ITE check cannot run: {why}; run scripts/install-test-deps");
-        }
-        eprintln!("SKIPPED xite_parses_written_models: {why} (run scripts/install-test-deps)");
+    let Some(()) = facekit_test_support::node::require(
+        "xite_parses_written_models",
+        &xite_dir(),
+        &["x_ite-node"],
+    ) else {
         return;
-    }
+    };
     let dir = std::env::temp_dir().join(format!("fat-xite-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let mut files = Vec::new();

@@ -14,6 +14,8 @@ use fat::{FaceModel, Fapu, FatTarget, FeaturePoint, FeaturePointBinding, MeshTab
 use glam::Vec3;
 use proptest::prelude::*;
 
+use facekit_test_support::mesh::same_way_edges;
+
 use crate::corpus;
 
 const V316: &str = "faces/candide3/candide3-v3.1.6.wfm";
@@ -436,22 +438,6 @@ fn candide3_triangles_face_the_viewer() {
     assert!(m.metadata.contains_key("candide3.winding"));
 }
 
-/// The edges that two triangles traverse in the same direction: where
-/// neighbouring triangles face opposite sides and vertex normals cancel.
-fn same_way_edges(triangles: &[[u32; 3]]) -> Vec<(u32, u32)> {
-    let mut directed: BTreeMap<(u32, u32), usize> = BTreeMap::new();
-    for t in triangles {
-        for k in 0..3 {
-            *directed.entry((t[k], t[(k + 1) % 3])).or_default() += 1;
-        }
-    }
-    directed
-        .into_iter()
-        .filter(|&(_, n)| n > 1)
-        .map(|(e, _)| e)
-        .collect()
-}
-
 /// The triangles v3.1.6 winds against their neighbours (counted from 0):
 /// where its cheeks rendered dark.
 const V316_AGAINST_NEIGHBOURS: [u32; 24] = [
@@ -823,15 +809,12 @@ fn every_wfm_in_the_corpus_parses() {
     };
     let folder = dir.join("faces/candide3");
     let mut checked = 0;
-    for entry in std::fs::read_dir(&folder).unwrap() {
-        let path = entry.unwrap().path();
-        if path.extension().is_some_and(|e| e == "wfm") {
-            let bytes = std::fs::read(&path).unwrap();
-            let name = path.display().to_string();
-            let m = candide3::import(&bytes, &name).unwrap_or_else(|e| panic!("{e}"));
-            assert_eq!(m.meshes[0].positions.len(), 113, "{name}");
-            checked += 1;
-        }
+    for path in facekit_test_support::corpus::files(&folder, &[".wfm"]) {
+        let bytes = std::fs::read(&path).unwrap();
+        let name = path.display().to_string();
+        let m = candide3::import(&bytes, &name).unwrap_or_else(|e| panic!("{e}"));
+        assert_eq!(m.meshes[0].positions.len(), 113, "{name}");
+        checked += 1;
     }
     assert!(
         checked >= 2,

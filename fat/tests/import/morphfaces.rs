@@ -32,18 +32,7 @@ fn morphfaces_set_imports_visemes_expressions_and_head_turns() {
         return;
     };
     let folder = dir.join(DIR);
-    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&folder)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
-    files.sort();
+    let files = corpus::named_files(&dir, DIR, ".txt");
     assert!(
         files.len() >= 27,
         "only {} .txt files in {}",

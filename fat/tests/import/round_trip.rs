@@ -48,18 +48,7 @@ fn corpus_imports_round_trip_through_the_face_model_file() {
         round_trip(&m, rel);
         checked += 1;
     }
-    let folder = dir.join("faces/wildmagic-morphfaces");
-    let files: Vec<(String, Vec<u8>)> = std::fs::read_dir(&folder)
-        .unwrap()
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|e| e == "txt"))
-        .map(|p| {
-            (
-                p.file_name().unwrap().to_string_lossy().into_owned(),
-                std::fs::read(&p).unwrap(),
-            )
-        })
-        .collect();
+    let files = corpus::named_files(&dir, "faces/wildmagic-morphfaces", ".txt");
     let given: Vec<(&str, &[u8])> = files
         .iter()
         .map(|(n, b)| (n.as_str(), b.as_slice()))

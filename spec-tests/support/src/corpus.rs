@@ -20,6 +20,7 @@ pub fn required() -> bool {
 /// folder). `None`, after a note, when neither `FACEKIT_CORPUS` nor `CI` is
 /// set; a panic naming the variable's value when either is set and the
 /// folder is missing.
+#[track_caller]
 pub fn root(test: &str) -> Option<PathBuf> {
     locate(
         test,
@@ -29,6 +30,7 @@ pub fn root(test: &str) -> Option<PathBuf> {
 }
 
 /// [`root`] with the environment given: `given` is `FACEKIT_CORPUS`.
+#[track_caller]
 fn locate(test: &str, given: Option<PathBuf>, ci: bool) -> Option<PathBuf> {
     let Some(given) = given else {
         crate::skip_or_fail(
@@ -56,6 +58,7 @@ fn locate(test: &str, given: Option<PathBuf>, ci: bool) -> Option<PathBuf> {
 }
 
 /// `root/rel`, which must exist (file or folder).
+#[track_caller]
 pub fn path(root: &Path, rel: &str) -> PathBuf {
     let p = root.join(rel);
     assert!(
@@ -67,6 +70,7 @@ pub fn path(root: &Path, rel: &str) -> PathBuf {
 }
 
 /// The folder `root/rel`, which must exist.
+#[track_caller]
 pub fn folder(root: &Path, rel: &str) -> PathBuf {
     let p = root.join(rel);
     assert!(
@@ -78,6 +82,7 @@ pub fn folder(root: &Path, rel: &str) -> PathBuf {
 }
 
 /// The bytes of `root/rel`; a missing file fails the test.
+#[track_caller]
 pub fn read(root: &Path, rel: &str) -> Vec<u8> {
     let p = root.join(rel);
     std::fs::read(&p).unwrap_or_else(|e| panic!("cannot read corpus file {}: {e}", p.display()))
@@ -86,6 +91,7 @@ pub fn read(root: &Path, rel: &str) -> Vec<u8> {
 /// Every file under `dir` (recursively) whose name ends, ignoring ASCII
 /// case, with one of `suffixes` (`".wrl"`, `".wrl.gz"`), sorted by path.
 /// The folder must exist; unreadable entries fail the test.
+#[track_caller]
 pub fn files(dir: &Path, suffixes: &[&str]) -> Vec<PathBuf> {
     assert!(dir.is_dir(), "no corpus folder {}", dir.display());
     let mut out = Vec::new();
@@ -117,7 +123,38 @@ pub fn files(dir: &Path, suffixes: &[&str]) -> Vec<PathBuf> {
     out
 }
 
+/// The files directly in `root/rel` whose names end with `suffix` (ASCII
+/// case ignored), as `(file name, bytes)` sorted by name: what importers of
+/// a set of files (MorphFaces) take. The folder must exist.
+#[track_caller]
+pub fn named_files(root: &Path, rel: &str, suffix: &str) -> Vec<(String, Vec<u8>)> {
+    let dir = folder(root, rel);
+    let entries = std::fs::read_dir(&dir)
+        .unwrap_or_else(|e| panic!("cannot list corpus folder {}: {e}", dir.display()));
+    let mut out: Vec<(String, Vec<u8>)> = entries
+        .map(|e| {
+            e.unwrap_or_else(|e| panic!("cannot list corpus folder {}: {e}", dir.display()))
+                .path()
+        })
+        .filter(|p| p.is_file())
+        .filter_map(|p| {
+            let name = p.file_name()?.to_string_lossy().into_owned();
+            let wanted = name
+                .to_ascii_lowercase()
+                .ends_with(&suffix.to_ascii_lowercase());
+            wanted.then(|| {
+                let bytes = std::fs::read(&p)
+                    .unwrap_or_else(|e| panic!("cannot read corpus file {}: {e}", p.display()));
+                (name, bytes)
+            })
+        })
+        .collect();
+    out.sort();
+    out
+}
+
 /// Every `.fap` file under the corpus's `fap/` folder, sorted.
+#[track_caller]
 pub fn fap_files(root: &Path) -> Vec<PathBuf> {
     files(&folder(root, "fap"), &[".fap"])
 }

@@ -50,6 +50,7 @@ pub fn in_ci() -> bool {
 /// What a test does when something it needs is missing: with `required`
 /// it panics with `why` (the test fails); otherwise it notes
 /// `SKIPPED <test>: <why>` and the caller returns.
+#[track_caller]
 pub fn skip_or_fail(test: &str, why: &str, required: bool) {
     if required {
         panic!("{test}: {why}");
