@@ -10,7 +10,9 @@ use fap_plugin_abi::{FAP_ABI_MAJOR, FAP_ABI_MINOR};
 /// `plugin library /path/libx.so`.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct PluginRef {
+    /// The plugin's library file.
     pub path: PathBuf,
+    /// The id from the plugin's table; `None` until the table is read.
     pub id: Option<String>,
 }
 
@@ -46,70 +48,114 @@ pub enum HostError {
     /// No library of that name on the search path (ABI.md §7).
     #[error("no plugin named `{name}`: looked for {file_name} in {}", list_dirs(.searched))]
     NotFound {
+        /// The plugin name asked for.
         name: String,
+        /// The library file name the name maps to on this platform.
         file_name: String,
+        /// The directories looked in, in order.
         searched: Vec<PathBuf>,
     },
     /// A path was given, but there is no file there (or it cannot be read).
     #[error("plugin library {}: {source}", .path.display())]
     NoFile {
+        /// The path given.
         path: PathBuf,
+        /// Why the file cannot be read.
         source: std::io::Error,
     },
     /// The dynamic loader refused the file: not a shared library, the wrong
     /// architecture, a missing dependency or undefined symbol.
     #[error("{plugin}: cannot load the library: {message}")]
-    Load { plugin: PluginRef, message: String },
+    Load {
+        /// The plugin.
+        plugin: PluginRef,
+        /// The loader's message, with its causes.
+        message: String,
+    },
     /// The library loads but does not export `fap_plugin_entry_v1`: it is
     /// not a facekit plugin (or one of another ABI major, whose symbol has
     /// another suffix).
     #[error("{plugin}: not a facekit plugin: it does not export `fap_plugin_entry_v1` ({detail})")]
-    MissingEntry { plugin: PluginRef, detail: String },
+    MissingEntry {
+        /// The plugin.
+        plugin: PluginRef,
+        /// The loader's message for the failed symbol lookup.
+        detail: String,
+    },
     /// The entry function returned null: the plugin refuses this host.
     #[error(
         "{plugin}: the plugin refused this host (ABI {FAP_ABI_MAJOR}.{FAP_ABI_MINOR}): its entry function returned no table"
     )]
-    Refused { plugin: PluginRef },
+    Refused {
+        /// The plugin.
+        plugin: PluginRef,
+    },
     /// The plugin's table is of another ABI major version (ABI.md §3).
     #[error(
         "{plugin} uses ABI {major}.{minor}, but this host supports ABI {FAP_ABI_MAJOR}.x (up to {FAP_ABI_MAJOR}.{FAP_ABI_MINOR}); rebuild the plugin against fap-plugin-abi {FAP_ABI_MAJOR}.x"
     )]
     AbiMismatch {
+        /// The plugin.
         plugin: PluginRef,
+        /// The ABI major version in the plugin's table.
         major: u16,
+        /// The ABI minor version in the plugin's table.
         minor: u16,
     },
     /// The table breaks the ABI: too small, a required slot null, a string
     /// that is not UTF-8 (ABI.md §3).
     #[error("{plugin}: malformed plugin table: {problem}")]
-    BadTable { plugin: PluginRef, problem: String },
+    BadTable {
+        /// The plugin.
+        plugin: PluginRef,
+        /// What is wrong with the table.
+        problem: String,
+    },
     /// The configuration is not well-formed JSON (ABI.md §5).
     #[error(
         "{plugin}: the configuration is not valid JSON: {message} (line {line}, column {column})"
     )]
     ConfigSyntax {
+        /// The plugin the configuration was for.
         plugin: PluginRef,
+        /// Line of the error in the configuration text, from 1.
         line: usize,
+        /// Column of the error, from 1.
         column: usize,
+        /// The JSON parser's message.
         message: String,
     },
     /// The plugin rejected its configuration (ABI.md §5).
     #[error("{plugin}: invalid configuration: {message}")]
-    InvalidConfig { plugin: PluginRef, message: String },
+    InvalidConfig {
+        /// The plugin.
+        plugin: PluginRef,
+        /// The plugin's reason.
+        message: String,
+    },
     /// The plugin panicked while starting (ABI.md §4).
     #[error("{plugin} panicked in {operation}: {message}")]
     Panicked {
+        /// The plugin.
         plugin: PluginRef,
+        /// The ABI function that panicked (`create`, `stream_info`).
         operation: &'static str,
+        /// The panic message the plugin reported.
         message: String,
     },
     /// The plugin failed while starting, or reported something the ABI does
     /// not allow.
     #[error("{plugin}: {operation} failed ({status}): {message}")]
     Failed {
+        /// The plugin.
         plugin: PluginRef,
+        /// The ABI function that failed (`create`, `stream_info`).
         operation: &'static str,
+        /// The status it returned, named as in the C header (`FAILED`, `IO`,
+        /// ...) or `unknown`; `OK` when the call succeeded but its answer
+        /// breaks the ABI.
         status: &'static str,
+        /// The plugin's error message, or what the host found wrong.
         message: String,
     },
 }

@@ -37,6 +37,9 @@
 //! # }
 //! ```
 
+#![deny(unsafe_op_in_unsafe_fn)]
+#![warn(missing_docs)]
+
 mod error;
 mod library;
 mod search;

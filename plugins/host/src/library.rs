@@ -30,8 +30,9 @@ pub struct PluginInfo {
     pub config_schema: Option<String>,
     /// The library file, canonical.
     pub path: PathBuf,
-    /// The ABI version its table follows.
+    /// The ABI major version its table follows.
     pub abi_major: u16,
+    /// The ABI minor version its table follows.
     pub abi_minor: u16,
     /// Whether its table has a `seek` slot (an instance may still answer
     /// that it cannot seek).

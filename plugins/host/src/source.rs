@@ -19,9 +19,13 @@ use crate::library::{Loaded, PluginInfo};
 /// How much a plugin's log message matters.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
 pub enum LogLevel {
+    /// Something failed.
     Error,
+    /// Something looks wrong but the work goes on.
     Warn,
+    /// Progress a user may want to see.
     Info,
+    /// Detail for plugin developers.
     Debug,
 }
 
