@@ -158,18 +158,11 @@ fn png_of(image: &Image) -> Result<Vec<u8>> {
     image.to_png().map_err(fail::runtime)
 }
 
-/// A frame rate as a fraction.
+/// `--fps` as a fraction.
 fn ratio(fps: f64) -> Result<(u32, u32)> {
-    if !(fps.is_finite() && fps > 0.0 && fps <= 1000.0) {
-        return Err(fail::usage(format!(
-            "--fps {fps}: give a rate in (0, 1000]"
-        )));
-    }
-    if (fps - fps.round()).abs() < 1e-9 {
-        return Ok((fps.round() as u32, 1));
-    }
-    let den = 1000u32;
-    Ok(((fps * f64::from(den)).round() as u32, den))
+    fap_source::StreamInfo::fps_fraction(fps)
+        .filter(|_| fps <= 1000.0)
+        .ok_or_else(|| fail::usage(format!("--fps {fps}: give a rate in (0, 1000]")))
 }
 
 /// Plays the source through a timeline and records every output state.

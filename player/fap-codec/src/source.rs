@@ -127,7 +127,8 @@ impl FapFileSource {
             _ => {
                 let reader = FapFileReader::open(path).map_err(text_error)?;
                 let h = reader.header();
-                let (fps_num, fps_den) = ratio(h.fps);
+                // A header rate that is no positive number plays at 25 fps.
+                let (fps_num, fps_den) = StreamInfo::fps_fraction(h.fps).unwrap_or((25, 1));
                 let info = StreamInfo {
                     fps_num,
                     fps_den,
@@ -220,36 +221,4 @@ fn read_up_to(file: &mut File, buf: &mut [u8]) -> std::io::Result<usize> {
         }
     }
     Ok(n)
-}
-
-/// `fps` as a fraction: whole rates exactly, others to a thousandth
-/// (29.97 and 23.976 are 30000/1001 and 24000/1001).
-fn ratio(fps: f64) -> (u32, u32) {
-    if fps.fract() == 0.0 && fps <= f64::from(u32::MAX) {
-        return (fps as u32, 1);
-    }
-    let ntsc = fps * 1001.0 / 1000.0;
-    if (ntsc - ntsc.round()).abs() < 1e-3 {
-        return ((ntsc.round() as u32).saturating_mul(1000), 1001);
-    }
-    let num = (fps * 1000.0).round().min(f64::from(u32::MAX)) as u32;
-    let g = gcd(num, 1000).max(1);
-    (num / g, 1000 / g)
-}
-
-fn gcd(a: u32, b: u32) -> u32 {
-    if b == 0 { a } else { gcd(b, a % b) }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn frame_rates_become_fractions() {
-        assert_eq!(ratio(25.0), (25, 1));
-        assert_eq!(ratio(12.5), (25, 2));
-        assert_eq!(ratio(29.97002997002997), (30_000, 1001));
-        assert_eq!(ratio(23.976), (24_000, 1001));
-    }
 }

@@ -28,7 +28,32 @@ impl StreamInfo {
     pub fn fps(&self) -> f64 {
         f64::from(self.fps_num) / f64::from(self.fps_den.max(1))
     }
+
+    /// A frame rate as the fraction [`StreamInfo`] holds: whole rates
+    /// exactly, the NTSC family as n*1000/1001 (29.97 is 30000/1001, 23.976
+    /// is 24000/1001), others to a thousandth. `None` for a rate that is not
+    /// a positive finite number of at most 1,000,000 frames a second.
+    pub fn fps_fraction(fps: f64) -> Option<(u32, u32)> {
+        if !(fps.is_finite() && fps > 0.0 && fps <= 1e6) {
+            return None;
+        }
+        if fps.fract() == 0.0 {
+            return Some((fps as u32, 1));
+        }
+        let ntsc = fps * 1001.0 / 1000.0;
+        if (ntsc - ntsc.round()).abs() < 1e-3 && ntsc.round() >= 1.0 {
+            return Some(((ntsc.round() as u32).saturating_mul(1000), 1001));
+        }
+        let num = ((fps * 1000.0).round() as u32).max(1);
+        let g = gcd(num, 1000).max(1);
+        Some((num / g, 1000 / g))
+    }
 }
+
+fn gcd(a: u32, b: u32) -> u32 {
+    if b == 0 { a } else { gcd(b, a % b) }
+}
+
 
 /// Sound that goes with the animation.
 #[derive(Clone, Debug, PartialEq)]
@@ -132,5 +157,22 @@ impl<S: FapSource + ?Sized> FapSource for Box<S> {
     }
     fn audio(&mut self) -> Result<Option<Audio>, SourceError> {
         (**self).audio()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::StreamInfo;
+
+    #[test]
+    fn frame_rates_become_fractions() {
+        assert_eq!(StreamInfo::fps_fraction(25.0), Some((25, 1)));
+        assert_eq!(StreamInfo::fps_fraction(12.5), Some((25, 2)));
+        assert_eq!(StreamInfo::fps_fraction(29.97002997002997), Some((30_000, 1001)));
+        assert_eq!(StreamInfo::fps_fraction(23.976), Some((24_000, 1001)));
+        assert_eq!(StreamInfo::fps_fraction(0.5), Some((1, 2)));
+        for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 2e6] {
+            assert_eq!(StreamInfo::fps_fraction(bad), None, "{bad}");
+        }
     }
 }
