@@ -227,16 +227,16 @@ impl Writer {
         let t = &model.transforms[i];
         self.line(indent, &format!("DEF {} Transform {{", transform_defs[i]));
         let d = crate::model::Transform::default();
-        if t.translation != d.translation {
+        if differs(&t.translation.to_array(), &d.translation.to_array()) {
             self.line(indent + 1, &format!("translation {}", vec3(t.translation)));
         }
-        if t.rotation != d.rotation {
+        if differs(&t.rotation, &d.rotation) {
             self.line(indent + 1, &format!("rotation {}", rotation(t.rotation)));
         }
-        if t.scale != d.scale {
+        if differs(&t.scale.to_array(), &d.scale.to_array()) {
             self.line(indent + 1, &format!("scale {}", vec3(t.scale)));
         }
-        if t.center != d.center {
+        if differs(&t.center.to_array(), &d.center.to_array()) {
             self.line(indent + 1, &format!("center {}", vec3(t.center)));
         }
         self.line(indent + 1, "children [");
@@ -309,22 +309,22 @@ impl Writer {
     fn material(&mut self, n: usize, m: &Material) {
         let d = Material::default();
         let mut fields = Vec::new();
-        if m.diffuse != d.diffuse {
+        if differs(&m.diffuse, &d.diffuse) {
             fields.push(format!("diffuseColor {}", floats3(m.diffuse)));
         }
-        if m.specular != d.specular {
+        if differs(&m.specular, &d.specular) {
             fields.push(format!("specularColor {}", floats3(m.specular)));
         }
-        if m.emissive != d.emissive {
+        if differs(&m.emissive, &d.emissive) {
             fields.push(format!("emissiveColor {}", floats3(m.emissive)));
         }
-        if m.ambient_intensity != d.ambient_intensity {
+        if differs(&[m.ambient_intensity], &[d.ambient_intensity]) {
             fields.push(format!("ambientIntensity {}", float(m.ambient_intensity)));
         }
-        if m.shininess != d.shininess {
+        if differs(&[m.shininess], &[d.shininess]) {
             fields.push(format!("shininess {}", float(m.shininess)));
         }
-        if m.transparency != d.transparency {
+        if differs(&[m.transparency], &[d.transparency]) {
             fields.push(format!("transparency {}", float(m.transparency)));
         }
         self.line(
@@ -547,4 +547,14 @@ mod tests {
     fn strings_escape_quotes_and_backslashes() {
         assert_eq!(string(r#"a "b" \c"#), r#""a \"b\" \\c""#);
     }
+}
+
+/// Whether a field's value differs from its default bit for bit: `==` would
+/// call -0.0 equal to a default 0.0 and leave it out, and the file would read
+/// back +0.0 (`read(write(m)) == m` holds to the bit).
+fn differs(value: &[f32], default: &[f32]) -> bool {
+    value
+        .iter()
+        .zip(default)
+        .any(|(v, d)| v.to_bits() != d.to_bits())
 }

@@ -133,8 +133,6 @@ fn float_bits(m: &fat::FaceModel) -> Vec<u32> {
 /// A model whose floats include -0.0 in every kind of place the file
 /// writes (positions, normals, texture coordinates, material, transform,
 /// feature point, FAPU, table displacements) comes back with each sign bit.
-/// (The -0.0s sit in fields the writer writes because another component
-/// differs from the default; see the ignored test below for the others.)
 #[test]
 fn negative_zero_keeps_its_sign_bit_through_the_file() {
     let mut m = sample::sample_face();
@@ -249,12 +247,10 @@ proptest! {
     }
 }
 
-/// Known failure (reported, library code): `format::write` leaves out a
-/// Material or Transform field equal to its default, compared with `==`,
-/// so `specularColor 0 -0 0` (or a `center` of zeros with a -0.0) is not
-/// written and reads back as +0.0.
+/// `format::write` leaves out a Material or Transform field equal to its
+/// default; it compares bits, so `specularColor 0 -0 0` is written and reads
+/// back with its sign bit (it compared with `==` and dropped it).
 #[test]
-#[ignore = "fat::format::write omits fields equal to their default by ==, dropping -0.0 (reported)"]
 fn negative_zero_in_a_field_equal_to_its_default_keeps_its_sign_bit() {
     let mut m = sample::sample_face();
     m.meshes[0].material.specular = [0.0, -0.0, 0.0];
