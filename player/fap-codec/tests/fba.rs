@@ -207,7 +207,7 @@ fn corpus_every_fap_file_round_trips_at_every_fap_quant() {
         return;
     };
     let mut checked = 0;
-    for path in fap_files(&dir.join("fap")) {
+    for path in fap_files(&dir) {
         let (h, frames) = read_fap_file(&path).unwrap();
         for q in [0u8, 1, 4, 31] {
             let enc = encoder(q, h.fps).encode_full(&frames).unwrap();

@@ -34,7 +34,7 @@ fn corpus_files_read_and_round_trip() {
     let Some(dir) = corpus("corpus_files_read_and_round_trip") else {
         return;
     };
-    let files = fap_files(&dir.join("fap"));
+    let files = fap_files(&dir);
     let mut checked = 0;
     for path in &files {
         let (header, frames) = read_fap_file(path).unwrap_or_else(|e| panic!("{e}"));

@@ -86,13 +86,7 @@ fn through_the_host_every_corpus_fap_file_plays() {
         return;
     };
     let plugin = fap_plugin_host::Plugin::open(plugin_library()).unwrap();
-    let mut files: Vec<_> = std::fs::read_dir(dir.join("fap"))
-        .unwrap()
-        .flat_map(|d| std::fs::read_dir(d.unwrap().path()).unwrap())
-        .map(|e| e.unwrap().path())
-        .filter(|p| p.extension().is_some_and(|x| x == "fap"))
-        .collect();
-    files.sort();
+    let files = facekit_test_support::corpus::fap_files(&dir);
     for path in &files {
         let (_, expected) = read_fap_file(path).unwrap();
         let mut source = plugin.create(&config(path)).unwrap();

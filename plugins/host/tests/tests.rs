@@ -8,43 +8,23 @@ mod build {
     use std::process::Command;
     use std::sync::OnceLock;
 
-    /// `target/<profile>/`: where Cargo puts this test binary's `deps/` and
-    /// the workspace's `cdylib`s.
-    pub fn profile_dir() -> PathBuf {
-        let exe = std::env::current_exe().unwrap().canonicalize().unwrap();
-        let deps = exe.parent().unwrap();
-        assert_eq!(
-            deps.file_name().unwrap(),
-            "deps",
-            "test binary not in target/<profile>/deps"
-        );
-        deps.parent().unwrap().to_owned()
-    }
+    pub use facekit_test_support::build::profile_dir;
 
     /// Builds `example-rust-plugin` with the cargo that runs these tests,
     /// into the same target directory, once per test process.
     pub fn rust_plugin() -> &'static Path {
         static BUILT: OnceLock<PathBuf> = OnceLock::new();
         BUILT.get_or_init(|| {
-            let profile_dir = profile_dir();
-            let target_dir = profile_dir.parent().unwrap();
-            let mut cargo = Command::new(env!("CARGO"));
-            cargo
-                .args(["build", "--quiet", "-p", "example-rust-plugin"])
-                .env("CARGO_TARGET_DIR", target_dir)
-                .current_dir(env!("CARGO_MANIFEST_DIR"));
-            let profile = profile_dir.file_name().unwrap().to_str().unwrap();
-            if profile != "debug" {
-                cargo.args(["--profile", profile]);
-            }
-            let status = cargo.status().expect("cannot run cargo");
-            assert!(
-                status.success(),
-                "cargo build -p example-rust-plugin failed: {status}"
+            let library = facekit_test_support::build::cargo_build_library(
+                "example-rust-plugin",
+                &[],
+                &profile_dir(),
+                Path::new(env!("CARGO_MANIFEST_DIR")),
             );
-            let library =
-                profile_dir.join(fap_plugin_host::library_file_name("example-rust-plugin"));
-            assert!(library.is_file(), "{} was not built", library.display());
+            assert_eq!(
+                library.file_name().unwrap().to_string_lossy(),
+                fap_plugin_host::library_file_name("example-rust-plugin")
+            );
             library
         })
     }
@@ -191,7 +171,13 @@ mod rust_plugin {
         let info = plugin.info();
         assert_eq!(info.id, ID);
         assert_eq!(info.version, "0.1.0");
-        assert_eq!((info.abi_major, info.abi_minor), (1, 0));
+        // The Rust example is built against this SDK, so it reports the ABI this
+        // crate was built with (1.1 since the MALFORMED status).
+        assert_eq!(
+            (info.abi_major, info.abi_minor),
+            (fap_plugin_abi::FAP_ABI_MAJOR, fap_plugin_abi::FAP_ABI_MINOR)
+        );
+        assert_eq!(info.abi_minor, 1);
         assert!(info.has_seek && info.has_audio);
         assert!(info.description.as_deref().unwrap().contains("Rust"));
         let schema: serde_json::Value =
