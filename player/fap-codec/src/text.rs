@@ -55,6 +55,7 @@ pub const MAX_LINE_BYTES: usize = 1 << 20;
 /// The frame rates the reader takes: at most a frame per microsecond (so
 /// that every frame number has its own `time_us`), at least one per 1000 s.
 pub const MIN_FPS: f64 = 1e-3;
+/// The highest frame rate the reader takes (see [`MIN_FPS`]).
 pub const MAX_FPS: f64 = 1e6;
 
 /// The latest frame time the reader takes, 2^52 µs (142 years): below it a
@@ -116,6 +117,7 @@ pub struct TextError {
     /// 1-based column (byte offset + 1) of the offending token; for a short
     /// line, the column just past its end.
     pub column: u64,
+    /// What is wrong.
     pub kind: TextErrorKind,
 }
 
@@ -136,58 +138,120 @@ impl fmt::Display for TextError {
 /// What is wrong, in the format's terms.
 #[derive(Debug, thiserror::Error)]
 pub enum TextErrorKind {
+    /// Reading the file failed.
     #[error("reading failed: {0}")]
     Io(#[from] io::Error),
+    /// The file has no header line.
     #[error("the file is empty: expected the header `<version> <name> <fps> <frames>`")]
     MissingHeader,
+    /// A header field is missing or malformed.
     #[error("bad header: expected {expected}, found `{found}`")]
     BadHeader {
+        /// What the field should be.
         expected: &'static str,
+        /// The text found instead.
         found: String,
     },
+    /// The header's version is not a FAP file's 2.x.
     #[error("unsupported version `{0}`: expected a FAP file version 2.x (3.x is a BAP file)")]
     UnsupportedVersion(String),
+    /// A mask line without one entry per FAP.
     #[error("the mask line has {found} entries; expected 68 (or Greta's 69)")]
-    MaskLength { found: usize },
+    MaskLength {
+        /// Entries on the line.
+        found: usize,
+    },
+    /// A mask entry other than 0 or 1.
     #[error("mask entry {index} is `{found}`; expected 0 or 1")]
-    BadMaskEntry { index: usize, found: String },
+    BadMaskEntry {
+        /// 1-based position of the entry on the line (the FAP number).
+        index: usize,
+        /// The entry's text.
+        found: String,
+    },
+    /// The file ends after a mask line, without its frame line.
     #[error("the file ends after a mask line; expected the frame line that follows it")]
     MissingFrameLine,
+    /// A token that is not the number expected.
     #[error("{what} is `{found}`; expected {expected}")]
     BadNumber {
+        /// Which number: a header field, the frame number, a FAP value, a
+        /// viseme or expression parameter.
         what: String,
+        /// The token's text.
         found: String,
+        /// What kind of number was expected.
         expected: &'static str,
     },
+    /// A frame line with fewer values than its mask line sets.
     #[error(
         "the frame line has {found} values after the frame number; the mask asks for {expected}"
     )]
-    ShortFrameLine { expected: usize, found: usize },
+    ShortFrameLine {
+        /// Values the mask line asks for.
+        expected: usize,
+        /// Values on the frame line.
+        found: usize,
+    },
+    /// A frame line with more values than its mask line sets.
     #[error(
         "the frame line has {found} values after the frame number; the mask asks for only {expected}"
     )]
-    LongFrameLine { expected: usize, found: usize },
+    LongFrameLine {
+        /// Values the mask line asks for.
+        expected: usize,
+        /// Values on the frame line.
+        found: usize,
+    },
+    /// A number outside the range the reader takes.
     #[error("{what} is {value}, outside {min}..={max}")]
     OutOfRange {
+        /// Which number: the frame number, a FAP value, a viseme or
+        /// expression parameter (`viseme_blend`).
         what: String,
+        /// Its value.
         value: f64,
+        /// The smallest value taken.
         min: f64,
+        /// The largest value taken.
         max: f64,
     },
+    /// A frame number not larger than the one before it.
     #[error("frame number {found} does not follow frame {previous}; expected a larger number")]
-    FrameOrder { previous: u64, found: u64 },
+    FrameOrder {
+        /// The frame number before.
+        previous: u64,
+        /// The offending frame number.
+        found: u64,
+    },
+    /// Fewer frames than the header declares.
     #[error("the file ends after {found} frames, but its header declares {declared}")]
-    Truncated { declared: u64, found: u64 },
+    Truncated {
+        /// Frames the header declares.
+        declared: u64,
+        /// Frames the file holds.
+        found: u64,
+    },
+    /// More frames than the header declares.
     #[error("more frames follow than the {declared} the header declares")]
-    TooManyFrames { declared: u64 },
+    TooManyFrames {
+        /// Frames the header declares.
+        declared: u64,
+    },
+    /// A line longer than [`MAX_LINE_BYTES`].
     #[error("the line is longer than {limit} bytes")]
-    LineTooLong { limit: usize },
+    LineTooLong {
+        /// The limit, in bytes.
+        limit: usize,
+    },
 }
 
 /// A frame as read, with the number the file gave it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NumberedFrame {
+    /// The frame number at the start of the frame line.
     pub number: u64,
+    /// The frame: its FAP values, mask and time.
     pub frame: FapFrame,
 }
 
@@ -649,19 +713,37 @@ pub fn read_fap_file(path: impl AsRef<Path>) -> Result<(FapHeader, Vec<FapFrame>
 /// Why a frame cannot be written to a .fap file.
 #[derive(Debug, thiserror::Error)]
 pub enum WriteError {
+    /// Writing failed.
     #[error("writing failed: {0}")]
     Io(#[from] io::Error),
+    /// A header field that the format cannot hold.
     #[error("the header's {field} cannot be written: {reason}")]
-    BadHeader { field: &'static str, reason: String },
+    BadHeader {
+        /// Which field.
+        field: &'static str,
+        /// Why it cannot be written.
+        reason: String,
+    },
+    /// A frame that the format cannot hold.
     #[error("frame {index}: {reason}")]
-    BadFrame { index: usize, reason: String },
+    BadFrame {
+        /// 0-based index of the frame among those written.
+        index: usize,
+        /// Why it cannot be written.
+        reason: String,
+    },
+    /// A frame whose time gives a frame number not after the one before.
     #[error(
         "frame {index} at {time_us} µs falls on frame number {number}, not after the previous frame's {previous}"
     )]
     FrameOrder {
+        /// 0-based index of the frame among those written.
         index: usize,
+        /// Its time in microseconds.
         time_us: i64,
+        /// The frame number its time gives at the header's frame rate.
         number: i64,
+        /// The previous frame's number.
         previous: i64,
     },
 }

@@ -38,46 +38,70 @@ pub struct FbaError {
     pub bit: u64,
     /// 0-based number of the frame being decoded.
     pub frame: u64,
+    /// What is wrong.
     pub kind: FbaErrorKind,
 }
 
+/// Why an FBA stream cannot be decoded, in the terms of the FBA syntax
+/// (ISO/IEC 14496-2 face and body animation).
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 pub enum FbaErrorKind {
+    /// Reading the stream failed; the I/O error's message.
     #[error("reading failed: {0}")]
     Io(String),
+    /// The stream is larger than the decoder takes in memory.
     #[error("the stream is longer than {MAX_STREAM_BYTES} bytes")]
     TooLong,
+    /// The stream does not begin with an FBA object.
     #[error("no fba_object_start_code (00 00 01 BA) at the start")]
     NoObjectStart,
+    /// The stream ends inside the named syntax element.
     #[error("the stream ends in the middle of {0}")]
     Truncated(&'static str),
+    /// The stream has no end code.
     #[error("the stream ends without visual_object_sequence_end_code (00 00 01 B1)")]
     NoEndCode,
+    /// A start code prefix inside the named syntax element.
     #[error("a start code where {0} was expected (a cut or a bit error)")]
     StartCodeInPayload(&'static str),
+    /// A start code (its last byte) that has no place here.
     #[error("unexpected start code 00 00 01 {0:02X}")]
     UnexpectedStartCode(u8),
+    /// The marker bit of the named element is 0 where the syntax fixes 1.
     #[error("marker bit of {0} is 0")]
     Marker(&'static str),
+    /// A valid feature of the standard this decoder does not implement
+    /// (BAPs, DCT coding).
     #[error("this decoder does not support {0}")]
     Unsupported(&'static str),
+    /// A predicted frame came with no intra frame before it to predict from.
     #[error("a predicted frame before any intra frame")]
     PredictedBeforeIntra,
+    /// An intra frame gives a frame rate of 0.
     #[error("the frame rate is 0")]
     ZeroFrameRate,
+    /// A time code (hours, minutes, seconds) with minutes or seconds past 59.
     #[error("time code {0}:{1}:{2} is not a time of day")]
     TimeCode(u8, u8, u8),
+    /// A skip of more frames than the decoder accepts.
     #[error("the skip count is beyond {MAX_SKIP} frames")]
     SkipTooLong,
+    /// The frame time no longer fits in microseconds.
     #[error("the presentation time overflows")]
     TimeOverflow,
+    /// The arithmetic-coded data of the named element cannot be decoded.
     #[error("the arithmetic code of {0} is corrupt")]
     Corrupt(&'static str),
+    /// A decoded value outside the range the syntax allows.
     #[error("{what} decodes to {value}, outside {min}..={max}")]
     OutOfRange {
+        /// The syntax element or FAP.
         what: &'static str,
+        /// Its decoded value.
         value: i64,
+        /// The smallest value allowed.
         min: i64,
+        /// The largest value allowed.
         max: i64,
     },
 }
@@ -89,8 +113,12 @@ pub struct StreamParams {
     pub fps: f64,
     /// The same as the exact fraction `fps_num / fps_den` (lowest terms).
     pub fps_num: u32,
+    /// The seconds that `fps_num` frames take.
     pub fps_den: u32,
+    /// The last intra frame's `fap_quant`, 0..=31: the quantiser step is
+    /// QP × fap_quant (0 is lossless).
     pub fap_quant: u8,
+    /// The FAPs the last intra frame's `fap_mask` says the frames carry.
     pub mask: FapMask,
 }
 

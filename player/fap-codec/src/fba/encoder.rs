@@ -45,27 +45,53 @@ impl Default for EncoderConfig {
 /// Why frames cannot be encoded.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum EncodeError {
+    /// The configured `fap_quant` does not fit its 5 bits.
     #[error("fap_quant {0} is not in 0..=31")]
     FapQuant(u8),
+    /// The configured frame rate is outside what the FBA frame rate fields
+    /// code.
     #[error("the frame rate {0} cannot be coded (it must be in 1/16..=255 frames per second)")]
     FrameRate(f64),
+    /// A frame that cannot be coded: a negative time, a mask beyond FAP 68,
+    /// a value outside its FAP's range.
     #[error("frame {index}: {reason}")]
-    BadFrame { index: usize, reason: String },
+    BadFrame {
+        /// 0-based index of the frame in the input.
+        index: usize,
+        /// What is wrong with it.
+        reason: String,
+    },
+    /// A frame not later, on the frame grid, than the one before it.
     #[error(
         "frame {index} at {time_us} µs falls on the same frame period as the frame before it (or earlier)"
     )]
-    FrameOrder { index: usize, time_us: i64 },
+    FrameOrder {
+        /// 0-based index of the frame in the input.
+        index: usize,
+        /// Its time in microseconds.
+        time_us: i64,
+    },
+    /// A frame later than the last time a time code can give.
     #[error("frame {index} at {time_us} µs is too late for a time code (the latest is 31:59:59)")]
-    TimeCode { index: usize, time_us: i64 },
+    TimeCode {
+        /// 0-based index of the frame in the input.
+        index: usize,
+        /// Its time in microseconds.
+        time_us: i64,
+    },
 }
 
 /// What the encoder made: the bytes, and the frames a decoder gets back
 /// from them (the input quantised; `decode(bytes) == reconstruction`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Encoded {
+    /// The FBA stream, from `fba_object_start_code` to the end code.
     pub bytes: Vec<u8>,
+    /// The frames a decoder gets from `bytes`, one per input frame.
     pub reconstruction: Vec<FapFrame>,
+    /// Frames coded on their own (intra), starting a group.
     pub intra_frames: usize,
+    /// Frames coded as the difference from the frame before (predicted).
     pub predicted_frames: usize,
 }
 
@@ -90,6 +116,8 @@ enum FrameFail {
 }
 
 impl Encoder {
+    /// An encoder for `config`; fails when its `fap_quant` or frame rate
+    /// cannot be coded.
     pub fn new(config: EncoderConfig) -> Result<Encoder, EncodeError> {
         if config.fap_quant > 31 {
             return Err(EncodeError::FapQuant(config.fap_quant));
@@ -98,6 +126,7 @@ impl Encoder {
         Ok(Encoder { config, rate })
     }
 
+    /// The configuration the encoder was made with.
     pub fn config(&self) -> &EncoderConfig {
         &self.config
     }

@@ -91,9 +91,11 @@ use mpeg4_fap::FapFrame;
 /// frames against the originals.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CodecSummary {
+    /// Decoded frames.
     pub frames: usize,
     /// The time the frames span, in seconds (last − first + one period).
     pub duration_s: f64,
+    /// Size of the coded stream.
     pub bytes: usize,
     /// Bits per second / 1000 over `duration_s`.
     pub bitrate_kbps: f64,
