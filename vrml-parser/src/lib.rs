@@ -77,6 +77,7 @@
 //!   at the name, IS/ROUTE/declaration conflicts just past the offending name.
 
 #![warn(missing_docs)]
+#![forbid(unsafe_code)]
 
 pub mod catalogue;
 #[allow(clippy::all)]
