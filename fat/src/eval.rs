@@ -32,8 +32,12 @@ use crate::model::{MeshTable, TransformTable};
 /// first or above the last border.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Segment {
+    /// Index of the border the interval starts at.
     pub lo: usize,
+    /// Index of the border it ends at: `lo + 1` (or 0 with fewer than two
+    /// borders).
     pub hi: usize,
+    /// Position of the value in the interval: 0 at border `lo`, 1 at `hi`.
     pub t: f32,
 }
 
@@ -204,20 +208,29 @@ impl MeshTable {
 /// Why a slope-form table cannot be converted.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum SlopeError {
+    /// Fewer than two `intervalBorders` (the count): no interval.
     #[error("intervalBorders has {0} entries; it needs at least 2")]
     TooFewBorders(usize),
+    /// The `intervalBorders` entry at this index is not above the one
+    /// before it.
     #[error("intervalBorders must be strictly increasing (entry {0})")]
     NotIncreasing(usize),
+    /// The `intervalBorders` entry at this index is NaN or infinite.
     #[error("intervalBorders entry {0} is not finite")]
     NotFinite(usize),
+    /// No border is 0, the neutral FAP value where displacements start.
     #[error("intervalBorders must contain 0")]
     NoZeroBorder,
+    /// The slopes are not one per vertex and interval.
     #[error(
         "displacements has {found} entries; {vertices} vertices × {intervals} intervals expected"
     )]
     Count {
+        /// Vertices the table moves.
         vertices: usize,
+        /// Intervals between its borders.
         intervals: usize,
+        /// Slopes given.
         found: usize,
     },
 }
@@ -296,6 +309,8 @@ impl TransformField {
         }
     }
 
+    /// The field a BIFS `fieldId` names (see [`TransformField::field_id`]);
+    /// `None` for any other number.
     pub fn from_field_id(id: i32) -> Option<TransformField> {
         match id {
             1 => Some(TransformField::Rotation),

@@ -26,23 +26,37 @@ use crate::model::{FaceModel, Fapu, Fdp, FeaturePoint, FeaturePointBinding, Mesh
 /// Why FAPU could not be measured on a face.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum FapuError {
+    /// The FDP lacks a feature point that a FAPU distance is measured from.
     #[error("FAPU {unit}0 needs feature point {point}, which the FDP does not have")]
     MissingFeaturePoint {
+        /// The unit's name without its trailing 0 (`IRISD`, `ES`, ...).
         unit: &'static str,
+        /// The missing feature point.
         point: FeaturePoint,
     },
+    /// An FDP feature point is bound to a vertex that is not in the model.
     #[error(
         "feature point {point} is bound to vertex {vertex} of mesh {mesh}, which does not exist"
     )]
     BadBinding {
+        /// The feature point.
         point: FeaturePoint,
+        /// The mesh index it is bound to.
         mesh: usize,
+        /// The vertex index it is bound to.
         vertex: u32,
     },
+    /// A FAPU distance is zero, negative or not finite: the face is not in
+    /// the standard's orientation, or its feature points are misplaced.
     #[error(
         "FAPU {unit}0 measures {value}, but must be a positive finite distance (is +x the face's left and +y up?)"
     )]
-    NotPositive { unit: &'static str, value: f32 },
+    NotPositive {
+        /// The unit's name without its trailing 0.
+        unit: &'static str,
+        /// The distance measured, in model units.
+        value: f32,
+    },
 }
 
 impl Fapu {

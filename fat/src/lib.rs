@@ -67,6 +67,8 @@
 //! assert_eq!(fat::format::read(&text, "face.wrl").unwrap(), face);
 //! ```
 
+#![forbid(unsafe_code)]
+
 pub mod eval;
 pub mod fapu;
 pub mod format;

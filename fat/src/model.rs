@@ -58,11 +58,17 @@ pub struct Mesh {
 /// VRML97-style material.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct Material {
+    /// Diffuse colour, RGB in 0..=1.
     pub diffuse: [f32; 3],
+    /// Colour of the highlights, RGB in 0..=1.
     pub specular: [f32; 3],
+    /// Colour the surface gives off without light, RGB in 0..=1.
     pub emissive: [f32; 3],
+    /// How much of the ambient light the surface reflects, 0..=1.
     pub ambient_intensity: f32,
+    /// Sharpness of the highlights, 0..=1 (VRML scales it by 128).
     pub shininess: f32,
+    /// 0 opaque ..= 1 clear.
     pub transparency: f32,
     /// Image file of the texture, as written in the source (relative paths
     /// stay relative to the model file).
@@ -93,10 +99,15 @@ pub enum TransformRole {
     LeftEye,
     /// Rotated by FAPs 24/26, moved by 28, about its pivot.
     RightEye,
+    /// The jaw; moved only by the model's FATs (no standard motion).
     Jaw,
+    /// The upper teeth; moved only by the model's FATs.
     UpperTeeth,
+    /// The lower teeth; moved only by the model's FATs.
     LowerTeeth,
+    /// The tongue; moved only by the model's FATs.
     Tongue,
+    /// Any other part of the scene graph.
     #[default]
     Other,
 }
@@ -106,12 +117,16 @@ pub enum TransformRole {
 pub struct Transform {
     /// The DEF name; unique in a model.
     pub name: String,
+    /// What the transform is for, which decides the standard motions it
+    /// gets (head rotation, eyeballs) when no FAT drives them.
     pub role: TransformRole,
     /// Index of the parent transform, which comes earlier in the list.
     pub parent: Option<usize>,
+    /// Translation in the parent's coordinates (VRML `translation`).
     pub translation: Vec3,
     /// Axis (x, y, z) and angle in radians, as VRML writes it.
     pub rotation: [f32; 4],
+    /// Scale factor per axis (VRML `scale`).
     pub scale: Vec3,
     /// The pivot (VRML `center`) that rotation and scale act about.
     pub center: Vec3,
@@ -135,7 +150,12 @@ impl Default for Transform {
 #[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
 pub enum FeaturePointBinding {
     /// On a vertex of a mesh: it follows the vertex when the face moves.
-    Vertex { mesh: usize, vertex: u32 },
+    Vertex {
+        /// Index into `FaceModel::meshes`.
+        mesh: usize,
+        /// Index into that mesh's `positions`.
+        vertex: u32,
+    },
     /// At a fixed position in model coordinates (e.g. 7.1, the top of the spine).
     Position(Vec3),
 }
@@ -143,6 +163,8 @@ pub enum FeaturePointBinding {
 /// Facial Definition Parameters: the feature points of the neutral face.
 #[derive(Clone, Debug, Default, PartialEq, Serialize, Deserialize)]
 pub struct Fdp {
+    /// Where each feature point the model defines is (`2.1` ...); the
+    /// standard has 84, a model may define fewer or others.
     pub points: BTreeMap<FeaturePoint, FeaturePointBinding>,
 }
 
@@ -176,8 +198,11 @@ pub enum FatTarget {
 /// A Facial Animation Table: what one target does to meshes and transforms.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 pub struct FaceAnimationTable {
+    /// The FAP, viseme or expression whose value the tables are read at.
     pub target: FatTarget,
+    /// What it does to mesh vertices, per mesh.
     pub meshes: Vec<MeshTable>,
+    /// What it does to transforms, per transform.
     pub transforms: Vec<TransformTable>,
 }
 
@@ -192,9 +217,11 @@ pub struct FaceAnimationTable {
 pub struct MeshTable {
     /// Index into `FaceModel::meshes`.
     pub mesh: usize,
+    /// The interval borders (see above).
     pub borders: Vec<f32>,
     /// The vertices this table moves, ascending and unique.
     pub vertices: Vec<u32>,
+    /// Border-major: `borders.len() * vertices.len()` displacements.
     pub displacements: Vec<Vec3>,
 }
 
@@ -207,9 +234,13 @@ pub struct MeshTable {
 pub struct TransformTable {
     /// Index into `FaceModel::transforms`.
     pub transform: usize,
+    /// The interval borders, as in [`MeshTable::borders`].
     pub borders: Vec<f32>,
+    /// Rotation (axis x, y, z, angle in radians) at each border, or empty.
     pub rotations: Vec<[f32; 4]>,
+    /// Translation offset at each border, or empty.
     pub translations: Vec<Vec3>,
+    /// Scale factor per axis at each border, or empty.
     pub scales: Vec<Vec3>,
 }
 
@@ -219,9 +250,12 @@ pub struct TransformTable {
 pub struct Deformation {
     /// What kind of deformation, in the source format's words (e.g. "action unit").
     pub kind: String,
+    /// Its name as the source format gives it (for CANDIDE-3, the unit's
+    /// first comment).
     pub name: String,
     /// Index into `FaceModel::meshes`.
     pub mesh: usize,
+    /// The vertices it moves.
     pub vertices: Vec<u32>,
     /// One displacement per entry of `vertices`, at unit weight.
     pub displacements: Vec<Vec3>,

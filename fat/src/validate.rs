@@ -18,7 +18,9 @@ use crate::model::{
 pub struct TableRef {
     /// Index into `FaceModel::fats`.
     pub fat: usize,
+    /// The FAP, viseme or expression that FAT animates.
     pub target: FatTarget,
+    /// Whether it is one of the FAT's mesh or transform tables.
     pub kind: TableKind,
     /// Index into the FAT's `meshes` or `transforms`.
     pub index: usize,
@@ -26,9 +28,12 @@ pub struct TableRef {
     pub target_name: Option<String>,
 }
 
+/// The two kinds of table a FAT holds.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TableKind {
+    /// A [`MeshTable`]: vertex displacements.
     Mesh,
+    /// A [`TransformTable`]: rotation, translation, scale of a transform.
     Transform,
 }
 
@@ -69,34 +74,72 @@ impl fmt::Display for FatTarget {
 /// What is wrong with one table.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum TableProblem {
+    /// The table's mesh index is not a mesh of the model.
     #[error("its mesh index {0} is out of range")]
     NoSuchMesh(usize),
+    /// The table's transform index is not a transform of the model.
     #[error("its transform index {0} is out of range")]
     NoSuchTransform(usize),
+    /// The table has no interval borders.
     #[error("it has no interval borders")]
     NoBorders,
+    /// A border is NaN or infinite.
     #[error("border {index} ({value}) is not finite")]
-    BorderNotFinite { index: usize, value: f32 },
+    BorderNotFinite {
+        /// Index into the table's `borders`.
+        index: usize,
+        /// The border.
+        value: f32,
+    },
+    /// The border at this index is not above the one before it.
     #[error("borders are not strictly increasing at entry {0}")]
     BordersNotIncreasing(usize),
+    /// No border is 0, the neutral value where a table does nothing.
     #[error("its borders do not contain 0")]
     NoZeroBorder,
+    /// The vertex index at this entry is not above the one before it.
     #[error("vertex indices are not strictly ascending at entry {0}")]
     VerticesNotAscending(usize),
+    /// A vertex index past the end of the mesh.
     #[error("vertex {vertex} is out of range (the mesh has {count} vertices)")]
-    VertexOutOfRange { vertex: u32, count: usize },
+    VertexOutOfRange {
+        /// The vertex index.
+        vertex: u32,
+        /// The mesh's vertex count.
+        count: usize,
+    },
+    /// A list of values with the wrong length for the borders (and
+    /// vertices).
     #[error("it has {found} {what} values; {expected} expected")]
     Length {
+        /// Which values: `displacement`, `rotation`, `translation`, `scale`.
         what: &'static str,
+        /// The length the borders (and vertices) call for.
         expected: usize,
+        /// The length found.
         found: usize,
     },
+    /// A value that is NaN or infinite.
     #[error("a {what} value at border {border} is not finite")]
-    NotFinite { what: &'static str, border: usize },
+    NotFinite {
+        /// Which values: `displacement`, `rotation`, `translation`, `scale`.
+        what: &'static str,
+        /// Index of the border the value is at.
+        border: usize,
+    },
+    /// A vertex displaced at the border 0, where the face is neutral.
     #[error("vertex {vertex} is displaced at the border 0; tables must be zero there")]
-    NonZeroAtZero { vertex: u32 },
+    NonZeroAtZero {
+        /// The vertex index.
+        vertex: u32,
+    },
+    /// A transform value that is not the identity at the border 0.
     #[error("its {what} is not neutral at the border 0")]
-    NotNeutralAtZero { what: &'static str },
+    NotNeutralAtZero {
+        /// Which value: `rotation`, `translation`, `scale`.
+        what: &'static str,
+    },
+    /// The rotation at this border turns by a non-zero angle about no axis.
     #[error("a rotation at border {0} has a zero axis and a non-zero angle")]
     ZeroAxis(usize),
 }
@@ -104,40 +147,74 @@ pub enum TableProblem {
 /// Why a [`FaceModel`] is not consistent.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum ModelError {
+    /// A mesh is inconsistent: an index out of range, a value not finite,
+    /// lists of unequal length.
     #[error("mesh {mesh} (`{name}`): {problem}")]
     Mesh {
+        /// Index into `FaceModel::meshes`.
         mesh: usize,
+        /// The mesh's name.
         name: String,
+        /// What is wrong.
         problem: String,
     },
+    /// A transform is inconsistent: a parent that does not come before it,
+    /// a value not finite.
     #[error("transform {transform} (`{name}`): {problem}")]
     Transform {
+        /// Index into `FaceModel::transforms`.
         transform: usize,
+        /// The transform's name.
         name: String,
+        /// What is wrong.
         problem: String,
     },
+    /// Two meshes, or two transforms, have the same name.
     #[error("two {what} are named `{name}`; names must be unique")]
-    DuplicateName { what: &'static str, name: String },
+    DuplicateName {
+        /// `meshes` or `transforms`.
+        what: &'static str,
+        /// The name they share.
+        name: String,
+    },
+    /// An FDP feature point is bound to a vertex that does not exist, or
+    /// placed at a position that is not finite.
     #[error("feature point {point}: {problem}")]
     FeaturePoint {
+        /// The feature point.
         point: FeaturePoint,
+        /// What is wrong.
         problem: String,
     },
+    /// A FAT animates no real FAP, viseme or expression.
     #[error(
         "FAT {fat}: {target} is not a valid target (FAPs 3..=68, visemes 1..=14, expressions 1..=6)"
     )]
-    BadTarget { fat: usize, target: FatTarget },
+    BadTarget {
+        /// Index into `FaceModel::fats`.
+        fat: usize,
+        /// The target it names.
+        target: FatTarget,
+    },
+    /// One of a FAT's tables is malformed.
     #[error("{table}: {problem}")]
     Table {
+        /// Which table.
         table: TableRef,
+        /// What is wrong with it.
         problem: TableProblem,
     },
+    /// A [`Deformation`](crate::model::Deformation) is inconsistent.
     #[error("deformation {index} (`{name}`): {problem}")]
     Deformation {
+        /// Index into `FaceModel::extra_deformations`.
         index: usize,
+        /// The deformation's name.
         name: String,
+        /// What is wrong.
         problem: String,
     },
+    /// The model's FAPU override is not a set of positive finite distances.
     #[error("FAPU override: {0}")]
     Fapu(FapuError),
 }

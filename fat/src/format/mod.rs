@@ -37,9 +37,13 @@ pub enum FormatError {
     /// The VRML is valid but does not describe a face model as expected.
     #[error("{file}:{line}:{column}: {message}")]
     At {
+        /// The file name the caller gave.
         file: String,
+        /// 1-based line of the offending node or field.
         line: usize,
+        /// 1-based column, in characters.
         column: usize,
+        /// What is wrong.
         message: String,
     },
 }

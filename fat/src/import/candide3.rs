@@ -201,10 +201,14 @@ pub struct Wfm {
     pub dialect: WfmDialect,
     /// Comment lines before the vertex list (name, history, author), without `#`.
     pub header: Vec<String>,
+    /// Vertex positions as in the file (CANDIDE's axes and units).
     pub vertices: Vec<Vec3>,
     /// Triangles as in the file.
     pub faces: Vec<[u32; 3]>,
+    /// The animation units (CANDIDE's action units and FAPs), in file order.
     pub animation_units: Vec<WfmUnit>,
+    /// The shape units (static deformations that fit the model to a face),
+    /// in file order.
     pub shape_units: Vec<WfmUnit>,
     /// (unit index, value) pairs.
     pub animation_parameters: Vec<(u32, f32)>,
@@ -212,6 +216,7 @@ pub struct Wfm {
     pub shape_parameters: Vec<(u32, f32)>,
     /// (vertex, u, v) with v measured from the top, as in the file.
     pub tex_coords: Vec<(u32, Vec2)>,
+    /// The texture image's file name, when the file names one.
     pub texture_file: Option<String>,
     /// Rotation, scale and translation, when the file has them.
     pub global_motion: Option<[Vec3; 3]>,

@@ -8,6 +8,7 @@ use thiserror::Error;
 /// line and column when the format has them.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Location {
+    /// The file name as the caller gave it.
     pub file: String,
     /// 1-based line; `None` when the error is about the file as a whole.
     pub line: Option<usize>,
@@ -33,15 +34,26 @@ impl fmt::Display for Location {
 pub enum ImportErrorKind {
     /// The file ended where more was required.
     #[error("unexpected end of file: expected {expected}")]
-    UnexpectedEof { expected: String },
+    UnexpectedEof {
+        /// What was required.
+        expected: String,
+    },
     /// Something else was found where `expected` was required.
     #[error("expected {expected}, found {found}")]
-    Expected { expected: String, found: String },
+    Expected {
+        /// What was required.
+        expected: String,
+        /// What the input had instead.
+        found: String,
+    },
     /// An index (vertex, texture coordinate ...) points past the end of what it indexes.
     #[error("{what} {index} is out of range: there are {count}")]
     IndexOutOfRange {
+        /// What kind of index (`vertex`, `texture coordinate`, ...).
         what: &'static str,
+        /// The index as written in the file.
         index: i64,
+        /// How many there are to index.
         count: usize,
     },
     /// A section came in the wrong place (usually: a count that was too large
@@ -64,7 +76,9 @@ pub enum ImportErrorKind {
 #[derive(Clone, Debug, PartialEq, Error)]
 #[error("{location}: {kind}")]
 pub struct ImportError {
+    /// Where the error is.
     pub location: Location,
+    /// What was wrong.
     pub kind: ImportErrorKind,
 }
 

@@ -72,7 +72,10 @@ pub const MORPH_TARGET: &str = "morph target";
 /// What a target of the set becomes, by the name in its file name.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum TargetRole {
+    /// The MPEG-4 viseme of this number (1..=14): a table of FAP 1.
     Viseme(u8),
+    /// The MPEG-4 expression of this number (1 joy ..= 6 surprise): a table
+    /// of FAP 2.
     Expression(u8),
     /// Part of the FAP 49 `head_yaw` table.
     HeadYaw,
@@ -125,15 +128,22 @@ pub const TEXTURE: &str = "Eye.bmp";
 /// A weight track as written: key times (s), values, and the two tangent rows.
 #[derive(Clone, Debug, PartialEq)]
 pub struct WeightTrack {
+    /// Key times in seconds, not decreasing.
     pub times: Vec<f32>,
+    /// The weight at each key.
     pub values: Vec<f32>,
+    /// The two rows of tangents after the values, one per key each, in
+    /// file order.
     pub tangents: [Vec<f32>; 2],
 }
 
 /// The imported set: the model and the sample's weight tracks by target name.
 #[derive(Clone, Debug, PartialEq)]
 pub struct MorphFaces {
+    /// The face: the neutral mesh and a FAT per target (see [`TARGETS`]).
     pub model: FaceModel,
+    /// The sample's weight track of each target, by the target's name
+    /// (`Smile`).
     pub tracks: BTreeMap<String, WeightTrack>,
     /// The measured angle (radians) of each head-turn target.
     pub head_angles: BTreeMap<String, f32>,

@@ -41,6 +41,8 @@ use crate::model::{FaceModel, Material, Mesh};
 /// An OBJ file as meshes, with the OBJ vertex number of each mesh vertex.
 #[derive(Clone, Debug, PartialEq)]
 pub struct ObjScene {
+    /// One mesh per OBJ object or group (split again at a material change),
+    /// in file order.
     pub meshes: Vec<Mesh>,
     /// `obj_vertices[m][k]` is the 0-based OBJ vertex number of vertex `k` of
     /// mesh `m` (ascending).

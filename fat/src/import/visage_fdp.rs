@@ -26,20 +26,26 @@ use crate::model::{FaceModel, FeaturePoint, FeaturePointBinding};
 /// A visage FDP file as written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VisageFdp {
+    /// The first word of the header line (`1.0`).
     pub version: String,
+    /// The second word of the header line, the name the file gives itself.
     pub name: String,
     /// The numbers after the name on the header line.
     pub header_values: Vec<f32>,
+    /// The feature point lines, in file order.
     pub points: Vec<VisagePoint>,
 }
 
 /// One feature point line.
 #[derive(Clone, Debug, PartialEq)]
 pub struct VisagePoint {
+    /// The feature point's label (`2.1`).
     pub point: FeaturePoint,
+    /// The position the line gives, in model units.
     pub position: Vec3,
     /// `(mesh, vertex)` when the line binds the point to a vertex.
     pub vertex: Option<(u32, u32)>,
+    /// 1-based line of the point in the file.
     pub line: usize,
 }
 

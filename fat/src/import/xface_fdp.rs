@@ -165,21 +165,28 @@ impl InfluenceKind {
 pub struct XfaceInfluence {
     /// The FAP, 1-based (the file's `fap` + 1).
     pub fap: u8,
+    /// How the influence falls off over the region (the `type`).
     pub kind: InfluenceKind,
+    /// The influence's `weight`: `w` in the fall-off (2w on the point).
     pub weight: f32,
+    /// 1-based line of the element in the file.
     pub line: usize,
 }
 
 /// One `<fdp>` element: a feature point, its vertex, its region of influence.
 #[derive(Clone, Debug, PartialEq)]
 pub struct XfaceItem {
+    /// The feature point (`name`, e.g. `2.1`).
     pub point: FeaturePoint,
     /// The submesh (`affects`), e.g. `alice.wrl_3`.
     pub affects: String,
+    /// The vertex of the submesh the point is on (`index`).
     pub index: u32,
     /// The region's vertices, ascending and unique.
     pub indices: Vec<u32>,
+    /// The FAPs that move the region, in file order.
     pub influences: Vec<XfaceInfluence>,
+    /// 1-based line of the element in the file.
     pub line: usize,
     /// Line and column of each index in `<indices>` (same order as `indices`).
     index_positions: Vec<(u32, usize, usize)>,
@@ -188,29 +195,41 @@ pub struct XfaceItem {
 /// A `<bind>` of an entity: what a submesh is.
 #[derive(Clone, Debug, PartialEq)]
 pub struct XfaceBind {
+    /// What the submesh is (`item`: `LeftEye`, `UpperTeeth`, ...).
     pub item: String,
+    /// The submesh's name (`alice.wrl_1`).
     pub submesh: String,
+    /// The point it turns about (`pivotX`, `pivotY`, `pivotZ`), when given.
     pub pivot: Option<Vec3>,
 }
 
 /// An `<entity>`: a mesh file for the rest face or a morph target.
 #[derive(Clone, Debug, PartialEq)]
 pub struct XfaceEntity {
+    /// The entity's `alias` (`Rest` for the neutral face).
     pub alias: String,
+    /// Its `category`, empty when absent.
     pub category: String,
+    /// The `file` of each of its `<mesh>` elements.
     pub mesh_files: Vec<String>,
+    /// Its `<bind>` elements.
     pub binds: Vec<XfaceBind>,
 }
 
 /// The Xface FDP file as written.
 #[derive(Clone, Debug, PartialEq)]
 pub struct XfaceFdp {
+    /// The `version` of the `<file>` element, when present.
     pub version: Option<String>,
+    /// The FAPU0 distances of `<fapu>`, in model units.
     pub fapu: Fapu,
+    /// The `<translation>` of the head, when present.
     pub translation: Option<Vec3>,
     /// Axis x, y, z and angle.
     pub rotation: Option<[f32; 4]>,
+    /// The `<entity>` elements: the rest face and the morph targets.
     pub entities: Vec<XfaceEntity>,
+    /// The `<fdp>` elements, in file order.
     pub items: Vec<XfaceItem>,
 }
 
