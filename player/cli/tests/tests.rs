@@ -52,18 +52,10 @@ fn s(p: &Path) -> String {
 }
 
 /// The shared corpus (`FACEKIT_CORPUS`), or `None` after saying the test
-/// skipped; under `CI` a missing corpus fails the test instead.
-fn corpus() -> Option<PathBuf> {
-    let corpus = std::env::var_os("FACEKIT_CORPUS")
-        .map(PathBuf::from)
-        .filter(|p| p.is_dir());
-    if corpus.is_none() {
-        if std::env::var_os("CI").is_some() {
-            panic!("FACEKIT_CORPUS is not set or missing: the corpus test cannot run");
-        }
-        eprintln!("skipped: set FACEKIT_CORPUS to run the corpus test");
-    }
-    corpus
+/// skipped; with `FACEKIT_CORPUS` or `CI` set a missing corpus fails the
+/// test instead (`facekit-test-support`'s rule).
+fn corpus(test: &str) -> Option<PathBuf> {
+    facekit_test_support::corpus::root(test)
 }
 
 /// Files in `dir` whose names start with `.` (temporary files left behind).
@@ -80,75 +72,24 @@ fn leftovers(dir: &Path) -> Vec<String> {
 
 mod node {
     //! The Khronos glTF-Validator and three.js GLTFLoader, through the
-    //! player's Node scripts (`player/tests/js`).
-    use std::path::{Path, PathBuf};
-    use std::process::Command;
+    //! player's Node scripts (`facekit-test-support`).
+    use std::path::Path;
 
-    fn checks() -> Option<PathBuf> {
-        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../tests/js");
-        let node_ok = Command::new("node")
-            .arg("--version")
-            .output()
-            .is_ok_and(|o| o.status.success());
-        let modules = ["gltf-validator", "three"]
-            .iter()
-            .all(|m| dir.join("node_modules").join(m).is_dir());
-        if node_ok && modules {
-            return Some(dir);
-        }
-        let why = if node_ok {
-            "npm packages gltf-validator and three are not installed"
-        } else {
-            "node is not installed"
-        };
-        if std::env::var_os("CI").is_some() {
-            panic!(
-                "{why} (in {}): run scripts/install-test-deps",
-                dir.display()
-            );
-        }
-        eprintln!("skipped the GLB checks: {why} (run scripts/install-test-deps)");
-        None
-    }
-
-    fn run(dir: &Path, script: &str, file: &Path) -> serde_json::Value {
-        let out = Command::new("node")
-            .arg(dir.join(script))
-            .arg(file)
-            .output()
-            .expect("node runs");
-        assert!(
-            out.status.success(),
-            "{script}: {}",
-            String::from_utf8_lossy(&out.stderr)
-        );
-        serde_json::from_slice(&out.stdout).expect("JSON")
-    }
+    use facekit_test_support::node::GltfChecks;
 
     /// Validates a GLB the command wrote: zero validator errors and
     /// warnings, and three.js sees the vertex and morph-target counts the
-    /// validator reports.
+    /// validator reports. Skips (or fails under `CI`) without Node.
     pub fn check_glb(file: &Path) {
-        let Some(dir) = checks() else { return };
-        let report = run(&dir, "validate.mjs", file);
-        assert_eq!(report["errors"], 0, "{}: {report}", file.display());
-        assert_eq!(report["warnings"], 0, "{}: {report}", file.display());
-        let three = run(&dir, "three-load.mjs", file);
-        assert_eq!(
-            three["vertices"], report["info"]["totalVertexCount"],
-            "{three} vs {report}"
-        );
-        assert_eq!(
-            three["meshes"], report["info"]["drawCallCount"],
-            "{three} vs {report}"
-        );
-        assert_eq!(three["morphTargets"], three["namedMorphTargets"], "{three}");
+        if let Some(checks) = GltfChecks::find(&format!("check_glb {}", file.display())) {
+            checks.assert_valid_glb(file);
+        }
     }
 
     /// The morph-target count three.js loads.
     pub fn morph_targets(file: &Path) -> Option<u64> {
-        let dir = checks()?;
-        run(&dir, "three-load.mjs", file)["morphTargets"].as_u64()
+        let checks = GltfChecks::find(&format!("morph_targets {}", file.display()))?;
+        checks.three_load(file)["morphTargets"].as_u64()
     }
 }
 
@@ -376,7 +317,7 @@ mod play {
     /// corpus to face model files that read back.
     #[test]
     fn corpus_imports_read_back() {
-        let Some(corpus) = corpus() else {
+        let Some(corpus) = corpus("corpus_imports_read_back") else {
             return;
         };
         let dir = scratch("import");
@@ -407,7 +348,7 @@ mod play {
     /// CANDIDE-3 played with a real .fap file, as GLB (validated).
     #[test]
     fn corpus_candide3_with_a_corpus_fap_file() {
-        let Some(corpus) = corpus() else {
+        let Some(corpus) = corpus("corpus_candide3_with_a_corpus_fap_file") else {
             return;
         };
         let wfm = corpus.join("faces/candide3/candide3-v3.1.6.wfm");
@@ -628,21 +569,96 @@ mod import {
 
 mod render {
     use super::*;
+    use facekit_render::{Camera, RenderOptions, Renderer, Texture, Textures};
+    use fat::{FaceModel, FeaturePoint, FeaturePointBinding};
+    use glam::Vec3;
+    use player::{DeformedFace, Engine, FapState};
 
-    /// Opening the jaw darkens the pixels between the lips: the render
-    /// follows the FAPs.
+    const SIZE: u32 = 128;
+
+    /// A PNG the command wrote, as RGB rows.
+    fn pixels(path: &Path) -> (u32, u32, Vec<[u8; 3]>) {
+        let t = Texture::decode(&s(path), &std::fs::read(path).unwrap()).unwrap();
+        let rgb = t.rgba.chunks_exact(4).map(|p| [p[0], p[1], p[2]]).collect();
+        (t.width, t.height, rgb)
+    }
+
+    /// Feature point `g.i` of `face` in world coordinates.
+    fn point(model: &FaceModel, face: &DeformedFace, g: u8, i: u8) -> Vec3 {
+        match model.fdp.points.get(&FeaturePoint::new(g, i)) {
+            Some(FeaturePointBinding::Vertex { mesh, vertex }) => face.mesh_world[*mesh]
+                .transform_point3(face.meshes[*mesh].positions[*vertex as usize]),
+            Some(FeaturePointBinding::Position(p)) => *p,
+            None => panic!("the demo face binds no feature point {g}.{i}"),
+        }
+    }
+
+    /// Where `p` lands in a `SIZE` x `SIZE` image seen by `camera`.
+    fn project(camera: &Camera, p: Vec3) -> (f32, f32) {
+        let tan = (camera.fov_y * 0.5).tan();
+        let v = camera.view.transform_point3(p);
+        let x = (v.x / -v.z / (tan * camera.aspect) + 1.0) * 0.5 * SIZE as f32;
+        let y = (1.0 - v.y / -v.z / tan) * 0.5 * SIZE as f32;
+        (x, y)
+    }
+
+    /// The pixel box around the projections of `points`, grown by `grow`.
+    fn pixel_box(camera: &Camera, points: &[Vec3], grow: f32) -> (u32, u32, u32, u32) {
+        let (mut x0, mut y0, mut x1, mut y1) = (f32::MAX, f32::MAX, f32::MIN, f32::MIN);
+        for &p in points {
+            let (x, y) = project(camera, p);
+            (x0, y0, x1, y1) = (x0.min(x), y0.min(y), x1.max(x), y1.max(y));
+        }
+        let clamp = |v: f32| v.clamp(0.0, SIZE as f32 - 1.0) as u32;
+        (
+            clamp(x0 - grow),
+            clamp(y0 - grow),
+            clamp(x1 + grow),
+            clamp(y1 + grow),
+        )
+    }
+
+    fn changed(a: &[[u8; 3]], b: &[[u8; 3]], (x0, y0, x1, y1): (u32, u32, u32, u32)) -> usize {
+        let mut n = 0;
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let k = (y * SIZE + x) as usize;
+                n += usize::from(a[k] != b[k]);
+            }
+        }
+        n
+    }
+
+    fn luma(img: &[[u8; 3]], (x0, y0, x1, y1): (u32, u32, u32, u32)) -> f32 {
+        let mut sum = 0.0;
+        for y in y0..=y1 {
+            for x in x0..=x1 {
+                let [r, g, b] = img[(y * SIZE + x) as usize];
+                sum += 0.299 * f32::from(r) + 0.587 * f32::from(g) + 0.114 * f32::from(b);
+            }
+        }
+        sum / ((x1 - x0 + 1) * (y1 - y0 + 1)) as f32
+    }
+
+    /// `facekit render demo --fap open_jaw=800` against the neutral render:
+    /// the pixels change around the mouth (feature points 2.2, 2.3 and the
+    /// corners 8.3, 8.4, projected with the camera the command frames on
+    /// the neutral face), not on the forehead above the eyebrows (11.1,
+    /// 4.1-4.6), and between the parted lips they turn dark: the mouth
+    /// cavity shows.
     #[test]
     fn an_open_jaw_shows_the_mouth() {
         let dir = scratch("render");
         let closed = dir.join("closed.png");
         let open = dir.join("open.png");
+        let size = SIZE.to_string();
         ok(&facekit(&[
             "render",
             "demo",
             "--out",
             &s(&closed),
             "--size",
-            "96",
+            &size,
         ]));
         ok(&facekit(&[
             "render",
@@ -652,11 +668,100 @@ mod render {
             "--out",
             &s(&open),
             "--size",
-            "96",
+            &size,
         ]));
-        let a = std::fs::read(&closed).unwrap();
-        let b = std::fs::read(&open).unwrap();
-        assert_ne!(a, b, "the open jaw changes the picture");
+        let (w, h, a) = pixels(&closed);
+        let (_, _, b) = pixels(&open);
+        assert_eq!((w, h), (SIZE, SIZE));
+
+        // The command's camera: the neutral demo face framed with a 12%
+        // margin. Rendering it here gives the command's neutral picture,
+        // so the boxes below are where the command drew the points.
+        let model = facekit_demo::face();
+        let engine = Engine::new(&model).unwrap();
+        let options = RenderOptions {
+            width: SIZE,
+            height: SIZE,
+            margin: 0.12,
+            ..Default::default()
+        };
+        let neutral = engine.new_output();
+        let camera = Camera::framing(&neutral, &options);
+        let here = Renderer::new(&model, &Textures::new()).render(&neutral, &camera, &options);
+        let here: Vec<[u8; 3]> = here
+            .rgb
+            .chunks_exact(3)
+            .map(|p| [p[0], p[1], p[2]])
+            .collect();
+        assert!(
+            here == a,
+            "the command's neutral render is not the library's with this camera"
+        );
+        let mut state = FapState::default();
+        state.set_fap(3, 800.0).unwrap();
+        let mut opened = engine.new_output();
+        engine.evaluate(&state, &mut opened);
+
+        let at = |face: &DeformedFace, g, i| point(&model, face, g, i);
+        let mouth_points: Vec<Vec3> = [(2, 2), (2, 3), (8, 3), (8, 4)]
+            .iter()
+            .flat_map(|&(g, i)| [at(&neutral, g, i), at(&opened, g, i)])
+            .collect();
+        let mouth = pixel_box(&camera, &mouth_points, 1.0);
+        // The forehead: from the hairline (11.1) down to just above the
+        // highest eyebrow point (4.1-4.6), as wide as the eyebrows.
+        let brows: Vec<(f32, f32)> = (1..=6)
+            .flat_map(|i| [at(&neutral, 4, i), at(&opened, 4, i)])
+            .map(|p| project(&camera, p))
+            .collect();
+        let hairline = project(&camera, at(&neutral, 11, 1)).1;
+        let brow_top = brows.iter().map(|b| b.1).fold(f32::MAX, f32::min);
+        let brow_x = |f: fn(f32, f32) -> f32, init| brows.iter().map(|b| b.0).fold(init, f);
+        let forehead = (
+            brow_x(f32::min, f32::MAX) as u32,
+            hairline.max(0.0) as u32,
+            brow_x(f32::max, f32::MIN) as u32,
+            (brow_top - 2.0) as u32,
+        );
+        assert!(forehead.3 > forehead.1 + 2, "a forehead box {forehead:?}");
+        assert!(
+            forehead.3 < mouth.1,
+            "the forehead {forehead:?} is above the mouth {mouth:?}"
+        );
+
+        let in_mouth = changed(&a, &b, mouth);
+        let area = ((mouth.2 - mouth.0 + 1) * (mouth.3 - mouth.1 + 1)) as usize;
+        assert!(
+            in_mouth * 4 > area,
+            "only {in_mouth} of {area} pixels change in the mouth box {mouth:?}"
+        );
+        assert_eq!(
+            changed(&a, &b, forehead),
+            0,
+            "pixels change on the forehead {forehead:?}"
+        );
+
+        // Between the lips of the open mouth (the middle third of the gap
+        // from 2.2 to 2.3), the cavity is darker than the closed lips were.
+        let (ux, uy) = project(&camera, at(&opened, 2, 2));
+        let (lx, ly) = project(&camera, at(&opened, 2, 3));
+        assert!(ly - uy > 6.0, "the lips part by {} px", ly - uy);
+        let x = (0.5 * (ux + lx)) as u32;
+        let gap = (
+            x - 2,
+            (uy + (ly - uy) / 3.0) as u32,
+            x + 2,
+            (ly - (ly - uy) / 3.0) as u32,
+        );
+        let (closed_luma, open_luma) = (luma(&a, gap), luma(&b, gap));
+        eprintln!(
+            "mouth {mouth:?}: {in_mouth} of {area} changed; forehead {forehead:?}; \
+             between the lips {gap:?}: luma {closed_luma} closed, {open_luma} open"
+        );
+        assert!(
+            open_luma < 0.7 * closed_luma,
+            "between the lips {gap:?}: {open_luma} open, {closed_luma} closed"
+        );
         let _ = std::fs::remove_dir_all(&dir);
     }
 }
@@ -743,7 +848,7 @@ mod vrml_scene {
 
     #[test]
     fn corpus_wuson_converts_to_a_valid_glb() {
-        let Some(corpus) = corpus() else {
+        let Some(corpus) = corpus("corpus_wuson_converts_to_a_valid_glb") else {
             return;
         };
         let dir = scratch("vrml-wuson");
@@ -772,7 +877,7 @@ mod bmp_textures {
 
     #[test]
     fn corpus_morphfaces_bmp_texture_is_embedded_as_png() {
-        let Some(corpus) = corpus() else {
+        let Some(corpus) = corpus("corpus_morphfaces_bmp_texture_is_embedded_as_png") else {
             return;
         };
         let dir = scratch("bmp");
