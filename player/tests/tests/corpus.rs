@@ -10,50 +10,23 @@ use fat::{FaceModel, FapFrame, FeaturePoint};
 use glam::Vec3;
 use player::{DeformedFace, Engine, FapState, Step, Timeline};
 
+use facekit_test_support::corpus::fap_files;
+
 use crate::common::VecSource;
 
-/// The corpus folder, or `None` (skip) when it is missing outside CI.
-fn corpus() -> Option<PathBuf> {
-    let dir = std::env::var_os("FACEKIT_CORPUS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/corpus"));
-    if dir.join("fap").is_dir() && dir.join("faces/candide3").is_dir() {
-        return Some(dir);
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!(
-            "the corpus is missing at {} (set FACEKIT_CORPUS)",
-            dir.display()
-        );
-    }
-    eprintln!(
-        "skipped: no corpus at {} (set FACEKIT_CORPUS)",
-        dir.display()
-    );
-    None
-}
-
-fn fap_files(dir: &Path) -> Vec<PathBuf> {
-    let mut out = Vec::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for e in std::fs::read_dir(&d).unwrap() {
-            let p = e.unwrap().path();
-            if p.is_dir() {
-                stack.push(p);
-            } else if p.extension().is_some_and(|x| x == "fap") {
-                out.push(p);
-            }
-        }
-    }
-    out.sort();
-    out
+/// The corpus root with its `fap/` folder and CANDIDE-3 (skip or fail by
+/// `facekit-test-support`'s rule; once found, a missing folder fails).
+fn corpus(test: &str) -> Option<PathBuf> {
+    let dir = facekit_test_support::corpus::root(test)?;
+    facekit_test_support::corpus::folder(&dir, "fap");
+    facekit_test_support::corpus::path(&dir, "faces/candide3/candide3-v3.1.6.wfm");
+    Some(dir)
 }
 
 fn candide(dir: &Path) -> FaceModel {
-    let path = dir.join("faces/candide3/candide3-v3.1.6.wfm");
-    let bytes = std::fs::read(&path).unwrap();
-    fat::import::candide3::import(&bytes, &path.to_string_lossy()).unwrap()
+    let rel = "faces/candide3/candide3-v3.1.6.wfm";
+    let bytes = facekit_test_support::corpus::read(dir, rel);
+    fat::import::candide3::import(&bytes, rel).unwrap()
 }
 
 /// Where feature point `g.i` is in `face` (world coordinates).
@@ -76,10 +49,12 @@ fn source(path: &Path) -> (VecSource, u32) {
 
 #[test]
 fn candide3_plays_every_corpus_fap_file() {
-    let Some(dir) = corpus() else { return };
+    let Some(dir) = corpus("candide3_plays_every_corpus_fap_file") else {
+        return;
+    };
     let model = candide(&dir);
     let engine = Engine::new(&model).unwrap();
-    let files = fap_files(&dir.join("fap"));
+    let files = fap_files(&dir);
     let mut played = 0;
     for path in &files {
         let (src, fps) = source(path);
@@ -157,7 +132,9 @@ fn box_diff(a: &Image, b: &Image, (x0, y0, x1, y1): (u32, u32, u32, u32)) -> f32
 
 #[test]
 fn candide3_mouth_opens_where_open_jaw_says() {
-    let Some(dir) = corpus() else { return };
+    let Some(dir) = corpus("candide3_mouth_opens_where_open_jaw_says") else {
+        return;
+    };
     let model = candide(&dir);
     let engine = Engine::new(&model).unwrap();
     let renderer = Renderer::new(&model, &Textures::new());
@@ -178,7 +155,7 @@ fn candide3_mouth_opens_where_open_jaw_says() {
     );
     let mns = model.fapu().unwrap().mns0 / 1024.0;
     let mut checked = 0;
-    for path in fap_files(&dir.join("fap")) {
+    for path in fap_files(&dir) {
         let (_, frames) = read_fap_file(&path).unwrap();
         // The source frame that opens the jaw most, with the state it leaves.
         let mut state = FapState::default();

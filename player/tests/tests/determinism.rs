@@ -1,28 +1,12 @@
 //! Same input, same output, bit for bit; rayon or not.
 
+use facekit_test_support::Lcg;
 use fat::{FaceAnimationTable, FapFrame, FatTarget, MeshTable, Viseme};
 use glam::Vec3;
 use player::{Engine, FapState, Threads};
 use proptest::prelude::*;
 
 use crate::common::{bits, grid, model};
-
-/// A small deterministic generator, so the test model is the same on every
-/// run without a dependency.
-struct Lcg(u64);
-
-impl Lcg {
-    fn next(&mut self) -> u32 {
-        self.0 = self
-            .0
-            .wrapping_mul(6364136223846793005)
-            .wrapping_add(1442695040888963407);
-        (self.0 >> 33) as u32
-    }
-    fn unit(&mut self) -> f32 {
-        self.next() as f32 / (1u64 << 31) as f32 * 2.0 - 1.0
-    }
-}
 
 /// A 120 x 100 grid (several work chunks) with overlapping regional tables
 /// for every low-level FAP, two visemes and two expressions.
@@ -36,8 +20,8 @@ fn big_engine() -> Engine {
         .chain([FatTarget::Viseme(1), FatTarget::Viseme(5)])
         .chain([FatTarget::Expression(1), FatTarget::Expression(3)]);
     for target in targets {
-        let start = rng.next() % n;
-        let len = 200 + rng.next() % 800;
+        let start = rng.next_u31() % n;
+        let len = 200 + rng.next_u31() % 800;
         let vertices: Vec<u32> = (start..(start + len).min(n)).collect();
         let borders = vec![-500.0, 0.0, 300.0, 1000.0];
         let mut displacements = Vec::new();
@@ -46,7 +30,7 @@ fn big_engine() -> Engine {
                 displacements.push(if k == 1 {
                     Vec3::ZERO
                 } else {
-                    Vec3::new(rng.unit(), rng.unit(), rng.unit()) * 0.01
+                    Vec3::new(rng.signed_unit(), rng.signed_unit(), rng.signed_unit()) * 0.01
                 });
             }
         }
@@ -68,7 +52,7 @@ fn busy_state(seed: u64) -> FapState {
     let mut rng = Lcg(seed);
     let mut f = FapFrame::default();
     for fap in 3..=68 {
-        f.set(fap, rng.unit() * 1200.0).unwrap();
+        f.set(fap, rng.signed_unit() * 1200.0).unwrap();
     }
     f.mask.set(1, true);
     f.viseme = Viseme {
@@ -155,7 +139,7 @@ fn mixed_model() -> fat::FaceModel {
     let mut rng = Lcg(11);
     let mut fats = Vec::new();
     for (i, fap) in (3..=20u8).enumerate() {
-        let start = rng.next() % (n / 2);
+        let start = rng.next_u31() % (n / 2);
         let vertices: Vec<u32> = match i % 3 {
             0 => (start..n).step_by(3).take(900).collect(),
             1 => (start..(start + 1500).min(n)).collect(),
@@ -171,7 +155,8 @@ fn mixed_model() -> fat::FaceModel {
                         if k == 1 {
                             Vec3::ZERO
                         } else {
-                            Vec3::new(rng.unit(), rng.unit(), rng.unit()) * 0.02
+                            Vec3::new(rng.signed_unit(), rng.signed_unit(), rng.signed_unit())
+                                * 0.02
                         }
                     })
                     .collect::<Vec<_>>()
@@ -199,7 +184,7 @@ fn engine_matches_the_plain_fat_sum_on_scattered_and_contiguous_tables() {
     for _ in 0..3 {
         let mut s = FapState::default();
         for fap in 3..=20 {
-            s.set_fap(fap, rng.unit() * 700.0).unwrap();
+            s.set_fap(fap, rng.signed_unit() * 700.0).unwrap();
         }
         // The reference: fat's own evaluation, table by table in model order.
         let mut want = m.meshes[0].positions.clone();

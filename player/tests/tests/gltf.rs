@@ -1,11 +1,9 @@
 //! GLB export: the baked animation reproduces the engine, the Khronos
 //! glTF-Validator accepts the files, three.js GLTFLoader loads them.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
 use facekit_demo as demo;
 use facekit_gltf::{Animation, write_glb};
+use facekit_test_support::node::GltfChecks;
 use fat::{
     FaceAnimationTable, FaceModel, FatTarget, Mesh, MeshTable, Transform, TransformRole,
     TransformTable,
@@ -482,58 +480,13 @@ fn morph_targets_are_named_per_interval() {
     assert!(parsed.root.animations.is_empty());
 }
 
-/// Where the Node checks live, or `None` (skip) when they are not
-/// installed; with `CI` set a missing tool fails the test instead.
-pub fn node_checks() -> Option<PathBuf> {
-    let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js");
-    let node_ok = Command::new("node")
-        .arg("--version")
-        .output()
-        .is_ok_and(|o| o.status.success());
-    let modules = ["gltf-validator", "three"]
-        .iter()
-        .all(|m| dir.join("node_modules").join(m).is_dir());
-    if node_ok && modules {
-        return Some(dir);
-    }
-    let why = if node_ok {
-        "npm packages gltf-validator and three are not installed"
-    } else {
-        "node is not installed"
-    };
-    if std::env::var_os("CI").is_some() {
-        panic!(
-            "{why} (in {}): run scripts/install-test-deps",
-            dir.display()
-        );
-    }
-    eprintln!("skipped: {why} (run scripts/install-test-deps)");
-    None
-}
-
-/// Runs one of the Node checks on `file` and parses its JSON line.
-pub fn run_node(dir: &Path, script: &str, file: &Path) -> serde_json::Value {
-    let out = Command::new("node")
-        .arg(dir.join(script))
-        .arg(file)
-        .output()
-        .expect("node runs");
-    assert!(
-        out.status.success(),
-        "{script} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    serde_json::from_slice(&out.stdout).unwrap_or_else(|e| {
-        panic!(
-            "{script} printed no JSON ({e}): {}",
-            String::from_utf8_lossy(&out.stdout)
-        )
-    })
-}
-
 #[test]
 fn every_glb_passes_the_khronos_validator_and_loads_in_three_js() {
-    let Some(dir) = node_checks() else { return };
+    let Some(checks) =
+        GltfChecks::find("every_glb_passes_the_khronos_validator_and_loads_in_three_js")
+    else {
+        return;
+    };
     let scratch = std::env::temp_dir().join(format!("facekit-gltf-{}", std::process::id()));
     std::fs::create_dir_all(&scratch).expect("scratch dir");
     let demo_face = demo::face();
@@ -566,16 +519,7 @@ fn every_glb_passes_the_khronos_validator_and_loads_in_three_js() {
         }
         let file = scratch.join(format!("{name}.glb"));
         std::fs::write(&file, &glb.bytes).expect("write");
-        let report = run_node(&dir, "validate.mjs", &file);
-        assert_eq!(
-            report["errors"], 0,
-            "{name}: the validator found errors: {report}"
-        );
-        assert_eq!(
-            report["warnings"], 0,
-            "{name}: the validator warns: {report}"
-        );
-        let three = run_node(&dir, "three-load.mjs", &file);
+        let (_, three) = checks.assert_valid_glb(&file);
         assert_eq!(three["vertices"], glb.summary.vertices, "{name}: {three}");
         assert_eq!(
             three["morphTargets"], glb.summary.morph_targets,
