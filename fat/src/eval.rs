@@ -218,7 +218,7 @@ pub enum SlopeError {
     /// The `intervalBorders` entry at this index is NaN or infinite.
     #[error("intervalBorders entry {0} is not finite")]
     NotFinite(usize),
-    /// No border is 0, the neutral FAP value where displacements start.
+    /// No border is 0, the neutral value where the displacement is zero.
     #[error("intervalBorders must contain 0")]
     NoZeroBorder,
     /// The slopes are not one per vertex and interval.
