@@ -27,9 +27,5 @@ pub fn catalogue() -> Vec<scene_gen::NodeDef> {
         .collect()
 }
 
-/// Writes past the test harness's output capture (which takes only `print!`/`eprint!`), so a
-/// skipped corpus test is seen even when it passes.
-pub fn loud(msg: &str) {
-    use std::io::Write;
-    let _ = writeln!(std::io::stderr(), "{msg}");
-}
+/// Writes past the test harness's output capture, so a note is seen even when its test passes.
+pub use facekit_test_support::note as loud;

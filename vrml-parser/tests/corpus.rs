@@ -1,50 +1,17 @@
-//! Runs the parser over the shared corpus (`$FACEKIT_CORPUS`, default `../shared/corpus`).
+//! Runs the parser over the shared corpus (`$FACEKIT_CORPUS`; skip or fail by
+//! `facekit-test-support`'s rule).
 
-use std::path::{Path, PathBuf};
-
-fn corpus_dir() -> Option<PathBuf> {
-    let dir = std::env::var_os("FACEKIT_CORPUS")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../../shared/corpus"));
-    let alt = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/corpus");
-    for d in [dir, alt] {
-        if d.join("vrml").is_dir() {
-            return Some(d);
-        }
-    }
-    if std::env::var_os("CI").is_some() {
-        panic!("the corpus is missing (set FACEKIT_CORPUS)");
-    }
-    eprintln!("skipped: corpus not found (set FACEKIT_CORPUS)");
-    None
-}
-
-fn walk(dir: &Path, out: &mut Vec<PathBuf>) {
-    let Ok(rd) = std::fs::read_dir(dir) else {
-        return;
-    };
-    let mut entries: Vec<_> = rd.flatten().map(|e| e.path()).collect();
-    entries.sort();
-    for p in entries {
-        if p.is_dir() {
-            walk(&p, out);
-        } else {
-            let name = p.file_name().unwrap().to_string_lossy().to_lowercase();
-            if [".wrl", ".x3dv", ".wrz", ".x3dvz", ".gz"]
-                .iter()
-                .any(|e| name.ends_with(e))
-            {
-                out.push(p);
-            }
-        }
-    }
-}
+use facekit_test_support::corpus;
 
 #[test]
 fn corpus_summary() {
-    let Some(dir) = corpus_dir() else { return };
-    let mut files = Vec::new();
-    walk(&dir.join("vrml"), &mut files);
+    let Some(dir) = corpus::root("corpus_summary") else {
+        return;
+    };
+    let files = corpus::files(
+        &corpus::folder(&dir, "vrml"),
+        &[".wrl", ".x3dv", ".wrz", ".x3dvz", ".gz"],
+    );
     let mut accepted = 0;
     let mut rejected = Vec::new();
     for f in &files {

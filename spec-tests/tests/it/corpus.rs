@@ -5,30 +5,18 @@ use std::path::PathBuf;
 
 use spec_tests::{Expectations, Record, check_all, corpus, summarise, summary_table};
 
-/// The corpus `vrml/` folder, or `None` (after saying so) when it is missing outside CI.
-fn vrml_root() -> Option<PathBuf> {
-    let root = std::env::var_os("FACEKIT_CORPUS").map(PathBuf::from);
-    let vrml = root.as_ref().map(|r| r.join("vrml"));
-    match vrml {
-        Some(v) if v.is_dir() => Some(v),
-        _ => {
-            let msg = format!(
-                "the VRML corpus is missing: FACEKIT_CORPUS={:?} (it must name the corpus root, \
-                 e.g. ../shared/corpus, holding vrml/)",
-                root
-            );
-            if std::env::var_os("CI").is_some() {
-                panic!("{msg}");
-            }
-            crate::loud(&format!("SKIPPED corpus test: {msg}"));
-            None
-        }
-    }
+/// The corpus `vrml/` folder, or `None` (after a note) when neither
+/// `FACEKIT_CORPUS` nor `CI` is set; with either set, a missing corpus or
+/// `vrml/` folder fails `test` (`facekit-test-support`'s rule).
+fn vrml_root(test: &str) -> Option<PathBuf> {
+    let root = facekit_test_support::corpus::root(test)?;
+    Some(facekit_test_support::corpus::folder(&root, "vrml"))
 }
 
 /// Runs one corpus folder and checks the outcome; returns the records for more checks.
 fn run_folder(folder: &str, floor: usize) -> Option<Vec<Record>> {
-    let vrml = vrml_root()?;
+    let vrml = vrml_root(folder)?;
+    facekit_test_support::corpus::folder(&vrml, folder);
     let ex = Expectations::bundled(&vrml).expect("expectations.toml and testsuite.at load");
     let files = corpus::discover(&[vrml.join(folder)]).expect("the folder lists");
     let records = check_all(&files, &ex);
@@ -97,7 +85,7 @@ fn openvrml_tests() {
         return;
     };
     // Every file testsuite.at names was found and checked.
-    let vrml = vrml_root().expect("present: run_folder found it");
+    let vrml = vrml_root("openvrml_tests").expect("present: run_folder found it");
     let ex = Expectations::bundled(&vrml).unwrap();
     let named: Vec<&str> = ex.testsuite_cases().map(|(k, _)| k).collect();
     assert!(
@@ -127,7 +115,7 @@ fn threejs_vrml() {
 /// silently leave a file on the default expectation.
 #[test]
 fn expectation_entries_name_real_files() {
-    let Some(vrml) = vrml_root() else {
+    let Some(vrml) = vrml_root("expectation_entries_name_real_files") else {
         return;
     };
     let ex = Expectations::bundled(&vrml).unwrap();

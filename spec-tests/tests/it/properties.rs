@@ -54,10 +54,12 @@ proptest! {
 fn corpus_seeds() -> &'static [Vec<u8>] {
     static SEEDS: std::sync::OnceLock<Vec<Vec<u8>>> = std::sync::OnceLock::new();
     SEEDS.get_or_init(|| {
-        let Some(root) = std::env::var_os("FACEKIT_CORPUS") else {
+        let Some(root) =
+            facekit_test_support::corpus::root("byte_edits_of_corpus_files_never_panic")
+        else {
             return Vec::new();
         };
-        let vrml = std::path::Path::new(&root).join("vrml");
+        let vrml = facekit_test_support::corpus::folder(&root, "vrml");
         let files = spec_tests::corpus::discover(&[vrml]).unwrap_or_default();
         files
             .iter()
@@ -77,9 +79,9 @@ proptest! {
     fn byte_edits_of_corpus_files_never_panic(pick in any::<usize>(), edits in proptest::collection::vec((any::<u16>(), any::<u8>(), 0u8..4), 1..12)) {
         let seeds = corpus_seeds();
         if seeds.is_empty() {
-            prop_assert!(std::env::var_os("CI").is_none(), "the corpus is missing: set FACEKIT_CORPUS to the corpus root");
-            static SAID: std::sync::Once = std::sync::Once::new();
-            SAID.call_once(|| crate::loud("SKIPPED byte edits of corpus files: FACEKIT_CORPUS is not set"));
+            // Skipped (the note was given once); with FACEKIT_CORPUS or CI
+            // set a missing corpus failed in `corpus_seeds`.
+            prop_assert!(!facekit_test_support::corpus::required(), "no small corpus files to damage");
             return Ok(());
         }
         prop_assert!(seeds.len() >= 300, "only {} small corpus files to damage", seeds.len());
