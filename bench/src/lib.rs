@@ -1,1 +1,3 @@
 //! Benchmarks against peer tools.
+
+#![forbid(unsafe_code)]

@@ -23,6 +23,8 @@
 //! assert!(records.iter().all(|r| r.held()));
 //! ```
 
+#![forbid(unsafe_code)]
+
 pub mod check;
 pub mod corpus;
 pub mod expectations;

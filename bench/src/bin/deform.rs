@@ -23,6 +23,8 @@
 //! times single-threaded and prints nothing, for `perf record` (`10k-full`:
 //! whole frames, with normals; `10k-normals`: normals only).
 
+#![forbid(unsafe_code)]
+
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 

@@ -18,6 +18,8 @@
 //! decode and a frame take under callgrind (the same on a loaded machine).
 //! `--decode-only FILE TIMES` only decodes FILE TIMES times, for profilers.
 
+#![forbid(unsafe_code)]
+
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 

@@ -10,6 +10,8 @@
 //! is written to `OUTPUT.tmp` and renamed, so a failed run leaves no
 //! half-written OUTPUT.
 
+#![forbid(unsafe_code)]
+
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 

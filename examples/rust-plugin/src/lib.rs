@@ -26,6 +26,8 @@
 //! assert_eq!(frames, 5);
 //! ```
 
+#![forbid(unsafe_code)]
+
 use std::f64::consts::TAU;
 use std::ffi::CStr;
 use std::path::PathBuf;

@@ -515,6 +515,16 @@ fn rotation(r: [f32; 4]) -> String {
     )
 }
 
+/// Whether a field's value differs from its default bit for bit: `==` would
+/// call -0.0 equal to a default 0.0 and leave it out, and the file would read
+/// back +0.0 (`read(write(m)) == m` holds to the bit).
+fn differs(value: &[f32], default: &[f32]) -> bool {
+    value
+        .iter()
+        .zip(default)
+        .any(|(v, d)| v.to_bits() != d.to_bits())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -547,14 +557,4 @@ mod tests {
     fn strings_escape_quotes_and_backslashes() {
         assert_eq!(string(r#"a "b" \c"#), r#""a \"b\" \\c""#);
     }
-}
-
-/// Whether a field's value differs from its default bit for bit: `==` would
-/// call -0.0 equal to a default 0.0 and leave it out, and the file would read
-/// back +0.0 (`read(write(m)) == m` holds to the bit).
-fn differs(value: &[f32], default: &[f32]) -> bool {
-    value
-        .iter()
-        .zip(default)
-        .any(|(v, d)| v.to_bits() != d.to_bits())
 }

@@ -7,6 +7,8 @@
 //! binary parses the command line, shows progress and turns errors into exit
 //! codes (see [`fail::Kind`]).
 
+#![forbid(unsafe_code)]
+
 mod commands;
 mod fail;
 mod load;

@@ -8,6 +8,8 @@
 //! that did not hold. The exit status is 0 only when every expectation held (known failures
 //! of the parser count as not held: they are reported, not hidden).
 
+#![forbid(unsafe_code)]
+
 use std::path::PathBuf;
 use std::process::ExitCode;
 
