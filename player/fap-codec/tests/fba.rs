@@ -539,7 +539,9 @@ fn hash_frames(frames: &[FapFrame]) -> u64 {
 
 /// The bitstream is pinned: these corpus files encode to the same bytes and
 /// decode to the same frames as when the decoder was made faster (the hashes
-/// were taken from the decoder before that change).
+/// were taken from the decoder before that change). They detect change, not
+/// correctness: `fba_by_hand` checks small streams bit by bit against the
+/// syntax.
 #[test]
 fn corpus_streams_encode_and_decode_as_pinned() {
     let Some(dir) = corpus("corpus_streams_encode_and_decode_as_pinned") else {

@@ -3,5 +3,6 @@
 
 mod common;
 mod fba;
+mod fba_by_hand;
 mod fuzz_regressions;
 mod text;
