@@ -14,6 +14,39 @@ use crate::load::{self, LoadedModel};
 use crate::output::{self, OutputKind};
 use crate::{Command, ImportKind, Look, PlayArgs, PluginsCommand, RenderArgs};
 
+/// The options every subcommand shares.
+#[derive(Clone, Debug, Default)]
+pub struct Options {
+    /// `--parents`: create an output's missing folders.
+    pub parents: bool,
+    /// `--allow-path`: folders a model's urls may also name.
+    pub allow: Vec<PathBuf>,
+}
+
+static OPTIONS: std::sync::OnceLock<Options> = std::sync::OnceLock::new();
+
+/// Sets the shared options (once, from `main`).
+pub fn set_options(options: Options) {
+    let _ = OPTIONS.set(options);
+}
+
+/// The shared options.
+pub fn options() -> &'static Options {
+    OPTIONS.get_or_init(Options::default)
+}
+
+/// Checks an output before anything is written: it is none of the inputs
+/// (by file identity), and its folder exists or `--parents` makes it.
+fn prepare_output(path: &Path) -> Result<()> {
+    let inputs = load::inputs();
+    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    facekit_io::refuse_input_as_output(path, &inputs).map_err(load::io_failure)?;
+    if options().parents {
+        facekit_io::create_parents(path).map_err(load::io_failure)?;
+    }
+    Ok(())
+}
+
 pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Info { model } => info(&model),
@@ -226,6 +259,7 @@ fn sample(
 
 /// Writes the frames of `states` as PNGs into the folder `dir`.
 fn write_frames(stage: &Stage<'_>, recording: &Recording, dir: &Path) -> Result<PathBuf> {
+    prepare_output(dir)?;
     let mut frames = FrameDir::create(dir).map_err(load::io_failure)?;
     let bar = progress(Some(recording.len() as u64), "frames");
     stage.images(recording.states(), &bar, &mut |i, img| {
@@ -264,6 +298,7 @@ fn write_sheet(stage: &Stage<'_>, recording: &Recording, n: usize, path: &Path) 
 }
 
 fn write_file(path: &Path, bytes: &[u8]) -> Result<()> {
+    prepare_output(path)?;
     facekit_io::write_atomically(path, bytes).map_err(load::io_failure)
 }
 
@@ -421,6 +456,7 @@ fn render(args: &RenderArgs) -> Result<()> {
 
 fn convert(model: &str, out: &str) -> Result<()> {
     let loaded = load::model(model)?;
+    prepare_output(Path::new(out))?;
     let note = facekit_io::write_model(&loaded.model, &loaded.images, Path::new(out))
         .map_err(load::io_failure)?;
     println!("{note}");
@@ -435,6 +471,7 @@ fn import(kind: ImportKind) -> Result<()> {
     let (model, out, dir) = match kind {
         ImportKind::Candide3 { wfm, out } => {
             let path = PathBuf::from(&wfm);
+            load::note_input(&path);
             (
                 import::candide3(&path),
                 out,
@@ -443,11 +480,16 @@ fn import(kind: ImportKind) -> Result<()> {
         }
         ImportKind::Obj { objs, fdp, out } => {
             let paths: Vec<PathBuf> = objs.iter().map(PathBuf::from).collect();
+            paths.iter().for_each(|p| load::note_input(p));
+            if let Some(f) = &fdp {
+                load::note_input(Path::new(f));
+            }
             let dir = paths.first().and_then(|p| p.parent().map(Path::to_owned));
             (import::obj(&paths, fdp.as_deref().map(Path::new)), out, dir)
         }
         ImportKind::Vrml { wrl, out } => {
             let path = PathBuf::from(&wrl);
+            load::note_input(&path);
             (import::vrml(&path), out, path.parent().map(Path::to_owned))
         }
         ImportKind::Morphfaces { dir, out } => {
@@ -465,10 +507,15 @@ fn import(kind: ImportKind) -> Result<()> {
     let dir = dir
         .filter(|d| !d.as_os_str().is_empty())
         .unwrap_or_else(|| ".".into());
-    let (images, warnings) = facekit_io::read_images(&model, &dir);
+    let policy = options()
+        .allow
+        .iter()
+        .fold(facekit_io::ReadPolicy::for_model(&dir), |p, d| p.allow(d));
+    let (images, warnings) = facekit_io::read_images(&model, &policy);
     for w in warnings {
         eprintln!("{w}");
     }
+    prepare_output(Path::new(&out))?;
     let note =
         facekit_io::write_model(&model, &images, Path::new(&out)).map_err(load::io_failure)?;
     println!("{note}");
@@ -523,6 +570,7 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
         return Err(fail::usage(format!("--quant {quant}: fap_quant is 0..=31")));
     }
     let path = Path::new(input);
+    load::note_input(path);
     if !path.exists() {
         return Err(fail::Failure::new(
             Kind::Missing,
@@ -571,6 +619,7 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
 
 fn decode(input: &str, output: &str) -> Result<()> {
     use fap_codec::fba::Decoder;
+    load::note_input(Path::new(input));
     let bytes = fail::read_file(Path::new(input))?;
     let size = bytes.len();
     let mut decoder =
@@ -611,8 +660,13 @@ fn demo(out: &str, size: u32) -> Result<()> {
     }
     let start = Instant::now();
     let dir = PathBuf::from(out);
-    std::fs::create_dir_all(&dir)
-        .map_err(|e| fail::runtime(format!("cannot create {}: {e}", dir.display())))?;
+    // The folder the user named is made; its parents only with --parents.
+    if options().parents {
+        std::fs::create_dir_all(&dir)
+    } else {
+        std::fs::create_dir(&dir).or_else(|e| if dir.is_dir() { Ok(()) } else { Err(e) })
+    }
+    .map_err(|e| fail::runtime(format!("cannot create {}: {e}", dir.display())))?;
     let loaded = load::model("demo")?;
     let engine = engine_of(&loaded)?;
     let opened = load::source("demo", None)?;

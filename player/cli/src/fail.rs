@@ -84,17 +84,7 @@ pub fn invalid(error: impl Into<anyhow::Error>) -> Failure {
     Failure::new(Kind::Invalid, error)
 }
 
-/// Reading `path` failed: missing (exit 4) when it is not there or not
-/// readable, a runtime failure otherwise.
-pub fn read_error(path: &Path, e: std::io::Error) -> Failure {
-    let kind = match e.kind() {
-        std::io::ErrorKind::NotFound | std::io::ErrorKind::PermissionDenied => Kind::Missing,
-        _ => Kind::Runtime,
-    };
-    Failure::new(kind, anyhow::anyhow!("{}: {e}", path.display()))
-}
-
-/// Reads a whole input file.
+/// Reads a whole input file (a regular file of bounded size).
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
-    std::fs::read(path).map_err(|e| read_error(path, e))
+    facekit_io::read_file(path).map_err(crate::load::io_failure)
 }

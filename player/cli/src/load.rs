@@ -9,6 +9,22 @@ use fat::FaceModel;
 
 use crate::fail::{self, Kind, Result};
 
+/// The input files this run reads, so that no output replaces one.
+static INPUTS: std::sync::Mutex<Vec<std::path::PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Records an input file of this run.
+pub fn note_input(path: &Path) {
+    INPUTS
+        .lock()
+        .unwrap_or_else(|p| p.into_inner())
+        .push(path.to_owned());
+}
+
+/// The input files this run reads.
+pub fn inputs() -> Vec<std::path::PathBuf> {
+    INPUTS.lock().unwrap_or_else(|p| p.into_inner()).clone()
+}
+
 /// A face model and what came with it.
 pub struct LoadedModel {
     pub model: FaceModel,
@@ -27,7 +43,9 @@ pub fn model(arg: &str) -> Result<LoadedModel> {
             label: "the demo face".into(),
         });
     }
-    let opened = facekit_io::open_model(Path::new(arg)).map_err(io_failure)?;
+    note_input(Path::new(arg));
+    let opened = facekit_io::open_model_allowing(Path::new(arg), &crate::commands::options().allow)
+        .map_err(io_failure)?;
     for w in &opened.warnings {
         eprintln!("{w}");
     }
@@ -79,6 +97,7 @@ pub fn source(arg: &str, config: Option<&str>) -> Result<OpenedSource> {
                 "--config is for plugins; a .fap or .fba file takes none",
             ));
         }
+        note_input(path);
         let source = fap_codec::source::FapFileSource::open(path, fap_codec::source::Format::Auto)
             .map_err(|e| source_error(arg, e))?;
         return Ok(OpenedSource {

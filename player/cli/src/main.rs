@@ -33,6 +33,13 @@ OUT decides what is written: a folder (ending in /) of PNG frames, a .png contac
 #[derive(Parser, Debug)]
 #[command(name = "facekit", version, about, after_help = EXIT_CODES)]
 pub struct Cli {
+    /// Create the missing folders of an output (otherwise a missing folder is an error).
+    #[arg(long, global = true)]
+    pub parents: bool,
+    /// Also let a model's urls (textures) name files in DIR (repeatable); by default they
+    /// are confined to the model's own folder.
+    #[arg(long = "allow-path", value_name = "DIR", global = true)]
+    pub allow_path: Vec<std::path::PathBuf>,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -200,6 +207,17 @@ fn main() -> ExitCode {
             });
         }
     };
+    // An interrupted run leaves no temporary file or folder behind: the
+    // outputs are only ever replaced whole, so removing what is unfinished
+    // is all there is to clean.
+    let _ = ctrlc::set_handler(|| {
+        facekit_io::remove_unfinished_outputs();
+        std::process::exit(130);
+    });
+    commands::set_options(commands::Options {
+        parents: cli.parents,
+        allow: cli.allow_path.clone(),
+    });
     match commands::run(cli.command) {
         Ok(()) => ExitCode::SUCCESS,
         Err(failure) => {

@@ -1,10 +1,10 @@
-//! Texture files: read from beside the model, kept as PNG or JPEG bytes (what
-//! a GLB embeds and the renderer decodes).
-
-use std::path::Path;
+//! Texture files: read from beside the model under a [`ReadPolicy`], kept
+//! as PNG or JPEG bytes (what a GLB embeds and the renderer decodes).
 
 use facekit_gltf::Images;
 use fat::FaceModel;
+
+use crate::ReadPolicy;
 
 /// Something that did not stop the work but that a person should hear of.
 #[derive(Clone, Debug, PartialEq, Eq)]
@@ -16,12 +16,13 @@ impl std::fmt::Display for Warning {
     }
 }
 
-/// The texture files the model's materials name, read from `dir` (the model
-/// file's folder). PNG and JPEG are kept as they are; BMP, GIF and the other
-/// formats the `image` crate reads are converted to PNG, because a GLB holds
-/// PNG or JPEG. A texture that is missing or does not decode is left out and
-/// said in a warning: its surfaces show their colour only.
-pub fn read_images(model: &FaceModel, dir: &Path) -> (Images, Vec<Warning>) {
+/// The texture files the model's materials name, read as `policy` allows
+/// (inside the model file's folder, regular files, bounded). PNG and JPEG are
+/// kept as they are; BMP, GIF and the other formats the `image` crate reads
+/// are converted to PNG, because a GLB holds PNG or JPEG. A texture that is
+/// refused, missing or does not decode is left out and said in a warning:
+/// its surfaces show their colour only.
+pub fn read_images(model: &FaceModel, policy: &ReadPolicy) -> (Images, Vec<Warning>) {
     let mut out = Images::new();
     let mut warnings = Vec::new();
     for mesh in &model.meshes {
@@ -31,15 +32,14 @@ pub fn read_images(model: &FaceModel, dir: &Path) -> (Images, Vec<Warning>) {
         if out.contains_key(name) || warnings.iter().any(|w: &(String, Warning)| &w.0 == name) {
             continue;
         }
-        let path = dir.join(name);
-        let bytes = match std::fs::read(&path) {
+        let bytes = match policy.read(name) {
             Ok(b) => b,
             Err(e) => {
                 warnings.push((
                     name.clone(),
                     Warning(format!(
-                        "texture {}: {e}; {} shows its colour only",
-                        path.display(),
+                        "texture {}; {} shows its colour only",
+                        error_chain(&e),
                         mesh.name
                     )),
                 ));
@@ -53,8 +53,7 @@ pub fn read_images(model: &FaceModel, dir: &Path) -> (Images, Vec<Warning>) {
             Err(e) => warnings.push((
                 name.clone(),
                 Warning(format!(
-                    "texture {}: {e}; {} shows its colour only",
-                    path.display(),
+                    "texture {name}: {e}; {} shows its colour only",
                     mesh.name
                 )),
             )),
@@ -74,4 +73,15 @@ fn to_png_or_jpeg(bytes: &[u8]) -> Result<Vec<u8>, image::ImageError> {
     let mut png = Vec::new();
     img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
     Ok(png)
+}
+
+/// An error and its causes on one line.
+fn error_chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text = format!("{text}: {c}");
+        cause = c.source();
+    }
+    text
 }

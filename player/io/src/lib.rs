@@ -27,12 +27,17 @@ mod images;
 pub mod import;
 mod model;
 mod output;
+mod paths;
 
 use std::path::PathBuf;
 
 pub use images::{Warning, read_images};
-pub use model::{OpenedModel, open_model};
-pub use output::{FrameDir, extension, write_atomically, write_model};
+pub use model::{OpenedModel, open_model, open_model_allowing};
+pub use output::{
+    FrameDir, create_parents, extension, refuse_input_as_output, remove_unfinished_outputs,
+    write_atomically, write_model,
+};
+pub use paths::{DEFAULT_MAX_URL_BYTES, ReadPolicy, UrlRefusal, read_regular_file};
 
 /// Why reading or writing a file failed.
 #[derive(Debug, thiserror::Error)]
@@ -86,6 +91,22 @@ pub enum Error {
     /// The GLB could not be made.
     #[error(transparent)]
     Gltf(#[from] facekit_gltf::GltfError),
+    /// The output's folder does not exist (and was not to be made).
+    #[error("cannot write {}: the folder {} does not exist (--parents creates it)", path.display(), folder.display())]
+    NoFolder {
+        /// The output.
+        path: PathBuf,
+        /// Its missing folder.
+        folder: PathBuf,
+    },
+    /// The output is one of the inputs (the same file, however spelled).
+    #[error("{}: the output is the input {}; write to another file", output.display(), input.display())]
+    OutputIsInput {
+        /// The output as given.
+        output: PathBuf,
+        /// The input it is.
+        input: PathBuf,
+    },
     /// The output's name says no format [`write_model`] writes.
     #[error("{}: write a .glb, a .wrl or a .wrl.gz", path.display())]
     UnknownOutput {
@@ -120,14 +141,24 @@ impl Error {
             Error::Model(fat::open::OpenError::UnknownFormat { .. })
                 | Error::Usage(_)
                 | Error::UnknownOutput { .. }
+                | Error::OutputIsInput { .. }
+                | Error::NoFolder { .. }
         )
     }
 }
 
-/// Reads a whole input file.
+/// The largest input file read whole (a model, an OBJ, an FDP): the VRML
+/// parser's own input limit.
+pub const MAX_INPUT_BYTES: u64 = 1 << 30;
+
+/// Reads a whole input file the user named: a regular file (not a device or
+/// a pipe that never ends) of at most [`MAX_INPUT_BYTES`].
 pub fn read_file(path: &std::path::Path) -> Result<Vec<u8>, Error> {
-    std::fs::read(path).map_err(|source| Error::Read {
-        path: path.to_owned(),
-        source,
+    read_regular_file(path, MAX_INPUT_BYTES).map_err(|e| match e {
+        UrlRefusal::Unreadable { path, source } => Error::Read { path, source },
+        other => Error::Read {
+            path: path.to_owned(),
+            source: std::io::Error::new(std::io::ErrorKind::InvalidInput, other.to_string()),
+        },
     })
 }

@@ -6,7 +6,7 @@ use facekit_gltf::Images;
 use fat::FaceModel;
 use fat::open::ModelKind;
 
-use crate::{Error, Warning, read_file, read_images};
+use crate::{Error, ReadPolicy, Warning, read_file, read_images};
 
 /// A model read from a file, with what came with it.
 #[derive(Clone, Debug)]
@@ -27,8 +27,15 @@ pub struct OpenedModel {
 }
 
 /// Opens any model file facekit reads ([`fat::open::read`] tells which it
-/// is, parsing the file once) and reads the textures it names.
+/// is, parsing the file once) and reads the textures it names from the
+/// model's folder tree ([`ReadPolicy::for_model`]).
 pub fn open_model(path: &Path) -> Result<OpenedModel, Error> {
+    open_model_allowing(path, &[])
+}
+
+/// [`open_model`], with textures also read from the folders `allow` (the
+/// command's `--allow-path`).
+pub fn open_model_allowing(path: &Path, allow: &[PathBuf]) -> Result<OpenedModel, Error> {
     let bytes = read_file(path)?;
     let label = path.display().to_string();
     let opened = fat::open::read(&bytes, &label)?;
@@ -36,7 +43,10 @@ pub fn open_model(path: &Path) -> Result<OpenedModel, Error> {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
     };
-    let (images, mut warnings) = read_images(&opened.model, &dir);
+    let policy = allow
+        .iter()
+        .fold(ReadPolicy::for_model(&dir), |p, d| p.allow(d));
+    let (images, mut warnings) = read_images(&opened.model, &policy);
     if opened.kind == ModelKind::PlainScene {
         warnings.insert(
             0,

@@ -26,33 +26,157 @@ fn parent_of(path: &Path) -> PathBuf {
     }
 }
 
-/// Writes `bytes` to `path` whole or not at all, creating its folder if
-/// needed: they go to a temporary file beside `path` (so the rename stays on
-/// one file system), which is flushed to disk and renamed over `path` only
-/// when complete. On failure the temporary file is removed and whatever was
-/// at `path` stays as it was.
+/// Writes `bytes` to `path` whole or not at all. The rules, in order:
+/// - a symbolic link is followed: its target is written, the link stays;
+/// - a character device or a FIFO (`/dev/null`, `/dev/stdout`, a pipe) is
+///   written in place: it is no file that could be left half-written, and
+///   replacing it would destroy it;
+/// - a folder, a block device or a socket is refused;
+/// - otherwise the bytes go to a temporary file beside the target (so the
+///   rename stays on one file system), flushed to disk, given the old
+///   file's permissions (a new file gets `0666` less the umask, like any
+///   program's output), and renamed over the target only when complete. On
+///   failure the temporary file is removed and the target stays as it was.
+///
+/// The target's folder must exist ([`create_parents`] makes it when the user
+/// asked for that). While the temporary file exists it is listed for
+/// [`remove_unfinished_outputs`], which a signal handler calls.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
     let err = |source| Error::Write {
         path: path.to_owned(),
         source,
     };
+    let invalid = |what: &str| err(std::io::Error::new(std::io::ErrorKind::InvalidInput, what));
     if path.file_name().is_none() {
-        return Err(err(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "the path names no file",
-        )));
+        return Err(invalid("the path names no file"));
     }
-    let dir = parent_of(path);
-    std::fs::create_dir_all(&dir).map_err(err)?;
+    // Follow a link to what it names (a dangling link names a new file).
+    let target = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => match std::fs::canonicalize(path) {
+            Ok(real) => real,
+            Err(_) => resolve_dangling(path),
+        },
+        _ => path.to_owned(),
+    };
+    let existing = std::fs::metadata(&target).ok();
+    if let Some(meta) = &existing {
+        use std::os::unix::fs::FileTypeExt;
+        let kind = meta.file_type();
+        if kind.is_char_device() || kind.is_fifo() {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(err)?;
+            return f.write_all(bytes).and_then(|()| f.flush()).map_err(err);
+        }
+        if !kind.is_file() {
+            return Err(invalid(
+                "not a regular file (a folder, a block device or a socket)",
+            ));
+        }
+    }
+    let dir = parent_of(&target);
+    if !dir.is_dir() {
+        return Err(Error::NoFolder {
+            path: path.to_owned(),
+            folder: dir,
+        });
+    }
     let mut tmp = tempfile::Builder::new()
         .prefix(".facekit-")
         .suffix(".tmp")
+        .permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666))
         .tempfile_in(&dir)
         .map_err(err)?;
+    let _listed = Unfinished::list(tmp.path());
+    if let Some(meta) = &existing {
+        tmp.as_file()
+            .set_permissions(meta.permissions())
+            .map_err(err)?;
+    }
     tmp.write_all(bytes).map_err(err)?;
     tmp.as_file().sync_all().map_err(err)?;
-    tmp.persist(path).map_err(|e| err(e.error))?;
+    tmp.persist(&target).map_err(|e| err(e.error))?;
     Ok(())
+}
+
+/// Where a dangling link points, as an absolute path.
+fn resolve_dangling(link: &Path) -> PathBuf {
+    match std::fs::read_link(link) {
+        Ok(to) if to.is_absolute() => to,
+        Ok(to) => parent_of(link).join(to),
+        Err(_) => link.to_owned(),
+    }
+}
+
+/// Makes the folders `path` needs (for `--parents`).
+pub fn create_parents(path: &Path) -> Result<(), Error> {
+    let dir = parent_of(path);
+    std::fs::create_dir_all(&dir).map_err(|source| Error::Write {
+        path: dir.clone(),
+        source,
+    })
+}
+
+/// Refuses an output that is one of the inputs: compared by file identity
+/// (device and inode, links followed), not by how the paths are spelled.
+pub fn refuse_input_as_output(output: &Path, inputs: &[&Path]) -> Result<(), Error> {
+    use std::os::unix::fs::MetadataExt;
+    let Ok(out) = std::fs::metadata(output) else {
+        return Ok(()); // a new file is no input
+    };
+    if !out.is_file() {
+        return Ok(()); // devices and pipes are written in place, never replaced
+    }
+    for input in inputs {
+        if let Ok(inp) = std::fs::metadata(input)
+            && (inp.dev(), inp.ino()) == (out.dev(), out.ino())
+        {
+            return Err(Error::OutputIsInput {
+                output: output.to_owned(),
+                input: input.to_path_buf(),
+            });
+        }
+    }
+    Ok(())
+}
+
+/// Temporary outputs in flight, for a signal handler to remove.
+static UNFINISHED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
+
+/// Lists a temporary path while it exists.
+struct Unfinished(PathBuf);
+
+impl Unfinished {
+    fn list(path: &Path) -> Unfinished {
+        let mut list = UNFINISHED.lock().unwrap_or_else(|p| p.into_inner());
+        list.push(path.to_owned());
+        Unfinished(path.to_owned())
+    }
+}
+
+impl Drop for Unfinished {
+    fn drop(&mut self) {
+        let mut list = UNFINISHED.lock().unwrap_or_else(|p| p.into_inner());
+        if let Some(i) = list.iter().position(|p| p == &self.0) {
+            list.swap_remove(i);
+        }
+    }
+}
+
+/// Removes every temporary file and folder of an output still being
+/// written (what an interrupted run would leave behind). A program's
+/// SIGINT/SIGTERM handler calls this before it exits; the outputs
+/// themselves are untouched, since they are only ever replaced whole.
+pub fn remove_unfinished_outputs() {
+    let list = UNFINISHED.lock().unwrap_or_else(|p| p.into_inner());
+    for path in list.iter() {
+        if path.is_dir() {
+            let _ = std::fs::remove_dir_all(path);
+        } else {
+            let _ = std::fs::remove_file(path);
+        }
+    }
 }
 
 /// A folder of frames being written: the frames go into a hidden folder
@@ -62,6 +186,7 @@ pub struct FrameDir {
     target: PathBuf,
     tmp: Option<tempfile::TempDir>,
     written: usize,
+    _listed: Unfinished,
 }
 
 impl FrameDir {
@@ -83,15 +208,28 @@ impl FrameDir {
             .to_string_lossy()
             .into_owned();
         let dir = parent_of(&target);
-        std::fs::create_dir_all(&dir).map_err(err)?;
+        if !dir.is_dir() {
+            return Err(Error::NoFolder {
+                path: target.clone(),
+                folder: dir,
+            });
+        }
+        if target.exists() && !target.is_dir() {
+            return Err(err(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "exists and is not a folder",
+            )));
+        }
         let tmp = tempfile::Builder::new()
             .prefix(&format!(".{name}.tmp-"))
             .tempdir_in(&dir)
             .map_err(err)?;
+        let listed = Unfinished::list(tmp.path());
         Ok(FrameDir {
             target,
             tmp: Some(tmp),
             written: 0,
+            _listed: listed,
         })
     }
 
@@ -247,6 +385,92 @@ mod tests {
         frames.commit().unwrap();
         assert_eq!(std::fs::read_dir(&target).unwrap().count(), 2);
         assert_eq!(std::fs::read_dir(&dir).unwrap().count(), 1);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn devices_are_written_in_place_links_followed_and_permissions_kept() {
+        use std::os::unix::fs::PermissionsExt;
+        let dir = scratch("rules");
+        // /dev/null stays a device.
+        write_atomically(Path::new("/dev/null"), b"nothing").unwrap();
+        use std::os::unix::fs::FileTypeExt;
+        assert!(
+            std::fs::metadata("/dev/null")
+                .unwrap()
+                .file_type()
+                .is_char_device()
+        );
+        // A link: its target is replaced, the link stays a link.
+        let real = dir.join("real.fap");
+        std::fs::write(&real, "old").unwrap();
+        std::fs::set_permissions(&real, std::fs::Permissions::from_mode(0o640)).unwrap();
+        let link = dir.join("link.fap");
+        std::os::unix::fs::symlink(&real, &link).unwrap();
+        write_atomically(&link, b"new").unwrap();
+        assert!(
+            std::fs::symlink_metadata(&link)
+                .unwrap()
+                .file_type()
+                .is_symlink()
+        );
+        assert_eq!(std::fs::read_to_string(&real).unwrap(), "new");
+        // The old file's permissions, not the temporary file's 0600.
+        let mode = std::fs::metadata(&real).unwrap().permissions().mode() & 0o777;
+        assert_eq!(mode, 0o640);
+        // A new file is readable by others as the umask allows (not 0600).
+        write_atomically(&dir.join("new.fap"), b"x").unwrap();
+        let mode = std::fs::metadata(dir.join("new.fap"))
+            .unwrap()
+            .permissions()
+            .mode()
+            & 0o777;
+        assert_ne!(mode, 0o600, "{mode:o}");
+        // A missing folder is an error unless asked for.
+        let deep = dir.join("a/b/out.fap");
+        assert!(write_atomically(&deep, b"x").is_err());
+        assert!(!dir.join("a").exists());
+        create_parents(&deep).unwrap();
+        write_atomically(&deep, b"x").unwrap();
+        assert!(FrameDir::create(&dir.join("c/frames")).is_err());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn an_output_that_is_an_input_is_refused_however_spelled() {
+        let dir = scratch("identity");
+        let input = dir.join("a.wrl");
+        std::fs::write(&input, "x").unwrap();
+        let spelled = dir.join(".").join("a.wrl");
+        assert!(matches!(
+            refuse_input_as_output(&spelled, &[&input]),
+            Err(Error::OutputIsInput { .. })
+        ));
+        std::fs::hard_link(&input, dir.join("hard.wrl")).unwrap();
+        assert!(refuse_input_as_output(&dir.join("hard.wrl"), &[&input]).is_err());
+        std::os::unix::fs::symlink(&input, dir.join("soft.wrl")).unwrap();
+        assert!(refuse_input_as_output(&dir.join("soft.wrl"), &[&input]).is_err());
+        assert!(refuse_input_as_output(&dir.join("other.wrl"), &[&input]).is_ok());
+        std::fs::write(dir.join("other.wrl"), "y").unwrap();
+        assert!(refuse_input_as_output(&dir.join("other.wrl"), &[&input]).is_ok());
+        assert!(refuse_input_as_output(Path::new("/dev/null"), &[Path::new("/dev/null")]).is_ok());
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+
+    #[test]
+    fn unfinished_outputs_are_listed_until_done_and_removed_on_request() {
+        let dir = scratch("unfinished");
+        let frames = FrameDir::create(&dir.join("frames")).unwrap();
+        let listed: Vec<PathBuf> = UNFINISHED.lock().unwrap().clone();
+        let tmp = frames.tmp.as_ref().unwrap().path().to_owned();
+        assert!(listed.contains(&tmp));
+        remove_unfinished_outputs();
+        assert!(!tmp.exists(), "the temporary folder is gone");
+        drop(frames);
+        assert!(
+            !UNFINISHED.lock().unwrap().contains(&tmp),
+            "unlisted when dropped"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
     }
 }
