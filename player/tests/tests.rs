@@ -12,8 +12,6 @@ mod corpus;
 mod determinism;
 #[path = "tests/geometry.rs"]
 mod geometry;
-#[path = "tests/gltf.rs"]
-mod gltf;
 #[path = "tests/render.rs"]
 mod render;
 #[path = "tests/timeline.rs"]

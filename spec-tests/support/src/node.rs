@@ -11,7 +11,7 @@ use std::process::Command;
 
 /// Where the glTF check scripts and their `node_modules` live.
 pub fn gltf_scripts_dir() -> PathBuf {
-    crate::workspace_root().join("player/tests/js")
+    crate::workspace_root().join("player/gltf/tests/js")
 }
 
 /// `Ok` when `node` runs and `dir/node_modules` holds every package of
@@ -152,4 +152,20 @@ fn run_json(script: &Path, file: &Path) -> serde_json::Value {
             String::from_utf8_lossy(&out.stdout)
         )
     })
+}
+
+#[cfg(test)]
+mod tests {
+    #[test]
+    fn the_gltf_scripts_are_where_the_checks_look() {
+        let dir = super::gltf_scripts_dir();
+        for f in [
+            "validate.mjs",
+            "three-load.mjs",
+            "package.json",
+            "package-lock.json",
+        ] {
+            assert!(dir.join(f).is_file(), "no {f} in {}", dir.display());
+        }
+    }
 }

@@ -1,5 +1,7 @@
-//! GLB export: the baked animation reproduces the engine, the Khronos
-//! glTF-Validator accepts the files, three.js GLTFLoader loads them.
+//! facekit-gltf's integration tests. GLB export: the baked animation
+//! reproduces the engine, the Khronos glTF-Validator accepts the files,
+//! three.js GLTFLoader loads them (the Node scripts in `tests/js`, run
+//! through `facekit-test-support`).
 
 use facekit_demo as demo;
 use facekit_gltf::{Animation, write_glb};
