@@ -99,7 +99,14 @@ pub fn source(arg: &str, config: Option<&str>) -> Result<OpenedSource> {
         }
         note_input(path);
         let source = fap_codec::source::FapFileSource::open(path, fap_codec::source::Format::Auto)
-            .map_err(|e| source_error(arg, e))?;
+            .map_err(|e| match e {
+                // Opening: a file that cannot be read (missing, a device, a
+                // pipe, too large) is an input that cannot be opened.
+                fap_source::SourceError::Io(io) => {
+                    fail::Failure::new(Kind::Missing, anyhow::Error::new(io))
+                }
+                e => source_error(arg, e),
+            })?;
         return Ok(OpenedSource {
             source: Box::new(source),
             label: arg.to_string(),
@@ -117,7 +124,11 @@ pub fn source(arg: &str, config: Option<&str>) -> Result<OpenedSource> {
 pub fn host_error(e: fap_plugin_host::HostError) -> fail::Failure {
     use fap_plugin_host::HostError as H;
     let kind = match &e {
-        H::NotFound { .. } | H::NoFile { .. } => Kind::Missing,
+        // A file that is no plugin library (a text file, a library without the
+        // entry symbol) is an input that cannot be opened as what was asked.
+        H::NotFound { .. } | H::NoFile { .. } | H::Load { .. } | H::MissingEntry { .. } => {
+            Kind::Missing
+        }
         H::ConfigSyntax { .. } | H::InvalidConfig { .. } => Kind::Usage,
         _ => Kind::Runtime,
     };

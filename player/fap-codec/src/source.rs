@@ -61,16 +61,70 @@ pub struct FapFileSource {
 
 const FBA_MAGIC: [u8; 4] = [0, 0, 1, 0xBA];
 
+/// The largest .fba file read (they are read whole): at the 5 kbit/s of a
+/// rich FAP stream, about four days of animation.
+pub const MAX_FBA_BYTES: u64 = 256 << 20;
+
+/// Reads a whole file of at most `limit` bytes (checked before reading and
+/// while reading, so a file that grows cannot pass either).
+fn read_bounded(path: &Path, limit: u64) -> Result<Vec<u8>, SourceError> {
+    let file = File::open(path).map_err(|e| io_error(path, e))?;
+    let len = file.metadata().map_err(|e| io_error(path, e))?.len();
+    let too_large = || {
+        io_error(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("larger than the {limit} bytes an .fba may have"),
+            ),
+        )
+    };
+    if len > limit {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::with_capacity(len as usize);
+    file.take(limit + 1)
+        .read_to_end(&mut bytes)
+        .map_err(|e| io_error(path, e))?;
+    if bytes.len() as u64 > limit {
+        return Err(too_large());
+    }
+    Ok(bytes)
+}
+
 impl FapFileSource {
     /// Opens `path` in `format`.
     pub fn open(path: &Path, format: Format) -> Result<FapFileSource, SourceError> {
+        // A file the user (or a plugin config) named: a regular file, never
+        // a device or a pipe that would be read without end.
+        let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
+        if !meta.is_file() {
+            return Err(io_error(
+                path,
+                std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"),
+            ));
+        }
         let format = match format {
             Format::Auto => {
                 let mut magic = [0u8; 4];
                 let mut file = File::open(path).map_err(|e| io_error(path, e))?;
                 let n = read_up_to(&mut file, &mut magic).map_err(|e| io_error(path, e))?;
+                let named_fba = path
+                    .extension()
+                    .is_some_and(|e| e.eq_ignore_ascii_case("fba"));
                 if n == 4 && magic == FBA_MAGIC {
                     Format::Fba
+                } else if named_fba {
+                    // Named .fba but not one: say so rather than read binary
+                    // bytes as text (and quote them back).
+                    return Err(SourceError::malformed(FbaFileError {
+                        path: path.to_owned(),
+                        error: crate::fba::FbaError {
+                            bit: 0,
+                            frame: 0,
+                            kind: crate::fba::FbaErrorKind::NoObjectStart,
+                        },
+                    }));
                 } else {
                     Format::Fap
                 }
@@ -95,7 +149,7 @@ impl FapFileSource {
     fn start(path: &Path, format: Format) -> Result<(Reader, StreamInfo), SourceError> {
         match format {
             Format::Fba => {
-                let bytes = std::fs::read(path).map_err(|e| io_error(path, e))?;
+                let bytes = read_bounded(path, MAX_FBA_BYTES)?;
                 let failed = |error| {
                     SourceError::malformed(FbaFileError {
                         path: path.to_owned(),
