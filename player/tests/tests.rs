@@ -12,7 +12,5 @@ mod corpus;
 mod determinism;
 #[path = "tests/geometry.rs"]
 mod geometry;
-#[path = "tests/render.rs"]
-mod render;
 #[path = "tests/timeline.rs"]
 mod timeline;

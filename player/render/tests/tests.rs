@@ -1,11 +1,16 @@
-//! The software renderer: deterministic, z-buffered, follows the mesh.
+//! facekit-render's integration tests. The software renderer:
+//! deterministic, z-buffered, follows the mesh.
 
 use facekit_render::{Camera, Image, RenderOptions, Renderer, Texture, Textures, contact_sheet};
-use fat::{FatTarget, Material, Mesh};
+use fat::{FaceAnimationTable, FaceModel, FatTarget, Material, Mesh, MeshTable};
 use glam::{Vec2, Vec3};
-use player::{Engine, FapState};
+use player::{DeformedFace, Engine, FapState};
 
-use crate::common::{eval, linear, model};
+fn eval(engine: &Engine, state: &FapState) -> DeformedFace {
+    let mut out = engine.new_output();
+    engine.evaluate(state, &mut out);
+    out
+}
 
 /// A triangle near the middle of a framing quad far behind it; FAP 3 at
 /// 100 moves the triangle 1 unit to the right.
@@ -35,13 +40,23 @@ fn scene() -> fat::FaceModel {
         triangles: vec![[0, 1, 2], [0, 2, 3]],
         ..Default::default()
     };
-    let right = vec![Vec3::X; 3];
-    let mut m = model(
-        triangle,
-        vec![linear(FatTarget::LowLevel(3), vec![0, 1, 2], 100.0, right)],
-    );
-    m.meshes.push(quad);
-    m
+    // open_jaw over 0..100 moves the three corners by +x, linearly.
+    let right = FaceAnimationTable {
+        target: FatTarget::LowLevel(3),
+        meshes: vec![MeshTable {
+            mesh: 0,
+            borders: vec![0.0, 100.0],
+            vertices: vec![0, 1, 2],
+            displacements: [[Vec3::ZERO; 3], [Vec3::X; 3]].concat(),
+        }],
+        transforms: vec![],
+    };
+    FaceModel {
+        name: "test".into(),
+        meshes: vec![triangle, quad],
+        fats: vec![right],
+        ..Default::default()
+    }
 }
 
 fn options() -> RenderOptions {
