@@ -242,6 +242,28 @@ impl<B: AsRef<[u8]>> BitReader<B> {
         }
     }
 
+    /// Whether the stream ends inside a start code: what is left is the
+    /// `next_start_code()` stuffing to the byte boundary (a 0 and 1s), then a
+    /// proper prefix of `00 00 01 xx` (possibly empty after stuffing).
+    pub fn ends_inside_a_start_code(&self) -> bool {
+        let data = self.data.as_ref();
+        if self.at_end() {
+            return false;
+        }
+        if !self.is_aligned() {
+            let byte = data[(self.pos >> 3) as usize];
+            let left = 8 - (self.pos & 7) as u32;
+            let tail = u32::from(byte) & ((1 << left) - 1);
+            let stuffing = (1 << (left - 1)) - 1;
+            if tail != stuffing {
+                return false;
+            }
+        }
+        let i = (self.pos.div_ceil(8) as usize).min(data.len());
+        let rest = &data[i..];
+        rest.len() < 4 && rest == &[0, 0, 1][..rest.len()]
+    }
+
     /// If a start code follows, either right here (byte-aligned) or after
     /// `next_start_code()` stuffing (a 0 and 1s to the byte boundary),
     /// consumes it and returns its code byte. Otherwise leaves the position

@@ -272,6 +272,10 @@ impl<B: AsRef<[u8]>> Decoder<B> {
                 }
                 Some(c) => return Err(FbaErrorKind::UnexpectedStartCode(c)),
                 None if self.r.at_end() => return Err(FbaErrorKind::NoEndCode),
+                // Cut inside the next start code: truncated, not a plane.
+                None if self.r.ends_inside_a_start_code() => {
+                    return Err(FbaErrorKind::Truncated("a start code"));
+                }
                 None => break,
             }
         }
@@ -561,4 +565,63 @@ impl<B: AsRef<[u8]>> Iterator for Decoder<B> {
 /// Decodes a whole stream into memory.
 pub fn decode(bytes: &[u8]) -> Result<Vec<FapFrame>, FbaError> {
     Decoder::new(bytes)?.collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::fba::{Encoder, EncoderConfig};
+
+    /// A stream cut anywhere is reported as cut (truncated, or ending
+    /// without its end code), never as a feature it does not have.
+    #[test]
+    fn every_truncation_says_the_stream_ends() {
+        let mut frames = Vec::new();
+        for k in 0..30 {
+            let mut f = FapFrame {
+                time_us: k * 40_000,
+                ..FapFrame::default()
+            };
+            f.set(3, (k * 17 % 300) as f32).unwrap();
+            f.set(19, (k * 29 % 200) as f32).unwrap();
+            if k % 7 == 0 {
+                f.mask.set(1, true);
+                f.viseme = Viseme {
+                    select1: (k % 14 + 1) as u8,
+                    select2: 0,
+                    blend: 63,
+                    def: false,
+                };
+            }
+            frames.push(f);
+        }
+        let bytes = Encoder::new(EncoderConfig::default())
+            .unwrap()
+            .encode(&frames)
+            .unwrap();
+        for cut in 1..bytes.len() {
+            let Ok(mut d) = Decoder::new(&bytes[..cut]) else {
+                assert!(
+                    cut < 4,
+                    "a cut after the object start code still opens ({cut})"
+                );
+                continue;
+            };
+            let err = loop {
+                match d.next_frame() {
+                    Ok(Some(_)) => continue,
+                    Ok(None) => panic!("a stream cut at byte {cut} decoded to its end"),
+                    Err(e) => break e,
+                }
+            };
+            assert!(
+                matches!(
+                    err.kind,
+                    FbaErrorKind::Truncated(_) | FbaErrorKind::NoEndCode
+                ),
+                "cut at byte {cut} of {}: {err}",
+                bytes.len()
+            );
+        }
+    }
 }
