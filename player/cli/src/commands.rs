@@ -409,11 +409,29 @@ fn render(args: &RenderArgs) -> Result<()> {
     let loaded = load::model(&args.model)?;
     let engine = engine_of(&loaded)?;
     let mut state = FapState::default();
+    let has_table = |t: fat::FatTarget| loaded.model.fats.iter().any(|f| f.target == t);
     for f in &args.faps {
         let (fap, value) = parse_fap(f)?;
+        // The same check as for a frame in a file: finite, within what the
+        // FBA bitstream can carry.
+        let mut frame = fat::FapFrame::default();
+        frame
+            .set(fap, value)
+            .map_err(|e| fail::usage(format!("--fap {f}: {e}")))?;
+        frame
+            .validate()
+            .map_err(|e| fail::usage(format!("--fap {f}: {e}")))?;
         state
             .set_fap(fap, value)
             .map_err(|e| fail::usage(format!("--fap {f}: {e}")))?;
+        // Eyeballs and head move by the standard's motion without a table.
+        let standard_motion = matches!(fap, 23..=28 | 48..=50);
+        if !standard_motion && !has_table(fat::FatTarget::LowLevel(fap as u8)) {
+            eprintln!(
+                "warning: --fap {f}: {} has no table for FAP {fap}; it changes nothing",
+                loaded.label
+            );
+        }
     }
     if let Some(v) = &args.viseme {
         let n = v
@@ -427,6 +445,12 @@ fn render(args: &RenderArgs) -> Result<()> {
                 ))
             })?;
         state.visemes[n] = 1.0;
+        if !has_table(fat::FatTarget::Viseme(n as u8)) {
+            eprintln!(
+                "warning: --viseme {v}: {} has no table for this viseme; the face stays neutral",
+                loaded.label
+            );
+        }
     }
     if let Some(e) = &args.expression {
         let n = e
@@ -440,6 +464,12 @@ fn render(args: &RenderArgs) -> Result<()> {
                 ))
             })?;
         state.expressions[n] = 1.0;
+        if !has_table(fat::FatTarget::Expression(n as u8)) {
+            eprintln!(
+                "warning: --expression {e}: {} has no table for this expression; the face stays neutral",
+                loaded.label
+            );
+        }
     }
     let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
     let mut out = engine.new_output();
