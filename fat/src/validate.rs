@@ -94,6 +94,14 @@ pub enum TableProblem {
     /// The border at this index is not above the one before it.
     #[error("borders are not strictly increasing at entry {0}")]
     BordersNotIncreasing(usize),
+    /// Two borders closer than [`MIN_INTERVAL_WIDTH`]: a degenerate key range.
+    #[error("borders {} and {index} are only {width} apart: no real key range (at least {MIN_INTERVAL_WIDTH})", index - 1)]
+    IntervalTooNarrow {
+        /// Index of the upper border of the interval.
+        index: usize,
+        /// The interval's width.
+        width: f32,
+    },
     /// No border is 0, the neutral value where a table does nothing.
     #[error("its borders do not contain 0")]
     NoZeroBorder,
@@ -230,6 +238,12 @@ impl FatTarget {
     }
 }
 
+/// The narrowest interval a table may have, in units of its variable (FAPU
+/// counts, or viseme / expression weight steps). A narrower one is no real
+/// key range: its slope would turn a FAP value of one unit into a movement
+/// thousands of times the table's, and a GLB morph weight into ~1e30.
+pub const MIN_INTERVAL_WIDTH: f32 = 1e-3;
+
 fn check_borders(borders: &[f32]) -> Result<usize, TableProblem> {
     if borders.is_empty() {
         return Err(TableProblem::NoBorders);
@@ -242,6 +256,15 @@ fn check_borders(borders: &[f32]) -> Result<usize, TableProblem> {
     }
     if let Some(k) = borders.windows(2).position(|w| w[0] >= w[1]) {
         return Err(TableProblem::BordersNotIncreasing(k + 1));
+    }
+    if let Some(k) = borders
+        .windows(2)
+        .position(|w| w[1] - w[0] < MIN_INTERVAL_WIDTH)
+    {
+        return Err(TableProblem::IntervalTooNarrow {
+            index: k + 1,
+            width: borders[k + 1] - borders[k],
+        });
     }
     borders
         .iter()
@@ -358,6 +381,27 @@ fn check_transform_table(t: &TransformTable, model: &FaceModel) -> Result<(), Ta
 }
 
 impl FaceModel {
+    /// What is legal but likely a mistake, for a person to hear of: two or
+    /// more FATs for one target (their movements add up, which a file made
+    /// by hand rarely means). Each warning names the tables.
+    pub fn warnings(&self) -> Vec<String> {
+        let mut by_target: std::collections::BTreeMap<FatTarget, Vec<usize>> = Default::default();
+        for (i, f) in self.fats.iter().enumerate() {
+            by_target.entry(f.target).or_default().push(i);
+        }
+        by_target
+            .into_iter()
+            .filter(|(_, tables)| tables.len() > 1)
+            .map(|(target, tables)| {
+                let list: Vec<String> = tables.iter().map(|i| format!("FAT {i}")).collect();
+                format!(
+                    "{} are all for {target}: their movements add up",
+                    list.join(" and ")
+                )
+            })
+            .collect()
+    }
+
     /// Checks that every index is in range and every table well formed; the
     /// first problem found is returned, naming the mesh, transform, feature
     /// point or table it is in.
@@ -551,5 +595,53 @@ impl FaceModel {
             }
         }
         Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::{FaceAnimationTable, FaceModel, FatTarget, Mesh, MeshTable};
+    use glam::Vec3;
+
+    fn model(borders: Vec<f32>, fats: usize) -> FaceModel {
+        let n = borders.len();
+        let table = FaceAnimationTable {
+            target: FatTarget::LowLevel(3),
+            meshes: vec![MeshTable {
+                mesh: 0,
+                borders,
+                vertices: vec![0],
+                displacements: vec![Vec3::ZERO; n],
+            }],
+            transforms: vec![],
+        };
+        FaceModel {
+            meshes: vec![Mesh {
+                name: "m".into(),
+                positions: vec![Vec3::ZERO, Vec3::X, Vec3::Y],
+                triangles: vec![[0, 1, 2]],
+                ..Mesh::default()
+            }],
+            fats: vec![table; fats],
+            ..FaceModel::default()
+        }
+    }
+
+    #[test]
+    fn a_degenerate_key_range_is_an_error() {
+        assert!(model(vec![0.0, 1024.0], 1).validate().is_ok());
+        assert!(model(vec![0.0, 0.01], 1).validate().is_ok());
+        let err = model(vec![0.0, 1e-30], 1).validate().unwrap_err();
+        assert!(err.to_string().contains("no real key range"), "{err}");
+        assert!(model(vec![-1e-4, 0.0, 100.0], 1).validate().is_err());
+    }
+
+    #[test]
+    fn two_fats_for_one_fap_are_a_warning_naming_both() {
+        assert!(model(vec![0.0, 1.0], 1).warnings().is_empty());
+        let w = model(vec![0.0, 1.0], 2).warnings();
+        assert_eq!(w.len(), 1);
+        assert!(w[0].contains("FAT 0 and FAT 1"), "{}", w[0]);
+        assert!(w[0].contains("open_jaw"), "{}", w[0]);
     }
 }

@@ -47,6 +47,13 @@ pub fn open_model_allowing(path: &Path, allow: &[PathBuf]) -> Result<OpenedModel
         .iter()
         .fold(ReadPolicy::for_model(&dir), |p, d| p.allow(d));
     let (images, mut warnings) = read_images(&opened.model, &policy);
+    warnings.extend(
+        opened
+            .model
+            .warnings()
+            .into_iter()
+            .map(|w| Warning(format!("{label}: {w}"))),
+    );
     if opened.kind == ModelKind::PlainScene {
         warnings.insert(
             0,
