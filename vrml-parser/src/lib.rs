@@ -212,12 +212,38 @@ pub fn load_with(path: impl AsRef<std::path::Path>, limits: &Limits) -> Result<D
 
 fn gunzip(bytes: &[u8], file: &str, limit: usize) -> Result<Vec<u8>, Error> {
     use std::io::Read;
+    let gzip_error = |message: String| Error::Gzip {
+        file: file.to_string(),
+        message,
+    };
     let mut out = Vec::new();
     let mut dec = flate2::read::MultiGzDecoder::new(bytes).take(limit as u64 + 1);
-    dec.read_to_end(&mut out).map_err(|e| Error::Gzip {
-        file: file.to_string(),
-        message: e.to_string(),
-    })?;
+    // Inflate the start first and look at it, so a file that is no VRML (or
+    // is compressed twice) fails at once, not after a gigabyte of zeros.
+    let mut head = [0u8; 64];
+    let mut got = 0;
+    while got < head.len() {
+        match dec.read(&mut head[got..]) {
+            Ok(0) => break,
+            Ok(n) => got += n,
+            Err(e) => return Err(gzip_error(e.to_string())),
+        }
+    }
+    let head = &head[..got];
+    if head.starts_with(&[0x1f, 0x8b]) {
+        return Err(gzip_error(
+            "gzip inside gzip: the file is compressed twice (gunzip it once first)".into(),
+        ));
+    }
+    if !looks_like_a_header(head) {
+        return Err(gzip_error(format!(
+            "the decompressed data does not start with a #VRML or #X3D header (it starts {})",
+            escape_bytes(&head[..head.len().min(16)])
+        )));
+    }
+    out.extend_from_slice(head);
+    dec.read_to_end(&mut out)
+        .map_err(|e| gzip_error(e.to_string()))?;
     if out.len() > limit {
         return Err(Error::TooLarge {
             file: file.to_string(),
@@ -226,6 +252,32 @@ fn gunzip(bytes: &[u8], file: &str, limit: usize) -> Result<Vec<u8>, Error> {
         });
     }
     Ok(out)
+}
+
+/// Whether text starts with `#` (a VRML or X3D header line), in UTF-8 (with
+/// or without a BOM) or UTF-16 with a BOM.
+fn looks_like_a_header(head: &[u8]) -> bool {
+    let utf8 = head.strip_prefix(&[0xef, 0xbb, 0xbf]).unwrap_or(head);
+    utf8.first() == Some(&b'#')
+        || head.starts_with(&[0xff, 0xfe, b'#', 0])
+        || head.starts_with(&[0xfe, 0xff, 0, b'#'])
+        || head.len() < 2
+}
+
+/// Bytes as printable ASCII, others escaped (`\0`, `\x1f`), for messages.
+fn escape_bytes(bytes: &[u8]) -> String {
+    let mut s = String::from("\"");
+    for &b in bytes {
+        match b {
+            0 => s.push_str("\\0"),
+            b'"' => s.push_str("\\\""),
+            b'\\' => s.push_str("\\\\"),
+            0x20..=0x7e => s.push(char::from(b)),
+            _ => s.push_str(&format!("\\x{b:02x}")),
+        }
+    }
+    s.push('"');
+    s
 }
 
 fn decode_text(bytes: Vec<u8>, file: &str) -> Result<String, Error> {
@@ -265,4 +317,33 @@ fn decode_text(bytes: Vec<u8>, file: &str) -> Result<String, Error> {
             byte: b[at],
         }
     })
+}
+
+#[cfg(test)]
+mod gzip_tests {
+    use super::*;
+    use std::io::Write;
+
+    fn gz(data: &[u8]) -> Vec<u8> {
+        let mut e = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+        e.write_all(data).unwrap();
+        e.finish().unwrap()
+    }
+
+    #[test]
+    fn gzip_that_is_no_vrml_fails_on_its_first_bytes() {
+        // 64 MiB of zeros: refused by the header check, not after inflating it all.
+        let zeros = gz(&vec![0u8; 64 << 20]);
+        let err = parse_bytes(&zeros, "zeros.wrl.gz", &Limits::default()).unwrap_err();
+        let text = err.to_string();
+        assert!(text.contains("does not start with a #VRML"), "{text}");
+        assert!(text.contains("\\0\\0"), "NUL bytes are escaped: {text}");
+        let twice = gz(&gz(b"#VRML V2.0 utf8\nGroup {}\n"));
+        let err = parse_bytes(&twice, "twice.wrl.gz", &Limits::default()).unwrap_err();
+        assert!(err.to_string().contains("gzip inside gzip"), "{err}");
+        let ok = gz(b"#VRML V2.0 utf8\nGroup {}\n");
+        assert!(parse_bytes(&ok, "ok.wrl.gz", &Limits::default()).is_ok());
+        let bom = gz(b"\xef\xbb\xbf#VRML V2.0 utf8\nGroup {}\n");
+        assert!(parse_bytes(&bom, "bom.wrl.gz", &Limits::default()).is_ok());
+    }
 }
