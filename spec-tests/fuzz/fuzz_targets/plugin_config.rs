@@ -15,7 +15,13 @@ use fap_file::{Config, ConfigFormat, FapFilePlugin};
 use fap_plugin::{FapSource, Plugin, Pull};
 use libfuzzer_sys::fuzz_target;
 
-const FAP: &[u8] = b"2.1\nfuzz.fap 25 2\n1 0 1 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n0 100\n1 0 1 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0 0\n1 200\n";
+/// Two frames of open_jaw (FAP 3) at 25 fps.
+fn fap_text() -> Vec<u8> {
+    let mut mask = vec!["0"; 68];
+    mask[2] = "1";
+    let mask = mask.join(" ");
+    format!("2.1 fuzz.fap 25 2\n{mask}\n0 100\n{mask}\n1 200\n").into_bytes()
+}
 
 fn folder() -> &'static PathBuf {
     static DIR: OnceLock<PathBuf> = OnceLock::new();
@@ -23,9 +29,10 @@ fn folder() -> &'static PathBuf {
         let dir =
             std::env::temp_dir().join(format!("facekit-fuzz-plugin-config-{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
-        std::fs::write(dir.join("a.fap"), FAP).unwrap();
+        let fap = fap_text();
+        std::fs::write(dir.join("a.fap"), &fap).unwrap();
         // The same frames as an FBA stream.
-        let frames: Vec<_> = FapFileReader::new(FAP)
+        let frames: Vec<_> = FapFileReader::new(&fap[..])
             .unwrap()
             .collect::<Result<_, _>>()
             .unwrap();
