@@ -188,7 +188,7 @@ pub struct Fapu {
 #[derive(Clone, Copy, Debug, PartialEq, Eq, PartialOrd, Ord, Hash, Serialize, Deserialize)]
 pub enum FatTarget {
     /// A low-level FAP, 3..=68. The table's variable is the FAP value in FAPU counts.
-    LowLevel(u8),
+    LowLevel(usize),
     /// A viseme, 1..=14. The table's variable is its weight in 0..=63.
     Viseme(u8),
     /// An expression, 1..=6. The table's variable is its intensity in 0..=63.

@@ -23,7 +23,7 @@ pub struct ModelSummary {
     /// The number of FATs.
     pub fats: usize,
     /// The low-level FAPs (3..=68) that have a table.
-    pub low_level_faps: Vec<u8>,
+    pub low_level_faps: Vec<usize>,
     /// The visemes (1..=14) that have a table.
     pub visemes: usize,
     /// The expressions (1..=6) that have a table.
@@ -160,7 +160,7 @@ impl fmt::Display for ModelSummary {
             self.visemes,
             self.expressions
         )?;
-        let missing: Vec<String> = (3..=68u8)
+        let missing: Vec<String> = (3..=68usize)
             .filter(|f| !self.low_level_faps.contains(f))
             .map(|f| f.to_string())
             .collect();

@@ -55,7 +55,7 @@ impl fmt::Display for TableRef {
 impl fmt::Display for FatTarget {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match *self {
-            FatTarget::LowLevel(n) => match crate::fap::info(n as usize) {
+            FatTarget::LowLevel(n) => match crate::fap::info(n) {
                 Some(i) => write!(f, "FAP {n} {}", i.name),
                 None => write!(f, "FAP {n}"),
             },

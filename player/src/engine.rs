@@ -68,7 +68,7 @@ impl Slot {
     /// The slot of a target that [`FaceModel::validate`] accepted.
     fn from_target(target: FatTarget) -> Slot {
         match target {
-            FatTarget::LowLevel(n) => Slot::Low(usize::from(n)),
+            FatTarget::LowLevel(n) => Slot::Low(n),
             FatTarget::Viseme(v) => Slot::Viseme(usize::from(v)),
             FatTarget::Expression(e) => Slot::Expression(usize::from(e)),
         }
@@ -379,7 +379,7 @@ impl Engine {
     /// ([`FaceModel::validate`]), so evaluation never fails.
     pub fn new(model: &FaceModel) -> Result<Engine, EngineError> {
         model.validate()?;
-        let defined: BTreeSet<u8> = model
+        let defined: BTreeSet<usize> = model
             .fats
             .iter()
             .filter_map(|f| match f.target {
@@ -435,23 +435,21 @@ impl Engine {
         }
         let neutral_world = neutral_world_matrices(&transforms);
         let head_pivot = head_pivot(model, &neutral_world);
-        let std_fap = |n: u8| !defined.contains(&n);
+        let std_fap = |n: usize| !defined.contains(&n);
         // The standard eyeball thrust is in ES; without FAPU there is none.
         let es = model.fapu().ok().map(|f| f.unit(fat::FapuKind::ES));
         let mut has_head = false;
         for (t, plan) in model.transforms.iter().zip(transforms.iter_mut()) {
             let eye = match t.role {
-                TransformRole::LeftEye => Some((23u8, 25u8, 27u8)),
+                TransformRole::LeftEye => Some((23usize, 25usize, 27usize)),
                 TransformRole::RightEye => Some((24, 26, 28)),
                 _ => None,
             };
             if let Some((yaw, pitch, thrust)) = eye {
                 plan.eyeball = Some(EyeballStd {
-                    yaw: std_fap(yaw).then_some(usize::from(yaw)),
-                    pitch: std_fap(pitch).then_some(usize::from(pitch)),
-                    thrust: es
-                        .filter(|_| std_fap(thrust))
-                        .map(|es| (usize::from(thrust), es)),
+                    yaw: std_fap(yaw).then_some(yaw),
+                    pitch: std_fap(pitch).then_some(pitch),
+                    thrust: es.filter(|_| std_fap(thrust)).map(|es| (thrust, es)),
                 });
             }
             if t.role == TransformRole::Head && !has_head {

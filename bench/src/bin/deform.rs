@@ -65,7 +65,7 @@ fn face(side: u32, seed: u64) -> FaceModel {
     let n = positions.len();
     let mut rng = Lcg(seed);
     let mut fats = Vec::new();
-    for fap in 3..=68u8 {
+    for fap in 3..=68usize {
         let share = 0.02 + 0.08 * rng.unit();
         let radius = (share / std::f32::consts::PI).sqrt();
         let centre = Vec3::new(

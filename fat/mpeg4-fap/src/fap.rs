@@ -112,8 +112,8 @@ pub enum Motion {
 /// One FAP as the standard tabulates it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FapInfo {
-    /// 1..=68.
-    pub number: u8,
+    /// 1..=68 (a FAP number is a `usize` everywhere in facekit).
+    pub number: usize,
     /// The standard's name, e.g. `open_jaw`.
     pub name: &'static str,
     /// The field name in the BIFS `FAP` node, which differs for FAPs 6, 7, 10,
@@ -198,9 +198,9 @@ pub struct FapGroup {
     /// 1..=10.
     pub number: u8,
     /// First FAP of the group.
-    pub first: u8,
+    pub first: usize,
     /// Last FAP of the group (inclusive).
-    pub last: u8,
+    pub last: usize,
     /// Bits in the group's `fap_group_mask` (= its number of FAPs).
     pub mask_bits: u8,
     /// What the group moves, in the standard's words.
@@ -209,7 +209,7 @@ pub struct FapGroup {
 
 impl FapGroup {
     /// The FAP numbers of the group.
-    pub fn faps(&self) -> std::ops::RangeInclusive<u8> {
+    pub fn faps(&self) -> std::ops::RangeInclusive<usize> {
         self.first..=self.last
     }
 }
@@ -290,9 +290,7 @@ pub const GROUPS: [FapGroup; 10] = [
 
 /// The group FAP `fap` belongs to.
 pub fn group_of(fap: usize) -> Option<&'static FapGroup> {
-    GROUPS
-        .iter()
-        .find(|g| (g.first as usize..=g.last as usize).contains(&fap))
+    GROUPS.iter().find(|g| g.faps().contains(&fap))
 }
 
 const fn fp(group: u8, index: u8) -> FeaturePoint {
@@ -325,7 +323,7 @@ const ROLL: Motion = Motion::Rotation {
 
 #[allow(clippy::too_many_arguments)]
 const fn f(
-    number: u8,
+    number: usize,
     name: &'static str,
     bifs_name: &'static str,
     description: &'static str,
@@ -508,14 +506,14 @@ mod tests {
     #[test]
     fn numbered_in_order_and_grouped_consistently() {
         for (i, f) in FAPS.iter().enumerate() {
-            assert_eq!(f.number as usize, i + 1);
+            assert_eq!(f.number, i + 1);
             let g = group_of(i + 1).unwrap();
             assert_eq!(g.number, f.group, "FAP {}", f.number);
         }
         let total: u32 = GROUPS.iter().map(|g| u32::from(g.mask_bits)).sum();
         assert_eq!(total, 68);
         for g in GROUPS {
-            assert_eq!(g.mask_bits, g.last - g.first + 1);
+            assert_eq!(usize::from(g.mask_bits), g.last - g.first + 1);
         }
     }
 

@@ -286,7 +286,7 @@ pub(crate) fn read_bifs<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> 
         let target = match fap_id {
             1 => FatTarget::Viseme(u8::try_from(select).unwrap_or(0)),
             2 => FatTarget::Expression(u8::try_from(select).unwrap_or(0)),
-            3..=68 => FatTarget::LowLevel(fap_id as u8),
+            3..=68 => FatTarget::LowLevel(fap_id as usize),
             _ => return Err(tf.err("fapID", format!("expected 1..68, found {fap_id}"))),
         };
         if !target.is_valid() {
@@ -297,7 +297,7 @@ pub(crate) fn read_bifs<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> 
         }
         let unit = match target {
             FatTarget::LowLevel(n) => {
-                let kind = crate::fap::FAPS[n as usize - 1]
+                let kind = crate::fap::FAPS[n - 1]
                     .unit
                     .expect("low-level FAPs have a unit");
                 if kind.is_angle() {

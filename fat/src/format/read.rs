@@ -653,7 +653,7 @@ pub(crate) fn read_ctx<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> {
                 let f = Fields::new(ctx, node);
                 let (fap, vis, exp) = (f.int("fap")?, f.int("viseme")?, f.int("expression")?);
                 let target = match (fap, vis, exp) {
-                    (n, 0, 0) if n != 0 => FatTarget::LowLevel(u8::try_from(n).unwrap_or(0)),
+                    (n, 0, 0) if n != 0 => FatTarget::LowLevel(usize::try_from(n).unwrap_or(0)),
                     (0, n, 0) if n != 0 => FatTarget::Viseme(u8::try_from(n).unwrap_or(0)),
                     (0, 0, n) if n != 0 => FatTarget::Expression(u8::try_from(n).unwrap_or(0)),
                     _ => return Err(ctx.node_err(

@@ -432,12 +432,16 @@ impl Writer {
     ) {
         self.raw("\nFaceKitFAT {\n");
         let (field, n, what) = match fat.target {
-            FatTarget::LowLevel(n) => ("fap", n, crate::fap::info(n as usize).map(|f| f.name)),
-            FatTarget::Viseme(n) => ("viseme", n, crate::viseme::info(n as usize).map(|v| v.name)),
+            FatTarget::LowLevel(n) => ("fap", n, crate::fap::info(n).map(|f| f.name)),
+            FatTarget::Viseme(n) => (
+                "viseme",
+                usize::from(n),
+                crate::viseme::info(usize::from(n)).map(|v| v.name),
+            ),
             FatTarget::Expression(n) => (
                 "expression",
-                n,
-                crate::expression::info(n as usize).map(|e| e.name),
+                usize::from(n),
+                crate::expression::info(usize::from(n)).map(|e| e.name),
             ),
         };
         self.line(1, &format!("{field} {n}  # {}", what.unwrap_or("?")));

@@ -188,7 +188,7 @@ pub const FAPU_TAG_CORRECTIONS: [(u8, FapuKind, FapuKind); 1] = [
 
 /// Where CANDIDE-3's own displacement data disagree with the standard and the
 /// importer keeps CANDIDE's data: (FAP, what differs).
-pub const KNOWN_DEVIATIONS: [(u8, &str); 1] = [(
+pub const KNOWN_DEVIATIONS: [(usize, &str); 1] = [(
     18,
     "depress_chin: CANDIDE-3 moves the chin boss 2.10 (vertex 9) down for positive values; the standard's \
      positive direction is up (\"upward and compressing movement of the chin\")",
@@ -1072,7 +1072,7 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
             (vec![0.0, 1024.0], d)
         };
         fats.push(FaceAnimationTable {
-            target: FatTarget::LowLevel(n as u8),
+            target: FatTarget::LowLevel(n as usize),
             meshes: vec![MeshTable {
                 mesh: 0,
                 borders,
@@ -1169,7 +1169,7 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
     }
     let deviations: Vec<String> = KNOWN_DEVIATIONS
         .iter()
-        .filter(|(f, _)| seen_faps.contains(&u32::from(*f)))
+        .filter(|(f, _)| seen_faps.contains(&(*f as u32)))
         .map(|(f, s)| format!("FAP {f} {s}"))
         .collect();
     if !deviations.is_empty() {

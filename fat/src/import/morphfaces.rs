@@ -499,7 +499,7 @@ pub fn import(files: &[(&str, &[u8])]) -> Result<MorphFaces, ImportError> {
     let mut fats = Vec::new();
     let mut extra = Vec::new();
     let mut duplicates = Vec::new();
-    let mut head: BTreeMap<u8, Vec<(f32, String, Vec<Vec3>)>> = BTreeMap::new();
+    let mut head: BTreeMap<usize, Vec<(f32, String, Vec<Vec3>)>> = BTreeMap::new();
     let mut head_angles = BTreeMap::new();
     let mut seen: Vec<(String, Vec<Vec3>)> = Vec::new();
     for (_, name, file, bytes) in &targets {

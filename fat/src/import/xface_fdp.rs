@@ -164,7 +164,7 @@ impl InfluenceKind {
 #[derive(Clone, Debug, PartialEq)]
 pub struct XfaceInfluence {
     /// The FAP, 1-based (the file's `fap` + 1).
-    pub fap: u8,
+    pub fap: usize,
     /// How the influence falls off over the region (the `type`).
     pub kind: InfluenceKind,
     /// The influence's `weight`: `w` in the fall-off (2w on the point).
@@ -497,7 +497,7 @@ pub fn parse_xface_fdp(bytes: &[u8], file: &str) -> Result<XfaceFdp, ImportError
                 )
             })?;
             influences.push(XfaceInfluence {
-                fap: fap0 as u8 + 1,
+                fap: fap0 as usize + 1,
                 kind,
                 weight: c.number(i, "weight")?,
                 line: c.line(i),
@@ -581,7 +581,7 @@ pub fn import_obj(
     }
 
     // displacement at FAP value 1024, per (FAP, mesh), per vertex.
-    let mut tables: BTreeMap<(u8, usize), BTreeMap<u32, Vec3>> = BTreeMap::new();
+    let mut tables: BTreeMap<(usize, usize), BTreeMap<u32, Vec3>> = BTreeMap::new();
     let mut skipped = 0;
     for item in &x.items {
         let &m = mesh_of.get(&item.affects).ok_or_else(|| {
@@ -635,9 +635,9 @@ pub fn import_obj(
                 skipped += 1;
                 continue;
             }
-            let info = fap::info(inf.fap as usize).expect("2..=67 checked");
+            let info = fap::info(inf.fap).expect("2..=67 checked");
             let unit = info.unit.expect("low-level FAPs have a unit");
-            let dir = Vec3::from(XFACE_DIRECTIONS[inf.fap as usize - 1]);
+            let dir = Vec3::from(XFACE_DIRECTIONS[inf.fap - 1]);
             let at_1024 = dir * (1024.0 * x.fapu.unit(unit));
             let d: Vec<f32> = item
                 .indices
@@ -656,9 +656,9 @@ pub fn import_obj(
             }
         }
     }
-    let mut by_fap: BTreeMap<u8, Vec<MeshTable>> = BTreeMap::new();
+    let mut by_fap: BTreeMap<usize, Vec<MeshTable>> = BTreeMap::new();
     for ((fap_n, mesh), moved) in tables {
-        let bidirectional = fap::info(fap_n as usize).is_some_and(|i| i.is_bidirectional());
+        let bidirectional = fap::info(fap_n).is_some_and(|i| i.is_bidirectional());
         let vertices: Vec<u32> = moved.keys().copied().collect();
         let top: Vec<Vec3> = moved.values().copied().collect();
         let (borders, displacements) = if bidirectional {

@@ -92,8 +92,8 @@ fn face(rows: usize, cols: usize, with_tables: bool) -> FaceModel {
             displacements,
         }
     };
-    for fap in 3u8..=68 {
-        let info = fat::fap::info(fap as usize).unwrap();
+    for fap in 3usize..=68 {
+        let info = fat::fap::info(fap).unwrap();
         let target = FatTarget::LowLevel(fap);
         if (23..=26).contains(&fap) {
             // Eyeball rotations drive the eye transforms.

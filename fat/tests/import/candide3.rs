@@ -29,7 +29,7 @@ fn load(rel: &str, test: &str) -> Option<FaceModel> {
     Some(model)
 }
 
-fn table(model: &FaceModel, fap: u8) -> &MeshTable {
+fn table(model: &FaceModel, fap: usize) -> &MeshTable {
     let fat = model
         .fats
         .iter()
@@ -71,7 +71,7 @@ fn candide3_v316_has_its_mesh_54_fap_tables_and_its_units() {
     assert_eq!(m.meshes[0].positions.len(), 113);
     assert_eq!(m.meshes[0].triangles.len(), 184);
     assert_eq!(m.fats.len(), 54);
-    let faps: Vec<u8> = m
+    let faps: Vec<usize> = m
         .fats
         .iter()
         .map(|t| match t.target {
@@ -79,7 +79,7 @@ fn candide3_v316_has_its_mesh_54_fap_tables_and_its_units() {
             other => panic!("unexpected {other:?}"),
         })
         .collect();
-    let expected: Vec<u8> = (3..=42).chain(51..=64).collect();
+    let expected: Vec<usize> = (3..=42).chain(51..=64).collect();
     assert_eq!(faps, expected, "FAPs 3-42 and 51-64, in the file's order");
     let aus = m
         .extra_deformations
@@ -223,13 +223,13 @@ fn candide3_every_fap_table_moves_its_feature_point_in_the_standard_direction() 
     ) else {
         return;
     };
-    let deviations: BTreeMap<u8, &str> = KNOWN_DEVIATIONS.into_iter().collect();
+    let deviations: BTreeMap<usize, &str> = KNOWN_DEVIATIONS.into_iter().collect();
     let mut checked = 0;
     for fat in &m.fats {
         let FatTarget::LowLevel(n) = fat.target else {
             unreachable!()
         };
-        let info = fap::info(n as usize).unwrap();
+        let info = fap::info(n).unwrap();
         let t = &fat.meshes[0];
         let top = *t.borders.last().unwrap();
         assert!(top > 0.0);

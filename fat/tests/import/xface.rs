@@ -14,7 +14,7 @@ use proptest::prelude::*;
 
 use crate::corpus::{self, fixture};
 
-fn table(m: &FaceModel, fap: u8, mesh: usize) -> &MeshTable {
+fn table(m: &FaceModel, fap: usize, mesh: usize) -> &MeshTable {
     m.fats
         .iter()
         .find(|t| t.target == FatTarget::LowLevel(fap))
@@ -345,7 +345,7 @@ fn alice_fdp_on_a_stand_in_mesh() {
 
     // Where one influence alone drives a FAP on a mesh, its point moves by
     // exactly 2 w D FAPU0 at 1024 (the raised cosine is 2 at distance 0).
-    let mut drivers: BTreeMap<(u8, String), Vec<(&xface_fdp::XfaceItem, f32)>> = BTreeMap::new();
+    let mut drivers: BTreeMap<(usize, String), Vec<(&xface_fdp::XfaceItem, f32)>> = BTreeMap::new();
     for item in &fdp.items {
         for inf in item.influences.iter().filter(|i| i.weight != 0.0) {
             drivers
@@ -363,9 +363,8 @@ fn alice_fdp_on_a_stand_in_mesh() {
             continue;
         }
         let mesh = given.iter().position(|g| g.0 == affects).unwrap();
-        let unit = fap::info(*fap_n as usize).unwrap().unit.unwrap();
-        let expected =
-            Vec3::from(XFACE_DIRECTIONS[*fap_n as usize - 1]) * (2.0 * w * 1024.0 * f.unit(unit));
+        let unit = fap::info(*fap_n).unwrap().unit.unwrap();
+        let expected = Vec3::from(XFACE_DIRECTIONS[*fap_n - 1]) * (2.0 * w * 1024.0 * f.unit(unit));
         let got = at_1024(table(&m, *fap_n, mesh), item.index);
         assert!(
             close(got, expected),
@@ -378,7 +377,7 @@ fn alice_fdp_on_a_stand_in_mesh() {
         checked >= 25,
         "only {checked} single-influence tables checked"
     );
-    let driven: BTreeSet<u8> = drivers.keys().map(|k| k.0).collect();
+    let driven: BTreeSet<usize> = drivers.keys().map(|k| k.0).collect();
     assert_eq!(m.fats.len(), driven.len());
     assert!(m.fats.len() >= 35, "{} FATs", m.fats.len());
 }

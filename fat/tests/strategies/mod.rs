@@ -246,7 +246,7 @@ fn transforms() -> impl Strategy<Value = Vec<Transform>> {
 
 fn target() -> impl Strategy<Value = FatTarget> {
     prop_oneof![
-        (3u8..=68).prop_map(FatTarget::LowLevel),
+        (3usize..=68).prop_map(FatTarget::LowLevel),
         (1u8..=14).prop_map(FatTarget::Viseme),
         (1u8..=6).prop_map(FatTarget::Expression),
     ]

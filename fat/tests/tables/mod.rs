@@ -154,13 +154,13 @@ fn fap_rows_match_the_reference() {
             (qp, imax, pmax),
             "{name}"
         );
-        assert_eq!(fap::by_name(name).unwrap().number as usize, n);
+        assert_eq!(fap::by_name(name).unwrap().number, n);
     }
 }
 
 #[test]
 fn unidirectional_faps_are_the_five_gpac_bounds_say() {
-    let uni: Vec<u8> = fap::FAPS
+    let uni: Vec<usize> = fap::FAPS
         .iter()
         .filter(|f| f.directionality == Some(Directionality::Unidirectional))
         .map(|f| f.number)
@@ -170,7 +170,7 @@ fn unidirectional_faps_are_the_five_gpac_bounds_say() {
 
 #[test]
 fn angle_faps_rotate_about_the_standard_axes() {
-    let au: Vec<u8> = fap::FAPS
+    let au: Vec<usize> = fap::FAPS
         .iter()
         .filter(|f| f.unit == Some(FapuKind::AU))
         .map(|f| f.number)
@@ -226,7 +226,7 @@ fn bifs_spellings() {
 fn group_mask_bits() {
     let bits: Vec<u8> = fap::GROUPS.iter().map(|g| g.mask_bits).collect();
     assert_eq!(bits, vec![2, 16, 12, 8, 4, 5, 3, 10, 4, 4]);
-    let starts: Vec<u8> = fap::GROUPS.iter().map(|g| g.first - 1).collect();
+    let starts: Vec<usize> = fap::GROUPS.iter().map(|g| g.first - 1).collect();
     assert_eq!(starts, vec![0, 2, 18, 30, 38, 42, 47, 50, 60, 64]);
 }
 

@@ -388,7 +388,7 @@ fn parse_fap(s: &str) -> Result<(usize, f32)> {
     let fap = match f.trim().parse::<usize>() {
         Ok(n) => n,
         Err(_) => fat::fap::by_any_name(f.trim())
-            .map(|i| usize::from(i.number))
+            .map(|i| i.number)
             .ok_or_else(bad)?,
     };
     let value: f32 = v.trim().parse().map_err(|_| bad())?;
@@ -426,7 +426,7 @@ fn render(args: &RenderArgs) -> Result<()> {
             .map_err(|e| fail::usage(format!("--fap {f}: {e}")))?;
         // Eyeballs and head move by the standard's motion without a table.
         let standard_motion = matches!(fap, 23..=28 | 48..=50);
-        if !standard_motion && !has_table(fat::FatTarget::LowLevel(fap as u8)) {
+        if !standard_motion && !has_table(fat::FatTarget::LowLevel(fap)) {
             eprintln!(
                 "warning: --fap {f}: {} has no table for FAP {fap}; it changes nothing",
                 loaded.label

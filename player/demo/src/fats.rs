@@ -71,7 +71,7 @@ enum How {
     TongueRoll,
 }
 
-fn how(fap: u8) -> How {
+fn how(fap: usize) -> How {
     use How::Region as R;
     let r = Vec3::new;
     match fap {
@@ -285,8 +285,8 @@ impl FatBuilder<'_> {
 
     /// The table of the low-level FAP `fap` (3..=68), made the way `how`
     /// says the demo face realises it.
-    pub(crate) fn low_level(&self, fap: u8) -> FaceAnimationTable {
-        let info = fat::fap::info(usize::from(fap)).expect("FAP 3..=68");
+    pub(crate) fn low_level(&self, fap: usize) -> FaceAnimationTable {
+        let info = fat::fap::info(fap).expect("FAP 3..=68");
         let unit = info.unit.map_or(0.0, |u| self.fapu.unit(u));
         let dir = info.direction.map_or(Vec3::ZERO, Vec3::from);
         let centre = info
@@ -528,11 +528,11 @@ fn transform_at(t: &TransformTable, x: f32) -> (Quat, Vec3) {
 /// `faps` (values at 63), sampled at weights 0, 21, 42 and 63.
 pub(crate) fn composite(
     target: FatTarget,
-    faps: &[(u8, f32)],
+    faps: &[(usize, f32)],
     low: &[FaceAnimationTable],
 ) -> FaceAnimationTable {
     let borders = [0.0f32, 21.0, 42.0, 63.0];
-    let of = |fap: u8| {
+    let of = |fap: usize| {
         low.iter()
             .find(|f| f.target == FatTarget::LowLevel(fap))
             .expect("table")
@@ -620,7 +620,7 @@ mod tests {
     #[test]
     fn has_a_table_for_every_fap_viseme_and_expression() {
         let face = face();
-        for fap in 3..=68u8 {
+        for fap in 3..=68usize {
             assert!(
                 face.fats
                     .iter()

@@ -66,7 +66,7 @@ pub const SEQUENCE_FPS: u32 = 25;
 /// The low-level FAP values (FAP number, value in FAPU counts) each viseme
 /// 1..=14 is made of, at full weight (63). Index 0 is viseme 1 (`PP`).
 #[rustfmt::skip]
-pub const VISEME_FAPS: [&[(u8, f32)]; 14] = [
+pub const VISEME_FAPS: [&[(usize, f32)]; 14] = [
     // 1 PP (p, b, m): lips pressed together.
     &[(4, 40.0), (5, 100.0), (51, 30.0), (52, 90.0), (8, 30.0), (9, 30.0), (10, 80.0), (11, 80.0)],
     // 2 FF (f, v): lower lip tucked under the upper teeth.
@@ -105,7 +105,7 @@ pub const VISEME_FAPS: [&[(u8, f32)]; 14] = [
 /// The low-level FAP values each expression 1..=6 is made of at full
 /// intensity (63), following the standard's descriptions. Index 0 is joy.
 #[rustfmt::skip]
-pub const EXPRESSION_FAPS: [&[(u8, f32)]; 6] = [
+pub const EXPRESSION_FAPS: [&[(usize, f32)]; 6] = [
     // 1 joy: mouth corners pulled back and up, cheeks lifted, mouth open.
     &[(12, 250.0), (13, 250.0), (59, 250.0), (60, 250.0), (6, 150.0), (7, 150.0), (53, 150.0),
       (54, 150.0), (41, 250.0), (42, 250.0), (3, 150.0), (21, 150.0), (22, 150.0), (4, -60.0),

@@ -124,7 +124,7 @@ pub struct Glb {
 pub fn target_name(target: FatTarget) -> String {
     match target {
         FatTarget::LowLevel(n) => {
-            fat::fap::info(usize::from(n)).map_or_else(|| format!("fap{n}"), |i| i.name.to_string())
+            fat::fap::info(n).map_or_else(|| format!("fap{n}"), |i| i.name.to_string())
         }
         FatTarget::Viseme(v) => fat::viseme::info(usize::from(v))
             .map_or_else(|| format!("viseme{v}"), |i| i.name.to_string()),

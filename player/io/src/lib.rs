@@ -54,10 +54,10 @@ pub enum Error {
     /// The model file is not one facekit reads, or is malformed (the cause
     /// says file:line:column).
     #[error(transparent)]
-    Model(#[from] fat::open::OpenError),
+    Model(Box<fat::open::OpenError>),
     /// An imported file is malformed (the cause says file:line:column).
     #[error(transparent)]
-    Import(#[from] fat::import::ImportError),
+    Import(Box<fat::import::ImportError>),
     /// The import needs other inputs (e.g. one OBJ file without an FDP).
     #[error("{0}")]
     Usage(String),
@@ -77,7 +77,7 @@ pub enum Error {
         name: String,
         /// Why.
         #[source]
-        source: fat::ModelError,
+        source: Box<fat::ModelError>,
     },
     /// The model cannot be played (it is invalid).
     #[error("{name}: cannot be played")]
@@ -86,11 +86,11 @@ pub enum Error {
         name: String,
         /// Why.
         #[source]
-        source: player::EngineError,
+        source: Box<player::EngineError>,
     },
     /// The GLB could not be made.
     #[error(transparent)]
-    Gltf(#[from] facekit_gltf::GltfError),
+    Gltf(Box<facekit_gltf::GltfError>),
     /// The output's folder does not exist (and was not to be made).
     #[error("cannot write {}: the folder {} does not exist (--parents creates it)", path.display(), folder.display())]
     NoFolder {
@@ -115,6 +115,26 @@ pub enum Error {
     },
 }
 
+// The parsers' errors are large (file names, positions, messages); boxed,
+// they keep every `Result` of this crate small.
+impl From<fat::open::OpenError> for Error {
+    fn from(e: fat::open::OpenError) -> Error {
+        Error::Model(Box::new(e))
+    }
+}
+
+impl From<fat::import::ImportError> for Error {
+    fn from(e: fat::import::ImportError) -> Error {
+        Error::Import(Box::new(e))
+    }
+}
+
+impl From<facekit_gltf::GltfError> for Error {
+    fn from(e: facekit_gltf::GltfError) -> Error {
+        Error::Gltf(Box::new(e))
+    }
+}
+
 impl Error {
     /// Whether an input is missing or cannot be opened (rather than
     /// malformed): the `facekit` command's exit code 4.
@@ -124,26 +144,24 @@ impl Error {
 
     /// Whether an input is malformed (its message says where): exit code 3.
     pub fn is_malformed_input(&self) -> bool {
-        matches!(
-            self,
-            Error::Model(fat::open::OpenError::FaceModel(_) | fat::open::OpenError::Import(_))
-                | Error::Import(_)
-                | Error::FaceModel { .. }
-                | Error::Engine { .. }
-        )
+        match self {
+            Error::Model(e) => !matches!(**e, fat::open::OpenError::UnknownFormat { .. }),
+            Error::Import(_) | Error::FaceModel { .. } | Error::Engine { .. } => true,
+            _ => false,
+        }
     }
 
     /// Whether the request itself is wrong (an unknown input or output
     /// format, a missing FDP): exit code 2.
     pub fn is_usage(&self) -> bool {
-        matches!(
-            self,
-            Error::Model(fat::open::OpenError::UnknownFormat { .. })
-                | Error::Usage(_)
-                | Error::UnknownOutput { .. }
-                | Error::OutputIsInput { .. }
-                | Error::NoFolder { .. }
-        )
+        matches!(self, Error::Model(e) if matches!(**e, fat::open::OpenError::UnknownFormat { .. }))
+            || matches!(
+                self,
+                Error::Usage(_)
+                    | Error::UnknownOutput { .. }
+                    | Error::OutputIsInput { .. }
+                    | Error::NoFolder { .. }
+            )
     }
 }
 

@@ -294,7 +294,7 @@ pub fn write_model(model: &FaceModel, images: &Images, path: &Path) -> Result<St
         Some("glb") => {
             let engine = player::Engine::new(model).map_err(|source| Error::Engine {
                 name: model.name.clone(),
-                source,
+                source: Box::new(source),
             })?;
             let glb = facekit_gltf::write_glb_with_images(model, &engine, None, images)?;
             write_atomically(path, &glb.bytes)?;
@@ -310,7 +310,7 @@ pub fn write_model(model: &FaceModel, images: &Images, path: &Path) -> Result<St
         Some(ext @ ("wrl" | "wrl.gz")) => {
             let text = fat::format::write(model).map_err(|source| Error::FaceModel {
                 name: model.name.clone(),
-                source,
+                source: Box::new(source),
             })?;
             let bytes = if ext == "wrl.gz" {
                 let mut gz =
@@ -341,6 +341,15 @@ pub fn write_model(model: &FaceModel, images: &Images, path: &Path) -> Result<St
 mod tests {
     use super::*;
 
+    /// `remove_unfinished_outputs` removes every temporary output of the
+    /// process: the tests that write take turns so one cannot remove
+    /// another's file mid-write.
+    static WRITING: std::sync::Mutex<()> = std::sync::Mutex::new(());
+
+    fn turn() -> std::sync::MutexGuard<'static, ()> {
+        WRITING.lock().unwrap_or_else(|p| p.into_inner())
+    }
+
     fn scratch(name: &str) -> PathBuf {
         let dir = std::env::temp_dir().join(format!("facekit-io-{name}-{}", std::process::id()));
         let _ = std::fs::remove_dir_all(&dir);
@@ -350,6 +359,7 @@ mod tests {
 
     #[test]
     fn write_atomically_replaces_whole_and_leaves_no_temporary_file() {
+        let _turn = turn();
         let dir = scratch("atomic");
         let path = dir.join("out.fap");
         std::fs::write(&path, "old").unwrap();
@@ -367,6 +377,7 @@ mod tests {
 
     #[test]
     fn a_frame_folder_appears_only_on_commit_and_is_removed_when_dropped() {
+        let _turn = turn();
         let dir = scratch("frames");
         let target = dir.join("frames");
         let mut frames = FrameDir::create(&target).unwrap();
@@ -390,6 +401,7 @@ mod tests {
 
     #[test]
     fn devices_are_written_in_place_links_followed_and_permissions_kept() {
+        let _turn = turn();
         use std::os::unix::fs::PermissionsExt;
         let dir = scratch("rules");
         // /dev/null stays a device.
@@ -438,6 +450,7 @@ mod tests {
 
     #[test]
     fn an_output_that_is_an_input_is_refused_however_spelled() {
+        let _turn = turn();
         let dir = scratch("identity");
         let input = dir.join("a.wrl");
         std::fs::write(&input, "x").unwrap();
@@ -459,6 +472,7 @@ mod tests {
 
     #[test]
     fn unfinished_outputs_are_listed_until_done_and_removed_on_request() {
+        let _turn = turn();
         let dir = scratch("unfinished");
         let frames = FrameDir::create(&dir.join("frames")).unwrap();
         let listed: Vec<PathBuf> = UNFINISHED.lock().unwrap().clone();

@@ -15,7 +15,7 @@ fn big_engine() -> Engine {
     let n = mesh.positions.len() as u32;
     let mut rng = Lcg(7);
     let mut fats = Vec::new();
-    let targets = (3..=68u8)
+    let targets = (3..=68usize)
         .map(FatTarget::LowLevel)
         .chain([FatTarget::Viseme(1), FatTarget::Viseme(5)])
         .chain([FatTarget::Expression(1), FatTarget::Expression(3)]);
@@ -138,7 +138,7 @@ fn mixed_model() -> fat::FaceModel {
     let n = mesh.positions.len() as u32;
     let mut rng = Lcg(11);
     let mut fats = Vec::new();
-    for (i, fap) in (3..=20u8).enumerate() {
+    for (i, fap) in (3..=20usize).enumerate() {
         let start = rng.next_u31() % (n / 2);
         let vertices: Vec<u32> = match i % 3 {
             0 => (start..n).step_by(3).take(900).collect(),
@@ -192,7 +192,7 @@ fn engine_matches_the_plain_fat_sum_on_scattered_and_contiguous_tables() {
             let fat::FatTarget::LowLevel(n) = fat.target else {
                 unreachable!()
             };
-            fat.meshes[0].accumulate(s.fap(usize::from(n)), 1.0, &mut want);
+            fat.meshes[0].accumulate(s.fap(n), 1.0, &mut want);
         }
         let mut single = e.new_output();
         let mut parallel = e.new_output();

@@ -376,14 +376,14 @@ impl<B: AsRef<[u8]>> Decoder<B> {
                 0 => {}
                 3 => {
                     for k in g.faps() {
-                        mask.set(k as usize, true);
+                        mask.set(k, true);
                     }
                 }
                 // 1 and 2 (the decoder may interpolate) read the same.
                 _ => {
                     for k in g.faps() {
                         let on = self.flag("fap_group_mask")?;
-                        mask.set(k as usize, on);
+                        mask.set(k, on);
                     }
                 }
             }

@@ -382,7 +382,7 @@ impl Encoder {
         w.bits(u32::from(q), 5);
         for g in &GROUPS {
             w.bit(true); // marker
-            let n = g.faps().filter(|&k| f.mask.contains(k as usize)).count();
+            let n = g.faps().filter(|&k| f.mask.contains(k)).count();
             if n == 0 {
                 w.bits(0, 2);
             } else if n == g.mask_bits as usize {
@@ -390,7 +390,7 @@ impl Encoder {
             } else {
                 w.bits(1, 2);
                 for k in g.faps() {
-                    w.bit(f.mask.contains(k as usize));
+                    w.bit(f.mask.contains(k));
                 }
             }
         }

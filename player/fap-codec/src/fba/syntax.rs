@@ -270,7 +270,7 @@ pub fn all_defaults() -> [[u8; FAP_COUNT]; 4] {
 pub fn for_range_positions(mut f: impl FnMut(usize, bool)) {
     for g in &GROUPS[1..] {
         for (j, fap) in g.faps().enumerate() {
-            f(fap as usize, j % 4 == 0);
+            f(fap, j % 4 == 0);
         }
     }
 }
