@@ -44,6 +44,7 @@ pub mod mesh_fix;
 pub mod morphfaces;
 pub mod obj;
 mod text;
+pub mod triangulate;
 pub mod visage_fdp;
 pub mod vrml;
 pub mod xface_fdp;

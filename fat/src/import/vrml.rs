@@ -23,11 +23,15 @@
 //! - `Switch` shows its `whichChoice` child (none for -1), `LOD` its first
 //!   level; `Group`, `Anchor`, `Billboard`, `Collision` and X3D grouping nodes
 //!   their children. `Inline` is not fetched (noted in the metadata);
-//! - polygons are triangulated: a fan when the polygon is convex in its own
-//!   plane, ear clipping otherwise (whatever `convex` says, since files
-//!   often claim convexity they do not have); `ccw FALSE` is turned into
-//!   counter-clockwise. Polygons with fewer than three distinct corners are
-//!   dropped and counted in the metadata;
+//! - polygons are triangulated by [`triangulate`](super::triangulate): a
+//!   constrained Delaunay triangulation in the polygon's own plane, kept to
+//!   the inside of its outline, whatever `convex` says (files often claim
+//!   convexity they do not have), for concave polygons, polygons of many
+//!   thousand corners, and polygons that touch themselves; a triangle stays
+//!   as written and a convex quad is cut from its first corner. `ccw FALSE`
+//!   is turned into counter-clockwise. Polygons with fewer than three
+//!   distinct corners, or of more corners and no area, are dropped and
+//!   counted in the metadata, as are concave and self-crossing ones;
 //! - normals are kept when given per vertex and they map one to one onto the
 //!   coordinates (no `normalIndex`, or one that agrees at every shared
 //!   coordinate); otherwise the mesh's normals stay empty and the engine
@@ -64,6 +68,7 @@ use glam::{Mat3, Mat4, Quat, Vec2, Vec3};
 use vrml_parser::{Document, FieldValue, NodeId, Scene, SceneNode};
 
 use super::mesh_fix::{self, Facing};
+use super::triangulate;
 use super::{ImportError, ImportErrorKind, checked, file_stem};
 use crate::model::{Deformation, FaceModel, Material, Mesh};
 
@@ -73,9 +78,6 @@ pub const MAX_VERTICES: usize = 1 << 25;
 
 /// Deepest path through the scene graph (a USE inside its own DEF loops).
 const MAX_DEPTH: usize = 4096;
-
-/// Largest polygon ear clipping handles (quadratic); bigger concave ones are fanned.
-const MAX_EAR_CLIP: usize = 4096;
 
 /// Imports a plain VRML97 / X3D classic scene from its bytes (UTF-8, UTF-16
 /// with a BOM, or gzip); `file` names it in errors.
@@ -151,6 +153,7 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
         shapes: 0,
         dropped_polygons: 0,
         concave: 0,
+        crossing: 0,
         normals_dropped: 0,
         inlines: 0,
         empty_shapes: 0,
@@ -255,8 +258,17 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
         md.insert(
             "vrml.concave_polygons".into(),
             format!(
-                "{} polygons were concave and triangulated by ear clipping",
+                "{} polygons were concave and triangulated inside their outline (constrained Delaunay)",
                 w.concave
+            ),
+        );
+    }
+    if w.crossing > 0 {
+        md.insert(
+            "vrml.self_crossing_polygons".into(),
+            format!(
+                "{} polygons cross themselves; their crossing edges were left out of the triangulation",
+                w.crossing
             ),
         );
     }
@@ -264,7 +276,7 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
         md.insert(
             "vrml.dropped_polygons".into(),
             format!(
-                "{} polygons with fewer than three distinct corners dropped",
+                "{} polygons with fewer than three distinct corners, or no area, dropped",
                 w.dropped_polygons
             ),
         );
@@ -331,6 +343,8 @@ struct Walker<'a> {
     shapes: usize,
     dropped_polygons: usize,
     concave: usize,
+    /// Polygons with a boundary edge crossing another (left out of the cut).
+    crossing: usize,
     normals_dropped: usize,
     inlines: usize,
     empty_shapes: usize,
@@ -559,7 +573,7 @@ impl Walker<'_> {
         let mut triangles = Vec::new();
         let mut tex_triangles = Vec::new();
         for (p, poly) in polygons.iter().enumerate() {
-            let corners = ear_or_fan(poly, &positions, &mut self.concave);
+            let corners = self.triangulate(poly, &positions);
             if corners.is_empty() {
                 self.dropped_polygons += 1;
                 continue;
@@ -603,6 +617,24 @@ impl Walker<'_> {
         }
         self.meshes.push(mesh);
         Ok(())
+    }
+
+    /// Triangles (as corner numbers of `poly`) covering the polygon; empty for
+    /// one with fewer than three distinct corners, or more and no area.
+    fn triangulate(&mut self, poly: &[u32], positions: &[Vec3]) -> Vec<[usize; 3]> {
+        let distinct: HashSet<u32> = poly.iter().copied().collect();
+        if distinct.len() < 3 {
+            return Vec::new();
+        }
+        let p: Vec<Vec3> = poly.iter().map(|&i| positions[i as usize]).collect();
+        // The positions were checked finite, so an error is not expected; a
+        // polygon that still cannot be cut is dropped like a degenerate one.
+        let Ok(t) = triangulate::triangulate(&p) else {
+            return Vec::new();
+        };
+        self.concave += usize::from(t.concave);
+        self.crossing += usize::from(t.crossing_edges > 0);
+        t.triangles
     }
 
     /// Per-vertex normals when they map one to one onto the coordinates.
@@ -804,129 +836,9 @@ fn split(index: &[i32]) -> Vec<Vec<u32>> {
         .collect()
 }
 
-/// Triangles (as corner numbers of `poly`) covering the polygon: a fan when it
-/// is convex in its plane, ear clipping when not. Empty for a degenerate polygon.
-fn ear_or_fan(poly: &[u32], positions: &[Vec3], concave: &mut usize) -> Vec<[usize; 3]> {
-    let n = poly.len();
-    let distinct: HashSet<u32> = poly.iter().copied().collect();
-    if distinct.len() < 3 {
-        return Vec::new();
-    }
-    let fan = || {
-        (1..n - 1)
-            .map(|i| [0, i, i + 1])
-            .filter(|t| {
-                poly[t[0]] != poly[t[1]] && poly[t[1]] != poly[t[2]] && poly[t[0]] != poly[t[2]]
-            })
-            .collect::<Vec<_>>()
-    };
-    if n == 3 {
-        return vec![[0, 1, 2]];
-    }
-    let p: Vec<Vec3> = poly.iter().map(|&i| positions[i as usize]).collect();
-    // Newell's normal: the polygon's plane and its orientation as written.
-    let mut normal = Vec3::ZERO;
-    for i in 0..n {
-        let (a, b) = (p[i], p[(i + 1) % n]);
-        normal += Vec3::new(
-            (a.y - b.y) * (a.z + b.z),
-            (a.z - b.z) * (a.x + b.x),
-            (a.x - b.x) * (a.y + b.y),
-        );
-    }
-    if normal.length_squared() == 0.0 || !normal.is_finite() || distinct.len() != n {
-        return fan();
-    }
-    let normal = normal.normalize();
-    let (u, v) = normal.any_orthonormal_pair();
-    let q: Vec<Vec2> = p.iter().map(|x| Vec2::new(x.dot(u), x.dot(v))).collect();
-    // `(u, v, normal)` is right-handed, so the written order is counter-clockwise in 2D.
-    let cross = |a: Vec2, b: Vec2, c: Vec2| (b - a).perp_dot(c - a);
-    let convex = (0..n).all(|i| cross(q[i], q[(i + 1) % n], q[(i + 2) % n]) >= 0.0);
-    if convex {
-        return fan();
-    }
-    *concave += 1;
-    if n > MAX_EAR_CLIP {
-        return fan();
-    }
-    let mut left: Vec<usize> = (0..n).collect();
-    let mut out = Vec::with_capacity(n - 2);
-    let mut guard = 0;
-    while left.len() > 3 {
-        let m = left.len();
-        let mut clipped = false;
-        for j in 0..m {
-            let (a, b, c) = (left[(j + m - 1) % m], left[j], left[(j + 1) % m]);
-            if cross(q[a], q[b], q[c]) <= 0.0 {
-                continue;
-            }
-            let inside = left.iter().any(|&k| {
-                k != a
-                    && k != b
-                    && k != c
-                    && cross(q[a], q[b], q[k]) >= 0.0
-                    && cross(q[b], q[c], q[k]) >= 0.0
-                    && cross(q[c], q[a], q[k]) >= 0.0
-            });
-            if !inside {
-                out.push([a, b, c]);
-                left.remove(j);
-                clipped = true;
-                break;
-            }
-        }
-        if !clipped {
-            // Self-intersecting or numerically flat: fan what is left.
-            for i in 1..left.len() - 1 {
-                out.push([left[0], left[i], left[i + 1]]);
-            }
-            return out;
-        }
-        guard += 1;
-        if guard > n {
-            break;
-        }
-    }
-    out.push([left[0], left[1], left[2]]);
-    out
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn concave_l_shape_is_ear_clipped_inside_its_outline() {
-        // An L: the fan from corner 0 would cover the notch.
-        let pts = [
-            [0.0, 0.0, 0.0],
-            [2.0, 0.0, 0.0],
-            [2.0, 1.0, 0.0],
-            [1.0, 1.0, 0.0],
-            [1.0, 2.0, 0.0],
-            [0.0, 2.0, 0.0],
-        ]
-        .map(Vec3::from);
-        let poly: Vec<u32> = (0..6).collect();
-        let mut concave = 0;
-        let tris = ear_or_fan(&poly, &pts, &mut concave);
-        assert_eq!(concave, 1);
-        assert_eq!(tris.len(), 4);
-        let area: f32 = tris
-            .iter()
-            .map(|t| {
-                let (a, b, c) = (pts[t[0]], pts[t[1]], pts[t[2]]);
-                (b - a).cross(c - a).z / 2.0
-            })
-            .sum();
-        // Area 3, every triangle counter-clockwise (+z).
-        assert!((area - 3.0).abs() < 1e-6, "{area}");
-        for t in &tris {
-            let (a, b, c) = (pts[t[0]], pts[t[1]], pts[t[2]]);
-            assert!((b - a).cross(c - a).z > 0.0);
-        }
-    }
 
     #[test]
     fn vrml_transform_order() {

@@ -7,6 +7,8 @@ use fat::import::{ImportErrorKind, vrml};
 use glam::Vec3;
 use proptest::prelude::*;
 
+mod polygons;
+
 fn fixture(name: &str) -> Vec<u8> {
     let p = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
         .join("tests/data/vrml")
@@ -48,7 +50,7 @@ fn scene_fixture_meshes_transforms_use_and_proto() {
 }
 
 #[test]
-fn concave_polygon_is_ear_clipped_with_its_own_texture_index() {
+fn concave_polygon_is_cut_inside_with_its_own_texture_index() {
     let m = vrml::import(&fixture("scene.wrl"), "scene.wrl").unwrap();
     let ell = &m.meshes[0];
     assert_eq!(ell.triangles.len(), 4);
@@ -63,6 +65,10 @@ fn concave_polygon_is_ear_clipped_with_its_own_texture_index() {
     // The L of area 3, scaled by 2: 12, every triangle facing +z (a fan would
     // cover the notch and overlap).
     assert!((area - 12.0).abs() < 1e-4, "{area}");
+    assert!(ell.triangles.iter().all(|t| {
+        let [a, b, c] = t.map(|i| ell.positions[i as usize]);
+        (b - a).cross(c - a).z > 0.0
+    }));
     assert_eq!(ell.tex_coords.len(), 3);
     assert_eq!(ell.tex_triangles.len(), 4);
     // Corners 0 and 1 keep texture coordinates 0 and 1; the others map to 2.
