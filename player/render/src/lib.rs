@@ -8,6 +8,14 @@
 //! triangle seen from behind shows its lit back) and drawn opaque: material
 //! transparency is not rendered.
 //!
+//! The cost of a render is bounded whatever the model: triangles that
+//! cover no sample centre cost one step, larger ones are walked row by row
+//! over their spans only, the depth test comes before shading (each sample
+//! is shaded once, for the triangle that wins it), and the work is capped by
+//! [`RenderOptions::max_work`], beyond which a render lowers its
+//! supersampling and then stops ([`Renderer::try_render`] fails with
+//! [`RenderError::WorkBudget`]).
+//!
 //! The renderer does no file I/O: textures come in as bytes (decode them
 //! with [`Texture::decode`]), and [`Image::to_png`] returns the encoded
 //! bytes. Writing files, atomically, is the caller's job (the `facekit`
@@ -73,6 +81,19 @@ pub enum RenderError {
     /// Encoding a PNG failed.
     #[error("PNG encoding failed")]
     Encode(#[from] png::EncodingError),
+    /// Drawing the model would take more than [`RenderOptions::max_work`]
+    /// even at one sample a pixel.
+    #[error(
+        "the model is too costly to render: more than {max_work} units of work \
+         (triangles, sample rows and samples tested) even at one sample a pixel"
+    )]
+    WorkBudget {
+        /// The budget, [`RenderOptions::max_work`].
+        max_work: u64,
+        /// The work spent before giving up, over all supersampling levels
+        /// tried.
+        work: u64,
+    },
     /// The frames of a contact sheet differ in size, or there are none.
     #[error("contact sheet: {0}")]
     ContactSheet(String),
@@ -203,8 +224,10 @@ impl Image {
 /// typo in a size cannot ask for unbounded memory.
 pub const MAX_IMAGE_SIDE: u32 = 8_192;
 
-/// Most samples one render holds (16 bytes each): supersampling is lowered
-/// for images so large that it would need more.
+/// Most samples one render holds (8 bytes each: depth and triangle id):
+/// supersampling is lowered for images so large that it would need more.
+/// The limit predates the work budget and keeps its value, so that large
+/// renders keep the supersampling they had.
 const MAX_SAMPLES: u64 = 1 << 26;
 
 /// How to render.
@@ -227,7 +250,27 @@ pub struct RenderOptions {
     /// Direction toward the key light, in camera space (+z toward the
     /// viewer); a dimmer fill light comes from the camera.
     pub light: Vec3,
+    /// The most work one render may do, so that no model (millions of
+    /// triangles, each as large as the view, or slivers across it) makes a
+    /// render run unbounded; [`DEFAULT_MAX_WORK`] unless changed.
+    ///
+    /// A unit of work is one triangle looked at, one row of samples of a
+    /// triangle's bounding box visited or one sample tested for coverage;
+    /// a unit costs up to about 8 ns, and shading (once per sample, after
+    /// the depth test) is bounded by the image size instead. When the work
+    /// at the asked supersampling would exceed the budget, the render uses
+    /// fewer samples a pixel; when even one sample a pixel does not fit,
+    /// [`Renderer::try_render`] fails with [`RenderError::WorkBudget`] and
+    /// [`Renderer::render`] leaves out the triangles past the budget.
+    pub max_work: u64,
 }
+
+/// The default [`RenderOptions::max_work`]: 2^28 units, about two seconds
+/// of one core where it was measured (up to about 8 ns a unit, for covered
+/// samples and for the rows of slivers). That is some 75 times what the
+/// demo face costs at 1024 x 1024 pixels with 4 samples a pixel, and 5 times
+/// what it costs at the largest size (8192 x 8192, one sample a pixel).
+pub const DEFAULT_MAX_WORK: u64 = 1 << 28;
 
 impl Default for RenderOptions {
     fn default() -> Self {
@@ -239,6 +282,7 @@ impl Default for RenderOptions {
             margin: 0.08,
             supersampling: 2,
             light: Vec3::new(-0.4, 0.5, 1.0),
+            max_work: DEFAULT_MAX_WORK,
         }
     }
 }
@@ -404,9 +448,50 @@ impl Renderer {
         options: &RenderOptions,
         done: &mut dyn FnMut(usize, Image) -> Result<(), E>,
     ) -> Result<(), E> {
+        self.each_state(
+            engine,
+            states,
+            |face| Ok::<_, std::convert::Infallible>(self.render(face, camera, options)),
+            done,
+            |never| match never {},
+        )
+    }
+
+    /// Renders the face at each of `states` as [`Renderer::render_states`]
+    /// does, each frame as [`Renderer::try_render`] does: the first frame
+    /// that does not fit `options.max_work` stops the animation with
+    /// [`RenderError::WorkBudget`] (the frames before it were handed to
+    /// `done`).
+    pub fn try_render_states<E: From<RenderError>>(
+        &self,
+        engine: &Engine,
+        states: &[FapState],
+        camera: &Camera,
+        options: &RenderOptions,
+        done: &mut dyn FnMut(usize, Image) -> Result<(), E>,
+    ) -> Result<(), E> {
+        self.each_state(
+            engine,
+            states,
+            |face| self.try_render(face, camera, options),
+            done,
+            E::from,
+        )
+    }
+
+    /// The frames of `states` drawn by `frame`, in batches, handed to `done`
+    /// in order; a frame's error becomes the caller's by `fail`.
+    fn each_state<F: Send, E>(
+        &self,
+        engine: &Engine,
+        states: &[FapState],
+        frame: impl Fn(&DeformedFace) -> Result<Image, F> + Sync,
+        done: &mut dyn FnMut(usize, Image) -> Result<(), E>,
+        fail: impl Fn(F) -> E,
+    ) -> Result<(), E> {
         let image = |out: &mut DeformedFace, state: &FapState| {
             engine.evaluate_with(state, out, Threads::Single);
-            self.render(out, camera, options)
+            frame(out)
         };
         #[cfg(feature = "parallel")]
         let batch = rayon::current_num_threads().clamp(1, 64) * 2;
@@ -414,7 +499,7 @@ impl Renderer {
         let batch = 1;
         for (b, chunk) in states.chunks(batch).enumerate() {
             #[cfg(feature = "parallel")]
-            let images: Vec<Image> = {
+            let images: Vec<Result<Image, F>> = {
                 use rayon::prelude::*;
                 chunk
                     .par_iter()
@@ -422,12 +507,12 @@ impl Renderer {
                     .collect()
             };
             #[cfg(not(feature = "parallel"))]
-            let images: Vec<Image> = {
+            let images: Vec<Result<Image, F>> = {
                 let mut out = engine.new_output();
                 chunk.iter().map(|st| image(&mut out, st)).collect()
             };
             for (i, img) in images.into_iter().enumerate() {
-                done(b * batch + i, img)?;
+                done(b * batch + i, img.map_err(&fail)?)?;
             }
         }
         Ok(())
@@ -439,27 +524,127 @@ impl Renderer {
     }
 
     /// Renders `face` seen by `camera`.
+    ///
+    /// The cost is bounded by `options.max_work` (see
+    /// [`RenderOptions::max_work`]): a model too costly at the asked
+    /// supersampling is drawn with fewer samples a pixel, and one too costly
+    /// even at one sample a pixel is drawn only up to the budget, the
+    /// triangles past it (in model order) left out. [`Renderer::try_render`]
+    /// says so with an error instead, [`Renderer::render_with_stats`] in its
+    /// [`RenderStats`].
     pub fn render(&self, face: &DeformedFace, camera: &Camera, options: &RenderOptions) -> Image {
-        let (iw, ih) = (
-            options.width.clamp(1, MAX_IMAGE_SIDE),
-            options.height.clamp(1, MAX_IMAGE_SIDE),
-        );
+        self.render_with_stats(face, camera, options).0
+    }
+
+    /// Renders `face` as [`Renderer::render`] does, or fails with
+    /// [`RenderError::WorkBudget`] when the model cannot be drawn whole
+    /// within `options.max_work` even at one sample a pixel.
+    pub fn try_render(
+        &self,
+        face: &DeformedFace,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) -> Result<Image, RenderError> {
+        let (frame, stats) = self.rasterise(face, camera, options);
+        if !stats.complete {
+            return Err(RenderError::WorkBudget {
+                max_work: options.max_work,
+                work: stats.work,
+            });
+        }
+        Ok(self.shade(&frame, options))
+    }
+
+    /// Renders `face` as [`Renderer::render`] does, and says what it cost
+    /// and whether the budget made it degrade.
+    pub fn render_with_stats(
+        &self,
+        face: &DeformedFace,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) -> (Image, RenderStats) {
+        let (frame, stats) = self.rasterise(face, camera, options);
+        (self.shade(&frame, options), stats)
+    }
+
+    /// Finds the nearest triangle at every sample, trying the asked
+    /// supersampling first and fewer samples a pixel while the work does
+    /// not fit `options.max_work`.
+    fn rasterise<'r>(
+        &'r self,
+        face: &DeformedFace,
+        camera: &Camera,
+        options: &RenderOptions,
+    ) -> (Frame<'r>, RenderStats) {
+        let (iw, ih) = image_size(options);
         let mut ss = options.supersampling.clamp(1, 4);
         while ss > 1 && u64::from(iw * ss) * u64::from(ih * ss) > MAX_SAMPLES {
             ss -= 1;
         }
-        let (w, h) = (iw * ss, ih * ss);
-        let mut target = Target {
-            width: w,
-            height: h,
-            depth: vec![0.0; (w * h) as usize],
-            colour: vec![Vec3::from(options.background.map(f32::from)) / 255.0; (w * h) as usize],
-        };
+        let mut stats = RenderStats::default();
+        loop {
+            let (w, h) = (iw * ss, ih * ss);
+            let (meshes, all_in) = self.project(face, camera, w, h);
+            // The estimate stops counting at the budget, so it costs at most
+            // one step per triangle and never more than the budget.
+            if ss > 1 && estimate(&meshes, w, h, options.max_work) > options.max_work {
+                ss -= 1;
+                continue;
+            }
+            let mut target = Target {
+                width: w,
+                height: h,
+                depth: vec![0.0; (w * h) as usize],
+                id: vec![NO_TRIANGLE; (w * h) as usize],
+                work: 0,
+                max_work: options.max_work,
+                rasterised: 0,
+            };
+            let drawn = target.draw(&meshes);
+            stats.passes += 1;
+            stats.work += target.work;
+            stats.triangles = meshes.iter().map(|m| m.look.triangles.len() as u64).sum();
+            stats.rasterised = target.rasterised;
+            stats.supersampling = ss;
+            stats.complete = drawn && all_in;
+            if stats.complete || ss == 1 {
+                stats.shaded = target.id.iter().filter(|&&t| t != NO_TRIANGLE).count() as u64;
+                let frame = Frame {
+                    ss,
+                    id: target.id,
+                    meshes,
+                };
+                return (frame, stats);
+            }
+            ss -= 1;
+        }
+    }
+
+    /// Each mesh's vertices in screen space for a `w` x `h` sample target,
+    /// and whether every mesh's triangles could be numbered (all but an
+    /// absurd model of 2^32 triangles).
+    fn project<'r>(
+        &'r self,
+        face: &DeformedFace,
+        camera: &Camera,
+        w: u32,
+        h: u32,
+    ) -> (Vec<Projected<'r>>, bool) {
         let tan = (camera.fov_y * 0.5).tan();
-        let key = options.light.normalize_or(Vec3::Z);
+        let mut first = 0u32;
+        let mut all_in = true;
+        let mut out = Vec::new();
         for (mi, look) in self.meshes.iter().enumerate() {
             let (Some(mesh), Some(world)) = (face.meshes.get(mi), face.mesh_world.get(mi)) else {
                 continue;
+            };
+            let Some(next) = u32::try_from(look.triangles.len())
+                .ok()
+                .and_then(|n| first.checked_add(n))
+                .filter(|&n| n < NO_TRIANGLE)
+            else {
+                all_in = false;
+                break;
             };
             let model_view = camera.view * *world;
             let normal_m = model_view.inverse().transpose();
@@ -480,126 +665,26 @@ impl Renderer {
                     }
                 })
                 .collect();
-            let texture = look.texture.map(|i| &self.textures[i]);
-            for (ti, tri) in look.triangles.iter().enumerate() {
-                // The model need not be validated: a triangle that points
-                // past its mesh's vertices is skipped, never indexed.
-                let (Some(a), Some(b), Some(c)) = (
-                    verts.get(tri[0] as usize),
-                    verts.get(tri[1] as usize),
-                    verts.get(tri[2] as usize),
-                ) else {
-                    continue;
-                };
-                let v = [a, b, c];
-                if v.iter().any(|v| v.inv_w == 0.0) {
-                    // Behind the camera: the framing cameras never need clipping.
-                    continue;
-                }
-                let uv = match (texture, look.tex_triangles.get(ti)) {
-                    (Some(_), Some(t)) if t[0] != u32::MAX => {
-                        t.map(|i| look.tex_coords[i as usize])
-                    }
-                    _ => [Vec2::ZERO; 3],
-                };
-                let shade = |n: Vec3, pos: Vec3, uv: Vec2| {
-                    let mut n = n.normalize_or(Vec3::Z);
-                    let to_eye = (-pos).normalize_or(Vec3::Z);
-                    // Two-sided: light the side we see.
-                    if n.dot(to_eye) < 0.0 {
-                        n = -n;
-                    }
-                    let base = match texture {
-                        Some(t) => look.diffuse * t.sample(uv),
-                        None => look.diffuse,
-                    };
-                    let lambert = 0.8 * n.dot(key).max(0.0) + 0.35 * n.dot(to_eye).max(0.0);
-                    let half = (key + to_eye).normalize_or(Vec3::Z);
-                    let power = (look.shininess * 128.0).max(1.0);
-                    let spec = look.specular * n.dot(half).max(0.0).powf(power);
-                    base * (look.ambient * 0.5 + lambert) + spec + look.emissive
-                };
-                target.triangle(&v, uv, shade);
-            }
+            out.push(Projected {
+                look,
+                texture: look.texture.map(|i| &self.textures[i]),
+                verts,
+                first,
+            });
+            first = next;
         }
-        target.resolve(ss, options)
-    }
-}
-
-struct ScreenVertex {
-    screen: Vec2,
-    inv_w: f32,
-    view: Vec3,
-    normal: Vec3,
-}
-
-struct Target {
-    width: u32,
-    height: u32,
-    /// 1 / distance of the nearest surface so far (0 = nothing).
-    depth: Vec<f32>,
-    colour: Vec<Vec3>,
-}
-
-impl Target {
-    fn triangle(
-        &mut self,
-        v: &[&ScreenVertex; 3],
-        uv: [Vec2; 3],
-        shade: impl Fn(Vec3, Vec3, Vec2) -> Vec3,
-    ) {
-        let [a, b, c] = [v[0].screen, v[1].screen, v[2].screen];
-        let area = edge(a, b, c);
-        if area == 0.0 || !area.is_finite() {
-            return;
-        }
-        let min = a.min(b).min(c).floor().max(Vec2::ZERO);
-        let max = a
-            .max(b)
-            .max(c)
-            .ceil()
-            .min(Vec2::new(self.width as f32, self.height as f32));
-        if min.x >= max.x || min.y >= max.y {
-            return;
-        }
-        let (x0, x1, y0, y1) = (min.x as u32, max.x as u32, min.y as u32, max.y as u32);
-        // Perspective-correct attributes: interpolate attribute / w and 1 / w.
-        let iw = Vec3::new(v[0].inv_w, v[1].inv_w, v[2].inv_w);
-        for y in y0..y1 {
-            for x in x0..x1 {
-                let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-                let mut l = Vec3::new(edge(b, c, p), edge(c, a, p), edge(a, b, p)) / area;
-                if l.x < 0.0 || l.y < 0.0 || l.z < 0.0 {
-                    continue;
-                }
-                // Top-left rule: a pixel centre exactly on a shared edge
-                // belongs to one triangle only.
-                if (l.x == 0.0 && !owns(b, c, area))
-                    || (l.y == 0.0 && !owns(c, a, area))
-                    || (l.z == 0.0 && !owns(a, b, area))
-                {
-                    continue;
-                }
-                let inv_w = l.dot(iw);
-                let i = (y * self.width + x) as usize;
-                if inv_w <= self.depth[i] {
-                    continue;
-                }
-                self.depth[i] = inv_w;
-                l = l * iw / inv_w;
-                let n = v[0].normal * l.x + v[1].normal * l.y + v[2].normal * l.z;
-                let pos = v[0].view * l.x + v[1].view * l.y + v[2].view * l.z;
-                let t = uv[0] * l.x + uv[1] * l.y + uv[2] * l.z;
-                self.colour[i] = shade(n, pos, t);
-            }
-        }
+        (out, all_in)
     }
 
-    fn resolve(&self, ss: u32, options: &RenderOptions) -> Image {
-        let (w, h) = (
-            options.width.clamp(1, MAX_IMAGE_SIDE),
-            options.height.clamp(1, MAX_IMAGE_SIDE),
-        );
+    /// Shades each sample's nearest triangle once (deferred shading: a
+    /// sample overdrawn ten times costs one shading, not ten) and averages
+    /// the samples of each pixel.
+    fn shade(&self, frame: &Frame<'_>, options: &RenderOptions) -> Image {
+        let (w, h) = image_size(options);
+        let ss = frame.ss;
+        let width = w * ss;
+        let key = options.light.normalize_or(Vec3::Z);
+        let background = Vec3::from(options.background.map(f32::from)) / 255.0;
         let mut rgb = Vec::with_capacity((w * h * 3) as usize);
         let n = (ss * ss) as f32;
         for y in 0..h {
@@ -607,8 +692,14 @@ impl Target {
                 let mut sum = Vec3::ZERO;
                 for sy in 0..ss {
                     for sx in 0..ss {
-                        let i = ((y * ss + sy) * self.width + x * ss + sx) as usize;
-                        sum += self.colour[i].clamp(Vec3::ZERO, Vec3::ONE);
+                        let (px, py) = (x * ss + sx, y * ss + sy);
+                        let id = frame.id[(py * width + px) as usize];
+                        let colour = if id == NO_TRIANGLE {
+                            background
+                        } else {
+                            frame.colour(id, px, py, key)
+                        };
+                        sum += colour.clamp(Vec3::ZERO, Vec3::ONE);
                     }
                 }
                 let c = sum / n;
@@ -620,6 +711,428 @@ impl Target {
             height: h,
             rgb,
         }
+    }
+}
+
+/// The image size a render makes: `options`' size, clamped.
+fn image_size(options: &RenderOptions) -> (u32, u32) {
+    (
+        options.width.clamp(1, MAX_IMAGE_SIDE),
+        options.height.clamp(1, MAX_IMAGE_SIDE),
+    )
+}
+
+/// What a render cost, and whether [`RenderOptions::max_work`] made it
+/// degrade.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct RenderStats {
+    /// Samples per pixel along each axis the image was drawn with: the
+    /// asked supersampling, or less when the work did not fit.
+    pub supersampling: u32,
+    /// Passes over the triangles begun (a pass that runs out of budget is
+    /// begun again with fewer samples; at most one per supersampling level).
+    pub passes: u32,
+    /// Triangles of the meshes drawn (in the last pass).
+    pub triangles: u64,
+    /// Of those, the triangles whose bounding box holds a sample centre,
+    /// which alone cost more than one step.
+    pub rasterised: u64,
+    /// Work spent over all passes, in the units of
+    /// [`RenderOptions::max_work`]: at most `max_work` a pass.
+    pub work: u64,
+    /// Samples shaded: each covered sample once, however often overdrawn.
+    pub shaded: u64,
+    /// Whether every triangle was drawn; false when even one sample a
+    /// pixel did not fit the budget and the triangles past it were left out.
+    pub complete: bool,
+}
+
+/// No triangle covers the sample.
+const NO_TRIANGLE: u32 = u32::MAX;
+
+struct ScreenVertex {
+    screen: Vec2,
+    inv_w: f32,
+    view: Vec3,
+    normal: Vec3,
+}
+
+/// One mesh ready to draw: its look, its vertices on screen and the number
+/// of its first triangle among all meshes' (the ids in the sample buffer).
+struct Projected<'r> {
+    look: &'r MeshLook,
+    texture: Option<&'r Texture>,
+    verts: Vec<ScreenVertex>,
+    first: u32,
+}
+
+/// The result of rasterising: per sample, the id of the nearest triangle.
+struct Frame<'r> {
+    ss: u32,
+    id: Vec<u32>,
+    meshes: Vec<Projected<'r>>,
+}
+
+impl Frame<'_> {
+    /// The colour of triangle `id` at sample (`x`, `y`). The interpolation
+    /// repeats the rasteriser's arithmetic step for step, so a sample is
+    /// shaded exactly as it was when every passing sample was shaded
+    /// during rasterisation.
+    fn colour(&self, id: u32, x: u32, y: u32, key: Vec3) -> Vec3 {
+        let m = &self.meshes[self.meshes.partition_point(|m| m.first <= id) - 1];
+        let ti = (id - m.first) as usize;
+        let tri = m.look.triangles[ti];
+        let v = tri.map(|i| &m.verts[i as usize]);
+        let [a, b, c] = [v[0].screen, v[1].screen, v[2].screen];
+        let area = edge(a, b, c);
+        let iw = Vec3::new(v[0].inv_w, v[1].inv_w, v[2].inv_w);
+        let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        let mut l = Vec3::new(edge(b, c, p), edge(c, a, p), edge(a, b, p)) / area;
+        let inv_w = l.dot(iw);
+        l = l * iw / inv_w;
+        let look = m.look;
+        let uv = match (m.texture, look.tex_triangles.get(ti)) {
+            (Some(_), Some(t)) if t[0] != u32::MAX => t.map(|i| look.tex_coords[i as usize]),
+            _ => [Vec2::ZERO; 3],
+        };
+        let n = v[0].normal * l.x + v[1].normal * l.y + v[2].normal * l.z;
+        let pos = v[0].view * l.x + v[1].view * l.y + v[2].view * l.z;
+        let t = uv[0] * l.x + uv[1] * l.y + uv[2] * l.z;
+        shade(look, m.texture, key, n, pos, t)
+    }
+}
+
+/// Phong shading of one sample: normal `n` and position `pos` in camera
+/// space, texture coordinates `uv`.
+fn shade(
+    look: &MeshLook,
+    texture: Option<&Texture>,
+    key: Vec3,
+    n: Vec3,
+    pos: Vec3,
+    uv: Vec2,
+) -> Vec3 {
+    let mut n = n.normalize_or(Vec3::Z);
+    let to_eye = (-pos).normalize_or(Vec3::Z);
+    // Two-sided: light the side we see.
+    if n.dot(to_eye) < 0.0 {
+        n = -n;
+    }
+    let base = match texture {
+        Some(t) => look.diffuse * t.sample(uv),
+        None => look.diffuse,
+    };
+    let lambert = 0.8 * n.dot(key).max(0.0) + 0.35 * n.dot(to_eye).max(0.0);
+    let half = (key + to_eye).normalize_or(Vec3::Z);
+    let power = (look.shininess * 128.0).max(1.0);
+    let spec = look.specular * n.dot(half).max(0.0).powf(power);
+    base * (look.ambient * 0.5 + lambert) + spec + look.emissive
+}
+
+/// The triangle's vertices, when all three exist and are in front of the
+/// camera.
+fn corners<'m>(m: &'m Projected<'_>, tri: &[u32; 3]) -> Option<[&'m ScreenVertex; 3]> {
+    // The model need not be validated: a triangle that points past its
+    // mesh's vertices is skipped, never indexed.
+    let v = [
+        m.verts.get(tri[0] as usize)?,
+        m.verts.get(tri[1] as usize)?,
+        m.verts.get(tri[2] as usize)?,
+    ];
+    // Behind the camera: the framing cameras never need clipping.
+    (!v.iter().any(|v| v.inv_w == 0.0)).then_some(v)
+}
+
+/// An upper bound of the work [`Target::draw`] does for `meshes`, close
+/// for ordinary triangles; it stops counting past `limit`.
+fn estimate(meshes: &[Projected<'_>], w: u32, h: u32, limit: u64) -> u64 {
+    let mut work = 0u64;
+    for m in meshes {
+        for tri in &m.look.triangles {
+            work += 1;
+            if let Some(v) = corners(m, tri)
+                && let Some(f) = Footprint::of([v[0].screen, v[1].screen, v[2].screen], w, h)
+            {
+                let (rows, cols) = (f.rows.len() as u64, f.cols.len() as u64);
+                // Each row costs a step and its span; spans hold the
+                // triangle's samples plus a few at its edges.
+                let fill = (rows * cols).min((f.area.abs() * 0.5) as u64 + 3 * rows);
+                work += rows + fill;
+            }
+            if work > limit {
+                return work;
+            }
+        }
+    }
+    work
+}
+
+/// The samples a triangle might cover: its screen area and the rows and
+/// columns of sample centres in its bounding box, widened by `margin`.
+struct Footprint {
+    area: f32,
+    rows: std::ops::Range<u32>,
+    cols: std::ops::Range<u32>,
+    /// How far outside the exact triangle (in samples) the f32 coverage
+    /// test may still accept a sample, with a wide safety factor.
+    margin: f64,
+    /// The largest coordinate involved, for the rounding bounds.
+    scale: f64,
+}
+
+/// The smallest integer >= `x`, within `lo..=hi` (`x` may be infinite).
+/// `f64::ceil` is a library call on baseline x86-64; this is a few
+/// instructions, and it runs for every row of every triangle.
+fn ceil_in(x: f64, lo: u32, hi: u32) -> u32 {
+    let x = x.clamp(f64::from(lo), f64::from(hi));
+    let t = x as u32;
+    if f64::from(t) < x { t + 1 } else { t }
+}
+
+/// The largest integer <= `x`, within `lo..=hi` (see [`ceil_in`]).
+fn floor_in(x: f64, lo: u32, hi: u32) -> u32 {
+    // Clamped to lo..=hi, x is not negative, so truncation is the floor.
+    x.clamp(f64::from(lo), f64::from(hi)) as u32
+}
+
+/// The end of a range of integers <= `x` (the smallest integer > `x`),
+/// within `lo..=hi`: `lo` when `x` is below it.
+fn end_in(x: f64, lo: u32, hi: u32) -> u32 {
+    if x < f64::from(lo) {
+        lo
+    } else {
+        (floor_in(x, lo, hi) + 1).min(hi)
+    }
+}
+
+impl Footprint {
+    /// `None` when the triangle is degenerate or no sample centre lies in
+    /// its bounding box: such a triangle costs O(1) however it is placed.
+    fn of([a, b, c]: [Vec2; 3], w: u32, h: u32) -> Option<Footprint> {
+        let area = edge(a, b, c);
+        if area == 0.0 || !area.is_finite() {
+            return None;
+        }
+        let lo = a.min(b).min(c);
+        let hi = a.max(b).max(c);
+        let scale = f64::from(lo.abs().max(hi.abs()).max_element().max(w.max(h) as f32));
+        // The f32 edge functions err by a few ulps of the products of
+        // coordinate differences, which is below 1e-6 * scale samples of
+        // distance; a sample further out than this is never accepted.
+        let margin = 8e-6 * scale + 1e-3;
+        // The samples the coverage test used to walk are the bounding box
+        // rounded out to whole samples, clipped to the target; of those,
+        // keep the centres k + 0.5 within [lo - margin, hi + margin]. Every
+        // sample tested below is one the bounding-box walk tested too.
+        let centres = |lo: f32, hi: f32, n: u32| {
+            let (lo, hi) = (f64::from(lo), f64::from(hi));
+            let first = ceil_in(lo - margin - 0.5, 0, n).max(floor_in(lo, 0, n));
+            let end = end_in(hi + margin - 0.5, 0, n).min(ceil_in(hi, 0, n));
+            first..end.max(first)
+        };
+        let rows = centres(lo.y, hi.y, h);
+        let cols = centres(lo.x, hi.x, w);
+        if rows.is_empty() || cols.is_empty() {
+            return None;
+        }
+        Some(Footprint {
+            area,
+            rows,
+            cols,
+            margin,
+            scale,
+        })
+    }
+}
+
+/// The columns a triangle can cover along each sample row: x between the
+/// largest of its lower bounds and the smallest of its upper bounds, each
+/// `c0 + k * y`, one per edge (the edges moved out by the margin), and the
+/// rows its nearly horizontal edges leave.
+struct Spans {
+    lower: [(f64, f64); 3],
+    n_lower: usize,
+    upper: [(f64, f64); 3],
+    n_upper: usize,
+    rows: std::ops::Range<u32>,
+}
+
+impl Spans {
+    fn new([a, b, c]: [Vec2; 3], f: &Footprint) -> Spans {
+        let mut s = Spans {
+            lower: [(0.0, 0.0); 3],
+            n_lower: 0,
+            upper: [(0.0, 0.0); 3],
+            n_upper: 0,
+            rows: f.rows.clone(),
+        };
+        let sign = if f.area > 0.0 { 1.0 } else { -1.0 };
+        for (p0, p1) in [(b, c), (c, a), (a, b)] {
+            let (x0, y0) = (f64::from(p0.x), f64::from(p0.y));
+            let (dx, dy) = (f64::from(p1.x) - x0, f64::from(p1.y) - y0);
+            // Inside means sign * (dx * (y - y0) - dy * (x - x0)) >= 0; an
+            // accepted sample meets it with -margin * length on the right.
+            let ml = f.margin * (dx * dx + dy * dy).sqrt();
+            if dy.abs() < 1e-3 {
+                // Dividing by a tiny dy would amplify rounding: drop the x
+                // term, widened by its largest value over the columns, and
+                // bound the rows instead.
+                let reach = (f64::from(f.cols.start) - x0)
+                    .abs()
+                    .max((f64::from(f.cols.end) - x0).abs())
+                    + 1.0;
+                let slack = ml + dy.abs() * reach;
+                let sdx = sign * dx;
+                // sdx * (y - y0) >= -slack, for row centres y = row + 0.5.
+                let n = f.rows.end;
+                if sdx > 0.0 {
+                    let y = y0 - slack / sdx;
+                    let y = y - 1e-9 * (y.abs() + 1.0);
+                    s.rows.start = s.rows.start.max(ceil_in(y - 0.5, 0, n));
+                } else if sdx < 0.0 {
+                    let y = y0 + slack / -sdx;
+                    let y = y + 1e-9 * (y.abs() + 1.0);
+                    s.rows.end = s.rows.end.min(end_in(y - 0.5, 0, n));
+                }
+                continue;
+            }
+            // sign*dy*(x - x0) <= sign*dx*(y - y0) + ml, that is x on one
+            // side of x0 + (dx * (y - y0) + sign * ml) / dy.
+            let k = dx / dy;
+            let c0 = x0 + (sign * ml - dx * y0) / dy;
+            // f64 rounding in c0 + k * y, with a wide safety factor.
+            let slack = 1e-12 * (c0.abs() + k.abs() * (f.scale + 1.0) + f.scale) + 1e-6;
+            if sign * dy > 0.0 {
+                s.upper[s.n_upper] = (c0 + slack, k);
+                s.n_upper += 1;
+            } else {
+                s.lower[s.n_lower] = (c0 - slack, k);
+                s.n_lower += 1;
+            }
+        }
+        s
+    }
+
+    /// The columns of row `y` (within `cols`) the triangle can cover.
+    fn columns(&self, y: u32, cols: &std::ops::Range<u32>) -> std::ops::Range<u32> {
+        let yc = f64::from(y) + 0.5;
+        let xl = self.lower[..self.n_lower]
+            .iter()
+            .fold(f64::NEG_INFINITY, |m, &(c0, k)| m.max(c0 + k * yc));
+        let xr = self.upper[..self.n_upper]
+            .iter()
+            .fold(f64::INFINITY, |m, &(c0, k)| m.min(c0 + k * yc));
+        // Centres x + 0.5 within [xl, xr].
+        let x0 = ceil_in(xl - 0.5, cols.start, cols.end);
+        let x1 = end_in(xr - 0.5, cols.start, cols.end);
+        x0..x1.max(x0)
+    }
+}
+
+/// Triangles whose footprint holds at most this many samples are tested
+/// sample by sample; larger ones first narrow each row to its span.
+const SMALL_FOOTPRINT: u64 = 24;
+
+struct Target {
+    width: u32,
+    height: u32,
+    /// 1 / distance of the nearest surface so far (0 = nothing).
+    depth: Vec<f32>,
+    /// The nearest triangle's id, or [`NO_TRIANGLE`].
+    id: Vec<u32>,
+    /// Work done so far: a step per triangle, per row and per sample tested.
+    work: u64,
+    max_work: u64,
+    rasterised: u64,
+}
+
+/// The budget ran out.
+struct Exhausted;
+
+impl Target {
+    /// Draws every triangle of `meshes` in order; false when the budget ran
+    /// out first.
+    fn draw(&mut self, meshes: &[Projected<'_>]) -> bool {
+        for m in meshes {
+            for (ti, tri) in m.look.triangles.iter().enumerate() {
+                if self.work >= self.max_work {
+                    return false;
+                }
+                self.work += 1;
+                let Some(v) = corners(m, tri) else {
+                    continue;
+                };
+                if self.triangle(&v, m.first + ti as u32).is_err() {
+                    return false;
+                }
+            }
+        }
+        true
+    }
+
+    fn triangle(&mut self, v: &[&ScreenVertex; 3], id: u32) -> Result<(), Exhausted> {
+        let [a, b, c] = [v[0].screen, v[1].screen, v[2].screen];
+        let Some(f) = Footprint::of([a, b, c], self.width, self.height) else {
+            return Ok(());
+        };
+        self.rasterised += 1;
+        let area = f.area;
+        let small =
+            u64::from(f.rows.len() as u32) * u64::from(f.cols.len() as u32) <= SMALL_FOOTPRINT;
+        let spans = (!small).then(|| Spans::new([a, b, c], &f));
+        let rows = spans.as_ref().map_or(f.rows.clone(), |s| s.rows.clone());
+        // Top-left rule: a sample centre exactly on a shared edge belongs
+        // to one triangle only.
+        let own = [owns(b, c, area), owns(c, a, area), owns(a, b, area)];
+        let iw = Vec3::new(v[0].inv_w, v[1].inv_w, v[2].inv_w);
+        // A sample whose edge value has the wrong sign and is at least this
+        // large has a negative barycentric (the quotient cannot underflow
+        // to -0.0), so it is rejected without dividing.
+        let sure = (area.abs() * 2f32.powi(-100)).max(f32::MIN_POSITIVE);
+        let sign = if area > 0.0 { 1.0f32 } else { -1.0 };
+        // edge(p0, p1, p) = (p1.x - p0.x) * (p.y - p0.y) - (p1.y - p0.y) * (p.x - p0.x),
+        // evaluated in the same order, its row-constant parts hoisted: the
+        // bits are those of `edge`.
+        let pairs = [(b, c), (c, a), (a, b)];
+        let d = pairs.map(|(p0, p1)| (p1.x - p0.x, p1.y - p0.y));
+        for y in rows {
+            // Only samples the coverage test rejects are skipped, so the
+            // pixels are those of testing the whole bounding box.
+            let cols = spans
+                .as_ref()
+                .map_or(f.cols.clone(), |s| s.columns(y, &f.cols));
+            let cost = 1 + u64::from(cols.len() as u32);
+            if self.work + cost > self.max_work {
+                return Err(Exhausted);
+            }
+            self.work += cost;
+            let py = y as f32 + 0.5;
+            let row = [0, 1, 2].map(|i| d[i].0 * (py - pairs[i].0.y));
+            for x in cols {
+                let px = x as f32 + 0.5;
+                let e = [0, 1, 2].map(|i| row[i] - d[i].1 * (px - pairs[i].0.x));
+                if e.iter().any(|&e| e * sign < -sure) {
+                    continue;
+                }
+                let l = Vec3::from(e) / area;
+                if l.x < 0.0 || l.y < 0.0 || l.z < 0.0 {
+                    continue;
+                }
+                if (l.x == 0.0 && !own[0]) || (l.y == 0.0 && !own[1]) || (l.z == 0.0 && !own[2]) {
+                    continue;
+                }
+                // Early depth test: only the depth and the triangle's id are
+                // kept; the survivor of each sample is shaded once, later.
+                let inv_w = l.dot(iw);
+                let i = (y * self.width + x) as usize;
+                if inv_w <= self.depth[i] {
+                    continue;
+                }
+                self.depth[i] = inv_w;
+                self.id[i] = id;
+            }
+        }
+        Ok(())
     }
 }
 
