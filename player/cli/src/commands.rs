@@ -161,9 +161,13 @@ impl<'a> Stage<'a> {
         }
     }
 
-    fn image(&self, state: &FapState, out: &mut player::DeformedFace) -> Image {
+    /// One frame; a model too costly to draw whole within the render budget
+    /// (even at one sample a pixel) is an error, never a partial picture.
+    fn image(&self, state: &FapState, out: &mut player::DeformedFace) -> Result<Image> {
         self.engine.evaluate_with(state, out, Threads::Single);
-        self.renderer.render(out, &self.camera, &self.options)
+        self.renderer
+            .try_render(out, &self.camera, &self.options)
+            .map_err(fail::runtime)
     }
 
     /// Renders `states` on every core; `done` gets each image in order.
@@ -174,7 +178,7 @@ impl<'a> Stage<'a> {
         done: &mut dyn FnMut(usize, Image) -> Result<()>,
     ) -> Result<()> {
         let states: Vec<FapState> = states.into_iter().cloned().collect();
-        self.renderer.render_states(
+        self.renderer.try_render_states(
             self.engine,
             &states,
             &self.camera,
@@ -473,7 +477,7 @@ fn render(args: &RenderArgs) -> Result<()> {
     }
     let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
     let mut out = engine.new_output();
-    let image = stage.image(&state, &mut out);
+    let image = stage.image(&state, &mut out)?;
     write_file(&path, &png_of(&image)?)?;
     println!(
         "wrote {} ({} x {})",

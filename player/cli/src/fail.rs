@@ -88,3 +88,10 @@ pub fn invalid(error: impl Into<anyhow::Error>) -> Failure {
 pub fn read_file(path: &Path) -> Result<Vec<u8>> {
     facekit_io::read_file(path).map_err(crate::load::io_failure)
 }
+
+/// A frame the renderer cannot draw within its budget is a runtime failure.
+impl From<facekit_render::RenderError> for Failure {
+    fn from(e: facekit_render::RenderError) -> Failure {
+        Failure::new(Kind::Runtime, e)
+    }
+}
