@@ -364,7 +364,7 @@ pub(crate) fn read_bifs<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> 
                 .flat_map(|&k| slopes[k * intervals..(k + 1) * intervals].iter().copied())
                 .collect();
             let table = MeshTable::from_slopes(mesh, borders, sorted, &sorted_slopes, unit)
-                .map_err(|e| mf.err("intervalBorders", e.to_string()))?;
+                .map_err(|e| mf.err_caused("intervalBorders", e))?;
             fat.meshes.push(table);
         }
         for d in tf.nodes("faceDefTransform")? {

@@ -43,8 +43,14 @@ pub enum FormatError {
         line: usize,
         /// 1-based column, in characters.
         column: usize,
-        /// What is wrong.
+        /// What is wrong (including the cause's text, so the message reads
+        /// whole on its own).
         message: String,
+        /// The typed error behind the message, where there is one (a
+        /// `ModelError` of the model the file describes, a `SlopeError` of a
+        /// BIFS table, a feature point label that does not parse).
+        #[source]
+        cause: Option<Box<dyn std::error::Error + Send + Sync>>,
     },
 }
 

@@ -49,7 +49,18 @@ impl<'a> Ctx<'a> {
             line,
             column,
             message: message.into(),
+            cause: None,
         }
+    }
+
+    /// [`Ctx::err`] with the typed error behind the message kept as its
+    /// source.
+    pub(crate) fn err_caused(
+        &self,
+        offset: usize,
+        cause: impl std::error::Error + Send + Sync + 'static,
+    ) -> FormatError {
+        with_cause(self.err(offset, cause.to_string()), cause)
     }
 
     pub(crate) fn node_err(&self, n: NodeView<'_>, message: impl Into<String>) -> FormatError {
@@ -77,6 +88,30 @@ impl<'a> Ctx<'a> {
     }
 }
 
+/// `e` with `cause` as its source (an `At` error; others are returned as
+/// they are).
+fn with_cause(
+    e: FormatError,
+    cause: impl std::error::Error + Send + Sync + 'static,
+) -> FormatError {
+    match e {
+        FormatError::At {
+            file,
+            line,
+            column,
+            message,
+            ..
+        } => FormatError::At {
+            file,
+            line,
+            column,
+            message,
+            cause: Some(Box::new(cause)),
+        },
+        other => other,
+    }
+}
+
 /// Typed field access with positioned errors.
 pub(crate) struct Fields<'a> {
     pub ctx: &'a Ctx<'a>,
@@ -94,6 +129,16 @@ impl<'a> Fields<'a> {
 
     pub fn err(&self, name: &str, message: impl Into<String>) -> FormatError {
         self.ctx.field_err(self.node, name, message)
+    }
+
+    /// [`Fields::err`] with the typed error behind the message kept as its
+    /// source.
+    pub fn err_caused(
+        &self,
+        name: &str,
+        cause: impl std::error::Error + Send + Sync + 'static,
+    ) -> FormatError {
+        with_cause(self.err(name, cause.to_string()), cause)
     }
 
     /// The floats of a number-typed field (its default when not written); the parser gives
@@ -481,7 +526,7 @@ pub(crate) fn validate_at(
                 }
                 _ => spans.model,
             };
-            Err(ctx.err(offset, e.to_string()))
+            Err(ctx.err_caused(offset, e))
         }
     }
 }
@@ -763,12 +808,9 @@ fn read_fdp<'a>(
     }
     let mut points = BTreeMap::new();
     let mut add = |field: &str, label: &str, b: FeaturePointBinding| -> Result<(), FormatError> {
-        let p: FeaturePoint =
-            label
-                .parse()
-                .map_err(|e: crate::feature_points::ParseFeaturePointError| {
-                    f.err(field, e.to_string())
-                })?;
+        let p: FeaturePoint = label
+            .parse()
+            .map_err(|e: crate::feature_points::ParseFeaturePointError| f.err_caused(field, e))?;
         if points.insert(p, b).is_some() {
             return Err(f.err(field, format!("feature point {p} is bound twice")));
         }

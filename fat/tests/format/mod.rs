@@ -261,3 +261,25 @@ fn negative_zero_in_a_field_equal_to_its_default_keeps_its_sign_bit() {
         m.meshes[0].material.specular.map(f32::to_bits)
     );
 }
+
+/// A malformed file says where (file:line:column) and keeps the typed error
+/// behind its message as the source.
+#[test]
+fn a_bad_feature_point_label_keeps_its_typed_cause() {
+    let m = sample::sample_face();
+    let text = fat::format::write(&m).unwrap();
+    // The FDP node (after the PROTO declarations) binds 2.1 first.
+    let fdp = text.rfind("FaceKitFDP {").expect("an FDP node");
+    let label = fdp + text[fdp..].find("\"2.1\"").expect("2.1 bound");
+    let bad = format!("{}\"2.x\"{}", &text[..label], &text[label + 5..]);
+    let err = fat::format::read(&bad, "bad-label.wrl").unwrap_err();
+    assert!(err.position().is_some(), "{err}");
+    let cause = std::error::Error::source(&err).expect("a cause");
+    assert!(
+        cause
+            .downcast_ref::<fat::feature_points::ParseFeaturePointError>()
+            .is_some(),
+        "{cause:?}"
+    );
+    assert!(err.to_string().contains("2.x"), "{err}");
+}

@@ -255,3 +255,49 @@ fn oversized_requests_are_clamped() {
     assert_eq!((img.width, img.height), (facekit_render::MAX_IMAGE_SIDE, 1));
     assert_eq!(img.rgb.len(), img.width as usize * 3);
 }
+
+/// The renderer takes models that were never validated: a triangle that
+/// points past its mesh's vertices is skipped, never indexed.
+#[test]
+fn an_unvalidated_model_with_bad_indices_renders_without_panicking() {
+    let model = fat::FaceModel {
+        meshes: vec![fat::Mesh {
+            positions: vec![
+                glam::Vec3::new(-1.0, -1.0, 0.0),
+                glam::Vec3::new(1.0, -1.0, 0.0),
+                glam::Vec3::new(0.0, 1.0, 0.0),
+            ],
+            // One good triangle, one past the end, texture indices past the end.
+            triangles: vec![[0, 1, 2], [0, 1, 99]],
+            tex_triangles: vec![[0, 1, 7], [0, 0, 0]],
+            ..Default::default()
+        }],
+        ..Default::default()
+    };
+    assert!(model.validate().is_err(), "the model is broken on purpose");
+    // The engine refuses it, so build the deformed face by hand.
+    let mut mesh = player::DeformedMesh::default();
+    mesh.positions = model.meshes[0].positions.clone();
+    mesh.normals = vec![glam::Vec3::Z; 3];
+    let face = player::DeformedFace {
+        meshes: vec![mesh],
+        transforms: vec![],
+        mesh_world: vec![glam::Mat4::IDENTITY],
+        head: glam::Mat4::IDENTITY,
+    };
+    let renderer = facekit_render::Renderer::new(&model, &Default::default());
+    let options = facekit_render::RenderOptions {
+        width: 32,
+        height: 32,
+        ..Default::default()
+    };
+    let camera = facekit_render::Camera::framing(&face, &options);
+    let image = renderer.render(&face, &camera, &options);
+    let background = options.background;
+    let drawn = image
+        .rgb
+        .chunks_exact(3)
+        .filter(|p| *p != background)
+        .count();
+    assert!(drawn > 0, "the good triangle is drawn");
+}
