@@ -54,7 +54,6 @@ fn gcd(a: u32, b: u32) -> u32 {
     if b == 0 { a } else { gcd(b, a % b) }
 }
 
-
 /// Sound that goes with the animation.
 #[derive(Clone, Debug, PartialEq)]
 pub enum Audio {
@@ -168,7 +167,10 @@ mod tests {
     fn frame_rates_become_fractions() {
         assert_eq!(StreamInfo::fps_fraction(25.0), Some((25, 1)));
         assert_eq!(StreamInfo::fps_fraction(12.5), Some((25, 2)));
-        assert_eq!(StreamInfo::fps_fraction(29.97002997002997), Some((30_000, 1001)));
+        assert_eq!(
+            StreamInfo::fps_fraction(29.97002997002997),
+            Some((30_000, 1001))
+        );
         assert_eq!(StreamInfo::fps_fraction(23.976), Some((24_000, 1001)));
         assert_eq!(StreamInfo::fps_fraction(0.5), Some((1, 2)));
         for bad in [0.0, -1.0, f64::NAN, f64::INFINITY, 2e6] {

@@ -21,7 +21,7 @@ fn frame() -> impl Strategy<Value = FapFrame> {
         .prop_map(|(time_us, mask, values, v, e)| FapFrame {
             time_us,
             // `frame_to_abi` writes FAPs 1..=68 only.
-                mask: FapMask(mask & FapMask::ALL.0),
+            mask: FapMask(mask & FapMask::ALL.0),
             values: values.try_into().unwrap(),
             viseme: Viseme {
                 select1: v.0,
