@@ -85,3 +85,73 @@ fn error_chain(e: &dyn std::error::Error) -> String {
     }
     text
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn encoded(format: image::ImageFormat) -> Vec<u8> {
+        let img =
+            image::RgbImage::from_fn(4, 2, |x, y| image::Rgb([x as u8 * 60, y as u8 * 100, 7]));
+        let mut out = Vec::new();
+        image::DynamicImage::ImageRgb8(img)
+            .write_to(&mut std::io::Cursor::new(&mut out), format)
+            .unwrap();
+        out
+    }
+
+    #[test]
+    fn png_and_jpeg_stay_as_they_are_bmp_and_gif_become_png() {
+        use image::ImageFormat as F;
+        for format in [F::Png, F::Jpeg] {
+            let bytes = encoded(format);
+            assert_eq!(to_png_or_jpeg(&bytes).unwrap(), bytes, "{format:?}");
+        }
+        for format in [F::Bmp, F::Gif] {
+            let png = to_png_or_jpeg(&encoded(format)).unwrap();
+            assert_eq!(image::guess_format(&png).unwrap(), F::Png, "{format:?}");
+            let back = image::load_from_memory(&png).unwrap();
+            assert_eq!((back.width(), back.height()), (4, 2));
+        }
+        assert!(to_png_or_jpeg(b"not an image").is_err());
+    }
+
+    #[test]
+    fn the_textures_a_model_names_are_read_from_its_folder() {
+        let dir = std::env::temp_dir().join(format!("facekit-io-images-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        std::fs::write(dir.join("skin.jpg"), encoded(image::ImageFormat::Jpeg)).unwrap();
+        std::fs::write(dir.join("eye.bmp"), encoded(image::ImageFormat::Bmp)).unwrap();
+        let mut model = FaceModel::default();
+        for (name, texture) in [
+            ("skin", "skin.jpg"),
+            ("eye", "eye.bmp"),
+            ("hair", "../hair.png"),
+        ] {
+            let mut mesh = fat::Mesh {
+                name: name.into(),
+                ..Default::default()
+            };
+            mesh.material.texture = Some(texture.into());
+            model.meshes.push(mesh);
+        }
+        let (images, warnings) = read_images(&model, &ReadPolicy::for_model(&dir));
+        assert_eq!(images.len(), 2);
+        assert_eq!(
+            image::guess_format(&images["skin.jpg"]).unwrap(),
+            image::ImageFormat::Jpeg
+        );
+        assert_eq!(
+            image::guess_format(&images["eye.bmp"]).unwrap(),
+            image::ImageFormat::Png
+        );
+        assert_eq!(warnings.len(), 1, "{warnings:?}");
+        assert!(
+            warnings[0].0.contains("outside the model's folder"),
+            "{}",
+            warnings[0]
+        );
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
+}

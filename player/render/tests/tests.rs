@@ -301,3 +301,32 @@ fn an_unvalidated_model_with_bad_indices_renders_without_panicking() {
         .count();
     assert!(drawn > 0, "the good triangle is drawn");
 }
+
+/// Textures come through the `image` crate: JPEG, BMP and GIF decode like PNG.
+#[test]
+fn jpeg_bmp_and_gif_textures_decode() {
+    let img = image::RgbImage::from_fn(8, 4, |x, _| image::Rgb([x as u8 * 30, 200, 10]));
+    for format in [
+        image::ImageFormat::Png,
+        image::ImageFormat::Jpeg,
+        image::ImageFormat::Bmp,
+        image::ImageFormat::Gif,
+    ] {
+        let mut bytes = Vec::new();
+        image::DynamicImage::ImageRgb8(img.clone())
+            .write_to(&mut std::io::Cursor::new(&mut bytes), format)
+            .unwrap();
+        let t = Texture::decode("t", &bytes).unwrap_or_else(|e| panic!("{format:?}: {e}"));
+        assert_eq!(
+            (t.width, t.height, t.rgba.len()),
+            (8, 4, 8 * 4 * 4),
+            "{format:?}"
+        );
+        // The green channel survives every codec (JPEG within its loss).
+        assert!(
+            t.rgba.chunks_exact(4).all(|p| p[1].abs_diff(200) < 24),
+            "{format:?}"
+        );
+    }
+    assert!(Texture::decode("t", b"not an image").is_err());
+}
