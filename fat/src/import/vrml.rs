@@ -23,7 +23,7 @@
 //! - `Switch` shows its `whichChoice` child (none for -1), `LOD` its first
 //!   level; `Group`, `Anchor`, `Billboard`, `Collision` and X3D grouping nodes
 //!   their children. `Inline` is not fetched (noted in the metadata);
-//! - polygons are triangulated by [`triangulate`](super::triangulate): a
+//! - polygons are triangulated by [`triangulate`]: a
 //!   constrained Delaunay triangulation in the polygon's own plane, kept to
 //!   the inside of its outline, whatever `convex` says (files often claim
 //!   convexity they do not have), for concave polygons, polygons of many
