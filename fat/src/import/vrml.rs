@@ -79,6 +79,17 @@ pub const MAX_VERTICES: usize = 1 << 25;
 /// Deepest path through the scene graph (a USE inside its own DEF loops).
 const MAX_DEPTH: usize = 4096;
 
+/// Most nodes the walk may visit, counting each node once per path that
+/// reaches it: USEs nested in USEs multiply a small file's paths
+/// exponentially (`DEF B1 Group { children [ USE B0 USE B0 ] }` 24 deep is
+/// 16 million paths in 1 KB), so the budget is checked as the walk grows
+/// and such a file fails in well under a second.
+pub const MAX_PLACED_NODES: usize = 1 << 22;
+
+/// Most meshes (Shapes placed by every path that reaches them) a scene may
+/// import into.
+pub const MAX_MESHES: usize = 1 << 18;
+
 /// Imports a plain VRML97 / X3D classic scene from its bytes (UTF-8, UTF-16
 /// with a BOM, or gzip); `file` names it in errors.
 pub fn import(bytes: &[u8], file: &str) -> Result<FaceModel, ImportError> {
@@ -149,6 +160,7 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
         meshes: Vec::new(),
         coords: Vec::new(),
         names: HashSet::new(),
+        next_suffix: Default::default(),
         vertices: 0,
         shapes: 0,
         dropped_polygons: 0,
@@ -165,7 +177,17 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
         .rev()
         .map(|&r| (r, Mat4::IDENTITY, 0))
         .collect();
+    let mut placed = 0usize;
     while let Some((id, m, depth)) = stack.pop() {
+        placed += 1;
+        if placed > MAX_PLACED_NODES {
+            return Err(ImportError::in_file(
+                file,
+                ImportErrorKind::Unsupported(format!(
+                    "the scene places more than {MAX_PLACED_NODES} nodes once every USE is expanded (DEF/USE nested in each other)"
+                )),
+            ));
+        }
         if depth > MAX_DEPTH {
             return Err(ImportError::in_file(
                 file,
@@ -339,6 +361,9 @@ struct Walker<'a> {
     /// Per mesh: its Coordinate node and the world matrix it was placed with.
     coords: Vec<(NodeId, Mat4)>,
     names: HashSet<String>,
+    /// Per base name, the next `_k` suffix to try: a DEF used 16,000 times
+    /// would otherwise test `_2`, `_3` ... from the start for every use.
+    next_suffix: std::collections::HashMap<String, usize>,
     vertices: usize,
     shapes: usize,
     dropped_polygons: usize,
@@ -436,16 +461,29 @@ impl Walker<'_> {
             return Ok(());
         }
         self.shapes += 1;
+        if self.shapes > MAX_MESHES {
+            return Err(ImportError::in_file(
+                self.file,
+                ImportErrorKind::Unsupported(format!(
+                    "the scene places more than {MAX_MESHES} Shapes once every USE is expanded"
+                )),
+            ));
+        }
         let base = node
             .def
             .clone()
             .or_else(|| geom.def.clone())
             .unwrap_or_else(|| format!("Shape{}", self.shapes));
         let mut name = base.clone();
-        let mut k = 2;
-        while self.names.contains(&name) {
-            name = format!("{base}_{k}");
-            k += 1;
+        if self.names.contains(&name) {
+            let k = self.next_suffix.entry(base.clone()).or_insert(2);
+            loop {
+                name = format!("{base}_{k}");
+                *k += 1;
+                if !self.names.contains(&name) {
+                    break;
+                }
+            }
         }
         self.names.insert(name.clone());
 

@@ -364,3 +364,51 @@ fn x3d_triangle_sets_become_meshes() {
         "{e}"
     );
 }
+
+/// DEF/USE sharing costs what the file holds, not the square of its USEs,
+/// and USEs nested in USEs meet a budget as the walk grows.
+mod sharing {
+    use super::*;
+
+    const SHAPE: &str = "Shape { geometry IndexedFaceSet { coord Coordinate { point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2 -1] } }";
+
+    #[test]
+    fn sixteen_thousand_uses_of_one_shape_import_with_unique_names() {
+        let mut text = format!("#VRML V2.0 utf8\nDEF S {SHAPE}\n");
+        text.push_str(&"USE S\n".repeat(16_000));
+        let m = vrml::import(text.as_bytes(), "uses.wrl").unwrap();
+        assert_eq!(m.meshes.len(), 16_001);
+        assert_eq!(m.meshes[0].name, "S");
+        assert_eq!(m.meshes[1].name, "S_2");
+        assert_eq!(m.meshes[16_000].name, "S_16001");
+        let names: std::collections::HashSet<&str> =
+            m.meshes.iter().map(|x| x.name.as_str()).collect();
+        assert_eq!(names.len(), 16_001, "every name unique");
+    }
+
+    fn doubling(depth: usize, leaf: &str) -> String {
+        let mut text = format!("#VRML V2.0 utf8\nDEF B0 {leaf}\n");
+        for i in 1..=depth {
+            text.push_str(&format!(
+                "DEF B{i} Group {{ children [ USE B{} USE B{} ] }}\n",
+                i - 1,
+                i - 1
+            ));
+        }
+        text
+    }
+
+    #[test]
+    fn doubling_chains_succeed_or_meet_the_budget() {
+        // 16 deep: 2^17 - 1 Shapes, within the budget.
+        let m = vrml::import(doubling(16, SHAPE).as_bytes(), "double16.wrl").unwrap();
+        assert_eq!(m.meshes.len(), (1 << 17) - 1);
+        // 24 deep: 2^25 Shapes would be placed; the Shape budget stops it.
+        let err = vrml::import(doubling(24, SHAPE).as_bytes(), "double24.wrl").unwrap_err();
+        assert!(matches!(err.kind, ImportErrorKind::Unsupported(_)), "{err}");
+        assert!(err.to_string().contains("Shapes"), "{err}");
+        // Empty Groups doubled: no Shape at all, the node budget stops the walk.
+        let err = vrml::import(doubling(30, "Group {}").as_bytes(), "groups.wrl").unwrap_err();
+        assert!(err.to_string().contains("nodes"), "{err}");
+    }
+}

@@ -337,7 +337,12 @@ fn glb_note(glb: &facekit_gltf::Glb) -> String {
 fn info(model: &str) -> Result<()> {
     let loaded = load::model(model)?;
     let m = &loaded.model;
-    print!("{}: {}\n{}", loaded.label, m.name, m.summary());
+    say!(
+        "{}: {}\n{}",
+        loaded.label,
+        m.name,
+        m.summary().to_string().trim_end()
+    );
     Ok(())
 }
 
@@ -356,12 +361,12 @@ fn play(args: &PlayArgs) -> Result<()> {
         OutputKind::Glb(path) => {
             let glb = glb_bytes(&loaded, &engine, Some((&recording, &label)))?;
             write_file(&path, &glb.bytes)?;
-            println!("wrote {} ({})", path.display(), glb_note(&glb));
+            say!("wrote {} ({})", path.display(), glb_note(&glb));
         }
         OutputKind::Frames(dir) => {
             let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
             let dir = write_frames(&stage, &recording, &dir)?;
-            println!(
+            say!(
                 "wrote {} PNG frames ({seconds:.2} s) to {}",
                 recording.len(),
                 dir.display()
@@ -370,7 +375,7 @@ fn play(args: &PlayArgs) -> Result<()> {
         OutputKind::Sheet(path) => {
             let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
             write_sheet(&stage, &recording, args.sheet_frames, &path)?;
-            println!(
+            say!(
                 "wrote {} (contact sheet of {} of {} frames)",
                 path.display(),
                 args.sheet_frames.min(recording.len()),
@@ -479,7 +484,7 @@ fn render(args: &RenderArgs) -> Result<()> {
     let mut out = engine.new_output();
     let image = stage.image(&state, &mut out)?;
     write_file(&path, &png_of(&image)?)?;
-    println!(
+    say!(
         "wrote {} ({} x {})",
         path.display(),
         image.width,
@@ -493,7 +498,7 @@ fn convert(model: &str, out: &str) -> Result<()> {
     prepare_output(Path::new(out))?;
     let note = facekit_io::write_model(&loaded.model, &loaded.images, Path::new(out))
         .map_err(load::io_failure)?;
-    println!("{note}");
+    say!("{note}");
     Ok(())
 }
 
@@ -532,7 +537,7 @@ fn import(kind: ImportKind) -> Result<()> {
         }
     };
     let model = model.map_err(load::io_failure)?;
-    println!(
+    say!(
         "imported {} ({} meshes, {} FATs)",
         model.name,
         model.meshes.len(),
@@ -552,7 +557,7 @@ fn import(kind: ImportKind) -> Result<()> {
     prepare_output(Path::new(&out))?;
     let note =
         facekit_io::write_model(&model, &images, Path::new(&out)).map_err(load::io_failure)?;
-    println!("{note}");
+    say!("{note}");
     Ok(())
 }
 
@@ -567,7 +572,7 @@ fn plugins_list() -> Result<()> {
         .iter()
         .map(|d| d.display().to_string())
         .collect();
-    println!(
+    say!(
         "search path: {}",
         if dirs.is_empty() {
             "(empty)".into()
@@ -576,10 +581,10 @@ fn plugins_list() -> Result<()> {
         }
     );
     if found.plugins.is_empty() {
-        println!("no plugins found");
+        say!("no plugins found");
     }
     for p in &found.plugins {
-        println!(
+        say!(
             "{}  {} {}  (ABI {}.{})  {}",
             p.id,
             p.name,
@@ -589,7 +594,7 @@ fn plugins_list() -> Result<()> {
             p.path.display()
         );
         if let Some(d) = &p.description {
-            println!("    {d}");
+            say!("    {d}");
         }
     }
     for problem in &found.problems {
@@ -634,7 +639,7 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
         encoded.bytes.len(),
         encoder.coded_fps(),
     );
-    println!(
+    say!(
         "wrote {output}: {} frames ({} intra, {} predicted), {:.2} s at {} fps, {} bytes, {:.3} kbit/s",
         s.frames,
         encoded.intra_frames,
@@ -644,9 +649,11 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
         s.bytes,
         s.bitrate_kbps
     );
-    println!(
+    say!(
         "error against {input} (fap_quant {quant}): RMS {:.3} FAPU, max {:.3} FAPU over {} values",
-        s.rms_error, s.max_error, s.values
+        s.rms_error,
+        s.max_error,
+        s.values
     );
     Ok(())
 }
@@ -675,7 +682,7 @@ fn decode(input: &str, output: &str) -> Result<()> {
         fap_codec::text::write_fap_file(Vec::new(), &header, &frames).map_err(fail::runtime)?;
     write_file(Path::new(output), &text)?;
     let s = fap_codec::fba::CodecSummary::compare(&frames, &frames, size, fps);
-    println!(
+    say!(
         "wrote {output}: {} frames, {:.2} s at {fps} fps; the stream is {size} bytes, {:.3} kbit/s{}",
         s.frames,
         s.duration_s,
@@ -731,17 +738,17 @@ fn demo(out: &str, size: u32) -> Result<()> {
     );
     write_sheet(&sheet_stage, &recording, 16, &sheet_path)?;
 
-    println!(
+    say!(
         "facekit demo: the built-in face played by the built-in sequence ({:.1} s at 25 fps)",
         recording.samples().last().map_or(0.0, |s| s.time_s) + 0.04
     );
-    println!("  {}  ({})", glb_path.display(), glb_note(&glb));
-    println!(
+    say!("  {}  ({})", glb_path.display(), glb_note(&glb));
+    say!(
         "  {}/  ({} PNG frames, {size} x {size})",
         frames.display(),
         recording.len()
     );
-    println!("  {}  (16 frames)", sheet_path.display());
-    println!("done in {:.1} s", start.elapsed().as_secs_f64());
+    say!("  {}  (16 frames)", sheet_path.display());
+    say!("done in {:.1} s", start.elapsed().as_secs_f64());
     Ok(())
 }

@@ -95,3 +95,17 @@ impl From<facekit_render::RenderError> for Failure {
         Failure::new(Kind::Runtime, e)
     }
 }
+
+/// Writes one line to stdout; a reader that closed the pipe ends the run
+/// quietly (exit 0: it had what it wanted), any other failure is reported.
+pub fn write_stdout_line(args: std::fmt::Arguments<'_>) {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    if let Err(e) = out.write_fmt(args).and_then(|()| out.write_all(b"\n")) {
+        if e.kind() == std::io::ErrorKind::BrokenPipe {
+            std::process::exit(0);
+        }
+        eprintln!("error: cannot write to stdout: {e}");
+        std::process::exit(i32::from(Kind::Runtime.code()));
+    }
+}

@@ -9,6 +9,14 @@
 
 #![forbid(unsafe_code)]
 
+/// `println!` that treats a closed stdout (`facekit info m.wrl | head`) as
+/// the reader's choice: the run ends quietly instead of panicking.
+macro_rules! say {
+    ($($arg:tt)*) => {
+        $crate::fail::write_stdout_line(format_args!($($arg)*))
+    };
+}
+
 mod commands;
 mod fail;
 mod load;
