@@ -14,6 +14,14 @@ pub struct Sample {
     pub state: FapState,
 }
 
+// The renderer takes any slice of things that are states, so a recording's
+// samples render without copying their states out first.
+impl std::borrow::Borrow<FapState> for Sample {
+    fn borrow(&self) -> &FapState {
+        &self.state
+    }
+}
+
 /// Output frames in time order. Times and states are kept together, one
 /// [`Sample`] each, and [`Recording::push`] refuses a time that does not come
 /// after the last, so a recording always has strictly increasing, finite

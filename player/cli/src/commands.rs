@@ -171,16 +171,15 @@ impl<'a> Stage<'a> {
     }
 
     /// Renders `states` on every core; `done` gets each image in order.
-    fn images<'s>(
+    fn images<S: std::borrow::Borrow<FapState> + Sync>(
         &self,
-        states: impl IntoIterator<Item = &'s FapState>,
+        states: &[S],
         bar: &ProgressBar,
         done: &mut dyn FnMut(usize, Image) -> Result<()>,
     ) -> Result<()> {
-        let states: Vec<FapState> = states.into_iter().cloned().collect();
         self.renderer.try_render_states(
             self.engine,
-            &states,
+            states,
             &self.camera,
             &self.options,
             &mut |i, img| {
@@ -266,7 +265,7 @@ fn write_frames(stage: &Stage<'_>, recording: &Recording, dir: &Path) -> Result<
     prepare_output(dir)?;
     let mut frames = FrameDir::create(dir).map_err(load::io_failure)?;
     let bar = progress(Some(recording.len() as u64), "frames");
-    stage.images(recording.states(), &bar, &mut |i, img| {
+    stage.images(recording.samples(), &bar, &mut |i, img| {
         frames.write(i, &png_of(&img)?).map_err(load::io_failure)
     })?;
     bar.finish_and_clear();

@@ -49,6 +49,7 @@
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
 
+use std::borrow::Borrow;
 use std::collections::BTreeMap;
 
 use fat::FaceModel;
@@ -440,10 +441,10 @@ impl Renderer {
     /// in order. Each image is the one [`Renderer::render`] gives for that
     /// state (same pixels on one thread or many); at most a few batches of
     /// images are held at once, so memory does not grow with the animation.
-    pub fn render_states<E>(
+    pub fn render_states<S: Borrow<FapState> + Sync, E>(
         &self,
         engine: &Engine,
-        states: &[FapState],
+        states: &[S],
         camera: &Camera,
         options: &RenderOptions,
         done: &mut dyn FnMut(usize, Image) -> Result<(), E>,
@@ -462,10 +463,10 @@ impl Renderer {
     /// that does not fit `options.max_work` stops the animation with
     /// [`RenderError::WorkBudget`] (the frames before it were handed to
     /// `done`).
-    pub fn try_render_states<E: From<RenderError>>(
+    pub fn try_render_states<S: Borrow<FapState> + Sync, E: From<RenderError>>(
         &self,
         engine: &Engine,
-        states: &[FapState],
+        states: &[S],
         camera: &Camera,
         options: &RenderOptions,
         done: &mut dyn FnMut(usize, Image) -> Result<(), E>,
@@ -481,16 +482,16 @@ impl Renderer {
 
     /// The frames of `states` drawn by `frame`, in batches, handed to `done`
     /// in order; a frame's error becomes the caller's by `fail`.
-    fn each_state<F: Send, E>(
+    fn each_state<S: Borrow<FapState> + Sync, F: Send, E>(
         &self,
         engine: &Engine,
-        states: &[FapState],
+        states: &[S],
         frame: impl Fn(&DeformedFace) -> Result<Image, F> + Sync,
         done: &mut dyn FnMut(usize, Image) -> Result<(), E>,
         fail: impl Fn(F) -> E,
     ) -> Result<(), E> {
-        let image = |out: &mut DeformedFace, state: &FapState| {
-            engine.evaluate_with(state, out, Threads::Single);
+        let image = |out: &mut DeformedFace, state: &S| {
+            engine.evaluate_with(state.borrow(), out, Threads::Single);
             frame(out)
         };
         #[cfg(feature = "parallel")]
