@@ -33,6 +33,7 @@ pub mod expression;
 pub mod fap;
 pub mod feature_points;
 pub mod frame;
+pub mod quote;
 pub mod viseme;
 
 pub use fap::{FapInfo, FapuKind};

@@ -56,3 +56,39 @@
 pub mod fba;
 pub mod source;
 pub mod text;
+
+/// The longest pause a FAP stream may hold between two frames, in
+/// microseconds: one hour. The first frame may be at most this long after
+/// time 0.
+///
+/// One rule for every reader, so the same input gets the same verdict in
+/// every command: the .fap reader ([`text::TextErrorKind::FrameGap`], at
+/// the frame number's line and column), the FBA decoder
+/// ([`fba::FbaErrorKind::FrameGap`], for skip counts and time codes) and the
+/// FBA encoder ([`fba::EncodeError::BadFrame`]). Without it a frame number
+/// that jumps to 1,000,000,000 plays as 463 days of held face and encodes
+/// as 33 MB of skip codes; with it the work a frame costs every consumer
+/// (output frames held, skip codes written) is bounded.
+pub const MAX_FRAME_GAP_US: i64 = 3_600_000_000;
+
+/// Whether a frame at `time_us` may follow one at `previous_us` (`None`: it
+/// is the first frame, which follows time 0) under [`MAX_FRAME_GAP_US`].
+pub fn frame_gap_ok(previous_us: Option<i64>, time_us: i64) -> bool {
+    let from = previous_us.unwrap_or(0);
+    time_us.saturating_sub(from) <= MAX_FRAME_GAP_US
+}
+
+/// `text` as a message may quote it: at most [`QUOTE_CHARS`] characters
+/// (longer text is cut and ends in `…`), control characters escaped (`\0`,
+/// `\t`, `\n`, `\r`, `\x1b`, `\u{85}`), so a hostile file can neither flood
+/// the terminal nor drive it.
+pub fn quote(text: &str) -> String {
+    mpeg4_fap::quote::quote(text)
+}
+
+/// [`quote`] for bytes: invalid UTF-8 is shown as `\xNN`.
+pub fn quote_bytes(bytes: &[u8]) -> String {
+    mpeg4_fap::quote::quote_bytes(bytes)
+}
+
+pub use mpeg4_fap::quote::QUOTE_CHARS;

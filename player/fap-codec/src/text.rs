@@ -25,7 +25,8 @@
 //! mask of the wrong length or with entries other than 0/1, a short or long
 //! frame line, a number that does not parse, a value out of range, frame
 //! numbers that do not increase (or that put a frame later than 142 years,
-//! [`MAX_TIME_US`]), a frame rate outside 0.001..=1000000, and a file that
+//! [`MAX_TIME_US`], or more than an hour after the frame before it,
+//! [`crate::MAX_FRAME_GAP_US`]), a frame rate outside 0.001..=1000000, and a file that
 //! ends before the number of frames its header declares (a header count of
 //! 0 means "not known" and is not checked).
 //!
@@ -224,6 +225,21 @@ pub enum TextErrorKind {
         /// The offending frame number.
         found: u64,
     },
+    /// A frame more than [`crate::MAX_FRAME_GAP_US`] (one hour) after the
+    /// frame before it (the first frame: after time 0).
+    #[error(
+        "frame number {found} is {gap_s:.0} s after {}; frames may be at most {} s apart (the first at most that after frame 0)",
+        previous.map_or("the start".to_string(), |p| format!("frame {p}")),
+        crate::MAX_FRAME_GAP_US / 1_000_000
+    )]
+    FrameGap {
+        /// The frame number before (`None` for the first frame).
+        previous: Option<u64>,
+        /// The offending frame number.
+        found: u64,
+        /// The gap, in seconds.
+        gap_s: f64,
+    },
     /// Fewer frames than the header declares.
     #[error("the file ends after {found} frames, but its header declares {declared}")]
     Truncated {
@@ -381,7 +397,7 @@ impl<R: BufRead> FapFileReader<R> {
                 self.buf.len() + 1,
                 TextErrorKind::BadHeader {
                     expected: EXPECTED,
-                    found: lossy(&self.buf),
+                    found: quoted(&self.buf),
                 },
             ));
         }
@@ -389,7 +405,7 @@ impl<R: BufRead> FapFileReader<R> {
         let version_s = lossy(version);
         let major = version_s.split('.').next().unwrap_or("");
         if major != "2" || version_s.parse::<f64>().is_err() {
-            return Err(self.error(vcol + 1, TextErrorKind::UnsupportedVersion(version_s)));
+            return Err(self.error(vcol + 1, TextErrorKind::UnsupportedVersion(quoted(version))));
         }
         let (fcol, fps_tok) = toks[toks.len() - 2];
         let fps = std::str::from_utf8(fps_tok)
@@ -401,7 +417,7 @@ impl<R: BufRead> FapFileReader<R> {
                     fcol + 1,
                     TextErrorKind::BadNumber {
                         what: "the frame rate".into(),
-                        found: lossy(fps_tok),
+                        found: quoted(fps_tok),
                         expected: "frames per second in 0.001..=1000000",
                     },
                 )
@@ -412,7 +428,7 @@ impl<R: BufRead> FapFileReader<R> {
                 ccol + 1,
                 TextErrorKind::BadNumber {
                     what: "the number of frames".into(),
-                    found: lossy(count_tok),
+                    found: quoted(count_tok),
                     expected: "a whole number",
                 },
             )
@@ -427,7 +443,7 @@ impl<R: BufRead> FapFileReader<R> {
                 name_start + i + 1,
                 TextErrorKind::BadHeader {
                     expected: "a name without control characters",
-                    found: lossy(name_bytes).trim().to_owned(),
+                    found: quoted(trim_bytes(name_bytes)),
                 },
             ));
         }
@@ -496,7 +512,7 @@ impl<R: BufRead> FapFileReader<R> {
                         col + 1,
                         TextErrorKind::BadMaskEntry {
                             index: i + 1,
-                            found: lossy(t),
+                            found: quoted(t),
                         },
                     ));
                 }
@@ -527,7 +543,7 @@ impl<R: BufRead> FapFileReader<R> {
                 ncol + 1,
                 TextErrorKind::BadNumber {
                     what: "the frame number".into(),
-                    found: lossy(ntok),
+                    found: quoted(ntok),
                     expected: "a whole number ≥ 0",
                 },
             )
@@ -568,8 +584,20 @@ impl<R: BufRead> FapFileReader<R> {
                 },
             ));
         }
+        let time_us = self.header.frame_time_us(number);
+        let previous_us = self.previous.map(|p| self.header.frame_time_us(p));
+        if !crate::frame_gap_ok(previous_us, time_us) {
+            return Err(self.error(
+                ncol + 1,
+                TextErrorKind::FrameGap {
+                    previous: self.previous,
+                    found: number,
+                    gap_s: (time_us - previous_us.unwrap_or(0)) as f64 / 1e6,
+                },
+            ));
+        }
         let mut frame = FapFrame {
-            time_us: self.header.frame_time_us(number),
+            time_us,
             mask,
             ..FapFrame::default()
         };
@@ -633,7 +661,7 @@ impl<R: BufRead> FapFileReader<R> {
                                 col + 1,
                                 TextErrorKind::BadNumber {
                                     what: what(),
-                                    found: lossy(t),
+                                    found: quoted(t),
                                     expected: "a number of FAPU",
                                 },
                             )
@@ -666,7 +694,7 @@ impl<R: BufRead> FapFileReader<R> {
                 col + 1,
                 TextErrorKind::BadNumber {
                     what: name.to_owned(),
-                    found: lossy(t),
+                    found: quoted(t),
                     expected,
                 },
             )
@@ -952,6 +980,23 @@ fn parse_u64(t: &[u8]) -> Option<u64> {
 
 fn lossy(b: &[u8]) -> String {
     String::from_utf8_lossy(b).into_owned()
+}
+
+/// Input text as an error quotes it: bounded and escaped.
+fn quoted(b: &[u8]) -> String {
+    crate::quote_bytes(b)
+}
+
+fn trim_bytes(b: &[u8]) -> &[u8] {
+    let start = b
+        .iter()
+        .position(|c| !c.is_ascii_whitespace())
+        .unwrap_or(b.len());
+    let end = b
+        .iter()
+        .rposition(|c| !c.is_ascii_whitespace())
+        .map_or(start, |e| e + 1);
+    &b[start..end.max(start)]
 }
 
 #[cfg(test)]

@@ -5,4 +5,5 @@ mod common;
 mod fba;
 mod fba_by_hand;
 mod fuzz_regressions;
+mod stream;
 mod text;

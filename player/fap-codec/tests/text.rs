@@ -493,9 +493,63 @@ fn frame_rates_and_numbers_whose_times_cannot_be_told_apart_are_refused() {
         "{e}"
     );
     assert_eq!((e.line, e.column), (3, 1));
-    // The largest frame number taken converts back exactly.
+    // The largest frame number: past it, the one-hour gap rule says no
+    // first (a frame that far cannot follow frame 0).
     let max = (fap_codec::text::MAX_TIME_US as f64 * 25.0 / 1e6) as u64;
-    let (h, frames) = read_str(&format!("2.1 x 25 1\n{}", frame(max))).unwrap();
+    let e = error_of(&format!("2.1 x 25 1\n{}", frame(max)));
+    assert!(matches!(e.kind, TextErrorKind::FrameGap { .. }), "{e}");
+    // The latest first frame taken (one hour at 25 fps) converts back exactly.
+    let (h, frames) = read_str(&format!("2.1 x 25 1\n{}", frame(90_000))).unwrap();
     let (_, back) = round_trip(&h, &frames);
     assert_eq!(back, frames);
+}
+
+/// One rule for pauses (`fap_codec::MAX_FRAME_GAP_US`, one hour) in the
+/// .fap reader, with the frame number's line and column.
+#[test]
+fn a_frame_more_than_an_hour_after_the_one_before_is_refused_where_it_is() {
+    let frame = |n: u64| format!("{}\n{n} 1\n", mask_line(&[3], 68));
+    // 25 fps: 90,000 frames is one hour exactly.
+    let ok = format!("2.1 x 25 0\n{}{}", frame(0), frame(90_000));
+    assert_eq!(read_str(&ok).unwrap().1.len(), 2);
+    let e = error_of(&format!("2.1 x 25 0\n{}{}", frame(0), frame(90_001)));
+    assert!(
+        matches!(
+            e.kind,
+            TextErrorKind::FrameGap {
+                previous: Some(0),
+                found: 90_001,
+                ..
+            }
+        ),
+        "{e}"
+    );
+    assert_eq!((e.line, e.column), (5, 1));
+    assert!(e.to_string().contains("at most 3600 s apart"), "{e}");
+    // The jump of the issue: frame numbers that leap to 1,000,000,000.
+    let e = error_of(&format!("2.1 x 25 0\n{}{}", frame(1), frame(1_000_000_000)));
+    assert!(matches!(e.kind, TextErrorKind::FrameGap { .. }), "{e}");
+    // The first frame follows time 0.
+    let e = error_of(&format!("2.1 x 25 0\n{}", frame(1_000_000_000)));
+    assert!(
+        matches!(e.kind, TextErrorKind::FrameGap { previous: None, .. }),
+        "{e}"
+    );
+}
+
+/// Tokens quoted in errors are bounded and escaped (issue 15).
+#[test]
+fn errors_quote_bounded_escaped_text() {
+    let long = "9".repeat(100_000);
+    let e = error_of(&format!("2.1 x 25 1\n{}\n{long}x 1\n", mask_line(&[3], 68)));
+    let msg = e.to_string();
+    assert!(msg.len() < 400, "{} bytes: {msg}", msg.len());
+    assert!(msg.contains('…'), "{msg}");
+    let e = error_of(&format!(
+        "2.1 x 25 1\n{}\n0 1\0\x1b[2J\n",
+        mask_line(&[3], 68)
+    ));
+    let msg = e.to_string();
+    assert!(msg.contains("1\\0\\x1b[2J"), "{msg}");
+    assert!(!msg.contains('\0') && !msg.contains('\x1b'), "{msg:?}");
 }

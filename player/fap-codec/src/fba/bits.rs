@@ -98,7 +98,15 @@ impl BitWriter {
         self.zero_run = fork.zero_run;
     }
 
+    /// Takes the whole bytes written so far (to write them out); the
+    /// partial byte, the zero run and the bit count stay.
+    pub fn take_bytes(&mut self) -> Vec<u8> {
+        self.base_bits += self.bytes.len() as u64 * 8;
+        std::mem::take(&mut self.bytes)
+    }
+
     /// The bytes; the writer must be byte-aligned (it is after a start code).
+    #[cfg(test)]
     pub fn into_bytes(self) -> Vec<u8> {
         debug_assert!(self.is_aligned());
         self.bytes

@@ -86,6 +86,20 @@ pub enum FbaErrorKind {
     /// A skip of more frames than the decoder accepts.
     #[error("the skip count is beyond {MAX_SKIP} frames")]
     SkipTooLong,
+    /// A frame more than [`crate::MAX_FRAME_GAP_US`] (one hour) after the
+    /// frame before it (the first frame: after time 0), by its skip count or
+    /// its time code.
+    #[error(
+        "the frame at {time_us} µs is {} s after the one before it; frames may be at most {} s apart",
+        (time_us - previous_us) / 1_000_000,
+        crate::MAX_FRAME_GAP_US / 1_000_000
+    )]
+    FrameGap {
+        /// The previous frame's time (0 for the first frame), µs.
+        previous_us: i64,
+        /// The frame's time, µs.
+        time_us: i64,
+    },
     /// The frame time no longer fits in microseconds.
     #[error("the presentation time overflows")]
     TimeOverflow,
@@ -357,6 +371,12 @@ impl<B: AsRef<[u8]>> Decoder<B> {
         let time_us = new_rate
             .time_us(self.clock.origin_us, index)
             .ok_or(FbaErrorKind::TimeOverflow)?;
+        if !crate::frame_gap_ok(self.clock.last_time_us, time_us) {
+            return Err(FbaErrorKind::FrameGap {
+                previous_us: self.clock.last_time_us.unwrap_or(0),
+                time_us,
+            });
+        }
         self.clock.last_index = Some(index);
         self.clock.last_time_us = Some(time_us);
 

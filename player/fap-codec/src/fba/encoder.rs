@@ -1,11 +1,14 @@
 //! The FBA encoder.
 
+use std::io::Write;
+
 use mpeg4_fap::fap::GROUPS;
 use mpeg4_fap::{Expression, FAP_COUNT, FapFrame, FapMask, Viseme};
 
 use super::arith;
 use super::bits::BitWriter;
 use super::syntax::*;
+use super::{CodecSummary, SummaryTally};
 use crate::text::low_level_limit;
 
 /// How to encode.
@@ -71,14 +74,185 @@ pub enum EncodeError {
         /// Its time in microseconds.
         time_us: i64,
     },
-    /// A frame later than the last time a time code can give.
-    #[error("frame {index} at {time_us} µs is too late for a time code (the latest is 31:59:59)")]
-    TimeCode {
-        /// 0-based index of the frame in the input.
-        index: usize,
-        /// Its time in microseconds.
-        time_us: i64,
-    },
+}
+
+impl EncodeError {
+    /// The same error for a frame `base` places later in the input.
+    fn shifted(self, base: usize) -> EncodeError {
+        match self {
+            EncodeError::BadFrame { index, reason } => EncodeError::BadFrame {
+                index: index + base,
+                reason,
+            },
+            EncodeError::FrameOrder { index, time_us } => EncodeError::FrameOrder {
+                index: index + base,
+                time_us,
+            },
+            e => e,
+        }
+    }
+}
+
+/// Why a [`StreamEncoder`] stopped: a frame that cannot be coded, or the
+/// output failed.
+#[derive(Debug, thiserror::Error)]
+pub enum EncodeStreamError {
+    /// A frame that cannot be coded.
+    #[error(transparent)]
+    Encode(#[from] EncodeError),
+    /// Writing the coded bytes failed.
+    #[error("writing the stream failed: {0}")]
+    Io(#[from] std::io::Error),
+}
+
+impl EncodeStreamError {
+    fn into_encode(self) -> EncodeError {
+        match self {
+            EncodeStreamError::Encode(e) => e,
+            // A Vec<u8> output never fails.
+            EncodeStreamError::Io(e) => EncodeError::BadFrame {
+                index: 0,
+                reason: e.to_string(),
+            },
+        }
+    }
+}
+
+/// The most frames a group of frames (an intra frame and the predicted ones
+/// after it) holds, whatever the intra period: what bounds a
+/// [`StreamEncoder`]'s memory (4,096 frames: under three minutes at 25 fps;
+/// the cost is one intra frame more per group, a few bytes).
+pub const MAX_GOP_FRAMES: usize = 4096;
+
+/// The latest time a time code gives: 31:59:59.
+const MAX_TIME_CODE_S: i64 = 31 * 3600 + 59 * 60 + 59;
+
+/// Encodes a stream of any length frame by frame (see [`Encoder::stream`]).
+///
+/// Frames are held until the group they belong to is decided (a mask
+/// change, the intra period, [`MAX_GOP_FRAMES`], or the end), then coded and
+/// written; [`StreamEncoder::finish`] writes the end code. The bytes are
+/// exactly those [`Encoder::encode_full`] makes of the same frames.
+pub struct StreamEncoder<W: Write> {
+    encoder: Encoder,
+    out: W,
+    w: BitWriter,
+    clock: Clock,
+    /// Frames not coded yet; `pending[0]` starts the next group.
+    pending: Vec<FapFrame>,
+    /// The input index of `pending[0]`.
+    base: usize,
+    last_time_us: Option<i64>,
+    intra: usize,
+    predicted: usize,
+    bytes: u64,
+    tally: SummaryTally,
+    keep: Option<Vec<FapFrame>>,
+}
+
+/// What a finished [`StreamEncoder`] wrote.
+#[derive(Debug)]
+pub struct StreamEncoded<W> {
+    /// The output, after the end code.
+    pub out: W,
+    /// Bytes written.
+    pub bytes: u64,
+    /// Frames coded on their own (intra).
+    pub intra_frames: usize,
+    /// Frames coded as a difference (predicted).
+    pub predicted_frames: usize,
+    /// Size, rate and error of the stream against its input.
+    pub summary: CodecSummary,
+    /// The decoded frames, when [`StreamEncoder::keep_reconstruction`]
+    /// asked for them.
+    pub reconstruction: Option<Vec<FapFrame>>,
+}
+
+impl<W: Write> StreamEncoder<W> {
+    /// Keeps every reconstructed frame (memory grows with the stream: for
+    /// tests and short streams).
+    pub fn keep_reconstruction(&mut self) {
+        self.keep = Some(Vec::new());
+    }
+
+    /// Frames pushed so far.
+    pub fn frames(&self) -> usize {
+        self.base + self.pending.len()
+    }
+
+    /// Adds the next frame; codes and writes a group of frames when one is
+    /// complete.
+    pub fn push(&mut self, frame: FapFrame) -> Result<(), EncodeStreamError> {
+        let index = self.frames();
+        validate(index, &frame, self.last_time_us)?;
+        self.last_time_us = Some(frame.time_us);
+        let decides = self.pending.first().is_some_and(|f| f.mask != frame.mask);
+        self.pending.push(frame);
+        if decides || self.pending.len() >= self.encoder.gop_limit() {
+            self.drain(false)?;
+        }
+        Ok(())
+    }
+
+    /// Codes what is left, writes the end code and flushes the output.
+    pub fn finish(mut self) -> Result<StreamEncoded<W>, EncodeStreamError> {
+        self.drain(true)?;
+        if !self.w.is_aligned() {
+            self.w.next_start_code();
+        }
+        self.w.start_code(SEQUENCE_END);
+        self.write_out()?;
+        self.out.flush()?;
+        let summary = self
+            .tally
+            .summary(self.bytes as usize, self.encoder.coded_fps());
+        Ok(StreamEncoded {
+            out: self.out,
+            bytes: self.bytes,
+            intra_frames: self.intra,
+            predicted_frames: self.predicted,
+            summary,
+            reconstruction: self.keep,
+        })
+    }
+
+    /// Codes every group that is decided (all of them at the end).
+    fn drain(&mut self, at_end: bool) -> Result<(), EncodeStreamError> {
+        let limit = self.encoder.gop_limit();
+        while !self.pending.is_empty() {
+            let planned = self.encoder.planned_gop_end(&self.pending, 0);
+            if !(at_end || planned < self.pending.len() || planned >= limit) {
+                break;
+            }
+            let base = self.base;
+            let gop = self
+                .encoder
+                .best_gop(&self.w, self.clock, &self.pending, planned)
+                .map_err(|e| e.shifted(base))?;
+            self.w.join(gop.writer);
+            self.clock = gop.clock;
+            self.intra += 1;
+            self.predicted += gop.frames.len() - 1;
+            for (original, decoded) in self.pending.iter().zip(&gop.frames) {
+                self.tally.add(original, decoded);
+            }
+            if let Some(keep) = &mut self.keep {
+                keep.extend(gop.frames);
+            }
+            self.pending.drain(..gop.end);
+            self.base += gop.end;
+            self.write_out()?;
+        }
+        Ok(())
+    }
+
+    /// Writes the whole bytes coded so far (a partial byte stays).
+    fn write_out(&mut self) -> Result<(), EncodeStreamError> {
+        let bytes = self.w.take_bytes();
+        self.out.write_all(&bytes)?;
+        self.bytes += bytes.len() as u64;
+        Ok(())
+    }
 }
 
 /// What the encoder made: the bytes, and the frames a decoder gets back
@@ -143,66 +317,97 @@ impl Encoder {
     }
 
     /// The encoded bytes with the reconstruction and frame-type counts.
+    ///
+    /// The same stream as [`Encoder::stream`] writes: use that to encode a
+    /// stream of any length with memory independent of it.
     pub fn encode_full(&self, frames: &[FapFrame]) -> Result<Encoded, EncodeError> {
-        for (index, f) in frames.iter().enumerate() {
-            validate(index, f)?;
+        let mut stream = self.stream(Vec::new());
+        stream.keep_reconstruction();
+        for f in frames {
+            stream
+                .push(*f)
+                .map_err(EncodeStreamError::into_encode)?;
         }
-        let mut w = BitWriter::new();
-        w.start_code(OBJECT_START);
-        let mut clock = Clock::default();
-        let mut recon = Vec::with_capacity(frames.len());
-        let mut intra = 0;
-        let mut i = 0;
-        while i < frames.len() {
-            let planned_end = self.planned_gop_end(frames, i);
-            let mut best: Option<Gop> = None;
-            for fit in [false, true] {
-                if fit && !self.config.fit_ranges {
-                    continue;
-                }
-                let gop = self.encode_gop(&w, clock, frames, i, planned_end, fit)?;
-                let better = match &best {
-                    None => true,
-                    Some(b) => {
-                        gop.end > b.end
-                            || (gop.end == b.end && gop.writer.bit_len() < b.writer.bit_len())
-                    }
-                };
-                if better {
-                    best = Some(gop);
-                }
-            }
-            let gop = best.expect("at least one candidate");
-            w.join(gop.writer);
-            clock = gop.clock;
-            recon.extend(gop.frames);
-            intra += 1;
-            i = gop.end;
-        }
-        if !w.is_aligned() {
-            w.next_start_code();
-        }
-        w.start_code(SEQUENCE_END);
+        let done = stream.finish().map_err(EncodeStreamError::into_encode)?;
         Ok(Encoded {
-            bytes: w.into_bytes(),
-            predicted_frames: recon.len() - intra,
-            reconstruction: recon,
-            intra_frames: intra,
+            bytes: done.out,
+            reconstruction: done.reconstruction.unwrap_or_default(),
+            intra_frames: done.intra_frames,
+            predicted_frames: done.predicted_frames,
         })
     }
 
+    /// A streaming encoder writing to `out`: frames go in one at a time
+    /// ([`StreamEncoder::push`]) and coded bytes come out a group of frames
+    /// at a time, so at most [`MAX_GOP_FRAMES`] frames (and their bytes)
+    /// are held, whatever the stream's length.
+    pub fn stream<W: Write>(&self, out: W) -> StreamEncoder<W> {
+        let mut w = BitWriter::new();
+        w.start_code(OBJECT_START);
+        StreamEncoder {
+            encoder: self.clone(),
+            out,
+            w,
+            clock: Clock::default(),
+            pending: Vec::new(),
+            base: 0,
+            last_time_us: None,
+            intra: 0,
+            predicted: 0,
+            bytes: 0,
+            tally: SummaryTally::default(),
+            keep: None,
+        }
+    }
+
+    /// The most frames one group (an intra frame and the predicted frames
+    /// after it) holds: the intra period, capped at [`MAX_GOP_FRAMES`].
+    fn gop_limit(&self) -> usize {
+        match self.config.intra_period as usize {
+            0 => MAX_GOP_FRAMES,
+            p => p.min(MAX_GOP_FRAMES),
+        }
+    }
+
     /// Where the group of frames that starts with intra frame `i` must end:
-    /// at a mask change or the intra period.
+    /// at a mask change or the group limit.
     fn planned_gop_end(&self, frames: &[FapFrame], i: usize) -> usize {
-        let period = self.config.intra_period as usize;
+        let limit = self.gop_limit();
         let mut j = i + 1;
-        while j < frames.len()
-            && frames[j].mask == frames[i].mask
-            && (period == 0 || j - i < period)
-        {
+        while j < frames.len() && frames[j].mask == frames[i].mask && j - i < limit {
             j += 1;
         }
         j
+    }
+
+    /// The group that starts at `frames[0]`, coded with the default and
+    /// with fitted predicted ranges, the one that covers more frames (then
+    /// the shorter) kept.
+    fn best_gop(
+        &self,
+        w: &BitWriter,
+        clock: Clock,
+        frames: &[FapFrame],
+        planned_end: usize,
+    ) -> Result<Gop, EncodeError> {
+        let mut best: Option<Gop> = None;
+        for fit in [false, true] {
+            if fit && !self.config.fit_ranges {
+                continue;
+            }
+            let gop = self.encode_gop(w, clock, frames, 0, planned_end, fit)?;
+            let better = match &best {
+                None => true,
+                Some(b) => {
+                    gop.end > b.end
+                        || (gop.end == b.end && gop.writer.bit_len() < b.writer.bit_len())
+                }
+            };
+            if better {
+                best = Some(gop);
+            }
+        }
+        Ok(best.expect("at least one candidate"))
     }
 
     fn encode_gop(
@@ -335,19 +540,17 @@ impl Encoder {
         let mut time_code = None;
         if self.config.time_codes {
             let secs = f.time_us.div_euclid(1_000_000);
-            if secs > 31 * 3600 + 59 * 60 + 59 {
-                return Err(FrameFail::Error(EncodeError::TimeCode {
-                    index,
-                    time_us: f.time_us,
-                }));
-            }
+            // Past 31:59:59 (the latest time code) the intra frame carries
+            // none: time codes are optional, and the decoder counts frames
+            // on from the one before, as the encoder's clock does.
             // Only where it keeps the frame on the same time: a time code
             // restarts the frame grid at a whole second, which is off the
             // grid when `fps × seconds` is not whole (12.5 fps at 3 s).
             let (mut with, mut without) = (*clock, *clock);
-            let ok = self
-                .place(&mut with, f, index, Some(secs * 1_000_000))
-                .is_ok()
+            let ok = secs <= MAX_TIME_CODE_S
+                && self
+                    .place(&mut with, f, index, Some(secs * 1_000_000))
+                    .is_ok()
                 && self.place(&mut without, f, index, None).is_ok()
                 && with.last_time_us == without.last_time_us;
             if ok {
@@ -602,13 +805,21 @@ fn fit_predicted(
     out
 }
 
-fn validate(index: usize, f: &FapFrame) -> Result<(), EncodeError> {
+fn validate(index: usize, f: &FapFrame, previous_us: Option<i64>) -> Result<(), EncodeError> {
     let bad = |reason: String| Err(EncodeError::BadFrame { index, reason });
     if f.mask.0 & !FapMask::ALL.0 != 0 {
         return bad("its mask has bits beyond FAP 68".into());
     }
     if f.time_us < 0 {
         return bad(format!("its time {} µs is negative", f.time_us));
+    }
+    if !crate::frame_gap_ok(previous_us, f.time_us) {
+        return bad(format!(
+            "its time {} µs is {} s after the frame before it; frames may be at most {} s apart",
+            f.time_us,
+            (f.time_us - previous_us.unwrap_or(0)) / 1_000_000,
+            crate::MAX_FRAME_GAP_US / 1_000_000
+        ));
     }
     if f.mask.contains(1) {
         let v = f.viseme;

@@ -83,7 +83,10 @@ mod syntax;
 pub use decoder::{
     DEFAULT_FPS, Decoder, FbaError, FbaErrorKind, MAX_STREAM_BYTES, StreamParams, decode,
 };
-pub use encoder::{EncodeError, Encoded, Encoder, EncoderConfig};
+pub use encoder::{
+    EncodeError, EncodeStreamError, Encoded, Encoder, EncoderConfig, MAX_GOP_FRAMES, StreamEncoded,
+    StreamEncoder,
+};
 
 use mpeg4_fap::FapFrame;
 
@@ -117,21 +120,53 @@ impl CodecSummary {
         bytes: usize,
         fps: f64,
     ) -> CodecSummary {
-        let (mut sum, mut max, mut n) = (0.0f64, 0.0f64, 0usize);
+        let mut tally = SummaryTally::default();
         for (a, b) in original.iter().zip(decoded) {
-            for fap in a.mask.iter().filter(|&k| k >= 3) {
-                let e = f64::from(a.values[fap - 1]) - f64::from(b.values[fap - 1]);
-                sum += e * e;
-                max = max.max(e.abs());
-                n += 1;
-            }
+            tally.add(a, b);
         }
-        let duration_s = match (original.first(), original.last()) {
-            (Some(f), Some(l)) => (l.time_us - f.time_us) as f64 / 1e6 + 1.0 / fps,
-            _ => 0.0,
+        // As before: every decoded frame counts, the span is the originals'.
+        tally.frames = decoded.len();
+        tally.first_us = original.first().map(|f| f.time_us);
+        tally.last_us = original.last().map_or(0, |f| f.time_us);
+        tally.summary(bytes, fps)
+    }
+}
+
+/// A [`CodecSummary`] gathered a frame at a time, for streams too long to
+/// hold (what [`StreamEncoder`] and `facekit decode` keep).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct SummaryTally {
+    frames: usize,
+    first_us: Option<i64>,
+    last_us: i64,
+    sum: f64,
+    max: f64,
+    values: usize,
+}
+
+impl SummaryTally {
+    /// Adds one frame and what it decodes to.
+    pub fn add(&mut self, original: &FapFrame, decoded: &FapFrame) {
+        for fap in original.mask.iter().filter(|&k| k >= 3) {
+            let e = f64::from(original.values[fap - 1]) - f64::from(decoded.values[fap - 1]);
+            self.sum += e * e;
+            self.max = self.max.max(e.abs());
+            self.values += 1;
+        }
+        self.first_us.get_or_insert(original.time_us);
+        self.last_us = original.time_us;
+        self.frames += 1;
+    }
+
+    /// The summary for a stream of `bytes` bytes at `fps`.
+    pub fn summary(&self, bytes: usize, fps: f64) -> CodecSummary {
+        let (sum, max, n) = (self.sum, self.max, self.values);
+        let duration_s = match self.first_us {
+            Some(f) => (self.last_us - f) as f64 / 1e6 + 1.0 / fps,
+            None => 0.0,
         };
         CodecSummary {
-            frames: decoded.len(),
+            frames: self.frames,
             duration_s,
             bytes,
             bitrate_kbps: if duration_s > 0.0 {
