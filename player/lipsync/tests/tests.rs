@@ -1,0 +1,6 @@
+//! fap-lipsync's integration tests: one binary, a module per area.
+
+mod common;
+mod properties;
+mod tables;
+mod track;
