@@ -28,6 +28,7 @@ pub mod import;
 mod model;
 mod output;
 mod paths;
+pub mod video;
 
 use std::path::PathBuf;
 
@@ -35,7 +36,7 @@ pub use images::{Warning, read_images};
 pub use model::{OpenedModel, open_model, open_model_allowing};
 pub use output::{
     FrameDir, create_parents, extension, refuse_input_as_output, remove_unfinished_outputs,
-    write_atomically, write_model,
+    write_atomically, write_atomically_with, write_model,
 };
 pub use paths::{DEFAULT_MAX_URL_BYTES, ReadPolicy, UrlRefusal, read_regular_file};
 

@@ -42,6 +42,22 @@ fn parent_of(path: &Path) -> PathBuf {
 /// asked for that). While the temporary file exists it is listed for
 /// [`remove_unfinished_outputs`], which a signal handler calls.
 pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
+    write_atomically_with(path, |out| out.write_all(bytes))?.map_err(|source| Error::Write {
+        path: path.to_owned(),
+        source,
+    })
+}
+
+/// [`write_atomically`] for an output made as it is written: `write` gets
+/// the output (buffered) and writes into it as it goes, so a stream of any
+/// length is never held whole. Its result comes back as the inner `Ok` /
+/// `Err`; on an inner error (or an outer one) nothing is left at `path` but
+/// what was there before (a device or FIFO keeps what was written to it).
+/// The same rules as [`write_atomically`], checked before `write` runs.
+pub fn write_atomically_with<T, E>(
+    path: &Path,
+    write: impl FnOnce(&mut dyn Write) -> Result<T, E>,
+) -> Result<Result<T, E>, Error> {
     let err = |source| Error::Write {
         path: path.to_owned(),
         source,
@@ -63,11 +79,16 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
         use std::os::unix::fs::FileTypeExt;
         let kind = meta.file_type();
         if kind.is_char_device() || kind.is_fifo() {
-            let mut f = std::fs::OpenOptions::new()
+            let f = std::fs::OpenOptions::new()
                 .write(true)
                 .open(&target)
                 .map_err(err)?;
-            return f.write_all(bytes).and_then(|()| f.flush()).map_err(err);
+            let mut out = std::io::BufWriter::new(f);
+            let result = write(&mut out);
+            if result.is_ok() {
+                out.flush().map_err(err)?;
+            }
+            return Ok(result);
         }
         if !kind.is_file() {
             return Err(invalid(
@@ -94,10 +115,17 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> Result<(), Error> {
             .set_permissions(meta.permissions())
             .map_err(err)?;
     }
-    tmp.write_all(bytes).map_err(err)?;
+    let mut out = std::io::BufWriter::with_capacity(1 << 16, &mut tmp);
+    let result = write(&mut out);
+    if result.is_err() {
+        // Dropping `tmp` removes the unfinished file.
+        return Ok(result);
+    }
+    out.flush().map_err(err)?;
+    drop(out);
     tmp.as_file().sync_all().map_err(err)?;
     tmp.persist(&target).map_err(|e| err(e.error))?;
-    Ok(())
+    Ok(result)
 }
 
 /// Where a dangling link points, as an absolute path.
@@ -145,10 +173,10 @@ pub fn refuse_input_as_output(output: &Path, inputs: &[&Path]) -> Result<(), Err
 static UNFINISHED: std::sync::Mutex<Vec<PathBuf>> = std::sync::Mutex::new(Vec::new());
 
 /// Lists a temporary path while it exists.
-struct Unfinished(PathBuf);
+pub(crate) struct Unfinished(PathBuf);
 
 impl Unfinished {
-    fn list(path: &Path) -> Unfinished {
+    pub(crate) fn list(path: &Path) -> Unfinished {
         let mut list = UNFINISHED.lock().unwrap_or_else(|p| p.into_inner());
         list.push(path.to_owned());
         Unfinished(path.to_owned())
