@@ -1,0 +1,910 @@
+//! Whole VRML97 scenes to glTF 2.0 binary (GLB), from `vrml-parser`'s typed
+//! [`Scene`], without going through a face model.
+//!
+//! # Principal types and functions
+//! - [`export_glb`]`(&Scene, &ExportOptions, &mut dyn TextureLoader) ->
+//!   Result<`[`Export`]`, `[`ExportError`]`>`: the GLB bytes, a [`Summary`]
+//!   (meshes, placed triangles, bounding box, ...) and the warnings (what was
+//!   left out, and why).
+//! - [`TextureLoader`]: how the exporter gets the bytes an `ImageTexture`
+//!   url names. The library does no I/O; a caller gives it a confined reader
+//!   (the `facekit` command uses `facekit_io::ReadPolicy`). [`NoTextures`]
+//!   loads none; any `FnMut(&str) -> Result<Vec<u8>, String>` is a loader.
+//! - [`ExportOptions`] with the [`Budgets`] that bound what hostile input can
+//!   make (glTF nodes, vertices, bytes), each checked as the output grows.
+//! - [`morph`]: morph targets as facekit writes them.
+//!
+//! # What becomes what
+//! - Geometry: `IndexedFaceSet` (any polygon, through `fat`'s constrained
+//!   Delaunay triangulator; `creaseAngle` normals; per-vertex and per-face
+//!   colours and normals; texture coordinates, or the standard's default
+//!   mapping; `ccw`; `solid FALSE` as a double-sided material), `Box`,
+//!   `Sphere`, `Cylinder`, `Cone` (tessellated with [`ExportOptions::segments`]
+//!   round, 16 by default as three.js's VRMLLoader does, and the standard's
+//!   texture mapping: upright on each Box face, wrapped from the back
+//!   counter-clockwise seen from above on the round ones), `ElevationGrid`,
+//!   `Extrusion` (spine-aligned cross-section planes, `scale`, `orientation`,
+//!   caps), `IndexedLineSet` (glTF lines) and `PointSet` (glTF points).
+//!   `Text` is a warning (no font).
+//! - Appearance ([`material`] documents the mapping): `Material` as
+//!   metallic-roughness: `diffuseColor` the base colour, `transparency` its
+//!   alpha (blended), `emissiveColor` emissive, `shininess` roughness
+//!   `1 - 0.7 shininess` (the face writer's rule), `specularColor` through
+//!   `KHR_materials_specular`; no `Material` is `KHR_materials_unlit` white,
+//!   as VRML draws it; lines and points unlit in their emissive colour.
+//!   `ImageTexture` (PNG and JPEG embedded as they are, BMP and GIF as PNG),
+//!   `PixelTexture` (as PNG), `repeatS`/`repeatT` as the sampler's wrap
+//!   modes, `TextureTransform` as `KHR_texture_transform`.
+//! - Scene: every `Transform` a glTF node (two or three where `center` or
+//!   `scaleOrientation` need them: glTF has no pivot), `Group`, `Anchor`,
+//!   `Collision`, `Billboard` (its axis in `extras`) as nodes; `Switch` its
+//!   `whichChoice`; `LOD` its finest level. A Shape placed many times by
+//!   DEF/USE is one glTF mesh used by many nodes. `Viewpoint`s become
+//!   cameras, lights `KHR_lights_punctual` lights, DEF names node names,
+//!   `WorldInfo` the scene's name and `extras`.
+//! - Animation: each `TimeSensor` whose `fraction_changed` reaches
+//!   Position- and OrientationInterpolators that drive Transforms becomes a
+//!   glTF animation (`cycleInterval` seconds long, the keys mapped to time;
+//!   `loop` in its `extras`); a CoordinateInterpolator that drives the
+//!   points of a mesh becomes one morph target per key and a weights
+//!   channel that blends neighbouring keys exactly as VRML interpolates.
+//!   What a Script or a ScalarInterpolator drives is reported, not run.
+//!
+//! # Example
+//! ```
+//! let text = "#VRML V2.0 utf8\nDEF B Transform { translation 0 1 0 children DEF S Shape { geometry Box { } } }\nTransform { translation 3 0 0 children USE S }\n";
+//! let scene = vrml_parser::parse(text, "boxes.wrl")?.scene()?;
+//! let out = vrml_gltf::export_glb(&scene, &vrml_gltf::ExportOptions::default(), &mut vrml_gltf::NoTextures)?;
+//! assert_eq!(&out.bytes[0..4], b"glTF");
+//! assert_eq!(out.summary.meshes, 1, "the Shape used twice is one mesh");
+//! assert_eq!(out.summary.placed_triangles, 24);
+//! # Ok::<(), Box<dyn std::error::Error>>(())
+//! ```
+
+#![forbid(unsafe_code)]
+#![warn(missing_docs)]
+
+mod animation;
+mod fields;
+mod geometry;
+mod glb;
+pub mod material;
+mod mesh;
+pub mod morph;
+
+use std::collections::HashMap;
+
+use glam::{Mat4, Quat, Vec3};
+use serde_json::{Value, json};
+use vrml_parser::{NodeId, Scene};
+
+use fields::*;
+pub use mesh::{Mode, Prim};
+
+/// Bounds on what one export may make, checked as the output grows: a file
+/// that would pass one fails with [`ExportError::Budget`] at that point,
+/// before the memory is spent.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Budgets {
+    /// glTF nodes (a Transform placed many times by USE is a node each time).
+    pub max_nodes: usize,
+    /// Vertices of all meshes together, morph targets included.
+    pub max_vertices: usize,
+    /// Bytes of the binary chunk (vertex data, images, animations).
+    pub max_bytes: usize,
+    /// Nesting of grouping nodes.
+    pub max_depth: usize,
+}
+
+impl Default for Budgets {
+    fn default() -> Budgets {
+        Budgets {
+            max_nodes: 1 << 22,
+            max_vertices: 1 << 25,
+            max_bytes: 2 << 30,
+            max_depth: 512,
+        }
+    }
+}
+
+/// How to export.
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ExportOptions {
+    /// Segments round a Sphere, Cylinder or Cone (rings of a Sphere too).
+    pub segments: u32,
+    /// The bounds.
+    pub budgets: Budgets,
+}
+
+impl Default for ExportOptions {
+    fn default() -> ExportOptions {
+        ExportOptions {
+            segments: 16,
+            budgets: Budgets::default(),
+        }
+    }
+}
+
+/// Why a scene could not be exported.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    /// The scene would make more than a budget allows.
+    #[error("{at}: the scene would make more than {limit} {what} (ExportOptions::budgets)")]
+    Budget {
+        /// What ran over (`"glTF nodes"`, `"vertices"`, ...).
+        what: &'static str,
+        /// The budget.
+        limit: usize,
+        /// The node where it ran over.
+        at: String,
+    },
+    /// The grouping nodes nest deeper than the budget (a USE inside its own DEF?).
+    #[error("{at}: grouping nodes nested more than {limit} deep")]
+    TooDeep {
+        /// The budget.
+        limit: usize,
+        /// The node where it ran over.
+        at: String,
+    },
+    /// GLB sizes are 32-bit.
+    #[error("the GLB would be {0} bytes, more than the format's 4 GiB limit")]
+    TooLarge(u64),
+    /// Serialising the glTF JSON failed.
+    #[error("could not serialise the glTF JSON")]
+    Json(#[source] serde_json::Error),
+}
+
+/// Loads the bytes an `ImageTexture` url names.
+pub trait TextureLoader {
+    /// The file's bytes, or why it cannot be read (said in a warning; the
+    /// surface then shows its material's colour).
+    fn load(&mut self, url: &str) -> Result<Vec<u8>, String>;
+}
+
+impl<F: FnMut(&str) -> Result<Vec<u8>, String>> TextureLoader for F {
+    fn load(&mut self, url: &str) -> Result<Vec<u8>, String> {
+        self(url)
+    }
+}
+
+/// A loader that loads nothing: image textures are left out with a warning.
+#[derive(Clone, Copy, Debug, Default)]
+pub struct NoTextures;
+
+impl TextureLoader for NoTextures {
+    fn load(&mut self, _url: &str) -> Result<Vec<u8>, String> {
+        Err("no texture files are read in this export".into())
+    }
+}
+
+/// What an export made.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct Summary {
+    /// glTF meshes (a Shape used many times counts once).
+    pub meshes: usize,
+    /// glTF nodes.
+    pub nodes: usize,
+    /// Nodes that place a mesh.
+    pub placed_meshes: usize,
+    /// Triangles of the meshes, each counted once.
+    pub triangles: usize,
+    /// Triangles as drawn: each mesh's triangles times its placements.
+    pub placed_triangles: usize,
+    /// Line segments and points, as drawn.
+    pub placed_lines: usize,
+    /// Points as drawn.
+    pub placed_points: usize,
+    /// Vertices of the meshes, each counted once.
+    pub vertices: usize,
+    /// Materials.
+    pub materials: usize,
+    /// Embedded images.
+    pub images: usize,
+    /// Cameras (from Viewpoints).
+    pub cameras: usize,
+    /// Lights.
+    pub lights: usize,
+    /// Animations (one per TimeSensor that drives something exported).
+    pub animations: usize,
+    /// Morph targets over all meshes.
+    pub morph_targets: usize,
+    /// The bounding box of the placed triangle meshes in world space (each
+    /// mesh's box, its 8 corners placed), `None` for a scene without any.
+    pub bounds: Option<([f32; 3], [f32; 3])>,
+}
+
+/// The exported file and what it holds.
+#[derive(Clone, Debug)]
+pub struct Export {
+    /// The GLB.
+    pub bytes: Vec<u8>,
+    /// What it holds.
+    pub summary: Summary,
+    /// What was left out or approximated, one line each.
+    pub warnings: Vec<String>,
+}
+
+/// How messages name a scene node: its type and DEF name.
+pub(crate) fn label(scene: &Scene, id: NodeId) -> String {
+    let n = scene.node(id);
+    match (&n.def, &n.proto) {
+        (Some(d), Some(p)) => format!("{} {d} (PROTO {p})", n.type_name),
+        (Some(d), None) => format!("{} {d}", n.type_name),
+        (None, Some(p)) => format!("{} (PROTO {p})", n.type_name),
+        (None, None) => format!("{} (node {})", n.type_name, id.0),
+    }
+}
+
+/// A Transform as placed in glTF: the node that carries its translation
+/// and rotation, the one that carries its scale, and the offset its
+/// `center` adds to the translation.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Placed {
+    pub outer: usize,
+    pub scale: usize,
+    pub center: Vec3,
+}
+
+/// The accessors of one geometry node, written once however many Shapes use it.
+#[derive(Clone, Debug)]
+struct Written {
+    attributes: Value,
+    indices: usize,
+    mode: Mode,
+    double_sided: bool,
+    has_colors: bool,
+    triangles: usize,
+    segments: usize,
+    bounds: Option<(Vec3, Vec3)>,
+    targets: Vec<Value>,
+    target_names: Vec<String>,
+    morph: Option<NodeId>,
+}
+
+pub(crate) struct Exporter<'a> {
+    pub scene: &'a Scene,
+    pub options: &'a ExportOptions,
+    pub loader: &'a mut dyn TextureLoader,
+    pub doc: glb::Doc,
+    pub warnings: Vec<String>,
+    pub summary: Summary,
+    written: HashMap<(NodeId, bool), Option<Written>>,
+    shape_meshes: HashMap<NodeId, Option<(usize, usize)>>,
+    pub materials: HashMap<(Option<NodeId>, material::Variant), usize>,
+    pub textures: HashMap<NodeId, Option<(usize, u8)>>,
+    pub samplers: HashMap<(bool, bool), usize>,
+    pub transforms: HashMap<NodeId, Vec<Placed>>,
+    /// glTF mesh -> the nodes that place it.
+    pub mesh_nodes: HashMap<usize, Vec<usize>>,
+    /// glTF mesh -> (the CoordinateInterpolator its targets come from, how many).
+    pub mesh_morphs: Vec<(usize, NodeId, usize)>,
+    /// Coordinate node -> the CoordinateInterpolator that drives it.
+    pub coord_interps: HashMap<NodeId, NodeId>,
+    vertices: usize,
+    world_info: Option<NodeId>,
+    reported: std::collections::HashSet<String>,
+}
+
+/// Exports `scene` as GLB (see the [crate docs](crate) for what becomes what).
+pub fn export_glb(
+    scene: &Scene,
+    options: &ExportOptions,
+    loader: &mut dyn TextureLoader,
+) -> Result<Export, ExportError> {
+    let mut ex = Exporter {
+        scene,
+        options,
+        loader,
+        doc: glb::Doc {
+            max_bytes: options.budgets.max_bytes,
+            ..glb::Doc::default()
+        },
+        warnings: Vec::new(),
+        summary: Summary::default(),
+        written: HashMap::new(),
+        shape_meshes: HashMap::new(),
+        materials: HashMap::new(),
+        textures: HashMap::new(),
+        samplers: HashMap::new(),
+        transforms: HashMap::new(),
+        mesh_nodes: HashMap::new(),
+        mesh_morphs: Vec::new(),
+        coord_interps: animation::coordinate_interpolators(scene),
+        vertices: 0,
+        world_info: None,
+        reported: Default::default(),
+    };
+    let mut roots = Vec::new();
+    for &r in &scene.roots {
+        if let Some(n) = ex.node(r, 0, Mat4::IDENTITY)? {
+            roots.push(n);
+        }
+    }
+    animation::export(&mut ex)?;
+    ex.finish(roots)
+}
+
+impl Exporter<'_> {
+    pub(crate) fn warn_once(&mut self, text: String) {
+        if self.reported.insert(text.clone()) {
+            self.warnings.push(text);
+        }
+    }
+
+    fn push_node(&mut self, node: Value, at: NodeId) -> Result<usize, ExportError> {
+        if self.doc.nodes.len() >= self.options.budgets.max_nodes {
+            return Err(ExportError::Budget {
+                what: "glTF nodes",
+                limit: self.options.budgets.max_nodes,
+                at: label(self.scene, at),
+            });
+        }
+        self.doc.nodes.push(node);
+        Ok(self.doc.nodes.len() - 1)
+    }
+
+    fn add_children(&mut self, parent: usize, children: Vec<usize>) {
+        if !children.is_empty() {
+            self.doc.nodes[parent]["children"] = json!(children);
+        }
+    }
+
+    fn named(&self, id: NodeId) -> Value {
+        let n = self.scene.node(id);
+        let mut v = json!({});
+        if let Some(d) = &n.def {
+            v["name"] = json!(d);
+        }
+        if let Some(p) = &n.proto {
+            v["extras"] = json!({"proto": p});
+        }
+        v
+    }
+
+    fn children(
+        &mut self,
+        ids: &[NodeId],
+        depth: usize,
+        world: Mat4,
+    ) -> Result<Vec<usize>, ExportError> {
+        let mut out = Vec::new();
+        for &c in ids {
+            if let Some(n) = self.node(c, depth + 1, world)? {
+                out.push(n);
+            }
+        }
+        Ok(out)
+    }
+
+    /// One scene node as a glTF node (with its subtree), or `None` when it
+    /// draws nothing glTF holds.
+    fn node(
+        &mut self,
+        id: NodeId,
+        depth: usize,
+        world: Mat4,
+    ) -> Result<Option<usize>, ExportError> {
+        if depth > self.options.budgets.max_depth {
+            return Err(ExportError::TooDeep {
+                limit: self.options.budgets.max_depth,
+                at: label(self.scene, id),
+            });
+        }
+        let scene = self.scene;
+        let n = scene.node(id);
+        match n.type_name.as_str() {
+            "Transform" => self.transform(id, depth, world).map(Some),
+            "Group" | "Anchor" | "Collision" | "Billboard" | "StaticGroup" => {
+                let mut v = self.named(id);
+                if n.type_name == "Billboard" {
+                    let axis = vec3_or(n, "axisOfRotation", Vec3::Y);
+                    v["extras"]["billboardAxisOfRotation"] = json!(axis.to_array());
+                }
+                if n.type_name == "Anchor" {
+                    v["extras"]["anchorUrl"] = json!(strings(n, "url"));
+                }
+                let at = self.push_node(v, id)?;
+                let kids = self.children(nodes(n, "children"), depth, world)?;
+                self.add_children(at, kids);
+                Ok(Some(at))
+            }
+            "Switch" => {
+                let choice = if n.field("choice").is_some() {
+                    nodes(n, "choice")
+                } else {
+                    nodes(n, "children")
+                };
+                let which = i32_or(n, "whichChoice", -1);
+                let v = self.named(id);
+                let at = self.push_node(v, id)?;
+                if let Some(&c) = usize::try_from(which).ok().and_then(|w| choice.get(w)) {
+                    let kids = self.children(&[c], depth, world)?;
+                    self.add_children(at, kids);
+                }
+                Ok(Some(at))
+            }
+            "LOD" => {
+                let levels = if n.field("level").is_some() {
+                    nodes(n, "level")
+                } else {
+                    nodes(n, "children")
+                };
+                let v = self.named(id);
+                let at = self.push_node(v, id)?;
+                if let Some(&first) = levels.first() {
+                    let kids = self.children(&[first], depth, world)?;
+                    self.add_children(at, kids);
+                }
+                Ok(Some(at))
+            }
+            "Shape" => self.shape(id, world),
+            "Viewpoint" => {
+                let mut v = self.named(id);
+                if let Some(d) = string(n, "description").filter(|d| !d.is_empty()) {
+                    v["name"] = json!(d);
+                }
+                v["translation"] = json!(vec3_or(n, "position", Vec3::new(0., 0., 10.)).to_array());
+                v["rotation"] = json!(rotation_or_identity(n, "orientation").to_array());
+                let fov = f32_or(n, "fieldOfView", std::f32::consts::FRAC_PI_4);
+                let fov = if fov > 0.0 && fov < std::f32::consts::PI {
+                    fov
+                } else {
+                    std::f32::consts::FRAC_PI_4
+                };
+                self.doc.cameras.push(json!({
+                    "type": "perspective",
+                    "perspective": {"yfov": fov, "znear": 0.1},
+                }));
+                v["camera"] = json!(self.doc.cameras.len() - 1);
+                self.summary.cameras += 1;
+                self.push_node(v, id).map(Some)
+            }
+            "DirectionalLight" | "PointLight" | "SpotLight" => self.light(id),
+            "WorldInfo" => {
+                self.world_info.get_or_insert(id);
+                Ok(None)
+            }
+            "Inline" => {
+                self.warn_once(format!(
+                    "{}: Inline is left out (the scene exporter reads one file)",
+                    label(scene, id)
+                ));
+                Ok(None)
+            }
+            // Nodes that draw nothing glTF holds (their effect, if any, is
+            // reported where it matters: interpolators in the animations).
+            "TimeSensor"
+            | "PositionInterpolator"
+            | "OrientationInterpolator"
+            | "ScalarInterpolator"
+            | "CoordinateInterpolator"
+            | "NormalInterpolator"
+            | "ColorInterpolator"
+            | "NavigationInfo"
+            | "TouchSensor"
+            | "ProximitySensor"
+            | "VisibilitySensor"
+            | "PlaneSensor"
+            | "SphereSensor"
+            | "CylinderSensor"
+            | "Script"
+            | "Sound"
+            | "AudioClip"
+            | "Background"
+            | "Fog" => Ok(None),
+            other => {
+                self.warn_once(format!("{other}: this node type is not converted"));
+                Ok(None)
+            }
+        }
+    }
+
+    fn transform(&mut self, id: NodeId, depth: usize, world: Mat4) -> Result<usize, ExportError> {
+        let n = self.scene.node(id);
+        let t = vec3_or(n, "translation", Vec3::ZERO);
+        let r = rotation_or_identity(n, "rotation");
+        let s = vec3_or(n, "scale", Vec3::ONE);
+        let c = vec3_or(n, "center", Vec3::ZERO);
+        let so = rotation_or_identity(n, "scaleOrientation");
+        let has_so = so.angle_between(Quat::IDENTITY).abs() > 1e-7 && s != Vec3::ONE;
+        let local = Mat4::from_translation(t + c)
+            * Mat4::from_quat(r)
+            * Mat4::from_quat(so)
+            * Mat4::from_scale(s)
+            * Mat4::from_quat(so.inverse())
+            * Mat4::from_translation(-c);
+        let mut v = self.named(id);
+        v["translation"] = json!((t + c).to_array());
+        v["rotation"] = json!(r.to_array());
+        let outer = self.push_node(v, id)?;
+        let mut inner = outer;
+        let mut scale_node = outer;
+        if has_so {
+            scale_node = self.push_node(
+                json!({"rotation": so.to_array(), "scale": s.to_array()}),
+                id,
+            )?;
+            self.add_children(outer, vec![scale_node]);
+            inner = scale_node;
+        } else {
+            self.doc.nodes[outer]["scale"] = json!(s.to_array());
+        }
+        if c != Vec3::ZERO || has_so {
+            let back = so.inverse();
+            let pivot = self.push_node(
+                json!({"rotation": back.to_array(), "translation": (back * -c).to_array()}),
+                id,
+            )?;
+            self.add_children(inner, vec![pivot]);
+            inner = pivot;
+        }
+        self.transforms.entry(id).or_default().push(Placed {
+            outer,
+            scale: scale_node,
+            center: c,
+        });
+        let kids = self.children(nodes(n, "children"), depth, world * local)?;
+        self.add_children(inner, kids);
+        Ok(outer)
+    }
+
+    fn light(&mut self, id: NodeId) -> Result<Option<usize>, ExportError> {
+        let n = self.scene.node(id);
+        if !bool_or(n, "on", true) {
+            return Ok(None);
+        }
+        let color = vec3_or(n, "color", Vec3::ONE).clamp(Vec3::ZERO, Vec3::ONE);
+        let intensity = f32_or(n, "intensity", 1.0).max(0.0);
+        let mut light = json!({"color": color.to_array(), "intensity": intensity});
+        let mut v = self.named(id);
+        if let Some(name) = &n.def {
+            light["name"] = json!(name);
+        }
+        let aim = |v: &mut Value, dir: Vec3| {
+            let d = dir.normalize_or_zero();
+            let q = if d == Vec3::ZERO {
+                Quat::IDENTITY
+            } else {
+                Quat::from_rotation_arc(-Vec3::Z, d)
+            };
+            v["rotation"] = json!(q.normalize().to_array());
+        };
+        match n.type_name.as_str() {
+            "DirectionalLight" => {
+                light["type"] = json!("directional");
+                aim(&mut v, vec3_or(n, "direction", -Vec3::Z));
+            }
+            "PointLight" => {
+                light["type"] = json!("point");
+                v["translation"] = json!(vec3_or(n, "location", Vec3::ZERO).to_array());
+                let range = f32_or(n, "radius", 100.0);
+                if range > 0.0 {
+                    light["range"] = json!(range);
+                }
+            }
+            _ => {
+                light["type"] = json!("spot");
+                v["translation"] = json!(vec3_or(n, "location", Vec3::ZERO).to_array());
+                aim(&mut v, vec3_or(n, "direction", -Vec3::Z));
+                let half = std::f32::consts::FRAC_PI_2;
+                let outer = f32_or(n, "cutOffAngle", std::f32::consts::FRAC_PI_4).clamp(1e-4, half);
+                let inner = f32_or(n, "beamWidth", half).clamp(0.0, outer * 0.999);
+                light["spot"] = json!({"innerConeAngle": inner, "outerConeAngle": outer});
+                let range = f32_or(n, "radius", 100.0);
+                if range > 0.0 {
+                    light["range"] = json!(range);
+                }
+            }
+        }
+        self.doc.lights.push(light);
+        self.doc.extensions_used.insert("KHR_lights_punctual");
+        v["extensions"] = json!({"KHR_lights_punctual": {"light": self.doc.lights.len() - 1}});
+        self.summary.lights += 1;
+        self.push_node(v, id).map(Some)
+    }
+
+    fn shape(&mut self, id: NodeId, world: Mat4) -> Result<Option<usize>, ExportError> {
+        let mesh = match self.shape_meshes.get(&id) {
+            Some(m) => *m,
+            None => {
+                let m = self.shape_mesh(id)?;
+                self.shape_meshes.insert(id, m);
+                m
+            }
+        };
+        let Some((mesh, written_key)) = mesh else {
+            return Ok(None);
+        };
+        let mut v = self.named(id);
+        v["mesh"] = json!(mesh);
+        let at = self.push_node(v, id)?;
+        self.mesh_nodes.entry(mesh).or_default().push(at);
+        self.summary.placed_meshes += 1;
+        let geometry = node(self.scene.node(id), "geometry");
+        if let Some(w) =
+            geometry.and_then(|g| self.written.get(&(g, written_key == 1)).cloned().flatten())
+        {
+            self.summary.placed_triangles += w.triangles;
+            match w.mode {
+                Mode::Lines => self.summary.placed_lines += w.segments,
+                Mode::Points => self.summary.placed_points += w.segments,
+                Mode::Triangles => {}
+            }
+            if let (Some((lo, hi)), Mode::Triangles) = (w.bounds, w.mode) {
+                let mut b = self
+                    .summary
+                    .bounds
+                    .map(|(l, h)| (Vec3::from(l), Vec3::from(h)));
+                for k in 0..8 {
+                    let p = Vec3::new(
+                        if k & 1 == 0 { lo.x } else { hi.x },
+                        if k & 2 == 0 { lo.y } else { hi.y },
+                        if k & 4 == 0 { lo.z } else { hi.z },
+                    );
+                    let q = world.transform_point3(p);
+                    b = Some(match b {
+                        Some((l, h)) => (l.min(q), h.max(q)),
+                        None => (q, q),
+                    });
+                }
+                self.summary.bounds = b.map(|(l, h)| (l.to_array(), h.to_array()));
+            }
+        }
+        Ok(Some(at))
+    }
+
+    /// The glTF mesh of a Shape (written once), and whether its geometry was
+    /// built textured (1) or not (0).
+    fn shape_mesh(&mut self, id: NodeId) -> Result<Option<(usize, usize)>, ExportError> {
+        let scene = self.scene;
+        let n = scene.node(id);
+        let Some(g) = node(n, "geometry") else {
+            return Ok(None);
+        };
+        let appearance = node(n, "appearance");
+        let texture = appearance.and_then(|a| node(scene.node(a), "texture"));
+        let textured = texture.is_some_and(|t| {
+            matches!(
+                scene.node(t).type_name.as_str(),
+                "ImageTexture" | "PixelTexture"
+            )
+        });
+        let written = match self.written.get(&(g, textured)) {
+            Some(w) => w.clone(),
+            None => {
+                let w = self.write_geometry(g, textured)?;
+                self.written.insert((g, textured), w.clone());
+                w
+            }
+        };
+        let Some(w) = written else {
+            return Ok(None);
+        };
+        let variant = material::Variant {
+            mode: w.mode,
+            colors: w.has_colors,
+            double_sided: w.double_sided,
+        };
+        let material = self.material(appearance, variant)?;
+        let mut prim = json!({
+            "attributes": w.attributes,
+            "indices": w.indices,
+            "material": material,
+            "mode": match w.mode { Mode::Points => 0, Mode::Lines => 1, Mode::Triangles => 4 },
+        });
+        let mut mesh = self.named(id);
+        if !w.targets.is_empty() {
+            prim["targets"] = json!(w.targets);
+            mesh["weights"] = json!(vec![0.0; w.targets.len()]);
+            mesh["extras"]["targetNames"] = json!(w.target_names);
+        }
+        mesh["primitives"] = json!([prim]);
+        self.doc.meshes.push(mesh);
+        let index = self.doc.meshes.len() - 1;
+        if let Some(interp) = w.morph {
+            self.mesh_morphs.push((index, interp, w.targets.len()));
+        }
+        self.summary.meshes += 1;
+        self.summary.triangles += w.triangles;
+        self.summary.morph_targets += w.targets.len();
+        Ok(Some((index, usize::from(textured))))
+    }
+
+    fn write_geometry(
+        &mut self,
+        g: NodeId,
+        textured: bool,
+    ) -> Result<Option<Written>, ExportError> {
+        let left = self
+            .options
+            .budgets
+            .max_vertices
+            .saturating_sub(self.vertices);
+        let cx = geometry::GeometryCtx {
+            scene: self.scene,
+            textured,
+            segments: self.options.segments,
+            max_vertices: left,
+        };
+        let mut warnings = Vec::new();
+        let built = geometry::build(&cx, g, &mut warnings);
+        for w in warnings {
+            self.warn_once(w);
+        }
+        let Some(prim) = built? else {
+            return Ok(None);
+        };
+        if prim.indices.is_empty() || prim.positions.is_empty() {
+            return Ok(None);
+        }
+        self.count_vertices(prim.positions.len(), g)?;
+        let d = &mut self.doc;
+        let mut attributes =
+            json!({"POSITION": d.vec3(&prim.positions, Some(glb::ARRAY_BUFFER), true)?});
+        if prim.mode == Mode::Triangles {
+            attributes["NORMAL"] = json!(d.vec3(&prim.normals, Some(glb::ARRAY_BUFFER), false)?);
+        }
+        if !prim.colors.is_empty() {
+            let c: Vec<Vec3> = prim
+                .colors
+                .iter()
+                .map(|c| c.clamp(Vec3::ZERO, Vec3::ONE))
+                .collect();
+            attributes["COLOR_0"] = json!(d.vec3(&c, Some(glb::ARRAY_BUFFER), false)?);
+        }
+        if !prim.uvs.is_empty() {
+            attributes["TEXCOORD_0"] = json!(d.vec2(&prim.uvs, Some(glb::ARRAY_BUFFER))?);
+        }
+        let indices = d.indices(&prim.indices)?;
+        let (lo, hi) = glb::bounds3(&prim.positions);
+        let mut w = Written {
+            attributes,
+            indices,
+            mode: prim.mode,
+            double_sided: prim.double_sided,
+            has_colors: !prim.colors.is_empty(),
+            triangles: prim.triangles(),
+            segments: match prim.mode {
+                Mode::Lines => prim.indices.len() / 2,
+                Mode::Points => prim.indices.len(),
+                Mode::Triangles => 0,
+            },
+            bounds: Some((Vec3::from(lo), Vec3::from(hi))),
+            targets: Vec::new(),
+            target_names: Vec::new(),
+            morph: None,
+        };
+        self.morph_targets(g, &prim, &mut w)?;
+        Ok(Some(w))
+    }
+
+    fn count_vertices(&mut self, more: usize, at: NodeId) -> Result<(), ExportError> {
+        self.vertices += more;
+        if self.vertices > self.options.budgets.max_vertices {
+            return Err(ExportError::Budget {
+                what: "vertices",
+                limit: self.options.budgets.max_vertices,
+                at: label(self.scene, at),
+            });
+        }
+        self.summary.vertices += more;
+        Ok(())
+    }
+
+    /// One morph target per key of the CoordinateInterpolator that drives
+    /// the geometry's points, if one does.
+    fn morph_targets(
+        &mut self,
+        g: NodeId,
+        prim: &Prim,
+        w: &mut Written,
+    ) -> Result<(), ExportError> {
+        let scene = self.scene;
+        let Some(coord) = node(scene.node(g), "coord") else {
+            return Ok(());
+        };
+        let Some(&interp) = self.coord_interps.get(&coord) else {
+            return Ok(());
+        };
+        let i = scene.node(interp);
+        let keys = floats(i, "key");
+        let values = vec3s(i, "keyValue");
+        let points = vec3s(scene.node(coord), "point").len();
+        if keys.is_empty() || points == 0 || values.len() < keys.len() * points {
+            self.warn_once(format!(
+                "{}: {} keys need {} keyValues for {} points, it has {}; not animated",
+                label(scene, interp),
+                keys.len(),
+                keys.len() * points,
+                points,
+                values.len()
+            ));
+            return Ok(());
+        }
+        self.count_vertices(keys.len() * prim.positions.len(), interp)?;
+        let name = scene
+            .node(interp)
+            .def
+            .clone()
+            .unwrap_or_else(|| "CoordinateInterpolator".into());
+        for k in 0..keys.len() {
+            let frame: Vec<Vec3> = values[k * points..(k + 1) * points]
+                .iter()
+                .map(|&p| Vec3::from(p))
+                .collect();
+            let target = morph::MorphTarget {
+                name: format!("{name}@{k}"),
+                deltas: morph::deltas(&prim.positions, &frame, &prim.source_point),
+            };
+            w.targets.push(morph::write_target(
+                &mut self.doc,
+                prim.positions.len(),
+                &target,
+            )?);
+            w.target_names.push(target.name);
+        }
+        w.morph = Some(interp);
+        Ok(())
+    }
+
+    fn finish(mut self, roots: Vec<usize>) -> Result<Export, ExportError> {
+        let mut scene = json!({"nodes": roots});
+        let mut asset = json!({"version": "2.0", "generator": concat!("facekit vrml-gltf ", env!("CARGO_PKG_VERSION"))});
+        if let Some(w) = self.world_info {
+            let n = self.scene.node(w);
+            if let Some(t) = string(n, "title") {
+                scene["name"] = json!(t);
+                asset["extras"] = json!({"title": t});
+            }
+            let info = strings(n, "info");
+            if !info.is_empty() {
+                scene["extras"] = json!({"worldInfo": info});
+            }
+        }
+        let d = &mut self.doc;
+        let mut root = json!({"asset": asset, "scene": 0, "scenes": [scene]});
+        let arrays: [(&str, &mut Vec<Value>); 11] = [
+            ("nodes", &mut d.nodes),
+            ("meshes", &mut d.meshes),
+            ("materials", &mut d.materials),
+            ("textures", &mut d.textures),
+            ("images", &mut d.images),
+            ("samplers", &mut d.samplers),
+            ("cameras", &mut d.cameras),
+            ("animations", &mut d.animations),
+            ("accessors", &mut d.accessors),
+            ("bufferViews", &mut d.buffer_views),
+            ("lights", &mut d.lights),
+        ];
+        for (name, values) in arrays {
+            if values.is_empty() {
+                continue;
+            }
+            let values = std::mem::take(values);
+            if name == "lights" {
+                root["extensions"] = json!({"KHR_lights_punctual": {"lights": values}});
+            } else {
+                root[name] = Value::Array(values);
+            }
+        }
+        if !d.bin.is_empty() {
+            while d.bin.len() % 4 != 0 {
+                d.bin.push(0);
+            }
+            root["buffers"] = json!([{"byteLength": d.bin.len()}]);
+        }
+        if !d.extensions_used.is_empty() {
+            root["extensionsUsed"] = json!(d.extensions_used.iter().collect::<Vec<_>>());
+        }
+        self.summary.nodes = root["nodes"].as_array().map_or(0, Vec::len);
+        self.summary.materials = root["materials"].as_array().map_or(0, Vec::len);
+        self.summary.images = root["images"].as_array().map_or(0, Vec::len);
+        self.summary.animations = root["animations"].as_array().map_or(0, Vec::len);
+        let bytes = self.doc.into_glb(root)?;
+        Ok(Export {
+            bytes,
+            summary: self.summary,
+            warnings: self.warnings,
+        })
+    }
+}
