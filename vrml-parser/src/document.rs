@@ -45,6 +45,9 @@ pub enum Encoding {
 pub(crate) enum NodeClass {
     Standard(&'static NodeSpec),
     Proto(ProtoId),
+    /// A node type neither table nor a PROTO knows, read in lenient mode: its fields are typed
+    /// by the shape of their values; the node is left out of the scene.
+    Unknown,
 }
 
 /// A node statement as written: the node itself (possibly with DEF), or a `USE`.
@@ -106,6 +109,9 @@ pub(crate) struct FieldItem {
     /// Set for Script / PROTO interface declarations (`field SFInt32 x 1`).
     pub declared: bool,
     pub span: Span,
+    /// Read past in lenient mode (an unknown field, a bad IS, a value of the wrong type):
+    /// kept in the document, typed by its value's shape, left out of the scene.
+    pub dropped: bool,
 }
 
 #[derive(Clone, Debug)]
@@ -150,6 +156,9 @@ pub(crate) struct RouteData {
     pub body_of: Option<ProtoId>,
     /// The innermost PROTO around the ROUTE (body or field default).
     pub in_proto: Option<ProtoId>,
+    /// Read past in lenient mode (an end that does not exist or does not fit): left out of
+    /// the scene.
+    pub dropped: bool,
 }
 
 /// A top-level (or PROTO body) statement.
@@ -184,6 +193,13 @@ pub struct Document {
     pub(crate) nodes: Vec<NodeData>,
     pub(crate) protos: Vec<ProtoData>,
     pub(crate) routes: Vec<RouteData>,
+    /// What lenient mode read past.
+    pub(crate) warnings: Vec<crate::Warning>,
+    /// Start offsets of node statements left out of the scene (lenient mode: a node in a
+    /// role it cannot have).
+    pub(crate) omit: std::collections::HashSet<usize>,
+    /// What [`Document::resolve`] loaded for EXTERNPROTOs and Inlines.
+    pub(crate) externals: crate::resolve::Externals,
 }
 
 /// A read-only view of one node of a [`Document`].
@@ -323,6 +339,11 @@ impl Document {
     /// The limits this document was parsed with.
     pub fn limits(&self) -> &Limits {
         &self.limits
+    }
+    /// What lenient mode ([`crate::Mode::Lenient`]) read past, in file order, and what
+    /// [`Document::resolve`] could not load; always empty in strict mode.
+    pub fn warnings(&self) -> &[crate::Warning] {
+        &self.warnings
     }
 
     pub(crate) fn data(&self, id: NodeId) -> &NodeData {
@@ -496,6 +517,7 @@ impl Document {
                 .iter()
                 .find(|f| f.name == field)
                 .map(|f| f.ty),
+            NodeClass::Unknown => d.fields.iter().find(|f| f.name == field).map(|f| f.ty),
         }
     }
 
@@ -551,6 +573,11 @@ impl<'a> NodeView<'a> {
     pub fn is_standard(&self) -> bool {
         matches!(self.data().class, NodeClass::Standard(_))
     }
+    /// Whether the node's type is unknown (lenient mode): kept in the document with its
+    /// fields typed by their values' shapes, left out of the [`crate::Scene`].
+    pub fn is_unknown(&self) -> bool {
+        matches!(self.data().class, NodeClass::Unknown)
+    }
     /// The PROTO whose body (or field default) holds this node, if any.
     pub fn in_proto(&self) -> Option<ProtoView<'a>> {
         self.data().in_proto.map(|p| ProtoView {
@@ -584,6 +611,7 @@ impl<'a> NodeView<'a> {
                 crate::syntax::parse_default(f.ty, f.default)
             }
             NodeClass::Proto(p) => self.doc.proto(p).default(name),
+            NodeClass::Unknown => None,
         }
     }
     /// The node's children: the nodes of its SFNode and MFNode fields, in order.
@@ -640,6 +668,12 @@ impl<'a> FieldView<'a> {
             Val::Is { target, .. } => Some(target),
             _ => None,
         }
+    }
+    /// Whether lenient mode read past this field (unknown to its node type, a bad IS, a value
+    /// of the wrong type or for an event): it is typed by its value's shape and left out of the
+    /// [`crate::Scene`].
+    pub fn is_dropped(&self) -> bool {
+        self.item.dropped
     }
     /// Whether this is a Script or PROTO interface declaration (`field SFInt32 x 1`).
     pub fn is_declaration(&self) -> bool {

@@ -108,6 +108,91 @@ impl fmt::Display for ParseError {
 
 impl std::error::Error for ParseError {}
 
+/// A problem that lenient loading ([`crate::Mode::Lenient`]) reads past: what strict mode would
+/// have refused with an error of the same [`ErrorKind`], at the same place. The part it names is
+/// kept in the lossless [`crate::Document`] and left out of the typed [`crate::Scene`] (unless the
+/// message says it was typed from the X3D table and kept).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct Warning {
+    /// The file name given to the parser.
+    pub file: String,
+    /// 1-based line.
+    pub line: usize,
+    /// 1-based column, counted in characters.
+    pub column: usize,
+    /// Byte offset into the document's text.
+    pub offset: usize,
+    /// The error strict mode reports for the same problem.
+    pub kind: ErrorKind,
+    /// What was read past and what became of it (quoted text is bounded and escaped).
+    pub message: String,
+}
+
+impl Warning {
+    /// A warning at byte `offset` of `text`.
+    pub(crate) fn at(
+        text: &str,
+        file: &str,
+        offset: usize,
+        kind: ErrorKind,
+        message: impl Into<String>,
+    ) -> Warning {
+        let (line, column) = line_col(text, offset);
+        Warning {
+            file: file.to_string(),
+            line,
+            column,
+            offset,
+            kind,
+            message: message.into(),
+        }
+    }
+}
+
+impl fmt::Display for Warning {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{}:{}:{}: {}",
+            self.file, self.line, self.column, self.message
+        )
+    }
+}
+
+/// The longest text a message quotes, in characters; longer text is cut and ends in `…`.
+pub const MAX_QUOTED_CHARS: usize = 80;
+
+/// Text from the input as a message shows it: in single quotes, control characters escaped
+/// (`\0`, `\t`, `\n`, `\x1b`, `\u{7f}`), cut to [`MAX_QUOTED_CHARS`] characters with an
+/// ellipsis, so that no input can flood a terminal or hide in a message.
+pub fn quote(text: &str) -> String {
+    let mut s = String::from("'");
+    s.push_str(&escape_bounded(text, MAX_QUOTED_CHARS));
+    s.push('\'');
+    s
+}
+
+/// [`quote`] without the quotes, cut to `max` characters.
+pub(crate) fn escape_bounded(text: &str, max: usize) -> String {
+    let mut s = String::new();
+    for (n, c) in text.chars().enumerate() {
+        if n == max {
+            s.push('…');
+            break;
+        }
+        match c {
+            '\0' => s.push_str("\\0"),
+            '\t' => s.push_str("\\t"),
+            '\n' => s.push_str("\\n"),
+            '\r' => s.push_str("\\r"),
+            c if (c as u32) < 0x20 => s.push_str(&format!("\\x{:02x}", c as u32)),
+            c if c.is_control() => s.push_str(&format!("\\u{{{:x}}}", c as u32)),
+            c => s.push(c),
+        }
+    }
+    s
+}
+
 /// Errors of [`crate::parse_bytes`] and [`crate::load`]: reading, decompressing and decoding
 /// come before parsing.
 #[derive(Debug, thiserror::Error)]

@@ -86,6 +86,7 @@ mod catalogue_mpeg4;
 mod document;
 mod error;
 mod pretty;
+mod resolve;
 mod scene;
 mod syntax;
 mod types;
@@ -97,7 +98,8 @@ pub use document::{
     Document, Encoding, FieldView, NodeId, NodeStatement, NodeView, ProtoId, ProtoView, Route,
     Span, Statement,
 };
-pub use error::{Error, ErrorKind, ParseError, line_col};
+pub use error::{Error, ErrorKind, MAX_QUOTED_CHARS, ParseError, Warning, line_col, quote};
+pub use resolve::{Resolved, Resolver};
 pub use scene::{Scene, SceneNode, SceneRoute};
 pub use types::{Access, FieldType, FieldValue, Image, Scalar};
 pub use write::{NodeText, SceneText, WriteError};
@@ -117,7 +119,31 @@ pub(crate) fn with_stack<R>(f: impl FnOnce() -> R) -> R {
     }
 }
 
-/// Bounds on what one parse may use.
+/// How strictly a file is read: the one choice between refusing what ISO/IEC 14772-1 and
+/// 19776-2 forbid and reading what browsers read.
+///
+/// The library's default is [`Mode::Strict`] ([`Limits::default`]): a library call says what it
+/// wants, and conformance checks need no option. Tools that load files for people (the
+/// `facekit` command's `info`, `convert` and `import`, `fat::open`) ask for
+/// [`Mode::Lenient`] ([`Limits::lenient`]) and show the [`Document::warnings`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash, Default)]
+pub enum Mode {
+    /// Every problem is an error (the parser of ISO/IEC 14772-1 and 19776-2; OpenVRML's test
+    /// suite holds at its line:column).
+    #[default]
+    Strict,
+    /// What browsers read: unknown node types and fields are kept in the [`Document`] (typed by
+    /// the shape of their value, written back byte for byte) and left out of the [`Scene`];
+    /// X3D node types, fields, field types and access keywords are accepted in VRML97 files
+    /// (typed from the X3D table); recoverable semantic errors (an IS to a missing or
+    /// incompatible interface field, a USE or ROUTE of an unknown name, a node in the wrong
+    /// role, a value of the wrong type or for an event) leave their part out of the
+    /// [`Scene`]. Each is a [`Warning`] with file:line:column. Syntax errors stay errors.
+    Lenient,
+}
+
+/// Bounds on what one parse may use, and how strictly it reads ([`Limits::mode`]): the parse
+/// options of [`parse_string`], [`parse_bytes`] and [`load_with`].
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct Limits {
     /// Largest input accepted, in bytes (compressed size for gzip input). Default 1 GiB.
@@ -128,12 +154,24 @@ pub struct Limits {
     pub max_depth: usize,
     /// Most nodes [`Document::scene`] may create when expanding PROTOs. Default 10 million.
     pub max_scene_nodes: usize,
+    /// Most bytes (an estimate of the heap a [`Scene`] holds: nodes, names, values)
+    /// [`Document::scene`] may build, checked as it grows, so that PROTOs instantiating
+    /// PROTOs fail fast instead of exhausting memory. The budget is this or 16 times the
+    /// input's size, whichever is larger. Default 256 MiB.
+    pub max_scene_bytes: usize,
     /// Also accept the MPEG-4 BIFS face node types (`Face`, `FDP`, `FaceDefTables`,
     /// `FaceDefMesh`, `FaceDefTransform`, `FAP`, `Viseme`, `Expression`, `FIT`;
     /// [`catalogue::mpeg4_face_nodes`]) without a PROTO, typed by their BIFS fields. A PROTO
     /// of the same name still wins. They may stand wherever a node may (BIFS places them as
     /// children). Default false: a VRML97 file that uses them is in error.
     pub mpeg4_face_nodes: bool,
+    /// Strict (the default) or lenient reading.
+    pub mode: Mode,
+    /// Deepest chain of files that EXTERNPROTO and Inline urls may load through
+    /// [`Document::resolve`] (a file inlining a file inlining ...). Default 16.
+    pub max_resolve_depth: usize,
+    /// Most bytes all the files [`Document::resolve`] loads may have together. Default 256 MiB.
+    pub max_resolve_bytes: usize,
 }
 
 impl Default for Limits {
@@ -143,7 +181,21 @@ impl Default for Limits {
             max_decompressed: 1 << 30,
             max_depth: 256,
             max_scene_nodes: 10_000_000,
+            max_scene_bytes: 256 << 20,
             mpeg4_face_nodes: false,
+            mode: Mode::Strict,
+            max_resolve_depth: 16,
+            max_resolve_bytes: 256 << 20,
+        }
+    }
+}
+
+impl Limits {
+    /// The default limits in [`Mode::Lenient`].
+    pub fn lenient() -> Limits {
+        Limits {
+            mode: Mode::Lenient,
+            ..Limits::default()
         }
     }
 }

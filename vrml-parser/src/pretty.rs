@@ -204,8 +204,10 @@ impl Printer<'_> {
         match shape {
             Shape::Nodes { items, bracketed } => {
                 if !f.ty.is_mf() && !bracketed {
-                    if let Some(n) = items.first() {
-                        self.node_stmt(n);
+                    match items.first() {
+                        Some(n) => self.node_stmt(n),
+                        // A USE of an unknown name, read past in lenient mode.
+                        None => self.out.push_str("NULL"),
                     }
                     return;
                 }

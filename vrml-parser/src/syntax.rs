@@ -9,7 +9,7 @@ use pest::iterators::Pair;
 use crate::Limits;
 use crate::catalogue::{self, NodeSpec};
 use crate::document::*;
-use crate::error::{ErrorKind, ParseError};
+use crate::error::{ErrorKind, ParseError, Warning, escape_bounded, quote};
 use crate::types::{Access, FieldType, FieldValue, NumKind, Scalar};
 
 #[derive(pest_derive::Parser)]
@@ -93,7 +93,7 @@ fn check_header(text: &str, file: &str) -> R<(Encoding, Span)> {
     let shown = if line.is_empty() {
         "an empty first line".to_string()
     } else {
-        format!("'{}'", truncate(line, 40))
+        quote(line)
     };
     match words.first().copied() {
         Some("#VRML") => match words.get(1).copied() {
@@ -102,7 +102,7 @@ fn check_header(text: &str, file: &str) -> R<(Encoding, Span)> {
             Some(v) if v.starts_with('V') => err(
                 &format!(
                     "'#VRML V2.0 utf8' (VRML {} files are not supported)",
-                    &v[1..]
+                    escape_bounded(&v[1..], 20)
                 ),
                 shown,
             ),
@@ -122,19 +122,15 @@ fn check_header(text: &str, file: &str) -> R<(Encoding, Span)> {
                 }
             }
             Some(v) => err(
-                &format!("'#X3D V3.x utf8' (X3D version {v} is not supported)"),
+                &format!(
+                    "'#X3D V3.x utf8' (X3D version {} is not supported)",
+                    escape_bounded(v, 20)
+                ),
                 shown,
             ),
             None => err("'#X3D V3.x utf8'", shown),
         },
         _ => err("a header line '#VRML V2.0 utf8' or '#X3D V3.x utf8'", shown),
-    }
-}
-
-fn truncate(s: &str, n: usize) -> &str {
-    match s.char_indices().nth(n) {
-        Some((i, _)) => &s[..i],
-        None => s,
     }
 }
 
@@ -334,7 +330,7 @@ pub(crate) fn found_at(text: &str, offset: usize) -> String {
         .find(|&(_, ch)| ch.is_whitespace() || "{}[],\"#".contains(ch))
         .map_or(rest.len(), |(i, _)| i)
         .max(c.len_utf8());
-    format!("'{}'", truncate(&rest[..end], 30))
+    format!("'{}'", escape_bounded(&rest[..end], 30))
 }
 
 fn pest_error(text: &str, file: &str, x3d: bool, e: pest::error::Error<Rule>) -> ParseError {
@@ -433,6 +429,9 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         depth: 0,
         max_depth: limits.max_depth,
         mpeg4_face_nodes: limits.mpeg4_face_nodes,
+        lenient: limits.mode == crate::Mode::Lenient,
+        warnings: Vec::new(),
+        omit: Default::default(),
         holes: &holes,
         holes_used: 0,
     };
@@ -468,6 +467,8 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         components,
         metas,
         units,
+        warnings,
+        omit,
         ..
     } = b;
     Ok(Document {
@@ -483,6 +484,9 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         nodes,
         protos,
         routes,
+        warnings,
+        omit,
+        externals: Default::default(),
         text,
     })
 }
@@ -517,6 +521,11 @@ struct Builder<'t> {
     depth: usize,
     max_depth: usize,
     mpeg4_face_nodes: bool,
+    /// [`crate::Mode::Lenient`]: recoverable problems become warnings.
+    lenient: bool,
+    warnings: Vec<Warning>,
+    /// Start offsets of node statements left out of the scene (a node in a wrong role).
+    omit: std::collections::HashSet<usize>,
     holes: &'t Holes,
     holes_used: usize,
 }
@@ -554,6 +563,29 @@ impl<'t> Builder<'t> {
         found_at(self.text, offset)
     }
 
+    /// A recoverable problem: in strict mode the error, in lenient mode a warning saying what
+    /// became of the part (`consequence`), and reading goes on.
+    fn recover(&mut self, e: ParseError, consequence: &str) -> R<()> {
+        if !self.lenient {
+            return Err(e);
+        }
+        self.warnings.push(Warning {
+            file: e.file,
+            line: e.line,
+            column: e.column,
+            offset: e.offset,
+            kind: e.kind,
+            message: format!("expected {}, found {}; {consequence}", e.expected, e.found),
+        });
+        Ok(())
+    }
+
+    /// A lenient-mode note about something read and kept (an X3D node type in a VRML97 file).
+    fn note(&mut self, offset: usize, kind: ErrorKind, message: String) {
+        self.warnings
+            .push(Warning::at(self.text, self.file, offset, kind, message));
+    }
+
     fn scope(&mut self) -> &mut Scope {
         self.scopes.last_mut().expect("a scope is always open")
     }
@@ -569,12 +601,9 @@ impl<'t> Builder<'t> {
                 _ => {
                     if self.x3d && self.profile.is_none() && !seen_statement {
                         let at = self.ps(&item);
-                        return Err(self.err(
-                            at,
-                            ErrorKind::X3d,
-                            "a PROFILE statement",
-                            self.found(at),
-                        ));
+                        let e = self.err(at, ErrorKind::X3d, "a PROFILE statement", self.found(at));
+                        self.recover(e, "read as the Full profile")?;
+                        self.profile = Some("Full".to_string());
                     }
                     seen_statement = true;
                     if let Some(s) = self.statement(item)? {
@@ -593,7 +622,9 @@ impl<'t> Builder<'t> {
         }
         if self.x3d && self.profile.is_none() {
             let at = self.text.len();
-            return Err(self.err(at, ErrorKind::X3d, "a PROFILE statement", "end of file"));
+            let e = self.err(at, ErrorKind::X3d, "a PROFILE statement", "end of file");
+            self.recover(e, "read as the Full profile")?;
+            self.profile = Some("Full".to_string());
         }
         Ok(())
     }
@@ -601,12 +632,13 @@ impl<'t> Builder<'t> {
     fn x3d_head(&mut self, p: Pair<'t, Rule>) -> R<()> {
         let at = self.ps(&p);
         if !self.x3d {
-            return Err(self.err(
+            let e = self.err(
                 at,
                 ErrorKind::X3d,
                 "a node, PROTO or ROUTE (this is a VRML97 file)",
                 self.found(at),
-            ));
+            );
+            return self.recover(e, "the X3D statement is ignored");
         }
         let rule = p.as_rule();
         let parts: Vec<Pair<Rule>> = p.into_inner().collect();
@@ -626,7 +658,10 @@ impl<'t> Builder<'t> {
                 ];
                 if !PROFILES.contains(&name) {
                     let o = self.ps(&parts[1]);
-                    return Err(self.err(o, ErrorKind::X3d, "a profile name (Core, Interchange, Interactive, MPEG-4, Immersive, Full, CADInterchange, MedicalInterchange)", format!("'{name}'")));
+                    let e = self.err(o, ErrorKind::X3d, "a profile name (Core, Interchange, Interactive, MPEG-4, Immersive, Full, CADInterchange, MedicalInterchange)", quote(name));
+                    self.recover(e, "read as the Full profile")?;
+                    self.profile = Some("Full".to_string());
+                    return Ok(());
                 }
                 self.profile = Some(name.to_string());
             }
@@ -640,20 +675,20 @@ impl<'t> Builder<'t> {
                 match catalogue::component_max_level(name) {
                     Some(max) if level >= 1 && level <= max => {}
                     Some(max) => {
-                        return Err(self.err(
+                        let e = self.err(
                             o,
                             ErrorKind::X3d,
-                            format!("a supported component level (1 to {max} for {name})"),
-                            format!("'{name}:{level}'"),
-                        ));
+                            format!(
+                                "a supported component level (1 to {max} for {})",
+                                escape_bounded(name, 80)
+                            ),
+                            quote(&format!("{name}:{level}")),
+                        );
+                        return self.recover(e, "the COMPONENT statement is ignored");
                     }
                     None => {
-                        return Err(self.err(
-                            o,
-                            ErrorKind::X3d,
-                            "a known X3D component",
-                            format!("'{name}'"),
-                        ));
+                        let e = self.err(o, ErrorKind::X3d, "a known X3D component", quote(name));
+                        return self.recover(e, "the COMPONENT statement is ignored");
                     }
                 }
                 self.components.push((name.to_string(), level));
@@ -666,7 +701,7 @@ impl<'t> Builder<'t> {
                         o,
                         ErrorKind::X3d,
                         "a unit category (angle, force, length or mass)",
-                        format!("'{category}'"),
+                        quote(category),
                     ));
                 }
                 let factor =
@@ -677,7 +712,7 @@ impl<'t> Builder<'t> {
                         o,
                         ErrorKind::X3d,
                         "a conversion factor greater than 0",
-                        format!("'{}'", parts[3].as_str()),
+                        quote(parts[3].as_str()),
                     ));
                 }
                 self.units
@@ -705,22 +740,27 @@ impl<'t> Builder<'t> {
             Rule::import_stmt | Rule::export_stmt => {
                 Statement::ImportExport(self.import_export(p)?)
             }
-            Rule::def_node | Rule::use_node | Rule::node => Statement::Node(self.node_stmt(p)?),
+            Rule::def_node | Rule::use_node | Rule::node => match self.node_stmt(p)? {
+                Some(ns) => Statement::Node(ns),
+                None => return Ok(None),
+            },
             _ => return Ok(None),
         }))
     }
 
     fn import_export(&mut self, p: Pair<'t, Rule>) -> R<Span> {
         let at = self.ps(&p);
+        let sp = self.span_of(&p);
         if !self.x3d {
-            return Err(self.err(
+            let e = self.err(
                 at,
                 ErrorKind::X3d,
                 "a node, PROTO or ROUTE (IMPORT/EXPORT are X3D)",
                 self.found(at),
-            ));
+            );
+            self.recover(e, "the statement is kept in the document and ignored")?;
+            return Ok(sp);
         }
-        let sp = self.span_of(&p);
         let is_import = p.as_rule() == Rule::import_stmt;
         let ids: Vec<Pair<Rule>> = p.into_inner().filter(|q| q.as_rule() == Rule::id).collect();
         if is_import {
@@ -731,32 +771,35 @@ impl<'t> Builder<'t> {
             let inline = &ids[0];
             if !self.scope().defs.contains_key(inline.as_str()) {
                 let o = self.ps(inline);
-                return Err(self.err(
+                let e = self.err(
                     o,
                     ErrorKind::UndefinedName,
                     "the DEF name of an Inline",
-                    format!("'{}'", inline.as_str()),
-                ));
+                    quote(inline.as_str()),
+                );
+                self.recover(e, "the IMPORT is ignored")?;
             }
             self.scope().imported.push(local);
         } else {
             if self.scopes.len() > 1 && self.scope().body_of.is_some() {
-                return Err(self.err(
+                let e = self.err(
                     at,
                     ErrorKind::X3d,
                     "EXPORT only at the top level of a scene",
                     "'EXPORT'",
-                ));
+                );
+                self.recover(e, "the EXPORT is ignored")?;
             }
             let name = &ids[0];
             if !self.scope().defs.contains_key(name.as_str()) {
                 let o = self.ps(name);
-                return Err(self.err(
+                let e = self.err(
                     o,
                     ErrorKind::UndefinedName,
                     "a DEF name defined before",
-                    format!("'{}'", name.as_str()),
-                ));
+                    quote(name.as_str()),
+                );
+                self.recover(e, "the EXPORT is ignored")?;
             }
         }
         Ok(sp)
@@ -773,7 +816,10 @@ impl<'t> Builder<'t> {
     fn close_scope(&mut self) -> R<()> {
         let routes = std::mem::take(&mut self.scope().routes);
         for r in routes {
-            self.check_route(r)?;
+            if let Err(e) = self.check_route(r) {
+                self.recover(e, "the ROUTE is left out of the scene")?;
+                self.routes[r].dropped = true;
+            }
         }
         if self.scopes.len() > 1 {
             self.scopes.pop();
@@ -788,28 +834,33 @@ impl<'t> Builder<'t> {
             .find_map(|s| s.protos.get(name).copied())
     }
 
-    fn node_stmt(&mut self, p: Pair<'t, Rule>) -> R<NodeStatement> {
+    /// A node statement; `None` for a USE of an unknown name read past in lenient mode.
+    fn node_stmt(&mut self, p: Pair<'t, Rule>) -> R<Option<NodeStatement>> {
         crate::with_stack(|| self.node_stmt_inner(p))
     }
 
-    fn node_stmt_inner(&mut self, p: Pair<'t, Rule>) -> R<NodeStatement> {
+    fn node_stmt_inner(&mut self, p: Pair<'t, Rule>) -> R<Option<NodeStatement>> {
         let span = self.span_of(&p);
         match p.as_rule() {
             Rule::use_node => {
                 let id = p.into_inner().nth(1).expect("grammar: USE id");
                 let name = id.as_str();
                 match self.scopes.last().and_then(|s| s.defs.get(name)) {
-                    Some(&n) => Ok(NodeStatement {
+                    Some(&n) => Ok(Some(NodeStatement {
                         node: n,
                         is_use: true,
                         span,
-                    }),
-                    None => Err(self.err(
-                        self.ps(&id),
-                        ErrorKind::UndefinedName,
-                        "the name of a node DEFined before in this scope",
-                        format!("'{name}'"),
-                    )),
+                    })),
+                    None => {
+                        let e = self.err(
+                            self.ps(&id),
+                            ErrorKind::UndefinedName,
+                            "the name of a node DEFined before in this scope",
+                            quote(name),
+                        );
+                        self.recover(e, "the USE is left out of the scene")?;
+                        Ok(None)
+                    }
                 }
             }
             Rule::def_node => {
@@ -818,19 +869,19 @@ impl<'t> Builder<'t> {
                 let name = it.next().expect("grammar: DEF id").as_str().to_string();
                 let node = it.next().expect("grammar: DEF id node");
                 let id = self.node(node, Some(name), span.start)?;
-                Ok(NodeStatement {
+                Ok(Some(NodeStatement {
                     node: id,
                     is_use: false,
                     span,
-                })
+                }))
             }
             _ => {
                 let id = self.node(p, None, span.start)?;
-                Ok(NodeStatement {
+                Ok(Some(NodeStatement {
                     node: id,
                     is_use: false,
                     span,
-                })
+                }))
             }
         }
     }
@@ -862,8 +913,18 @@ impl<'t> Builder<'t> {
             catalogue::mpeg4_face_node(&type_name).filter(|_| self.mpeg4_face_nodes)
         {
             NodeClass::Standard(spec)
+        } else if let Some(spec) = catalogue::x3d_node(&type_name).filter(|_| self.lenient) {
+            self.note(
+                type_span.start,
+                ErrorKind::UnknownNodeType,
+                format!(
+                    "{} is an X3D node type, not a VRML97 one; typed from the X3D table",
+                    quote(&type_name)
+                ),
+            );
+            NodeClass::Standard(spec)
         } else {
-            return Err(self.err(
+            let e = self.err(
                 type_span.start,
                 ErrorKind::UnknownNodeType,
                 if self.x3d {
@@ -871,8 +932,13 @@ impl<'t> Builder<'t> {
                 } else {
                     "a VRML97 node type or a PROTO declared before"
                 },
-                format!("'{type_name}'"),
-            ));
+                quote(&type_name),
+            );
+            self.recover(
+                e,
+                "the node is kept in the document (its fields typed by their values) and left out of the scene",
+            )?;
+            NodeClass::Unknown
         };
         let id = NodeId(self.nodes.len() as u32);
         let in_proto = self.scopes.last().and_then(|s| s.in_proto);
@@ -892,6 +958,7 @@ impl<'t> Builder<'t> {
             self.scope().defs.insert(d, id);
         }
         let is_script = matches!(class, NodeClass::Standard(s) if s.name == "Script")
+            || matches!(class, NodeClass::Unknown)
             || (self.x3d
                 && matches!(
                     self.nodes[id.0 as usize].type_name.as_str(),
@@ -921,15 +988,18 @@ impl<'t> Builder<'t> {
                     body.push(BodyEntry::Stmt(Statement::ImportExport(sp)));
                 }
                 Rule::interface_decl => {
+                    let mut dropped = false;
                     if !is_script {
-                        return Err(self.err(
+                        let e = self.err(
                             item_start,
                             ErrorKind::BadDeclaration,
                             "a field name or '}' (only Script declares fields)",
                             self.found(item_start),
-                        ));
+                        );
+                        self.recover(e, "the declaration is left out of the scene")?;
+                        dropped = true;
                     }
-                    let decl = self.interface_decl(
+                    let mut decl = self.interface_decl(
                         item,
                         DeclSite::Script {
                             prev_end: brace_end(self.text, prev_end),
@@ -938,13 +1008,16 @@ impl<'t> Builder<'t> {
                     if fields.iter().any(|f| f.name == decl.name)
                         || class_slot(&class, &self.protos, &decl.name).is_some()
                     {
-                        return Err(self.err(
+                        let e = self.err(
                             decl.name_span.end,
                             ErrorKind::BadDeclaration,
                             "a name not declared before in this Script",
-                            format!("'{}'", decl.name),
-                        ));
+                            quote(&decl.name),
+                        );
+                        self.recover(e, "the declaration is left out of the scene")?;
+                        dropped = true;
                     }
+                    decl.dropped |= dropped;
                     body.push(BodyEntry::Field(fields.len()));
                     fields.push(decl);
                 }
@@ -1021,23 +1094,81 @@ impl<'t> Builder<'t> {
         let name_span = self.span_of(&name_p);
         let vp = it.next().expect("grammar: field value or IS");
         let slot = match self.slot(class, decls, &name) {
-            Some(s) => s,
+            Some(s) => Some(s),
+            None if matches!(class, NodeClass::Unknown) => None,
             None => {
                 let tn = match class {
                     NodeClass::Standard(spec) => spec.name.to_string(),
                     NodeClass::Proto(p) => self.protos[p.0 as usize].name.clone(),
+                    NodeClass::Unknown => String::new(),
                 };
-                return Err(self.err(
-                    name_span.start,
-                    ErrorKind::UnknownField,
-                    format!("a field or event of {tn}"),
-                    format!("'{name}'"),
-                ));
+                let x3d_slot = match class {
+                    NodeClass::Standard(spec) if self.lenient && !self.x3d => {
+                        catalogue::x3d_node(spec.name).and_then(|x| spec_slot(x, &name))
+                    }
+                    _ => None,
+                };
+                if x3d_slot.is_some() {
+                    self.note(
+                        name_span.start,
+                        ErrorKind::UnknownField,
+                        format!(
+                            "{} is an X3D field of {}, not a VRML97 one; typed from the X3D table",
+                            quote(&name),
+                            escape_bounded(&tn, 80)
+                        ),
+                    );
+                } else {
+                    let e = self.err(
+                        name_span.start,
+                        ErrorKind::UnknownField,
+                        format!("a field or event of {}", escape_bounded(&tn, 80)),
+                        quote(&name),
+                    );
+                    self.recover(
+                        e,
+                        "the field is kept in the document (typed by its value) and left out of the scene",
+                    )?;
+                }
+                x3d_slot
             }
         };
-        let Slot { access, ty } = slot;
+        let Some(Slot { access, ty }) = slot else {
+            // Lenient mode: a field the node type does not have, typed by what it holds.
+            let (ty, val) = if vp.as_rule() == Rule::is_ref {
+                let sp = self.span_of(&vp);
+                let target = vp.into_inner().nth(1).map(|t| t.as_str().to_string());
+                let target = target.unwrap_or_default();
+                let ty = self
+                    .proto_iface(&target)
+                    .map_or(FieldType::SFNode, |(_, t)| t);
+                (ty, Val::Is { target, span: sp })
+            } else {
+                let (vspan, shape) = self.field_value(vp)?;
+                (shape_type(&shape), Val::Value { span: vspan, shape })
+            };
+            return Ok(FieldItem {
+                name,
+                name_span,
+                access: Access::ExposedField,
+                ty,
+                val,
+                declared: false,
+                span,
+                dropped: true,
+            });
+        };
         if vp.as_rule() == Rule::is_ref {
-            let val = self.is_ref(vp, access, ty)?;
+            let (val, dropped) = match self.is_ref(vp.clone(), access, ty) {
+                Ok(val) => (val, false),
+                Err(e) => {
+                    self.recover(e, "the field is left out of the scene")?;
+                    let sp = self.span_of(&vp);
+                    let target = vp.into_inner().nth(1).map(|t| t.as_str().to_string());
+                    let target = target.unwrap_or_default();
+                    (Val::Is { target, span: sp }, true)
+                }
+            };
             return Ok(FieldItem {
                 name,
                 name_span,
@@ -1046,20 +1177,33 @@ impl<'t> Builder<'t> {
                 val,
                 declared: false,
                 span,
+                dropped,
             });
         }
         let vstart = self.ps(&vp);
+        let mut dropped = false;
         if !access.has_value() {
-            return Err(self.err(
+            let e = self.err(
                 vstart,
                 ErrorKind::ValueForEvent,
-                format!("IS (the {} '{}' cannot have a value)", access, name),
+                format!("IS (the {} {} cannot have a value)", access, quote(&name)),
                 self.found(vstart),
-            ));
+            );
+            self.recover(e, "the value is left out of the scene")?;
+            dropped = true;
         }
         let (vspan, shape) = self.field_value(vp)?;
-        self.check_value(ty, &shape, vspan)?;
-        if let (NodeClass::Standard(spec), Shape::Nodes { items, .. }, false) =
+        let mut ty = ty;
+        if let Err(e) = self.check_value(ty, &shape, vspan) {
+            self.recover(e, "the field is left out of the scene")?;
+            dropped = true;
+        }
+        if dropped {
+            // Typed by its shape, so that decoding it never reads what is not there.
+            if self.check_value(ty, &shape, vspan).is_err() {
+                ty = shape_type(&shape);
+            }
+        } else if let (NodeClass::Standard(spec), Shape::Nodes { items, .. }, false) =
             (class, &shape, self.x3d)
             && let Some(allowed) = catalogue::vrml97_role(spec.name, &name)
         {
@@ -1073,6 +1217,7 @@ impl<'t> Builder<'t> {
             val: Val::Value { span: vspan, shape },
             declared: false,
             span,
+            dropped,
         })
     }
 
@@ -1084,6 +1229,7 @@ impl<'t> Builder<'t> {
         for _ in 0..self.protos.len() + 1 {
             match self.nodes[n.0 as usize].class {
                 NodeClass::Standard(spec) => return Some(spec.name),
+                NodeClass::Unknown => return None,
                 NodeClass::Proto(p) => {
                     let pd = &self.protos[p.0 as usize];
                     n = pd.body.iter().find_map(|s| match s {
@@ -1097,14 +1243,17 @@ impl<'t> Builder<'t> {
     }
 
     /// Checks that the nodes given to a VRML97 node field are of a type it may hold.
-    fn check_roles(&self, place: &str, allowed: &[&str], items: &[NodeStatement]) -> R<()> {
+    /// In lenient mode a node in the wrong role is a warning and left out of the scene, and
+    /// X3D node types (which VRML97's roles do not name) pass.
+    fn check_roles(&mut self, place: &str, allowed: &[&str], items: &[NodeStatement]) -> R<()> {
         for it in items {
             let Some(t) = self.effective_type(it.node) else {
                 continue;
             };
             // BIFS face nodes are MPEG-4's own children nodes; VRML97 roles do not name them.
             let bifs = self.mpeg4_face_nodes && catalogue::mpeg4_face_node(t).is_some();
-            if !allowed.contains(&t) && !bifs {
+            let x3d_type = self.lenient && catalogue::vrml97_node(t).is_none();
+            if !allowed.contains(&t) && !bifs && !x3d_type {
                 let d = &self.nodes[it.node.0 as usize];
                 let at = if it.is_use {
                     it.span.start
@@ -1121,16 +1270,18 @@ impl<'t> Builder<'t> {
                     allowed.join(" or ")
                 };
                 let shown = if d.type_name == t {
-                    format!("'{t}'")
+                    quote(t)
                 } else {
-                    format!("'{}' (a {t})", d.type_name)
+                    format!("{} (a {t})", quote(&d.type_name))
                 };
-                return Err(self.err(
+                let e = self.err(
                     at,
                     ErrorKind::TypeMismatch,
                     format!("{what} for {place}"),
                     shown,
-                ));
+                );
+                self.recover(e, "the node is left out of the scene")?;
+                self.omit.insert(it.span.start);
             }
         }
         Ok(())
@@ -1164,7 +1315,7 @@ impl<'t> Builder<'t> {
                 self.ps(&target_p),
                 ErrorKind::BadIs,
                 "a field or event of the enclosing PROTO's interface",
-                format!("'{target}'"),
+                quote(&target),
             ));
         };
         // ISO/IEC 14772-1 4.8.3, table 4.4: which node access can be IS'ed to which interface access.
@@ -1177,7 +1328,7 @@ impl<'t> Builder<'t> {
                 end,
                 ErrorKind::BadIs,
                 format!("a PROTO interface compatible with {access} {ty}"),
-                format!("'{target}' ({pa} {pty})"),
+                format!("{} ({pa} {pty})", quote(&target)),
             ));
         }
         Ok(Val::Is { target, span })
@@ -1196,23 +1347,33 @@ impl<'t> Builder<'t> {
             )
         {
             let o = self.ps(&acc_p);
-            return Err(self.err(
+            let e = self.err(
                 o,
                 ErrorKind::BadDeclaration,
                 "field, exposedField, eventIn or eventOut (X3D keywords are not VRML97)",
-                format!("'{access_word}'"),
-            ));
+                quote(access_word),
+            );
+            self.recover(e, "read as the X3D keyword")?;
         }
         if let DeclSite::Script { prev_end } = site
             && access == Access::ExposedField
             && !self.x3d
         {
             // Reported where the last good element ended, as OpenVRML does.
-            return Err(self.err(prev_end, ErrorKind::BadDeclaration, "an interface declaration, a field declaration, PROTO, EXTERNPROTO, ROUTE, or '}' (a VRML97 Script cannot declare an exposedField)", format!("'{access_word}'")));
+            let e = self.err(prev_end, ErrorKind::BadDeclaration, "an interface declaration, a field declaration, PROTO, EXTERNPROTO, ROUTE, or '}' (a VRML97 Script cannot declare an exposedField)", quote(access_word));
+            self.recover(e, "read as an X3D inputOutput")?;
         }
         let ty_p = it.next().expect("grammar: type");
         let ty = match FieldType::from_name(ty_p.as_str()) {
             Some(t) if t.is_vrml97() || self.x3d => t,
+            Some(t) if self.lenient => {
+                self.note(
+                    self.ps(&ty_p),
+                    ErrorKind::BadDeclaration,
+                    format!("{} is an X3D field type, not a VRML97 one", quote(t.name())),
+                );
+                t
+            }
             _ => {
                 return Err(self.err(
                     self.ps(&ty_p),
@@ -1222,7 +1383,7 @@ impl<'t> Builder<'t> {
                     } else {
                         "a VRML97 field type"
                     },
-                    format!("'{}'", ty_p.as_str()),
+                    quote(ty_p.as_str()),
                 ));
             }
         };
@@ -1237,7 +1398,7 @@ impl<'t> Builder<'t> {
                     return Err(self.err(
                         o,
                         ErrorKind::Syntax,
-                        format!("a value for {access} {ty} {name}"),
+                        format!("a value for {access} {ty} {}", escape_bounded(&name, 80)),
                         self.found(skip_ws(self.text, o)),
                     ));
                 }
@@ -1300,6 +1461,7 @@ impl<'t> Builder<'t> {
             val,
             declared: true,
             span,
+            dropped: false,
         })
     }
 
@@ -1323,7 +1485,7 @@ impl<'t> Builder<'t> {
                     decl.name_span.end,
                     ErrorKind::BadDeclaration,
                     "a name that does not conflict with an earlier declaration",
-                    format!("'{}'", decl.name),
+                    quote(&decl.name),
                 ));
             }
             out.push(decl);
@@ -1427,6 +1589,7 @@ impl<'t> Builder<'t> {
             span,
             body_of,
             in_proto,
+            dropped: false,
         });
         self.scope().routes.push(idx);
         Ok(idx)
@@ -1458,7 +1621,7 @@ impl<'t> Builder<'t> {
                 offs[0],
                 ErrorKind::UndefinedName,
                 "the DEF name of a node in this scope",
-                format!("'{}'", r.from.0),
+                quote(&r.from.0),
             ));
         }
         if to.is_none() && !imported(&r.to.0) {
@@ -1466,11 +1629,19 @@ impl<'t> Builder<'t> {
                 offs[2],
                 ErrorKind::UndefinedName,
                 "the DEF name of a node in this scope",
-                format!("'{}'", r.to.0),
+                quote(&r.to.0),
             ));
         }
         self.routes[idx].from_node = from;
         self.routes[idx].to_node = to;
+        let unknown = |n: Option<NodeId>| {
+            n.is_some_and(|n| matches!(self.nodes[n.0 as usize].class, NodeClass::Unknown))
+        };
+        if unknown(from) || unknown(to) {
+            // The unknown node's own warning says it is left out; so is what it routes.
+            self.routes[idx].dropped = true;
+            return Ok(());
+        }
         let out_ty = match from {
             Some(n) => self.event_slot(n, &r.from.1, true),
             None => Ok(None),
@@ -1483,7 +1654,7 @@ impl<'t> Builder<'t> {
                     e,
                     ErrorKind::BadRoute,
                     "an eventOut identifier",
-                    format!("'{}'", r.from.1),
+                    quote(&r.from.1),
                 ));
             }
         };
@@ -1499,7 +1670,7 @@ impl<'t> Builder<'t> {
                     e,
                     ErrorKind::BadRoute,
                     "an eventIn identifier",
-                    format!("'{}'", r.to.1),
+                    quote(&r.to.1),
                 ));
             }
         };
@@ -1513,7 +1684,7 @@ impl<'t> Builder<'t> {
                 format!(
                     "an eventIn of type {a} (eventIn value type does not match eventOut value type)"
                 ),
-                format!("'{}' of type {b}", r.to.1),
+                format!("{} of type {b}", quote(&r.to.1)),
             ));
         }
         Ok(())
@@ -1523,7 +1694,16 @@ impl<'t> Builder<'t> {
     /// node); `Err` when the node has no such event in that direction.
     fn event_slot(&self, n: NodeId, name: &str, out: bool) -> Result<Option<FieldType>, ()> {
         let d = &self.nodes[n.0 as usize];
-        let find = |nm: &str| -> Option<Slot> { self.slot(&d.class, &d.fields, nm) };
+        let find = |nm: &str| -> Option<Slot> {
+            self.slot(&d.class, &d.fields, nm)
+                .or_else(|| match d.class {
+                    // Lenient mode: VRML97 nodes also have their X3D events (PlaneSensor.isOver).
+                    NodeClass::Standard(spec) if self.lenient && !self.x3d => {
+                        catalogue::x3d_node(spec.name).and_then(|x| spec_slot(x, nm))
+                    }
+                    _ => None,
+                })
+        };
         let fits = |s: &Slot| {
             if out {
                 s.access.sends_events()
@@ -1553,7 +1733,8 @@ impl<'t> Builder<'t> {
         let shape = match inner.as_rule() {
             Rule::null_value => Shape::Null,
             Rule::def_node | Rule::use_node | Rule::node => Shape::Nodes {
-                items: vec![self.node_stmt(inner)?],
+                // Empty only for a USE of an unknown name read past in lenient mode.
+                items: self.node_stmt(inner)?.into_iter().collect(),
                 bracketed: false,
             },
             Rule::num_array => {
@@ -1612,7 +1793,7 @@ impl<'t> Builder<'t> {
                         _ => {}
                     }
                     match r {
-                        Rule::node => nodes.push(self.node_stmt(item)?),
+                        Rule::node => nodes.extend(self.node_stmt(item)?),
                         Rule::string => strings.push(self.span_of(&item)),
                         Rule::bool_value => bools.push(item.as_str() == "TRUE"),
                         _ => {
@@ -1813,7 +1994,9 @@ impl<'t> Builder<'t> {
                 if scalar != Scalar::Node {
                     return bad(format!("{} ({})", describe(), scalar_words(scalar)));
                 }
-                if !mf && (*bracketed || items.len() != 1) {
+                // No item and no brackets: a USE read past in lenient mode, as NULL.
+                let dropped_use = items.is_empty() && !bracketed;
+                if !mf && !dropped_use && (*bracketed || items.len() != 1) {
                     return bad(format!(
                         "{} (one node or NULL, without brackets)",
                         describe()
@@ -1864,6 +2047,62 @@ impl<'t> Builder<'t> {
     }
 }
 
+/// The type a value's shape suggests, for a field no table types (lenient mode): one number an
+/// SFInt32 or SFFloat, two to four an SFVec2f, SFVec3f or SFRotation, a bracketed run an MFInt32
+/// or MFFloat, strings, booleans and nodes SF or MF by their brackets.
+fn shape_type(shape: &Shape) -> FieldType {
+    use FieldType as T;
+    match shape {
+        Shape::Numbers {
+            count, hex: true, ..
+        } => {
+            if *count == 1 {
+                T::SFInt32
+            } else {
+                T::MFInt32
+            }
+        }
+        Shape::Numbers {
+            count,
+            bracketed: false,
+            ints,
+            ..
+        } => match (count, ints) {
+            (1, true) => T::SFInt32,
+            (1, false) => T::SFFloat,
+            (2, _) => T::SFVec2f,
+            (3, _) => T::SFVec3f,
+            (4, _) => T::SFRotation,
+            (_, true) => T::MFInt32,
+            (_, false) => T::MFFloat,
+        },
+        Shape::Numbers { ints: true, .. } => T::MFInt32,
+        Shape::Numbers { .. } => T::MFFloat,
+        Shape::Strings { bracketed, .. } => {
+            if *bracketed {
+                T::MFString
+            } else {
+                T::SFString
+            }
+        }
+        Shape::Bools { bracketed, .. } => {
+            if *bracketed {
+                T::MFBool
+            } else {
+                T::SFBool
+            }
+        }
+        Shape::Nodes { bracketed, .. } => {
+            if *bracketed {
+                T::MFNode
+            } else {
+                T::SFNode
+            }
+        }
+        Shape::Null => T::SFNode,
+    }
+}
+
 fn scalar_words(s: Scalar) -> &'static str {
     match s {
         Scalar::Bool => "TRUE or FALSE",
@@ -1886,6 +2125,7 @@ fn class_slot(class: &NodeClass, protos: &[ProtoData], name: &str) -> Option<Slo
                 access: f.access,
                 ty: f.ty,
             }),
+        NodeClass::Unknown => None,
     }
 }
 

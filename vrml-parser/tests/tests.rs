@@ -3,6 +3,7 @@
 mod corpus;
 mod errors;
 mod exactness;
+mod lenient;
 mod lossless;
 mod props;
 mod reading;
