@@ -1,0 +1,1 @@
+//! Morph-target sets baked from FATs (ARKit, Oculus).

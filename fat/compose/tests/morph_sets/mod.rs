@@ -1,0 +1,1 @@
+//! Tests of the baked morph sets (added with them).

@@ -1,0 +1,168 @@
+//! Transforms (eyes, jaw) from the targets' Transform nodes.
+
+use fat::{FaceModel, FatTarget, Mesh, Transform, TransformRole};
+use fat_compose::{Options, compose};
+use glam::{Quat, Vec3};
+
+use crate::support::{
+    Player, deformed, max_difference, obj_at, size, state_at, target, without_fats,
+};
+
+fn turned(model: &FaceModel, name: &str, by: Quat) -> FaceModel {
+    let mut m = model.clone();
+    let t = m.transforms.iter_mut().find(|t| t.name == name).unwrap();
+    let r0 = Quat::from_scaled_axis(fat::eval::rotation_vector(t.rotation));
+    t.rotation = fat::eval::axis_angle((by * r0).to_scaled_axis());
+    m
+}
+
+#[test]
+fn a_face_model_file_target_with_a_turned_eye_gives_the_eye_a_rotation_table() {
+    let demo = facekit_demo::face();
+    let neutral = without_fats(&demo);
+    let yaw = 0.2f32;
+    let shown = turned(&neutral, "LeftEye", Quat::from_rotation_y(yaw));
+    let file = "yaw_l_eyeball@20000.wrl";
+    let text = fat::format::write(&shown).unwrap();
+    let composed = compose(&neutral, &[target(file, &text)], &Options::default())
+        .unwrap_or_else(|e| panic!("{e}"));
+    let fat = &composed.model.fats[0];
+    assert_eq!(fat.target, FatTarget::LowLevel(23));
+    assert!(
+        fat.meshes.is_empty(),
+        "the eye turns as a whole: no vertex stored"
+    );
+    assert_eq!(composed.report[0].transforms, ["LeftEye"]);
+    let table = &fat.transforms[0];
+    assert_eq!(table.borders, [0.0, 20000.0]);
+    let r = fat::eval::rotation_vector(table.rotations[1]);
+    assert!((r - Vec3::new(0.0, yaw, 0.0)).length() < 1e-5, "{r}");
+
+    // Played at the shown value the face is the file's; at half the value
+    // the eye has turned half as far (a rotation, not a chord).
+    let tol = 1e-5 * size(&neutral);
+    let s = state_at(FatTarget::LowLevel(23), 20000.0);
+    let zero = player::FapState::default();
+    let played = Player::new(&composed.model);
+    assert!(max_difference(&played, &s, &Player::new(&shown), &zero) <= tol);
+    let half = turned(&neutral, "LeftEye", Quat::from_rotation_y(yaw / 2.0));
+    let s = state_at(FatTarget::LowLevel(23), 10000.0);
+    let d = max_difference(&played, &s, &Player::new(&half), &zero);
+    assert!(d <= tol, "half way: {d}");
+}
+
+#[test]
+fn an_obj_target_with_a_turned_eye_moves_the_eyes_vertices_exactly_at_the_shown_value() {
+    let demo = facekit_demo::face();
+    let neutral = without_fats(&demo);
+    // The demo's own eyeball motion (no FAT: the standard rotation).
+    let s = state_at(FatTarget::LowLevel(23), 20000.0);
+    let original = Player::new(&neutral);
+    let obj = obj_at(&original, &s);
+    let composed = compose(
+        &neutral,
+        &[target("yaw_l_eyeball@20000.obj", &obj)],
+        &Options::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let fat = &composed.model.fats[0];
+    assert!(fat.transforms.is_empty(), "an OBJ has no transforms");
+    let eye = neutral
+        .meshes
+        .iter()
+        .position(|m| {
+            m.parent
+                .is_some_and(|p| neutral.transforms[p].role == TransformRole::LeftEye)
+        })
+        .expect("the demo's left eye mesh");
+    assert!(fat.meshes.iter().any(|t| t.mesh == eye));
+    let tol = 3.0 * fat_compose::DEFAULT_EPSILON * size(&neutral);
+    let d = max_difference(&Player::new(&composed.model), &s, &original, &s);
+    assert!(d <= tol, "{d}");
+}
+
+/// A neutral face with a jaw: a skin triangle and a chin triangle under
+/// the `Jaw` transform, hinged at (0, 1, 0).
+fn jawed_face() -> FaceModel {
+    let tri = |name: &str, parent, y: f32| Mesh {
+        name: name.into(),
+        positions: vec![
+            Vec3::new(0.0, y, 0.0),
+            Vec3::new(1.0, y, 0.0),
+            Vec3::new(0.0, y + 1.0, 0.5),
+        ],
+        triangles: vec![[0, 1, 2]],
+        parent,
+        ..Mesh::default()
+    };
+    FaceModel {
+        name: "jawed".into(),
+        meshes: vec![tri("skin", None, 2.0), tri("chin", Some(0), -1.0)],
+        transforms: vec![Transform {
+            name: "Jaw".into(),
+            role: TransformRole::Jaw,
+            center: Vec3::new(0.0, 1.0, 0.0),
+            ..Transform::default()
+        }],
+        ..FaceModel::default()
+    }
+}
+
+#[test]
+fn a_plain_vrml_scenes_defd_transform_drives_the_neutrals_transform_of_that_name() {
+    let neutral = jawed_face();
+    let scene = "#VRML V2.0 utf8
+DEF skin Shape { geometry IndexedFaceSet {
+  coord Coordinate { point [0 2 0, 1 2 0, 0 3 0.5] } coordIndex [0 1 2 -1] } }
+DEF Jaw Transform { center 0 1 0 rotation 1 0 0 0.3 children [
+  DEF chin Shape { geometry IndexedFaceSet {
+    coord Coordinate { point [0 -1 0, 1 -1 0, 0 0 0.5] } coordIndex [0 1 2 -1] } } ] }
+";
+    let t = target("open_jaw@800.wrl", scene);
+    assert_eq!(t.shape.scene_transforms.len(), 1);
+    let composed = compose(&neutral, &[t], &Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    let fat = &composed.model.fats[0];
+    assert!(
+        fat.meshes.is_empty(),
+        "the chin only turns with the jaw: {:?}",
+        fat.meshes
+    );
+    assert_eq!(fat.transforms.len(), 1);
+    let r = fat::eval::rotation_vector(fat.transforms[0].rotations[1]);
+    assert!((r - Vec3::new(0.3, 0.0, 0.0)).length() < 1e-5, "{r}");
+    assert!(fat.transforms[0].translations.is_empty());
+    assert!(fat.transforms[0].scales.is_empty());
+
+    // Played at 800 the chin is where the scene put it.
+    let face = deformed(&composed.model, &state_at(FatTarget::LowLevel(3), 800.0));
+    let chin = face.world_positions(1);
+    let want = Quat::from_rotation_x(0.3) * (Vec3::new(0.0, 0.0, 0.5) - Vec3::Y) + Vec3::Y;
+    assert!((chin[2] - want).length() < 1e-5, "{} vs {want}", chin[2]);
+}
+
+#[test]
+fn a_flattened_target_whose_transform_moves_and_whose_mesh_deforms_gives_both_tables() {
+    let neutral = jawed_face();
+    // The jaw drops by 0.2 and one chin vertex moves on top of it.
+    let scene = "#VRML V2.0 utf8
+DEF skin Shape { geometry IndexedFaceSet {
+  coord Coordinate { point [0 2 0, 1 2 0, 0 3 0.5] } coordIndex [0 1 2 -1] } }
+DEF Jaw Transform { center 0 1 0 translation 0 -0.2 0 children [
+  DEF chin Shape { geometry IndexedFaceSet {
+    coord Coordinate { point [0 -1 0, 1 -1 0.3, 0 0 0.5] } coordIndex [0 1 2 -1] } } ] }
+";
+    let composed = compose(
+        &neutral,
+        &[target("open_jaw@500.wrl", scene)],
+        &Options::default(),
+    )
+    .unwrap();
+    let fat = &composed.model.fats[0];
+    assert_eq!(fat.transforms[0].translations[1], Vec3::new(0.0, -0.2, 0.0));
+    assert_eq!(fat.meshes.len(), 1);
+    assert_eq!(
+        (fat.meshes[0].mesh, fat.meshes[0].vertices.as_slice()),
+        (1, &[1u32][..])
+    );
+    assert!((fat.meshes[0].displacements[1] - Vec3::new(0.0, 0.0, 0.3)).length() < 1e-6);
+}
