@@ -2,5 +2,6 @@
 
 mod common;
 mod properties;
+mod readers;
 mod tables;
 mod track;

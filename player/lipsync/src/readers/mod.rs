@@ -1,6 +1,6 @@
 //! Timed phonemes from the files and event streams other tools write.
 //!
-//! Every reader takes a [`BufRead`](std::io::BufRead) (or, for JSON and the
+//! Every reader takes a [`BufRead`] (or, for JSON and the
 //! alignment shapes, a `&str`) and the name to report errors under; it
 //! yields [`Located`] items (the phoneme and the line and column it came
 //! from) one at a time, and rejects a malformed line with a [`ReadError`]
@@ -13,10 +13,28 @@
 //! spread over the word's interval ([`spread_word`]).
 
 use core::fmt;
+use std::io::BufRead;
 
 use crate::tables::Alphabet;
-use crate::track::TimedPhoneme;
+use crate::track::{LipSyncError, PhonemeTrackSource, TimedPhoneme};
 use crate::viseme::Articulation;
+
+mod alignment;
+mod azure;
+mod espeak;
+mod lines;
+mod pho;
+mod pocketsphinx;
+mod rhubarb;
+
+pub use alignment::{
+    phonemise_words, read_character_timestamps, read_word_timestamps, trim_punctuation,
+};
+pub use azure::{AzureViseme, read_azure_visemes};
+pub use espeak::{EVENTS_HEADER, EspeakEventReader, sniff_alphabet};
+pub use pho::{MbrolaReader, XfacePhoReader};
+pub use pocketsphinx::{FRAME_US, PocketSphinxReader, PocketSphinxSegment};
+pub use rhubarb::{RhubarbTsvReader, RhubarbXmlReader, read_rhubarb_json};
 
 /// The longest line a reader accepts.
 pub const MAX_LINE_BYTES: usize = 64 * 1024;
@@ -184,4 +202,313 @@ impl fmt::Display for TimedWord {
             self.end_us as f64 / 1e6
         )
     }
+}
+
+/// serde_json's error as a [`ReadError`] at its line and column.
+pub(crate) fn json_error(file: &str, e: &serde_json::Error) -> ReadError {
+    let msg = e.to_string();
+    // serde_json appends " at line L column C"; the position is ours to say.
+    let msg = match msg.rfind(" at line ") {
+        Some(i) => msg[..i].to_owned(),
+        None => msg,
+    };
+    let (expected, found) = if let Some((a, b)) = msg.split_once(", found ") {
+        (a.trim_start_matches("expected ").to_owned(), b.to_owned())
+    } else if let Some(field) = msg.strip_prefix("missing field ") {
+        (format!("the field {field}"), "an object without it".to_owned())
+    } else if msg.starts_with("EOF while parsing") {
+        ("more JSON".to_owned(), "the end of the input".to_owned())
+    } else if let Some(rest) = msg.strip_prefix("invalid type: ") {
+        match rest.split_once(", expected ") {
+            Some((found, expected)) => (expected.to_owned(), found.to_owned()),
+            None => ("another type".to_owned(), rest.to_owned()),
+        }
+    } else {
+        ("JSON of the documented shape".to_owned(), msg)
+    };
+    ReadError {
+        file: file.to_owned(),
+        line: e.line().max(1),
+        column: e.column().max(1),
+        kind: ReadErrorKind::Expected {
+            expected,
+            found,
+        },
+    }
+}
+
+/// The timed-phoneme formats the readers know.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Hash)]
+pub enum Format {
+    /// MBROLA `.pho` ([`MbrolaReader`]).
+    Mbrola,
+    /// Xface `.pho` ([`XfacePhoReader`]).
+    Xface,
+    /// PocketSphinx `-time yes` output, phone level ([`PocketSphinxReader`]).
+    PocketSphinx,
+    /// Rhubarb TSV ([`RhubarbTsvReader`]).
+    RhubarbTsv,
+    /// Rhubarb XML ([`RhubarbXmlReader`]).
+    RhubarbXml,
+    /// Rhubarb JSON ([`read_rhubarb_json`]).
+    RhubarbJson,
+    /// An espeak-ng event dump with names in the given alphabet
+    /// ([`Alphabet::EspeakAscii`] or [`Alphabet::Ipa`]; [`EspeakEventReader`]).
+    EspeakEvents(Alphabet),
+    /// Azure Speech viseme events ([`read_azure_visemes`]).
+    Azure,
+}
+
+impl Format {
+    /// The alphabet of the phoneme names the format carries.
+    pub fn alphabet(self) -> Alphabet {
+        match self {
+            Format::Mbrola | Format::Xface => Alphabet::Sampa,
+            Format::PocketSphinx => Alphabet::Arpabet,
+            Format::RhubarbTsv | Format::RhubarbXml | Format::RhubarbJson => Alphabet::Rhubarb,
+            Format::EspeakEvents(a) => a,
+            Format::Azure => Alphabet::Azure,
+        }
+    }
+
+    /// Whether the reader streams (else the whole input is parsed at once).
+    pub fn streams(self) -> bool {
+        !matches!(self, Format::RhubarbJson | Format::Azure)
+    }
+
+    /// The format of a file by its content (`head`: its first few KiB) and
+    /// name: JSON by its keys (`mouthCues`, `visemeId`), XML by
+    /// `<rhubarbResult`, an event dump by its header, PocketSphinx by its
+    /// `token start end confidence` lines, a `.pho` as Xface's when every
+    /// phoneme line has one number with a decimal point (cumulative
+    /// seconds) and MBROLA's otherwise, Rhubarb TSV by `seconds<TAB>shape`.
+    pub fn sniff(name: &str, head: &str) -> Option<Format> {
+        let t = head.trim_start_matches('\u{feff}').trim_start();
+        if t.starts_with('{') || t.starts_with('[') {
+            if head.contains("\"mouthCues\"") {
+                return Some(Format::RhubarbJson);
+            }
+            if [
+                "\"visemeId\"",
+                "\"VisemeId\"",
+                "\"audioOffset\"",
+                "\"AudioOffset\"",
+            ]
+            .iter()
+            .any(|k| head.contains(k))
+            {
+                return Some(Format::Azure);
+            }
+            return None;
+        }
+        if t.starts_with('<') {
+            return head
+                .contains("<rhubarbResult")
+                .then_some(Format::RhubarbXml);
+        }
+        if t.starts_with(EVENTS_HEADER) {
+            return Some(Format::EspeakEvents(sniff_alphabet(head)));
+        }
+        let data: Vec<Vec<&str>> = head
+            .lines()
+            .take(40)
+            .map(|l| l.split(';').next().unwrap_or(""))
+            .map(|l| l.split_whitespace().collect::<Vec<_>>())
+            .filter(|f| !f.is_empty())
+            .collect();
+        let num = |s: &str| s.parse::<f64>().is_ok();
+        // A last line may be cut short by the head's length.
+        let data = &data[..data.len().saturating_sub(1).max(data.len().min(1))];
+        if data.is_empty() {
+            return None;
+        }
+        let tsv = head.lines().take(40).filter(|l| !l.is_empty()).all(|l| {
+            let c: Vec<&str> = l.split('\t').collect();
+            c.len() == 2 && num(c[0]) && c[1].len() == 1
+        });
+        if tsv {
+            return Some(Format::RhubarbTsv);
+        }
+        let sphinx_lines = data
+            .iter()
+            .filter(|f| f.len() == 4 && f[1..].iter().all(|s| num(s)))
+            .count();
+        if sphinx_lines + 1 >= data.len() && sphinx_lines > 0 {
+            return Some(Format::PocketSphinx);
+        }
+        let is_pho = name.to_ascii_lowercase().ends_with(".pho");
+        let phoneme_lines = data.iter().filter(|f| f.len() >= 2 && num(f[1])).count();
+        if phoneme_lines == data.len() || is_pho {
+            let xface = data.iter().all(|f| f.len() == 2 && f[1].contains('.'));
+            return Some(if xface { Format::Xface } else { Format::Mbrola });
+        }
+        None
+    }
+}
+
+/// A boxed stream of located phonemes.
+pub type PhonemeStream<'a> =
+    Box<dyn Iterator<Item = Result<Located<TimedPhoneme>, ReadError>> + Send + 'a>;
+
+/// The phonemes of `reader` in `format` (named `file` in errors), streamed
+/// where the format allows ([`Format::streams`]; JSON is parsed whole).
+/// PocketSphinx output must be phone level: a word is an error naming its
+/// place (word-level output needs [`phonemise_words`]).
+pub fn read_phonemes<'a, R: BufRead + Send + 'a>(
+    format: Format,
+    mut reader: R,
+    file: &str,
+) -> Result<PhonemeStream<'a>, ReadError> {
+    let whole = |reader: &mut R| -> Result<String, ReadError> {
+        let mut s = String::new();
+        reader.read_to_string(&mut s).map_err(|e| ReadError {
+            file: file.to_owned(),
+            line: 1,
+            column: 1,
+            kind: if e.kind() == std::io::ErrorKind::InvalidData {
+                ReadErrorKind::Expected {
+                    expected: "UTF-8 text".to_owned(),
+                    found: "bytes that are not UTF-8".to_owned(),
+                }
+            } else {
+                ReadErrorKind::Io(e)
+            },
+        })?;
+        Ok(s)
+    };
+    Ok(match format {
+        Format::Mbrola => Box::new(MbrolaReader::new(reader, file)),
+        Format::Xface => Box::new(XfacePhoReader::new(reader, file)),
+        Format::RhubarbTsv => Box::new(RhubarbTsvReader::new(reader, file)),
+        Format::RhubarbXml => Box::new(RhubarbXmlReader::new(reader, file)),
+        Format::EspeakEvents(_) => Box::new(EspeakEventReader::new(reader, file)),
+        Format::PocketSphinx => {
+            let name = file.to_owned();
+            Box::new(PocketSphinxReader::new(reader, file).map(move |r| {
+                let seg = r?;
+                if !seg.value.is_phone() {
+                    return Err(ReadError::expected(
+                        &name,
+                        seg.line,
+                        seg.column,
+                        "an ARPAbet phone or a filler (word-level output needs a phonemiser)",
+                        &seg.value.token,
+                    ));
+                }
+                Ok(Located {
+                    value: seg.value.to_phoneme(),
+                    line: seg.line,
+                    column: seg.column,
+                })
+            }))
+        }
+        Format::RhubarbJson => Box::new(
+            read_rhubarb_json(&whole(&mut reader)?, file)?
+                .into_iter()
+                .map(Ok),
+        ),
+        Format::Azure => Box::new(
+            read_azure_visemes(&whole(&mut reader)?, file)?
+                .into_iter()
+                .map(Ok),
+        ),
+    })
+}
+
+/// Pushes a phoneme read at a place into `track`; a phoneme the track
+/// refuses (unknown, a bad interval, out of order) becomes a [`ReadError`]
+/// at that place.
+pub fn push_located(
+    track: &mut PhonemeTrackSource,
+    item: Located<TimedPhoneme>,
+    file: &str,
+) -> Result<(), ReadError> {
+    let (line, column) = (item.line, item.column);
+    track.push(item.value).map_err(|e| {
+        let (expected, found) = match &e {
+            LipSyncError::Unknown(u) => (
+                format!("a phoneme of the {} table", u.alphabet),
+                u.phoneme.clone(),
+            ),
+            LipSyncError::BadInterval {
+                phoneme,
+                start_us,
+                end_us,
+                ..
+            } => (
+                "a phoneme whose end is not before its start".to_owned(),
+                format!("{phoneme} at {start_us}..{end_us} µs"),
+            ),
+            LipSyncError::OutOfOrder {
+                phoneme,
+                start_us,
+                previous_start_us,
+                ..
+            } => (
+                format!("a phoneme starting at or after {previous_start_us} µs"),
+                format!("{phoneme} at {start_us} µs"),
+            ),
+            other => (other.to_string(), String::new()),
+        };
+        ReadError::expected(file, line, column, expected, found)
+    })
+}
+
+/// The line and column of the `{` of every object in the JSON array that
+/// is the document (`key` None) or the value of the first `"key"`: where
+/// serde_json does not say (values that parsed but break a rule).
+pub(crate) fn array_object_positions(json: &str, key: Option<&str>) -> Vec<(usize, usize)> {
+    let at = match key {
+        None => 0,
+        Some(k) => match json.find(&format!("\"{k}\"")) {
+            Some(i) => i,
+            None => return Vec::new(),
+        },
+    };
+    let before = &json[..at];
+    let mut line = 1 + before.matches('\n').count();
+    let mut col = before.rsplit('\n').next().map_or(0, |l| l.chars().count());
+    let mut depth = 0usize;
+    let mut in_string = false;
+    let mut escaped = false;
+    let mut out = Vec::new();
+    let mut started = false;
+    for c in json[at..].chars() {
+        col += 1;
+        if c == '\n' {
+            line += 1;
+            col = 0;
+            continue;
+        }
+        if in_string {
+            match (escaped, c) {
+                (true, _) => escaped = false,
+                (false, '\\') => escaped = true,
+                (false, '"') => in_string = false,
+                _ => {}
+            }
+            continue;
+        }
+        match c {
+            '"' => in_string = true,
+            '[' if !started => {
+                started = true;
+                depth = 1;
+            }
+            '[' | '{' if started => {
+                if c == '{' && depth == 1 {
+                    out.push((line, col));
+                }
+                depth += 1;
+            }
+            ']' | '}' if started => {
+                depth -= 1;
+                if depth == 0 {
+                    break;
+                }
+            }
+            _ => {}
+        }
+    }
+    out
 }
