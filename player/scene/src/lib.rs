@@ -848,7 +848,12 @@ impl Exporter<'_> {
     }
 
     fn finish(mut self, roots: Vec<usize>) -> Result<Export, ExportError> {
-        let mut scene = json!({"nodes": roots});
+        // An empty scene has no `nodes` (glTF forbids an empty array).
+        let mut scene = if roots.is_empty() {
+            json!({})
+        } else {
+            json!({"nodes": roots})
+        };
         let mut asset = json!({"version": "2.0", "generator": concat!("facekit vrml-gltf ", env!("CARGO_PKG_VERSION"))});
         if let Some(w) = self.world_info {
             let n = self.scene.node(w);

@@ -52,9 +52,8 @@ pub(crate) fn write_target(
         for &(v, d) in &target.deltas {
             dense[v as usize] = d;
         }
-        let a = doc.vec3(&dense, Some(crate::glb::ARRAY_BUFFER), false)?;
-        doc.accessors[a]["min"] = json!(lo.to_array());
-        doc.accessors[a]["max"] = json!(hi.to_array());
+        // POSITION targets need min/max, exactly those of the data.
+        let a = doc.vec3(&dense, Some(crate::glb::ARRAY_BUFFER), true)?;
         return Ok(json!({"POSITION": a}));
     }
     let mut entries = target.deltas.clone();

@@ -1,0 +1,261 @@
+//! `facekit convert` of plain VRML scenes (not face models) to GLB through
+//! the scene exporter (`vrml-gltf`), one file or a folder tree
+//! (`--batch`).
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use indicatif::{ProgressBar, ProgressDrawTarget, ProgressStyle};
+use rayon::prelude::*;
+
+use crate::fail::{self, Kind, Result};
+use crate::load;
+
+/// VRML inputs the scene exporter reads.
+fn is_vrml(path: &Path) -> bool {
+    matches!(
+        facekit_io::extension(path).as_deref(),
+        Some("wrl" | "wrl.gz" | "wrz" | "x3dv")
+    )
+}
+
+/// `convert MODEL OUT` for a plain scene: `Some(result)` when OUT is a .glb
+/// and MODEL a VRML file that is not a face model; `None` leaves the file to
+/// the face-model path (face models, and every other input or output).
+pub fn convert(model: &str, out: &str) -> Option<Result<()>> {
+    let (input, output) = (Path::new(model), Path::new(out));
+    if !is_vrml(input) || facekit_io::extension(output).as_deref() != Some("glb") {
+        return None;
+    }
+    load::note_input(input);
+    let bytes = match fail::read_file(input) {
+        Ok(b) => b,
+        Err(e) => return Some(Err(e)),
+    };
+    let doc = match fat::import::vrml::parse(&bytes, model) {
+        Ok(d) => d,
+        Err(e) => return Some(Err(fail::invalid(e))),
+    };
+    if fat::import::vrml::is_face_model(&doc) {
+        return None;
+    }
+    Some(export_one(&doc, input, model).and_then(|done| {
+        for w in &done.warnings {
+            eprintln!("warning: {model}: {w}");
+        }
+        write(output, &done.bytes)?;
+        say!("{}", note(&done.summary));
+        Ok(())
+    }))
+}
+
+/// The scene of a parsed file as GLB, its textures read from the file's
+/// folder tree (and `--allow-path` folders) by facekit-io's confined reader.
+fn export_one(doc: &vrml_parser::Document, input: &Path, label: &str) -> Result<vrml_gltf::Export> {
+    let scene = doc.scene().map_err(fail::invalid)?;
+    let dir = match input.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let policy = crate::commands::options()
+        .allow
+        .iter()
+        .fold(facekit_io::ReadPolicy::for_model(&dir), |p, d| p.allow(d));
+    let mut loader = |url: &str| policy.read(url).map_err(|e| chain(&e));
+    vrml_gltf::export_glb(&scene, &vrml_gltf::ExportOptions::default(), &mut loader)
+        .map_err(|e| fail::invalid(anyhow::anyhow!("{label}: {e}")))
+}
+
+/// An error and its causes on one line.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut text = e.to_string();
+    let mut cause = e.source();
+    while let Some(c) = cause {
+        text = format!("{text}: {c}");
+        cause = c.source();
+    }
+    text
+}
+
+fn write(path: &Path, bytes: &[u8]) -> Result<()> {
+    let inputs = load::inputs();
+    let inputs: Vec<&Path> = inputs.iter().map(PathBuf::as_path).collect();
+    facekit_io::refuse_input_as_output(path, &inputs).map_err(load::io_failure)?;
+    if crate::commands::options().parents {
+        facekit_io::create_parents(path).map_err(load::io_failure)?;
+    }
+    facekit_io::write_atomically(path, bytes).map_err(load::io_failure)
+}
+
+fn note(s: &vrml_gltf::Summary) -> String {
+    let mut n = format!(
+        "{} meshes placed {} times, {} triangles drawn, {} vertices, {} materials",
+        s.meshes, s.placed_meshes, s.placed_triangles, s.vertices, s.materials
+    );
+    for (count, what) in [
+        (s.placed_lines, "line segments"),
+        (s.placed_points, "points"),
+        (s.images, "textures"),
+        (s.cameras, "cameras"),
+        (s.lights, "lights"),
+        (s.animations, "animations"),
+        (s.morph_targets, "morph targets"),
+    ] {
+        if count > 0 {
+            n += &format!(", {count} {what}");
+        }
+    }
+    n
+}
+
+/// How one file of a batch went.
+enum Outcome {
+    Converted { warnings: usize },
+    Failed(String),
+}
+
+/// `convert --batch IN_DIR OUT_DIR`: every VRML file under IN_DIR to a GLB
+/// at the same place under OUT_DIR, in parallel; a file that fails is
+/// listed and the others go on.
+pub fn batch(in_dir: &str, out_dir: &str) -> Result<()> {
+    let root = Path::new(in_dir);
+    if !root.is_dir() {
+        return Err(fail::Failure::new(
+            Kind::Missing,
+            anyhow::anyhow!("{in_dir}: not a folder (--batch converts a folder tree)"),
+        ));
+    }
+    let mut files = Vec::new();
+    walk(root, &mut files, 0);
+    files.sort();
+    let out_root = PathBuf::from(out_dir);
+    let bar = ProgressBar::new(files.len() as u64);
+    if std::io::stderr().is_terminal() {
+        bar.set_draw_target(ProgressDrawTarget::stderr());
+        if let Ok(s) = ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed}") {
+            bar.set_style(s.progress_chars("=> "));
+        }
+        bar.set_message("converting");
+    } else {
+        bar.set_draw_target(ProgressDrawTarget::hidden());
+    }
+    let warned = AtomicUsize::new(0);
+    let outcomes: Vec<(PathBuf, Outcome)> = files
+        .par_iter()
+        .map(|file| {
+            let rel = file.strip_prefix(root).unwrap_or(file);
+            let out = out_root.join(glb_name(rel));
+            let outcome = match one_of_batch(file, &out) {
+                Ok(w) => {
+                    if w > 0 {
+                        warned.fetch_add(1, Ordering::Relaxed);
+                    }
+                    Outcome::Converted { warnings: w }
+                }
+                Err(why) => Outcome::Failed(why),
+            };
+            bar.inc(1);
+            (rel.to_owned(), outcome)
+        })
+        .collect();
+    bar.finish_and_clear();
+    let converted = outcomes
+        .iter()
+        .filter(|o| matches!(o.1, Outcome::Converted { .. }))
+        .count();
+    let failed: Vec<_> = outcomes
+        .iter()
+        .filter_map(|(f, o)| match o {
+            Outcome::Failed(why) => Some((f, why)),
+            Outcome::Converted { .. } => None,
+        })
+        .collect();
+    let warnings: usize = outcomes
+        .iter()
+        .map(|o| match o.1 {
+            Outcome::Converted { warnings } => warnings,
+            Outcome::Failed(_) => 0,
+        })
+        .sum();
+    say!("{:<28} {:>8}", "files", files.len());
+    say!("{:<28} {:>8}", "converted", converted);
+    say!(
+        "{:<28} {:>8}  ({warnings} warnings)",
+        "  of which with warnings",
+        warned.load(Ordering::Relaxed)
+    );
+    say!("{:<28} {:>8}", "failed", failed.len());
+    for (f, why) in &failed {
+        say!("  {}: {}", f.display(), why.lines().next().unwrap_or(""));
+    }
+    if failed.is_empty() {
+        Ok(())
+    } else {
+        Err(fail::invalid(anyhow::anyhow!(
+            "{} of {} files did not convert",
+            failed.len(),
+            files.len()
+        )))
+    }
+}
+
+/// `a/b.wrl.gz` -> `a/b.glb`.
+fn glb_name(rel: &Path) -> PathBuf {
+    let name = rel.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let lower = name.to_ascii_lowercase();
+    let stem_len = [".wrl.gz", ".wrl", ".wrz", ".x3dv"]
+        .iter()
+        .find(|e| lower.ends_with(*e))
+        .map_or(name.len(), |e| name.len() - e.len());
+    rel.with_file_name(format!("{}.glb", &name[..stem_len]))
+}
+
+/// The VRML files under `dir` (links not followed, bounded depth).
+fn walk(dir: &Path, out: &mut Vec<PathBuf>, depth: usize) {
+    if depth > 64 {
+        return;
+    }
+    let Ok(entries) = std::fs::read_dir(dir) else {
+        return;
+    };
+    for e in entries.flatten() {
+        let Ok(kind) = e.file_type() else { continue };
+        let path = e.path();
+        if kind.is_dir() {
+            walk(&path, out, depth + 1);
+        } else if kind.is_file() && is_vrml(&path) {
+            out.push(path);
+        }
+    }
+}
+
+/// Converts one file of a batch; the number of warnings, or why it failed.
+fn one_of_batch(file: &Path, out: &Path) -> std::result::Result<usize, String> {
+    let label = file.display().to_string();
+    let bytes = facekit_io::read_file(file).map_err(|e| chain(&e))?;
+    let doc = fat::import::vrml::parse(&bytes, &label).map_err(|e| e.to_string())?;
+    if let Some(parent) = out.parent() {
+        std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
+    }
+    if fat::import::vrml::is_face_model(&doc) {
+        let opened = facekit_io::open_model(file).map_err(|e| chain(&e))?;
+        facekit_io::write_model(&opened.model, &opened.images, out).map_err(|e| chain(&e))?;
+        return Ok(opened.warnings.len());
+    }
+    let done = export_one(&doc, file, &label).map_err(|f| f.error.to_string())?;
+    facekit_io::write_atomically(out, &done.bytes).map_err(|e| chain(&e))?;
+    Ok(done.warnings.len())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn batch_outputs_are_named_after_their_inputs() {
+        assert_eq!(glb_name(Path::new("a/b.wrl")), Path::new("a/b.glb"));
+        assert_eq!(glb_name(Path::new("a/B.WRL.GZ")), Path::new("a/B.glb"));
+        assert_eq!(glb_name(Path::new("c.x3dv")), Path::new("c.glb"));
+    }
+}

@@ -1,0 +1,479 @@
+//! vrml-gltf: the project's fixtures and the shared corpus, each GLB checked
+//! by the Khronos glTF-Validator, and against three.js's VRMLLoader where it
+//! reads the file.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use facekit_test_support as support;
+use serde_json::Value;
+use vrml_gltf::{Budgets, ExportError, ExportOptions, NoTextures, export_glb};
+
+fn data(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/data")
+        .join(name)
+}
+
+fn export_file(path: &Path) -> Result<vrml_gltf::Export, String> {
+    let doc = fat::import::vrml::parse(&std::fs::read(path).unwrap(), &path.display().to_string())
+        .map_err(|e| e.to_string())?;
+    let scene = doc.scene().map_err(|e| e.to_string())?;
+    export_glb(&scene, &ExportOptions::default(), &mut NoTextures).map_err(|e| e.to_string())
+}
+
+fn out_dir(test: &str) -> PathBuf {
+    let d = std::env::temp_dir().join(format!("vrml-gltf-{test}-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&d);
+    std::fs::create_dir_all(&d).unwrap();
+    d
+}
+
+/// Runs `tests/js/check.mjs` over (glb, wrl) pairs: one report per pair.
+fn check(test: &str, pairs: &[(PathBuf, Option<PathBuf>)]) -> Option<Vec<Value>> {
+    support::node::require(
+        test,
+        &support::node::gltf_scripts_dir(),
+        &["gltf-validator", "three"],
+    )?;
+    let list = std::env::temp_dir().join(format!("vrml-gltf-{test}-{}.list", std::process::id()));
+    let text: String = pairs
+        .iter()
+        .map(|(g, w)| match w {
+            Some(w) => format!("{}\t{}\n", g.display(), w.display()),
+            None => format!("{}\n", g.display()),
+        })
+        .collect();
+    std::fs::write(&list, text).unwrap();
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/check.mjs");
+    let out = Command::new("node")
+        .arg(&script)
+        .arg(&list)
+        .output()
+        .expect("node runs");
+    assert!(
+        out.status.success(),
+        "check.mjs failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let reports: Vec<Value> = String::from_utf8_lossy(&out.stdout)
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(reports.len(), pairs.len());
+    Some(reports)
+}
+
+mod fixtures {
+    use super::*;
+
+    #[test]
+    fn the_fixtures_convert_and_are_valid_gltf() {
+        let dir = out_dir("fixtures");
+        let mut pairs = Vec::new();
+        for name in ["primitives.wrl", "faces.wrl", "scene.wrl"] {
+            let done = export_file(&data(name)).unwrap();
+            let glb = dir.join(name.replace(".wrl", ".glb"));
+            std::fs::write(&glb, &done.bytes).unwrap();
+            pairs.push((glb, Some(data(name))));
+        }
+        let Some(reports) = check("the_fixtures_convert_and_are_valid_gltf", &pairs) else {
+            return;
+        };
+        for r in &reports {
+            assert_eq!(r["errors"], 0, "{r}");
+            assert_eq!(r["warnings"], 0, "{r}");
+        }
+        // primitives.wrl: three.js draws the same triangles in the same box.
+        let three = &reports[0]["three"];
+        let done = export_file(&data("primitives.wrl")).unwrap();
+        // three.js ignores Cylinder.top FALSE and draws that cap's 16 triangles.
+        assert_eq!(
+            three["triangles"],
+            done.summary.placed_triangles as u64 + 16,
+            "{three}"
+        );
+        let (lo, hi) = done.summary.bounds.unwrap();
+        let near = |a: &Value, b: f32| (a.as_f64().unwrap() - f64::from(b)).abs() < 1e-3;
+        // three.js ignores scaleOrientation: its Cone is scaled along Y, VRML's
+        // along an axis turned 0.7 rad in XY, so only the X minimum and the Z
+        // range (which the Cone does not reach or shares) must agree.
+        assert!(near(&three["bounds"][0][0], lo[0]), "{three} {lo:?}");
+        assert!(
+            near(&three["bounds"][0][2], lo[2]) && near(&three["bounds"][1][2], hi[2]),
+            "{three} {hi:?}"
+        );
+        assert!(
+            three["bounds"][1][0].as_f64().unwrap() < f64::from(hi[0]) - 0.5,
+            "{three} {hi:?}"
+        );
+    }
+
+    #[test]
+    fn primitives_keep_their_appearance_and_viewpoint() {
+        let done = export_file(&data("primitives.wrl")).unwrap();
+        let s = &done.summary;
+        assert_eq!(
+            (s.meshes, s.placed_meshes, s.cameras, s.lights),
+            (4, 4, 1, 1)
+        );
+        assert_eq!(s.placed_triangles, 12 + 480 + (32 + 16) + (16 + 16));
+        let json = glb_json(&done.bytes);
+        assert_eq!(json["scenes"][0]["name"], "primitives");
+        let used: Vec<&str> = json["extensionsUsed"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|v| v.as_str().unwrap())
+            .collect();
+        for e in [
+            "KHR_texture_transform",
+            "KHR_materials_specular",
+            "KHR_materials_unlit",
+            "KHR_lights_punctual",
+        ] {
+            assert!(used.contains(&e), "{e} in {used:?}");
+        }
+        // The transparent sphere blends; the PixelTexture is a PNG, clamped in S.
+        assert!(
+            json["materials"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|m| m["alphaMode"] == "BLEND")
+        );
+        assert_eq!(json["images"][0]["mimeType"], "image/png");
+        assert_eq!(json["samplers"][0]["wrapS"], 33071);
+        assert_eq!(json["samplers"][0]["wrapT"], 10497);
+        // The Transform with a center is a node with its pivot child; the one
+        // with a scaleOrientation, three nodes.
+        let names: Vec<&Value> = json["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|n| n["name"] == "BOX")
+            .collect();
+        assert_eq!(names.len(), 1);
+        // Viewpoint, light, 2 plain Transforms with their Shapes, the one with
+        // a center (2 nodes + Shape), the one with a scaleOrientation (3 + Shape).
+        assert_eq!(
+            json["nodes"].as_array().unwrap().len(),
+            1 + 1 + 2 * 2 + 3 + 4
+        );
+    }
+
+    #[test]
+    fn faces_lines_points_and_text() {
+        let done = export_file(&data("faces.wrl")).unwrap();
+        let s = &done.summary;
+        // The concave hexagon: 4 triangles, the quad 2, the out-of-range face left out.
+        assert!(
+            done.warnings.iter().any(|w| w.contains("1 faces left out")),
+            "{:?}",
+            done.warnings
+        );
+        assert!(
+            done.warnings.iter().any(|w| w.contains("Text is left out")),
+            "{:?}",
+            done.warnings
+        );
+        assert_eq!((s.placed_lines, s.placed_points), (2, 2));
+        let json = glb_json(&done.bytes);
+        let modes: Vec<u64> = json["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|m| m["primitives"][0]["mode"].as_u64().unwrap())
+            .collect();
+        assert_eq!(modes, [4, 4, 4, 4, 1, 0]);
+        // solid FALSE: double-sided; per-face colours: COLOR_0 under a white base.
+        let m0 = &json["materials"][json["meshes"][0]["primitives"][0]["material"]
+            .as_u64()
+            .unwrap() as usize];
+        assert_eq!(m0["doubleSided"], true);
+        assert_eq!(
+            m0["pbrMetallicRoughness"]["baseColorFactor"],
+            serde_json::json!([1.0, 1.0, 1.0, 1.0])
+        );
+        assert!(json["meshes"][0]["primitives"][0]["attributes"]["COLOR_0"].is_u64());
+        // A one-channel PixelTexture modulates the diffuse colour (0.8).
+        let m1 = &json["materials"][json["meshes"][1]["primitives"][0]["material"]
+            .as_u64()
+            .unwrap() as usize];
+        assert!(
+            (m1["pbrMetallicRoughness"]["baseColorFactor"][0]
+                .as_f64()
+                .unwrap()
+                - 0.8)
+                .abs()
+                < 1e-6
+        );
+        // IFS 4 + 2, IFS 2 * 2, grid 3 * 2 * 2, extrusion 3 segments * 4 sides * 2 + 2 caps * 2.
+        assert_eq!(s.placed_triangles, 4 + 2 + 2 * 2 + 12 + 3 * 4 * 2 + 2 * 2);
+    }
+
+    #[test]
+    fn shared_shapes_switch_lod_and_animations() {
+        let done = export_file(&data("scene.wrl")).unwrap();
+        let s = &done.summary;
+        let json = glb_json(&done.bytes);
+        // The Box Shape used three times: one mesh, three nodes.
+        let shared: Vec<usize> = json["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|n| n["name"] == "SHARED")
+            .map(|n| n["mesh"].as_u64().unwrap() as usize)
+            .collect();
+        assert_eq!(shared.len(), 3);
+        assert!(shared.iter().all(|&m| m == shared[0]));
+        // Switch shows its second choice (a Cone: 32 triangles), LOD its first level (a Box).
+        // Boxes: 3 shared + LOD + Billboard + MOVER = 6; Cone 32; Pillar cylinder 64; cloth 2.
+        assert_eq!(s.placed_triangles, 6 * 12 + 32 + 64 + 2);
+        assert_eq!((s.cameras, s.lights), (1, 2));
+        assert_eq!(s.animations, 2);
+        assert_eq!(s.morph_targets, 3);
+        let anims = json["animations"].as_array().unwrap();
+        let clock = anims.iter().find(|a| a["name"] == "CLOCK").unwrap();
+        assert_eq!(clock["extras"]["loop"], true);
+        assert_eq!(clock["channels"].as_array().unwrap().len(), 2);
+        let wave = anims.iter().find(|a| a["name"] == "WAVE").unwrap();
+        assert_eq!(wave["channels"][0]["target"]["path"], "weights");
+        assert!(
+            done.warnings
+                .iter()
+                .any(|w| w.contains("ScalarInterpolator S")),
+            "{:?}",
+            done.warnings
+        );
+        // The PROTO instance is expanded and named after its PROTO.
+        assert!(
+            json["nodes"]
+                .as_array()
+                .unwrap()
+                .iter()
+                .any(|n| n["extras"]["proto"] == "Pillar")
+        );
+        // The morph targets hold key 1's displacement of point 2.
+        let names = &json["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["extras"]["targetNames"].is_array())
+            .unwrap()["extras"]["targetNames"];
+        assert_eq!(names[1], "MORPH@1");
+    }
+
+    #[test]
+    fn budgets_stop_hostile_scenes_as_they_grow() {
+        // A USE doubling chain: 2^20 Shapes from a few lines.
+        let mut text =
+            String::from("#VRML V2.0 utf8\nDEF L0 Group { children Shape { geometry Box { } } }\n");
+        for i in 1..=20 {
+            text += &format!(
+                "DEF L{i} Group {{ children [ USE L{} USE L{} ] }}\n",
+                i - 1,
+                i - 1
+            );
+        }
+        let scene = vrml_parser::parse(&text, "chain.wrl")
+            .unwrap()
+            .scene()
+            .unwrap();
+        let options = ExportOptions {
+            budgets: Budgets {
+                max_nodes: 100_000,
+                ..Budgets::default()
+            },
+            ..ExportOptions::default()
+        };
+        let t = std::time::Instant::now();
+        let err = export_glb(&scene, &options, &mut NoTextures).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                ExportError::Budget {
+                    what: "glTF nodes",
+                    limit: 100_000,
+                    ..
+                }
+            ),
+            "{err}"
+        );
+        assert!(t.elapsed().as_secs() < 30);
+        // A grid too large for the vertex budget fails before it is made.
+        let grid = "#VRML V2.0 utf8\nShape { geometry ElevationGrid { xDimension 100000 zDimension 100000 } }\n";
+        let scene = vrml_parser::parse(grid, "grid.wrl")
+            .unwrap()
+            .scene()
+            .unwrap();
+        let err = export_glb(&scene, &ExportOptions::default(), &mut NoTextures).unwrap_err();
+        assert!(err.to_string().contains("ElevationGrid"), "{err}");
+        assert!(
+            matches!(
+                err,
+                ExportError::Budget {
+                    what: "vertices",
+                    ..
+                }
+            ),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn textures_come_through_the_loader_only() {
+        let text = "#VRML V2.0 utf8\nShape { appearance Appearance { texture ImageTexture { url [\"missing.png\" \"skin.png\"] } } geometry Box { } }\n";
+        let scene = vrml_parser::parse(text, "t.wrl").unwrap().scene().unwrap();
+        let mut png = Vec::new();
+        image::DynamicImage::ImageRgb8(image::RgbImage::new(2, 2))
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let mut asked = Vec::new();
+        let mut loader = |url: &str| {
+            asked.push(url.to_string());
+            if url == "skin.png" {
+                Ok(png.clone())
+            } else {
+                Err("not there".to_string())
+            }
+        };
+        let done = export_glb(&scene, &ExportOptions::default(), &mut loader).unwrap();
+        assert_eq!(asked, ["missing.png", "skin.png"], "urls tried in order");
+        assert_eq!(done.summary.images, 1);
+        let none = export_glb(&scene, &ExportOptions::default(), &mut NoTextures).unwrap();
+        assert_eq!(none.summary.images, 0);
+        assert!(
+            none.warnings
+                .iter()
+                .any(|w| w.contains("shows its colour only"))
+        );
+    }
+}
+
+/// The JSON chunk of a GLB.
+fn glb_json(bytes: &[u8]) -> Value {
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&bytes[20..20 + len]).unwrap()
+}
+
+mod corpus {
+    use super::*;
+
+    /// Every corpus file the parser accepts converts, and every GLB passes
+    /// the validator with 0 errors; where three.js's VRMLLoader reads the
+    /// file and draws what facekit draws (no Switch, LOD, Billboard or
+    /// Inline, which three.js leaves out), the triangle counts agree within
+    /// 1 % and the bounding boxes within 1 % of the scene's size.
+    #[test]
+    fn corpus_scenes_convert_validate_and_match_three_js() {
+        let test = "corpus_scenes_convert_validate_and_match_three_js";
+        let Some(root) = support::corpus::root(test) else {
+            return;
+        };
+        let files =
+            support::corpus::files(&root.join("vrml"), &[".wrl", ".wrl.gz", ".x3dv", ".WRL"]);
+        let dir = out_dir("corpus");
+        let (mut parsed, mut converted, mut failed) = (0, 0, Vec::new());
+        let mut pairs = Vec::new();
+        let mut summaries = Vec::new();
+        for (i, f) in files.iter().enumerate() {
+            let Ok(doc) =
+                fat::import::vrml::parse(&std::fs::read(f).unwrap(), &f.display().to_string())
+            else {
+                continue;
+            };
+            let Ok(scene) = doc.scene() else { continue };
+            parsed += 1;
+            match export_glb(&scene, &ExportOptions::default(), &mut NoTextures) {
+                Ok(done) => {
+                    converted += 1;
+                    let glb = dir.join(format!("{i}.glb"));
+                    std::fs::write(&glb, &done.bytes).unwrap();
+                    let text = String::from_utf8_lossy(&std::fs::read(f).unwrap()).to_string();
+                    let comparable = f.extension().is_some_and(|e| e == "wrl")
+                        && text.starts_with("#VRML V2.0")
+                        // three.js leaves out Switch, LOD, Billboard, Inline and
+                        // Text, draws Cylinder/Cone caps and sides that are
+                        // switched off, and lays ElevationGrids out transposed
+                        // (x from the row index): such files are not compared.
+                        && !["Switch", "LOD", "Billboard", "Inline", "PROTO", "Text", "ElevationGrid", "top FALSE", "bottom FALSE", "side FALSE"]
+                            .iter()
+                            .any(|n| text.contains(n));
+                    pairs.push((glb, comparable.then(|| f.clone())));
+                    summaries.push((f.clone(), done.summary));
+                }
+                Err(e) => failed.push(format!("{}: {e}", f.display())),
+            }
+        }
+        support::note(&format!(
+            "{test}: {} files, {parsed} parsed, {converted} converted ({:.1} % of all, {:.1} % of parsed)",
+            files.len(),
+            100.0 * converted as f64 / files.len() as f64,
+            100.0 * converted as f64 / parsed.max(1) as f64
+        ));
+        assert!(files.len() >= 600, "only {} corpus VRML files", files.len());
+        assert!(failed.is_empty(), "parsed but not converted: {failed:#?}");
+        assert!(converted >= 500, "only {converted} converted");
+        let Some(reports) = check(test, &pairs) else {
+            return;
+        };
+        let invalid: Vec<&Value> = reports.iter().filter(|r| r["errors"] != 0).collect();
+        assert!(
+            invalid.is_empty(),
+            "{} GLBs with validator errors: {invalid:#?}",
+            invalid.len()
+        );
+        let (mut compared, mut agree) = (0, 0);
+        let mut disagree = Vec::new();
+        for (r, (file, s)) in reports.iter().zip(&summaries) {
+            let Some(three) = r.get("three").filter(|t| t["triangles"].is_u64()) else {
+                continue;
+            };
+            compared += 1;
+            let t3 = three["triangles"].as_u64().unwrap() as f64;
+            let ours = s.placed_triangles as f64;
+            let tris_ok = (t3 - ours).abs() <= 0.01 * t3.max(ours);
+            let box_ok = match (s.bounds, three["bounds"].as_array()) {
+                (Some((lo, hi)), Some(b)) => {
+                    let size = (0..3)
+                        .map(|k| hi[k] - lo[k])
+                        .fold(0.0f32, f32::max)
+                        .max(1e-6);
+                    (0..3).all(|k| {
+                        (b[0][k].as_f64().unwrap_or(f64::NAN) - f64::from(lo[k])).abs()
+                            <= 0.01 * f64::from(size)
+                            && (b[1][k].as_f64().unwrap_or(f64::NAN) - f64::from(hi[k])).abs()
+                                <= 0.01 * f64::from(size)
+                    })
+                }
+                (None, None) => true,
+                _ => false,
+            };
+            if tris_ok && box_ok {
+                agree += 1;
+            } else {
+                disagree.push(format!(
+                    "{}: ours {} {:?}, three.js {three}",
+                    file.display(),
+                    s.placed_triangles,
+                    s.bounds
+                ));
+            }
+        }
+        support::note(&format!(
+            "{test}: three.js comparison: {agree} of {compared} agree"
+        ));
+        for d in &disagree {
+            support::note(&format!("  differs: {d}"));
+        }
+        assert!(
+            compared >= 50,
+            "only {compared} files compared with three.js"
+        );
+        assert!(
+            agree * 100 >= compared * 90,
+            "{agree} of {compared} agree with three.js: {disagree:#?}"
+        );
+    }
+}
