@@ -54,6 +54,7 @@ pub fn run(command: Command) -> Result<()> {
         Command::Render(args) => render(&args),
         Command::Convert { model, out } => convert(&model, &out),
         Command::Import(args) => import(args.kind),
+        Command::Compose(args) => crate::compose::run(&args),
         Command::Plugins {
             command: PluginsCommand::List,
         } => plugins_list(),

@@ -893,3 +893,5 @@ mod bmp_textures {
         node::check_glb(&glb);
     }
 }
+
+mod compose;
