@@ -52,9 +52,9 @@ pub fn run(command: Command) -> Result<()> {
         Command::Info { model } => info(&model),
         Command::Play(args) => play(&args),
         Command::Render(args) => render(&args),
-        Command::Convert { model, out } => convert(&model, &out),
+        Command::Convert { model, out, batch: true } => crate::scene::batch(&model, &out),
+        Command::Convert { model, out, .. } => convert(&model, &out),
         Command::Import(args) => import(args.kind),
-        Command::Compose(args) => crate::compose::run(&args),
         Command::Plugins {
             command: PluginsCommand::List,
         } => plugins_list(),
@@ -494,6 +494,10 @@ fn render(args: &RenderArgs) -> Result<()> {
 }
 
 fn convert(model: &str, out: &str) -> Result<()> {
+    // A plain scene to GLB goes through the scene exporter; face models stay here.
+    if let Some(done) = crate::scene::convert(model, out) {
+        return done;
+    }
     let loaded = load::model(model)?;
     prepare_output(Path::new(out))?;
     let note = facekit_io::write_model(&loaded.model, &loaded.images, Path::new(out))

@@ -18,10 +18,10 @@ macro_rules! say {
 }
 
 mod commands;
-mod compose;
 mod fail;
 mod load;
 mod output;
+mod scene;
 
 use std::process::ExitCode;
 
@@ -69,12 +69,12 @@ pub enum Command {
         model: String,
         /// OUT.glb, OUT.wrl or OUT.wrl.gz.
         out: String,
+        /// Convert every VRML file under the folder MODEL to a GLB under the folder OUT.
+        #[arg(long)]
+        batch: bool,
     },
     /// Import a face made elsewhere into a facekit face model file.
     Import(ImportArgs),
-    /// Compose a neutral face and morph target files (FAPs, visemes, expressions) into a face
-    /// model with FATs.
-    Compose(compose::ComposeArgs),
     /// Content-source plugins.
     Plugins {
         #[command(subcommand)]
