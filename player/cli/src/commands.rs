@@ -55,6 +55,7 @@ pub fn run(command: Command) -> Result<()> {
         Command::Convert { model, out, batch: true } => crate::scene::batch(&model, &out),
         Command::Convert { model, out, .. } => convert(&model, &out),
         Command::Import(args) => import(args.kind),
+        Command::Compose(args) => crate::compose::run(&args),
         Command::Plugins {
             command: PluginsCommand::List,
         } => plugins_list(),

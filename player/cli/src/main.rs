@@ -18,6 +18,7 @@ macro_rules! say {
 }
 
 mod commands;
+mod compose;
 mod fail;
 mod load;
 mod output;
@@ -75,6 +76,9 @@ pub enum Command {
     },
     /// Import a face made elsewhere into a facekit face model file.
     Import(ImportArgs),
+    /// Compose a neutral face and morph target files (FAPs, visemes, expressions) into a face
+    /// model with FATs.
+    Compose(compose::ComposeArgs),
     /// Content-source plugins.
     Plugins {
         #[command(subcommand)]
