@@ -26,6 +26,7 @@ mod lines;
 mod pho;
 mod pocketsphinx;
 mod rhubarb;
+mod source;
 
 pub use alignment::{
     phonemise_words, read_character_timestamps, read_word_timestamps, trim_punctuation,
@@ -35,6 +36,7 @@ pub use espeak::{EVENTS_HEADER, EspeakEventReader, sniff_alphabet};
 pub use pho::{MbrolaReader, XfacePhoReader};
 pub use pocketsphinx::{FRAME_US, PocketSphinxReader, PocketSphinxSegment};
 pub use rhubarb::{RhubarbTsvReader, RhubarbXmlReader, read_rhubarb_json};
+pub use source::{PhonemeStreamSource, read_error};
 
 /// The longest line a reader accepts.
 pub const MAX_LINE_BYTES: usize = 64 * 1024;
