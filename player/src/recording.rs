@@ -114,25 +114,50 @@ impl Default for RecordLimits {
 
 impl<S: FapSource> Timeline<S> {
     /// Plays the source to its end (or `limits`) and records every output
-    /// frame; `on_frame` sees each one as it comes (for progress). When the
-    /// source is pending, this waits (2 ms at a time) until it sends again,
-    /// failing with [`TimelineError::Stalled`] after
-    /// `limits.pending_timeout_s` without a frame. Not on wasm32, where a
-    /// page drives [`Timeline::step`] from its own animation loop instead.
+    /// frame; `on_frame` sees each one as it comes (for progress). The
+    /// recording grows with the stream: for a stream of any length, use
+    /// [`Timeline::play`], which keeps nothing. Not on wasm32 (see
+    /// [`Timeline::play`]).
     #[cfg(not(target_arch = "wasm32"))]
     pub fn record(
         &mut self,
         limits: &RecordLimits,
         on_frame: &mut dyn FnMut(&OutputFrame),
     ) -> Result<Recording, TimelineError> {
-        use std::time::{Duration, Instant};
         let mut recording = Recording::new();
+        self.play(limits, &mut |f: OutputFrame| {
+            on_frame(&f);
+            let time_us = f.time_us;
+            let previous_us = (recording.samples().last().map_or(0.0, |s| s.time_s) * 1e6) as i64;
+            recording
+                .push_frame(f)
+                .map_err(|_| TimelineError::OutOfOrder {
+                    previous_us,
+                    found_us: time_us,
+                })
+        })?;
+        Ok(recording)
+    }
+
+    /// Plays the source to its end (or `limits`), handing each output frame
+    /// to `on_frame` as it comes and keeping none, so memory does not grow
+    /// with the stream's length; an error from `on_frame` stops the play
+    /// and is returned. Returns the number of frames given. When the source
+    /// is pending, this waits (2 ms at a time) until it sends again, failing
+    /// with [`TimelineError::Stalled`] after `limits.pending_timeout_s`
+    /// without a frame. Not on wasm32, where a page drives
+    /// [`Timeline::step`] from its own animation loop instead.
+    #[cfg(not(target_arch = "wasm32"))]
+    pub fn play<E: From<TimelineError>>(
+        &mut self,
+        limits: &RecordLimits,
+        on_frame: &mut dyn FnMut(OutputFrame) -> Result<(), E>,
+    ) -> Result<u64, E> {
+        use std::time::{Duration, Instant};
+        let mut given = 0u64;
         let mut waited = Instant::now();
         loop {
-            if limits
-                .max_frames
-                .is_some_and(|m| recording.len() as u64 >= m)
-            {
+            if limits.max_frames.is_some_and(|m| given >= m) {
                 break;
             }
             match self.step()? {
@@ -143,29 +168,23 @@ impl<S: FapSource> Timeline<S> {
                     {
                         break;
                     }
-                    on_frame(&f);
-                    let time_us = f.time_us;
-                    recording
-                        .push_frame(f)
-                        .map_err(|_| TimelineError::OutOfOrder {
-                            previous_us: (recording.samples().last().map_or(0.0, |s| s.time_s)
-                                * 1e6) as i64,
-                            found_us: time_us,
-                        })?;
+                    on_frame(f)?;
+                    given += 1;
                     waited = Instant::now();
                 }
                 Step::Pending => {
                     if waited.elapsed().as_secs_f64() > limits.pending_timeout_s {
                         return Err(TimelineError::Stalled {
                             waited_s: limits.pending_timeout_s,
-                        });
+                        }
+                        .into());
                     }
                     std::thread::sleep(Duration::from_millis(2));
                 }
                 Step::End => break,
             }
         }
-        Ok(recording)
+        Ok(given)
     }
 }
 

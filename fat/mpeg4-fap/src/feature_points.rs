@@ -260,3 +260,88 @@ mod parse_tests {
         assert!("300.1".parse::<FeaturePoint>().is_err());
     }
 }
+
+/// The groups beyond the standard's 2..=11 that real FDP files carry and
+/// readers keep as non-standard points (visage's candide3.fdp has groups 12
+/// and 14).
+pub const EXTENSION_GROUPS: core::ops::RangeInclusive<u8> = 12..=14;
+
+/// The largest index taken in an [`EXTENSION_GROUPS`] group: that of the
+/// largest standard group (9.15).
+pub const EXTENSION_MAX_INDEX: u8 = 15;
+
+/// A feature point label that names no point: an index beyond its group
+/// (`2.99`), or a group that is neither the standard's nor an
+/// [`EXTENSION_GROUPS`] one (`99.99`). What every FDP reader says, with
+/// where the label is.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct UnknownFeaturePoint(pub FeaturePoint);
+
+impl fmt::Display for UnknownFeaturePoint {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        let p = self.0;
+        match p.group {
+            2..=11 => {
+                let n = GROUP_SIZES[usize::from(p.group - 2)];
+                write!(
+                    f,
+                    "feature point {p} does not exist: group {g} has points {g}.1..={g}.{n}",
+                    g = p.group
+                )
+            }
+            g if EXTENSION_GROUPS.contains(&g) => write!(
+                f,
+                "feature point {p} does not exist: the non-standard group {g} is read with points {g}.1..={g}.{EXTENSION_MAX_INDEX}"
+            ),
+            g => write!(
+                f,
+                "feature point {p} does not exist: group {g} is no feature point group (the standard's are 2..=11, points 2.1..=11.6; groups {}..={} are read as non-standard)",
+                EXTENSION_GROUPS.start(),
+                EXTENSION_GROUPS.end()
+            ),
+        }
+    }
+}
+
+impl std::error::Error for UnknownFeaturePoint {}
+
+/// Whether an FDP may name `point`: one of the standard's 84, or a point of
+/// an [`EXTENSION_GROUPS`] group with an index 1..=[`EXTENSION_MAX_INDEX`].
+pub fn check_known(point: FeaturePoint) -> Result<(), UnknownFeaturePoint> {
+    let known = match point.group {
+        2..=11 => is_standard(point),
+        g if EXTENSION_GROUPS.contains(&g) => (1..=EXTENSION_MAX_INDEX).contains(&point.index),
+        _ => false,
+    };
+    if known {
+        Ok(())
+    } else {
+        Err(UnknownFeaturePoint(point))
+    }
+}
+
+#[cfg(test)]
+mod known_tests {
+    use super::*;
+
+    #[test]
+    fn unknown_points_are_named_with_the_valid_range() {
+        assert!(check_known(FeaturePoint::new(2, 14)).is_ok());
+        assert!(check_known(FeaturePoint::new(11, 6)).is_ok());
+        assert!(check_known(FeaturePoint::new(12, 1)).is_ok());
+        assert!(check_known(FeaturePoint::new(14, 2)).is_ok());
+        let e = check_known(FeaturePoint::new(2, 99)).unwrap_err();
+        assert_eq!(
+            e.to_string(),
+            "feature point 2.99 does not exist: group 2 has points 2.1..=2.14"
+        );
+        let e = check_known(FeaturePoint::new(99, 99)).unwrap_err();
+        assert!(e.to_string().contains("the standard's are 2..=11"), "{e}");
+        assert!(check_known(FeaturePoint::new(2, 0)).is_err());
+        assert!(check_known(FeaturePoint::new(1, 1)).is_err());
+        assert!(check_known(FeaturePoint::new(7, 2)).is_err());
+        assert!(check_known(FeaturePoint::new(12, 16)).is_err());
+        // Every standard point is known.
+        assert!(ALL.iter().all(|i| check_known(i.point).is_ok()));
+    }
+}

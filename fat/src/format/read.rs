@@ -811,6 +811,7 @@ fn read_fdp<'a>(
         let p: FeaturePoint = label
             .parse()
             .map_err(|e: crate::feature_points::ParseFeaturePointError| f.err_caused(field, e))?;
+        crate::feature_points::check_known(p).map_err(|e| f.err_caused(field, e))?;
         if points.insert(p, b).is_some() {
             return Err(f.err(field, format!("feature point {p} is bound twice")));
         }

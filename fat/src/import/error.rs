@@ -70,6 +70,10 @@ pub enum ImportErrorKind {
     /// The XML layer rejected the file.
     #[error("malformed XML: {0}")]
     Xml(String),
+    /// A feature point label that names no point (`2.99`, `99.99`); the
+    /// message gives the valid range.
+    #[error("{0}")]
+    UnknownFeaturePoint(crate::feature_points::UnknownFeaturePoint),
 }
 
 /// An importer's error: [`Location`] and [`ImportErrorKind`].

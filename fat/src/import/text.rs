@@ -90,12 +90,8 @@ pub fn numbered_lines(text: &str) -> Vec<(usize, &str)> {
 
 /// Shortens what was found for an error message.
 pub fn show(found: &str) -> String {
-    const MAX: usize = 40;
-    let mut s: String = found.chars().take(MAX).collect();
-    if found.chars().count() > MAX {
-        s.push('…');
-    }
-    format!("`{s}`")
+    // Bounded and escaped, as every facekit message quotes input.
+    format!("`{}`", mpeg4_fap::quote::quote(found))
 }
 
 /// Parses a finite `f32` (Rust's parser also accepts `nan` and `inf`, which

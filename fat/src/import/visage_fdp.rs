@@ -13,8 +13,10 @@
 //! file order) and `<vertex>` the vertex number (for an OBJ, its own 0-based
 //! number, see [`super::obj`]). A line with only the label and `x y z` binds
 //! the point to that position. Blank lines and lines starting with `#` are
-//! skipped. Points outside the standard's 84 (visage's candide3.fdp has groups
-//! 12 and 14) are kept: [`FeaturePoint`] holds any label.
+//! skipped. Points of the non-standard groups 12..=14 (visage's candide3.fdp
+//! has groups 12 and 14) are kept; a label that names no point (`2.99`,
+//! `99.99`) is an error with its line and column
+//! ([`crate::feature_points::check_known`]).
 
 use glam::Vec3;
 
@@ -103,6 +105,14 @@ pub fn parse_visage_fdp(bytes: &[u8], file: &str) -> Result<VisageFdp, ImportErr
                     expected: "a feature point label like 2.1".into(),
                     found: show(toks[0].text),
                 },
+            )
+        })?;
+        crate::feature_points::check_known(point).map_err(|e| {
+            ImportError::at(
+                file,
+                line,
+                Some(toks[0].column),
+                ImportErrorKind::UnknownFeaturePoint(e),
             )
         })?;
         if let Some(first) = seen.insert(point, line) {

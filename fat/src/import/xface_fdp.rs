@@ -436,6 +436,8 @@ pub fn parse_xface_fdp(bytes: &[u8], file: &str) -> Result<XfaceFdp, ImportError
                 },
             )
         })?;
+        crate::feature_points::check_known(point)
+            .map_err(|e| c.at(name_pos, ImportErrorKind::UnknownFeaturePoint(e)))?;
         let affects = c.attr(f, "affects")?.0.to_owned();
         let index = c.whole(f, "index")?;
         let mut index_positions = Vec::new();

@@ -2,4 +2,5 @@ mod candide3;
 mod morphfaces;
 mod obj_fdp;
 mod round_trip;
+mod unknown_points;
 mod xface;

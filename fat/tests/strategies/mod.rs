@@ -314,7 +314,15 @@ pub fn model() -> impl Strategy<Value = FaceModel> {
             let s3 = sizes.clone();
             let fdp = vec(
                 (
-                    (2u8..=11, 1u8..=15),
+                    // Labels an FDP may carry: the standard's 84 and the
+                    // non-standard groups 12..=14 (`check_known`).
+                    prop::sample::select(
+                        fat::feature_points::ALL
+                            .iter()
+                            .map(|i| (i.point.group, i.point.index))
+                            .chain((12u8..=14).flat_map(|g| (1u8..=15).map(move |i| (g, i))))
+                            .collect::<Vec<_>>(),
+                    ),
                     prop_oneof![
                         any::<prop::sample::Index>().prop_map(Ok),
                         vec3().prop_map(Err),
