@@ -200,6 +200,9 @@ pub struct Document {
     pub(crate) omit: std::collections::HashSet<usize>,
     /// What [`Document::resolve`] loaded for EXTERNPROTOs and Inlines.
     pub(crate) externals: crate::resolve::Externals,
+    /// The text as given when lenient mode parsed `text` with its block comments blanked
+    /// (same length, same offsets): what [`Document::text`] and the lossless writer give.
+    pub(crate) original: Option<String>,
 }
 
 /// A read-only view of one node of a [`Document`].
@@ -249,7 +252,7 @@ impl Document {
     }
     /// The whole source text (after gzip/BOM/UTF-16 decoding; a UTF-8 BOM is kept).
     pub fn text(&self) -> &str {
-        &self.text
+        self.original.as_deref().unwrap_or(&self.text)
     }
     /// The encoding the header announced.
     pub fn encoding(&self) -> &Encoding {
@@ -334,7 +337,7 @@ impl Document {
     /// The text exactly as parsed, with any edits applied. An unedited document gives back
     /// its input byte for byte.
     pub fn write_lossless(&self) -> String {
-        self.text.clone()
+        self.text().to_string()
     }
     /// The limits this document was parsed with.
     pub fn limits(&self) -> &Limits {
@@ -480,10 +483,11 @@ impl Document {
                 (Span::new(close, close), format!("{field} {value_text} "))
             }
         };
-        let mut new_text = String::with_capacity(self.text.len() + insert.len());
-        new_text.push_str(&self.text[..range.start]);
+        let base = self.text();
+        let mut new_text = String::with_capacity(base.len() + insert.len());
+        new_text.push_str(&base[..range.start]);
         new_text.push_str(&insert);
-        new_text.push_str(&self.text[range.end..]);
+        new_text.push_str(&base[range.end..]);
         let limits = self.limits.clone();
         let doc = crate::syntax::build(new_text, &self.file, &limits)?;
         *self = doc;

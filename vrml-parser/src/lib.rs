@@ -229,9 +229,9 @@ pub fn parse_bytes(bytes: &[u8], file: &str, limits: &Limits) -> Result<Document
     }
     if bytes.starts_with(&[0x1f, 0x8b]) {
         let raw = gunzip(bytes, file, limits.max_decompressed)?;
-        return parse_string(decode_text(raw, file)?, file, limits);
+        return parse_decoded(raw, file, limits);
     }
-    parse_string(decode_text(bytes.to_vec(), file)?, file, limits)
+    parse_decoded(bytes.to_vec(), file, limits)
 }
 
 /// Reads and parses a file with the default [`Limits`].
@@ -259,7 +259,7 @@ pub fn load_with(path: impl AsRef<std::path::Path>, limits: &Limits) -> Result<D
     if bytes.starts_with(&[0x1f, 0x8b]) {
         return parse_bytes(&bytes, &file, limits);
     }
-    parse_string(decode_text(bytes, &file)?, &file, limits)
+    parse_decoded(bytes, &file, limits)
 }
 
 fn gunzip(bytes: &[u8], file: &str, limit: usize) -> Result<Vec<u8>, Error> {
@@ -330,6 +330,43 @@ fn escape_bytes(bytes: &[u8]) -> String {
     }
     s.push('"');
     s
+}
+
+/// Decodes and parses. In lenient mode text that is not UTF-8 (Latin-1 or Shift_JIS strings in
+/// a `utf8` file) is read with U+FFFD for each bad sequence and a warning at the first: such a
+/// document does not write back byte for byte.
+fn parse_decoded(bytes: Vec<u8>, file: &str, limits: &Limits) -> Result<Document, Error> {
+    if limits.mode == Mode::Strict || std::str::from_utf8(&bytes).is_ok() {
+        return parse_string(decode_text(bytes, file)?, file, limits);
+    }
+    match decode_text(bytes.clone(), file) {
+        Err(Error::Encoding {
+            line, column, byte, ..
+        }) => {
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            let mut doc = parse_string(text, file, limits)?;
+            let (offset, _) = doc
+                .text()
+                .char_indices()
+                .find(|(_, c)| *c == '\u{fffd}')
+                .unwrap_or((0, ' '));
+            doc.warnings.insert(
+                0,
+                Warning {
+                    file: file.to_string(),
+                    line,
+                    column,
+                    offset,
+                    kind: ErrorKind::Syntax,
+                    message: format!(
+                        "expected UTF-8 text, found invalid byte 0x{byte:02X}; bad bytes read as U+FFFD (the document does not write back byte for byte)"
+                    ),
+                },
+            );
+            Ok(doc)
+        }
+        other => parse_string(other?, file, limits),
+    }
 }
 
 fn decode_text(bytes: Vec<u8>, file: &str) -> Result<String, Error> {

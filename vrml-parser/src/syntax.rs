@@ -391,7 +391,48 @@ fn pest_error(text: &str, file: &str, x3d: bool, e: pest::error::Error<Rule>) ->
 
 /// Parses `text` into a [`Document`].
 pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
-    let (encoding, header) = check_header(&text, file)?;
+    let lenient = limits.mode == crate::Mode::Lenient;
+    let mut warnings = Vec::new();
+    let (encoding, header) = match check_header(&text, file) {
+        Ok(h) => h,
+        Err(e) if lenient => {
+            let h = lenient_header(&text).ok_or_else(|| e.clone())?;
+            let read_as = match &h.0 {
+                Encoding::Vrml97 => "#VRML V2.0 utf8".to_string(),
+                Encoding::X3d { version } => format!("#X3D V{version} utf8"),
+            };
+            warnings.push(Warning::at(
+                &text,
+                file,
+                e.offset,
+                e.kind,
+                format!(
+                    "expected {}, found {}; read as {read_as}",
+                    e.expected, e.found
+                ),
+            ));
+            h
+        }
+        Err(e) => return Err(e),
+    };
+    // Lenient mode reads `#/* ... */#` block comments (X_ITE does): the parser sees them as
+    // blanks of the same length, so every offset stays that of the original text, which the
+    // document keeps for writing back.
+    let mut original = None;
+    let text = match blank_block_comments(&text).filter(|_| lenient) {
+        Some((blanked, first)) => {
+            warnings.push(Warning::at(
+                &text,
+                file,
+                first,
+                ErrorKind::Syntax,
+                "a '#/* ... */#' block comment (not VRML97 or X3D 3 classic syntax); read as a comment",
+            ));
+            original = Some(text);
+            blanked
+        }
+        None => text,
+    };
     let holes = prescan(&text, file, limits.max_depth)?;
     let cut_text;
     let pest_input: &str = if holes.list.is_empty() {
@@ -429,8 +470,8 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         depth: 0,
         max_depth: limits.max_depth,
         mpeg4_face_nodes: limits.mpeg4_face_nodes,
-        lenient: limits.mode == crate::Mode::Lenient,
-        warnings: Vec::new(),
+        lenient,
+        warnings,
         omit: Default::default(),
         holes: &holes,
         holes_used: 0,
@@ -488,7 +529,98 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         omit,
         externals: Default::default(),
         text,
+        original,
     })
+}
+
+/// A header line lenient mode reads: any first line starting with `#` that does not name
+/// another VRML version (`#VRML 2.0 utf8`, `#VRML V2.0`, `# VRML V2.0 utf8`, `#VRMLV2.0utf8`,
+/// a lone `#`) is read as VRML97, one naming X3D as X3D (its version if it gives 3.x or 4.x).
+fn lenient_header(text: &str) -> Option<(Encoding, Span)> {
+    let start = if text.starts_with('\u{feff}') { 3 } else { 0 };
+    let rest = &text[start..];
+    let end = rest.find(['\n', '\r']).unwrap_or(rest.len());
+    let line = &rest[..end];
+    if !line.starts_with('#') {
+        return None;
+    }
+    let compact: String = line
+        .chars()
+        .filter(|c| !c.is_whitespace())
+        .take(64)
+        .collect::<String>()
+        .to_ascii_lowercase();
+    let span = Span::new(start, start + end);
+    if let Some(v) = compact.strip_prefix("#x3d") {
+        let v = v.trim_start_matches('v');
+        let version = ["3.0", "3.1", "3.2", "3.3", "4.0", "4.1"]
+            .into_iter()
+            .find(|x| v.starts_with(x))
+            .unwrap_or("3.3");
+        return Some((
+            Encoding::X3d {
+                version: version.to_string(),
+            },
+            span,
+        ));
+    }
+    if compact.starts_with("#inventor") || compact.contains("1.0") || compact.contains("v1") {
+        return None;
+    }
+    Some((Encoding::Vrml97, span))
+}
+
+/// The text with each `#/* ... */#` block comment replaced by spaces (line breaks kept), and
+/// where the first one starts; `None` if there is none.
+fn blank_block_comments(text: &str) -> Option<(String, usize)> {
+    let first = memchr::memmem::find(text.as_bytes(), b"#/*")?;
+    let b = text.as_bytes();
+    let mut out = b.to_vec();
+    let mut found = None;
+    let mut i = 0;
+    // The header line is a comment.
+    while i < b.len() && b[i] != b'\n' && b[i] != b'\r' {
+        i += 1;
+    }
+    while i < b.len() {
+        match b[i] {
+            b'"' => {
+                i += 1;
+                while i < b.len() && b[i] != b'"' {
+                    if b[i] == b'\\' {
+                        i += 1;
+                    }
+                    i += 1;
+                }
+                i += 1;
+            }
+            b'#' if b[i..].starts_with(b"#/*") => {
+                let Some(len) = memchr::memmem::find(&b[i + 3..], b"*/#") else {
+                    // Unterminated: a line comment, as in strict mode.
+                    i += 1;
+                    continue;
+                };
+                let end = i + 3 + len + 3;
+                for c in &mut out[i..end] {
+                    if *c != b'\n' && *c != b'\r' {
+                        *c = b' ';
+                    }
+                }
+                found.get_or_insert(i);
+                i = end;
+            }
+            b'#' => {
+                while i < b.len() && b[i] != b'\n' && b[i] != b'\r' {
+                    i += 1;
+                }
+            }
+            _ => i += 1,
+        }
+    }
+    let _ = first;
+    let at = found?;
+    // Only ASCII bytes were replaced by ASCII, and whole UTF-8 sequences by spaces.
+    Some((String::from_utf8(out).ok()?, at))
 }
 
 #[derive(Default)]
@@ -1481,12 +1613,14 @@ impl<'t> Builder<'t> {
                 implied(f, &decl.name) || implied(&decl, &f.name)
             });
             if clash {
-                return Err(self.err(
+                let e = self.err(
                     decl.name_span.end,
                     ErrorKind::BadDeclaration,
                     "a name that does not conflict with an earlier declaration",
                     quote(&decl.name),
-                ));
+                );
+                // The earlier declaration is the one instances and IS find.
+                self.recover(e, "the earlier declaration wins")?;
             }
             out.push(decl);
         }

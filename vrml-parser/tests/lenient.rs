@@ -428,3 +428,50 @@ fn resolution_is_bounded_in_depth_and_size() {
     assert!(doc.warnings()[0].message.contains("max_resolve_bytes"));
     assert!(doc.scene().unwrap().roots.is_empty());
 }
+
+#[test]
+fn header_variants_block_comments_and_bad_utf8_are_read_with_a_warning() {
+    for header in [
+        "# VRML V2.0 utf8",
+        "#VRML 2.0 utf8",
+        "#",
+        "#VRML V2.0",
+        "#VRMLV2.0utf8",
+    ] {
+        let text = format!("{header}\nGroup {{ }}\n");
+        let doc = lenient(&text);
+        assert_eq!(doc.encoding(), &vrml_parser::Encoding::Vrml97);
+        assert_eq!(doc.warnings()[0].kind, ErrorKind::Header, "{header}");
+        assert_eq!(doc.scene().unwrap().roots.len(), 1);
+        assert_eq!(strict_error(&text).kind, ErrorKind::Header);
+    }
+    for other in ["#VRML V1.0 ascii", "#Inventor V2.1 ascii", "VRML V2.0 utf8"] {
+        let text = format!("{other}\nGroup {{ }}\n");
+        assert!(
+            parse_string(text, "o.wrl", &Limits::lenient()).is_err(),
+            "{other}"
+        );
+    }
+    let text = "#X3D V3.3 utf8\nPROFILE Immersive\n#/* Group { children [ Box { } ] }\n  \"a # string\" ] } */#\nShape { geometry Box { } }\n";
+    let doc = lenient(text);
+    assert_eq!(doc.write_lossless(), text);
+    assert_eq!(doc.text(), text);
+    assert_eq!((doc.warnings()[0].line, doc.warnings()[0].column), (3, 1));
+    assert_eq!(types(&doc.scene().unwrap()), ["Shape", "Box"]);
+    assert!(parse_string(text.to_string(), "b.x3dv", &Limits::default()).is_err());
+    let bytes = b"#VRML V2.0 utf8\nWorldInfo { title \"\x83\x4c\x83\x58\" }\n";
+    let doc = parse_bytes(bytes, "sjis.wrl", &Limits::lenient()).unwrap();
+    let w = &doc.warnings()[0];
+    assert_eq!((w.line, w.column), (2, 20));
+    assert!(w.message.contains("0x83"), "{w}");
+    assert!(parse_bytes(bytes, "sjis.wrl", &Limits::default()).is_err());
+}
+
+#[test]
+fn conflicting_proto_declarations_keep_the_first() {
+    let text = "#VRML V2.0 utf8\nPROTO P [ exposedField SFFloat foo 1 eventIn SFFloat set_foo ] { Group { } }\nP { }\n";
+    let doc = lenient(text);
+    assert_eq!(doc.warnings()[0].kind, ErrorKind::BadDeclaration);
+    assert_eq!(strict_error(text).kind, ErrorKind::BadDeclaration);
+    doc.scene().unwrap();
+}
