@@ -12,11 +12,11 @@
 //! unfinished.
 //!
 //! ```no_run
-//! use facekit_io::video::{Mp4Writer, PcmAudio, VideoSpec};
+//! use facekit_io::video::{Mp4Writer, PcmAudio, VideoAudio, VideoSpec};
 //! let spec = VideoSpec { width: 64, height: 64, fps_num: 25, fps_den: 1 };
 //! let silence = vec![0i16; 22_050];
 //! let audio = PcmAudio { sample_rate: 22_050, channels: 1, samples: &silence };
-//! let mut video = Mp4Writer::start("talk.mp4".as_ref(), &spec, Some(audio))?;
+//! let mut video = Mp4Writer::start("talk.mp4".as_ref(), &spec, Some(VideoAudio::Pcm(audio)))?;
 //! for _ in 0..25 {
 //!     video.push_rgb(&vec![128u8; 64 * 64 * 3])?;
 //! }
@@ -48,7 +48,16 @@ pub struct VideoSpec {
     pub fps_den: u32,
 }
 
-/// Sound for a video: interleaved 16-bit PCM.
+/// Sound for a video.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum VideoAudio<'a> {
+    /// Samples in memory.
+    Pcm(PcmAudio<'a>),
+    /// A sound file ffmpeg reads (a WAV file a source names).
+    File(&'a Path),
+}
+
+/// Interleaved 16-bit PCM.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct PcmAudio<'a> {
     /// Samples a second, per channel.
@@ -68,7 +77,8 @@ pub struct Mp4Summary {
     pub frames: u64,
     /// Seconds of video (frames over the frame rate).
     pub video_seconds: f64,
-    /// Seconds of sound, if there was any.
+    /// Seconds of sound given as samples (`None` without sound, or for a
+    /// sound file).
     pub audio_seconds: Option<f64>,
 }
 
@@ -143,7 +153,7 @@ impl Mp4Writer {
     pub fn start(
         path: &Path,
         spec: &VideoSpec,
-        audio: Option<PcmAudio<'_>>,
+        audio: Option<VideoAudio<'_>>,
     ) -> Result<Mp4Writer, VideoError> {
         Self::start_with(Path::new(FFMPEG), path, spec, audio)
     }
@@ -153,7 +163,7 @@ impl Mp4Writer {
         ffmpeg: &Path,
         path: &Path,
         spec: &VideoSpec,
-        audio: Option<PcmAudio<'_>>,
+        audio: Option<VideoAudio<'_>>,
     ) -> Result<Mp4Writer, VideoError> {
         let invalid = |message: String| VideoError::Invalid {
             path: path.to_owned(),
@@ -165,7 +175,7 @@ impl Mp4Writer {
                 spec.width, spec.height, spec.fps_num, spec.fps_den
             )));
         }
-        if let Some(a) = &audio
+        if let Some(VideoAudio::Pcm(a)) = &audio
             && (a.sample_rate == 0 || a.channels == 0)
         {
             return Err(invalid("sound with no sample rate or no channels".into()));
@@ -215,8 +225,19 @@ impl Mp4Writer {
             .into_temp_path();
         let video_listed = Unfinished::list(&video_tmp);
         let mut audio_seconds = None;
+        let mut sound_file = None;
         let wav = match audio {
-            Some(a) => {
+            Some(VideoAudio::File(file)) => {
+                if !file.is_file() {
+                    return Err(invalid(format!(
+                        "the sound file {} does not exist",
+                        file.display()
+                    )));
+                }
+                sound_file = Some(file.to_owned());
+                None
+            }
+            Some(VideoAudio::Pcm(a)) => {
                 let mut file = tempfile::Builder::new()
                     .prefix(&format!(".{stem}."))
                     .suffix(".tmp.wav")
@@ -239,8 +260,9 @@ impl Mp4Writer {
             .args(["-video_size", &format!("{}x{}", spec.width, spec.height)])
             .args(["-framerate", &format!("{}/{}", spec.fps_num, spec.fps_den)])
             .args(["-i", "pipe:0"]);
-        if let Some((wav, _)) = &wav {
-            command.arg("-i").arg(wav.as_os_str());
+        let sound = wav.as_ref().map(|(w, _)| w.to_path_buf()).or(sound_file);
+        if let Some(sound) = &sound {
+            command.arg("-i").arg(sound);
             command.args(["-map", "0:v", "-map", "1:a", "-c:a", "aac", "-b:a", "128k"]);
         }
         command

@@ -2,7 +2,7 @@
 
 use std::path::{Path, PathBuf};
 
-use facekit_io::video::{Mp4Writer, PcmAudio, VideoError, VideoSpec};
+use facekit_io::video::{Mp4Writer, PcmAudio, VideoAudio, VideoError, VideoSpec};
 
 fn scratch(name: &str) -> PathBuf {
     let dir = Path::new(env!("CARGO_TARGET_TMPDIR"))
@@ -91,7 +91,7 @@ fn frames_and_sound_make_an_h264_aac_mp4_of_the_sound_s_length() {
         channels: 1,
         samples: &samples,
     };
-    let mut video = Mp4Writer::start(&out, &spec, Some(audio)).unwrap();
+    let mut video = Mp4Writer::start(&out, &spec, Some(VideoAudio::Pcm(audio))).unwrap();
     for i in 0..50 {
         video.push_rgb(&frame(96, 64, i)).unwrap();
     }
@@ -153,8 +153,12 @@ fn a_missing_ffmpeg_is_named_and_leaves_nothing() {
         channels: 1,
         samples: &samples,
     };
-    let Err(e) = Mp4Writer::start_with(Path::new("/nonexistent/ffmpeg"), &out, &spec, Some(audio))
-    else {
+    let Err(e) = Mp4Writer::start_with(
+        Path::new("/nonexistent/ffmpeg"),
+        &out,
+        &spec,
+        Some(VideoAudio::Pcm(audio)),
+    ) else {
         panic!("started a program that does not exist");
     };
     assert!(matches!(e, VideoError::MissingProgram { .. }), "{e:?}");
@@ -186,4 +190,30 @@ fn an_abandoned_or_failed_video_leaves_the_old_file_as_it_was() {
     assert!(video.finish().is_err());
     assert_eq!(std::fs::read(&out).unwrap(), b"the old file");
     assert_eq!(files(&dir), ["old.mp4"]);
+}
+
+#[test]
+fn a_sound_file_is_muxed_as_it_is() {
+    let dir = scratch("file");
+    let wav = dir.join("in.wav");
+    let samples = vec![1000i16; 11_025];
+    std::fs::write(&wav, facekit_io::video::wav_bytes(22_050, 1, &samples)).unwrap();
+    let out = dir.join("file.mp4");
+    let spec = VideoSpec {
+        width: 16,
+        height: 16,
+        fps_num: 25,
+        fps_den: 1,
+    };
+    let mut video = Mp4Writer::start(&out, &spec, Some(VideoAudio::File(&wav))).unwrap();
+    for i in 0..13 {
+        video.push_rgb(&frame(16, 16, i)).unwrap();
+    }
+    video.finish().unwrap();
+    let streams = probe(&out);
+    assert!(
+        streams.iter().any(|s| s.0 == "audio" && s.1 == "aac"),
+        "{streams:?}"
+    );
+    assert_eq!(files(&dir), ["file.mp4", "in.wav"]);
 }
