@@ -531,7 +531,12 @@ impl PhonemeTrackSource {
             }
         }
         match self.options.model {
-            Coarticulation::Dominance(m) => coart::dominance_weights(&m, &self.segments, t),
+            Coarticulation::Dominance(m) => {
+                // Segments start in order; none starting past the window reaches t.
+                let reach = t.saturating_add(m.window_us);
+                let near = self.segments.iter().take_while(|s| s.start_us < reach);
+                coart::dominance_weights(&m, near, t)
+            }
             Coarticulation::Keyframe(m) => {
                 let mut keys: Vec<(i64, VisemeClass)> = self.prev_key.into_iter().collect();
                 for s in self.segments.iter().filter(|s| !s.transparent) {
@@ -539,6 +544,10 @@ impl PhonemeTrackSource {
                     keys.push((c0, s.class));
                     if c1 > c0 {
                         keys.push((c1, s.class));
+                    }
+                    // The first key after t is the last one needed.
+                    if c0 > t {
+                        break;
                     }
                 }
                 coart::keyframe_weights(&keys, t)

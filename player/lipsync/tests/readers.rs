@@ -612,3 +612,87 @@ fn unknown_shapes_are_reported_at_their_place() {
         "r.tsv:2:6: expected a phoneme of the rhubarb table, found \"Q\""
     );
 }
+
+mod never_panic {
+    use fap_source::FapSource;
+    use proptest::prelude::*;
+
+    use super::*;
+
+    const FORMATS: [Format; 9] = [
+        Format::Mbrola,
+        Format::Xface,
+        Format::PocketSphinx,
+        Format::RhubarbTsv,
+        Format::RhubarbXml,
+        Format::RhubarbJson,
+        Format::EspeakEvents(Alphabet::Ipa),
+        Format::EspeakEvents(Alphabet::EspeakAscii),
+        Format::Azure,
+    ];
+
+    /// Valid-looking inputs of every format, for edits to damage.
+    fn seeds() -> Vec<String> {
+        let mut v: Vec<String> = [
+            "hello.pho",
+            "ciao_xface.pho",
+            "azure_visemes.json",
+            "words_openai.json",
+            "elevenlabs_alignment.json",
+        ]
+        .iter()
+        .map(|n| fs::read_to_string(data(n)).unwrap())
+        .collect();
+        v.push("SIL 0.000 0.230 1.0\nIY 0.240 0.320 1.0\n".into());
+        v.push("0.00\tX\n0.27\tB\n0.33\tF\n".into());
+        v.push("<rhubarbResult><mouthCues><mouthCue start=\"0.00\" end=\"0.27\">X</mouthCue></mouthCues></rhubarbResult>".into());
+        v.push("{\"mouthCues\": [{\"start\": 0.0, \"end\": 0.2, \"value\": \"A\"}]}".into());
+        v.push(format!(
+            "{}\n11\tphoneme\t1\th\n65\tphoneme\t1\ti:\n70\tend\t1\t\n",
+            readers::EVENTS_HEADER
+        ));
+        v
+    }
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(256))]
+
+        /// Damaged input (bytes replaced, inserted, cut) never panics any
+        /// reader, the sniffer, or a track fed what the reader gives.
+        #[test]
+        fn damaged_inputs_never_panic(
+            seed in 0usize..10, edits in prop::collection::vec((any::<u16>(), any::<u8>(), 0u8..3), 0..8),
+        ) {
+            let mut bytes = seeds()[seed].clone().into_bytes();
+            for (at, b, op) in edits {
+                let at = usize::from(at) % (bytes.len() + 1);
+                match op {
+                    0 if at < bytes.len() => bytes[at] = b,
+                    1 => bytes.insert(at, b),
+                    _ => bytes.truncate(at),
+                }
+            }
+            let text = String::from_utf8_lossy(&bytes).into_owned();
+            let _ = Format::sniff("x.pho", &text);
+            let _ = readers::read_word_timestamps(&text, "x");
+            let _ = readers::read_character_timestamps(&text, "x");
+            for format in FORMATS {
+                let Ok(stream) = readers::read_phonemes(format, &bytes[..], "x") else { continue };
+                let mut track = PhonemeTrackSource::new(format.alphabet(), LipSyncOptions::default()).unwrap();
+                for item in stream.take(1000) {
+                    match item {
+                        Ok(p) => { let _ = readers::push_located(&mut track, p, "x"); }
+                        Err(e) => { prop_assert!(e.line >= 1 && e.column >= 1); break; }
+                    }
+                }
+                track.finish();
+                // A damaged time may make hours of frames: pull a bounded number.
+                for _ in 0..20_000 {
+                    if track.pull().unwrap() == fap_source::Pull::End {
+                        break;
+                    }
+                }
+            }
+        }
+    }
+}
