@@ -197,3 +197,47 @@ fn manifest_errors_name_the_manifest_and_the_entry() {
     assert_eq!(m.get("x/jaw.obj").unwrap().spec.value, 300.0);
     assert_eq!(m.get("smile.obj").unwrap().spec.value, 63.0);
 }
+
+#[test]
+fn corrupted_target_files_never_panic() {
+    // A valid target, then bytes overwritten, inserted and cut at random:
+    // every outcome is a face or a typed error.
+    let good_obj = "v 0 0 0\nv 1 0 0\nv 1 1 0.5\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+    let good_wrl = "#VRML V2.0 utf8\nDEF skin Transform { rotation 0 1 0 0.1 children [ Shape { geometry IndexedFaceSet {\n  coord Coordinate { point [0 0 0, 1 0 0, 1 1 0.5, 0 1 0] } coordIndex [0 1 2 -1 0 2 3 -1] } } ] }\n";
+    let mut rng = facekit_test_support::Lcg(0x5eed_c0de);
+    let alphabet = b"0123456789 -.e/\nfvo#[]{},DEFUSE";
+    let (mut ok, mut refused) = (0, 0);
+    for round in 0..600 {
+        let (file, text) = if round % 2 == 0 {
+            ("open_jaw@300.obj", good_obj)
+        } else {
+            ("raise_l_cornerlip@-50.wrl", good_wrl)
+        };
+        let mut bytes = text.as_bytes().to_vec();
+        for _ in 0..1 + rng.next_u31() % 4 {
+            let at = rng.next_u31() as usize % bytes.len().max(1);
+            let c = alphabet[rng.next_u31() as usize % alphabet.len()];
+            match rng.next_u31() % 3 {
+                0 => bytes[at] = c,
+                1 => bytes.insert(at, c),
+                _ => {
+                    bytes.remove(at);
+                }
+            }
+        }
+        let spec = names::target_from_file_name(file).unwrap();
+        let outcome = read_shape(&bytes, file)
+            .and_then(|shape| compose(&quad(), &[Target { spec, shape }], &Options::default()));
+        match outcome {
+            Ok(c) => {
+                c.model.validate().unwrap();
+                ok += 1;
+            }
+            Err(e) => {
+                assert!(e.to_string().starts_with(file), "{e}");
+                refused += 1;
+            }
+        }
+    }
+    assert!(ok > 0 && refused > 0, "{ok} composed, {refused} refused");
+}
