@@ -1,0 +1,394 @@
+// facekit in a web page: loads facekit.wasm (the player engine), draws the
+// face with WebGL2, and plays FAP sequences. The wasm's ABI is described in
+// player/web/src/abi.rs; the API below is declared in facekit.d.ts.
+
+const WASM_URL = new URL('facekit.wasm', import.meta.url);
+let wasmPromise = null;
+
+/** Loads and instantiates the engine once; later calls share it. */
+export function init(source = WASM_URL) {
+  if (!wasmPromise) {
+    wasmPromise = (async () => {
+      const res = source instanceof Response ? source : fetch(source);
+      let instance;
+      try {
+        ({ instance } = await WebAssembly.instantiateStreaming(res, {}));
+      } catch (e) {
+        // A server that sends another MIME type than application/wasm.
+        const bytes = await (await (source instanceof Response ? source : fetch(source))).arrayBuffer();
+        ({ instance } = await WebAssembly.instantiate(bytes, {}));
+      }
+      return instance.exports;
+    })();
+  }
+  return wasmPromise;
+}
+
+function errorOf(x) {
+  const ptr = x.fk_error_ptr();
+  const len = x.fk_error_len();
+  return new Error(new TextDecoder().decode(new Uint8Array(x.memory.buffer, ptr, len)));
+}
+
+async function bytesOf(source) {
+  if (source instanceof Uint8Array) return source;
+  if (source instanceof ArrayBuffer) return new Uint8Array(source);
+  if (typeof source === 'string' || source instanceof URL) {
+    const res = await fetch(source);
+    if (!res.ok) throw new Error(`${source}: HTTP ${res.status}`);
+    return new Uint8Array(await res.arrayBuffer());
+  }
+  throw new TypeError('expected a Uint8Array, an ArrayBuffer or a URL');
+}
+
+function putInput(x, bytes) {
+  const ptr = x.fk_input(bytes.length);
+  if (ptr === 0 && bytes.length > 0) throw errorOf(x);
+  new Uint8Array(x.memory.buffer, ptr, bytes.length).set(bytes);
+}
+
+const VERTEX = `#version 300 es
+uniform vec3 uEye;
+uniform vec4 uProj; // x scale, y scale, depth a, depth b
+in vec3 aPos;
+in vec3 aNormal;
+out vec3 vPos;
+out vec3 vNormal;
+void main() {
+  // The camera looks down -z from uEye with +y up (facekit-render's framing):
+  // the view is a translation, so normals are the same in camera space.
+  vec3 v = aPos - uEye;
+  vPos = v;
+  vNormal = aNormal;
+  gl_Position = vec4(v.x * uProj.x, v.y * uProj.y, uProj.z * v.z + uProj.w, -v.z);
+}`;
+
+// facekit-render's shading (player/render: fn shade), in linear colour.
+const FRAGMENT = `#version 300 es
+precision highp float;
+uniform vec3 uKey;
+uniform vec3 uDiffuse;
+uniform vec3 uSpecular;
+uniform vec3 uEmissive;
+uniform float uAmbient;
+uniform float uShininess;
+in vec3 vPos;
+in vec3 vNormal;
+out vec4 colour;
+void main() {
+  vec3 n = length(vNormal) > 0.0 ? normalize(vNormal) : vec3(0.0, 0.0, 1.0);
+  vec3 toEye = length(vPos) > 0.0 ? normalize(-vPos) : vec3(0.0, 0.0, 1.0);
+  if (dot(n, toEye) < 0.0) n = -n;
+  float lambert = 0.8 * max(dot(n, uKey), 0.0) + 0.35 * max(dot(n, toEye), 0.0);
+  vec3 h = normalize(uKey + toEye);
+  float power = max(uShininess * 128.0, 1.0);
+  vec3 spec = uSpecular * pow(max(dot(n, h), 0.0), power);
+  colour = vec4(clamp(uDiffuse * (uAmbient * 0.5 + lambert) + spec + uEmissive, 0.0, 1.0), 1.0);
+}`;
+
+function compile(gl, type, text) {
+  const s = gl.createShader(type);
+  gl.shaderSource(s, text);
+  gl.compileShader(s);
+  if (!gl.getShaderParameter(s, gl.COMPILE_STATUS)) throw new Error(gl.getShaderInfoLog(s));
+  return s;
+}
+
+/**
+ * A face in a canvas: plays a FAP sequence, takes FAPs, visemes and
+ * expressions from the page, and tells the page what it shows through
+ * events: `frame`, `viseme`, `end`, `error`.
+ */
+export class FacePlayer extends EventTarget {
+  /** A player drawing into `canvas`; `options.face` is 'demo' (default), bytes or a URL of a facekit face model file. */
+  static async create(canvas, options = {}) {
+    const x = await init(options.wasm);
+    const p = new FacePlayer(canvas, x, options);
+    await p.loadFace(options.face ?? 'demo');
+    return p;
+  }
+
+  constructor(canvas, exports, options = {}) {
+    super();
+    this.canvas = canvas;
+    this.x = exports;
+    this.handle = -1;
+    this.time = 0;
+    this.playing = false;
+    this.loop = options.loop ?? false;
+    this.background = options.background ?? [40, 44, 52];
+    this.fovY = options.fovY ?? (30 * Math.PI) / 180;
+    this.margin = options.margin ?? 0.08;
+    this.light = options.light ?? [-0.4, 0.5, 1.0];
+    this.stats = { frames: 0, evaluateMs: 0, uploadMs: 0, drawMs: 0 };
+    this.lastFrame = -1;
+    this.lastViseme = -1;
+    this.dirty = true;
+    this.ended = false;
+    const gl = canvas.getContext('webgl2', { antialias: true, preserveDrawingBuffer: true });
+    if (!gl) throw new Error('WebGL2 is not available');
+    this.gl = gl;
+    const prog = gl.createProgram();
+    gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
+    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT));
+    gl.bindAttribLocation(prog, 0, 'aPos');
+    gl.bindAttribLocation(prog, 1, 'aNormal');
+    gl.linkProgram(prog);
+    if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(prog));
+    this.prog = prog;
+    this.u = {};
+    for (const n of ['uEye', 'uProj', 'uKey', 'uDiffuse', 'uSpecular', 'uEmissive', 'uAmbient', 'uShininess']) {
+      this.u[n] = gl.getUniformLocation(prog, n);
+    }
+    this.vao = gl.createVertexArray();
+    this.posBuf = gl.createBuffer();
+    this.norBuf = gl.createBuffer();
+    this.idxBuf = gl.createBuffer();
+    this._tick = this._tick.bind(this);
+    this._raf = requestAnimationFrame(this._tick);
+  }
+
+  _check(status) {
+    if (status < 0) throw errorOf(this.x);
+    return status;
+  }
+
+  _fail(e) {
+    this.dispatchEvent(new CustomEvent('error', { detail: { message: String(e.message ?? e) } }));
+    throw e;
+  }
+
+  /** Loads a face: 'demo', or the bytes or URL of a facekit face model file (.wrl). */
+  async loadFace(source) {
+    const x = this.x;
+    let h;
+    try {
+      if (source === 'demo') {
+        h = x.fk_new_demo();
+      } else {
+        putInput(x, await bytesOf(source));
+        h = this._check(x.fk_new_face());
+      }
+    } catch (e) {
+      this._fail(e);
+    }
+    if (this.handle >= 0) x.fk_drop(this.handle);
+    this.handle = h;
+    this._setupMesh();
+    this.seek(0);
+  }
+
+  /** Plays a .fap text file (bytes or URL) from its start. */
+  async loadFap(source) {
+    try {
+      putInput(this.x, await bytesOf(source));
+      this._check(this.x.fk_load_fap(this.handle));
+    } catch (e) {
+      this._fail(e);
+    }
+    this.seek(0);
+  }
+
+  /** Plays the built-in demo sequence from its start. */
+  playDemo() {
+    this._check(this.x.fk_load_demo_sequence(this.handle));
+    this.seek(0);
+    this.play();
+  }
+
+  get duration() { return this.x.fk_duration(this.handle); }
+  get fps() { return this.x.fk_fps(this.handle); }
+
+  play() {
+    if (this.ended || this.time >= this.duration) this.seek(0);
+    this.playing = true;
+    this._last = undefined;
+  }
+
+  pause() { this.playing = false; }
+
+  /** Shows the sequence at `time` seconds. */
+  seek(time) {
+    this.time = Math.max(0, Math.min(time, this.duration));
+    this.ended = false;
+    this.dirty = true;
+  }
+
+  /** Pushes low-level FAPs over the sequence: `{3: 400, 48: -20000}` (FAPU counts). */
+  setFaps(faps) {
+    for (const [n, v] of Object.entries(faps)) this._check(this.x.fk_set_fap(this.handle, Number(n), v));
+    this.dirty = true;
+  }
+
+  /** Pushes viseme `viseme` (0..14) at `weight` (0..1). */
+  setViseme(viseme, weight = 1) {
+    this._check(this.x.fk_set_viseme(this.handle, viseme, weight));
+    this.dirty = true;
+  }
+
+  /** Pushes expression `expression` (0..6) at `intensity` (0..1). */
+  setExpression(expression, intensity = 1) {
+    this._check(this.x.fk_set_expression(this.handle, expression, intensity));
+    this.dirty = true;
+  }
+
+  /** Lets go of pushed FAP `fap` (1 viseme, 2 expression), or of all without an argument. */
+  clearFaps(fap = 0) {
+    this.x.fk_clear_faps(this.handle, fap);
+    this.dirty = true;
+  }
+
+  /** Low-level FAP `fap` in the frame last drawn. */
+  fap(fap) { return this.x.fk_fap(this.handle, fap); }
+
+  /** Evaluates and draws the face at the current time now. */
+  renderNow() {
+    const x = this.x;
+    const gl = this.gl;
+    const t0 = performance.now();
+    const frame = this._check(x.fk_evaluate(this.handle, this.time));
+    const t1 = performance.now();
+    const n = this.vertexCount * 3;
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.posBuf);
+    gl.bufferSubData(gl.ARRAY_BUFFER, 0, new Float32Array(x.memory.buffer, x.fk_positions(this.handle), n));
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.norBuf);
+    gl.bufferSubData(gl.ARRAY_BUFFER, 0, new Float32Array(x.memory.buffer, x.fk_normals(this.handle), n));
+    const t2 = performance.now();
+    this._draw();
+    const t3 = performance.now();
+    const s = this.stats;
+    s.frames += 1;
+    s.evaluateMs += t1 - t0;
+    s.uploadMs += t2 - t1;
+    s.drawMs += t3 - t2;
+    this.dirty = false;
+    if (frame !== this.lastFrame) {
+      this.lastFrame = frame;
+      this.dispatchEvent(new CustomEvent('frame', { detail: { index: frame, time: this.time } }));
+    }
+    const v = x.fk_viseme(this.handle);
+    if (v !== this.lastViseme) {
+      const previous = this.lastViseme;
+      this.lastViseme = v;
+      this.dispatchEvent(new CustomEvent('viseme', { detail: { viseme: v, previous, time: this.time } }));
+    }
+    return frame;
+  }
+
+  _setupMesh() {
+    const x = this.x;
+    const gl = this.gl;
+    const h = this.handle;
+    this.vertexCount = x.fk_vertex_count(h);
+    const bytes = this.vertexCount * 12;
+    gl.bindVertexArray(this.vao);
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.posBuf);
+    gl.bufferData(gl.ARRAY_BUFFER, bytes, gl.DYNAMIC_DRAW);
+    gl.enableVertexAttribArray(0);
+    gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 0, 0);
+    gl.bindBuffer(gl.ARRAY_BUFFER, this.norBuf);
+    gl.bufferData(gl.ARRAY_BUFFER, bytes, gl.DYNAMIC_DRAW);
+    gl.enableVertexAttribArray(1);
+    gl.vertexAttribPointer(1, 3, gl.FLOAT, false, 0, 0);
+    gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.idxBuf);
+    const ni = x.fk_index_count(h);
+    gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(x.memory.buffer, x.fk_indices(h), ni).slice(), gl.STATIC_DRAW);
+    gl.bindVertexArray(null);
+    this.draws = [];
+    let bounds = null;
+    for (let i = 0; i < x.fk_draw_count(h); i++) {
+      const d = new Float32Array(x.memory.buffer, x.fk_draw(h, i), 19).slice();
+      this.draws.push({
+        first: d[0], count: d[1],
+        diffuse: d.subarray(2, 5), specular: d.subarray(5, 8), emissive: d.subarray(8, 11),
+        ambient: d[11], shininess: d[12],
+      });
+      bounds = d.subarray(13, 19);
+    }
+    if (!bounds) bounds = new Float32Array(x.memory.buffer, x.fk_draw(h, 0), 19).slice(13, 19);
+    this.bounds = { min: [bounds[0], bounds[1], bounds[2]], max: [bounds[3], bounds[4], bounds[5]] };
+  }
+
+  /** The camera of facekit-render's `Camera::framing_box` over the neutral face. */
+  camera() {
+    const { min, max } = this.bounds;
+    const w = this.canvas.width;
+    const h = this.canvas.height;
+    const aspect = w / h;
+    const size = [0, 1, 2].map((i) => Math.max(max[i] - min[i], 1e-6));
+    const centre = [0, 1, 2].map((i) => (min[i] + max[i]) * 0.5);
+    const halfH = Math.max(size[1] * 0.5, (size[0] * 0.5) / aspect) * (1 + this.margin);
+    const distance = halfH / Math.tan(this.fovY * 0.5);
+    const eye = [centre[0], centre[1], max[2] + distance];
+    return { eye, aspect, near: distance * 0.05, far: distance + size[2] * 4 + size[1] };
+  }
+
+  _draw() {
+    const gl = this.gl;
+    const c = this.camera();
+    gl.viewport(0, 0, this.canvas.width, this.canvas.height);
+    const [r, g, b] = this.background;
+    gl.clearColor(r / 255, g / 255, b / 255, 1);
+    gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+    gl.enable(gl.DEPTH_TEST);
+    gl.disable(gl.CULL_FACE);
+    gl.useProgram(this.prog);
+    const f = 1 / Math.tan(this.fovY * 0.5);
+    const { near, far } = c;
+    gl.uniform3fv(this.u.uEye, c.eye);
+    gl.uniform4f(this.u.uProj, f / c.aspect, f, (far + near) / (near - far), (2 * far * near) / (near - far));
+    const k = this.light;
+    const kl = Math.hypot(k[0], k[1], k[2]) || 1;
+    gl.uniform3f(this.u.uKey, k[0] / kl, k[1] / kl, k[2] / kl);
+    gl.bindVertexArray(this.vao);
+    for (const d of this.draws) {
+      if (d.count === 0) continue;
+      gl.uniform3fv(this.u.uDiffuse, d.diffuse);
+      gl.uniform3fv(this.u.uSpecular, d.specular);
+      gl.uniform3fv(this.u.uEmissive, d.emissive);
+      gl.uniform1f(this.u.uAmbient, d.ambient);
+      gl.uniform1f(this.u.uShininess, d.shininess);
+      gl.drawElements(gl.TRIANGLES, d.count, gl.UNSIGNED_INT, d.first * 4);
+    }
+    gl.bindVertexArray(null);
+  }
+
+  _tick(now) {
+    this._raf = requestAnimationFrame(this._tick);
+    try {
+      if (this.playing) {
+        const dt = this._last === undefined ? 0 : (now - this._last) / 1000;
+        this._last = now;
+        let t = this.time + dt;
+        const d = this.duration;
+        if (t >= d) {
+          if (this.loop && d > 0) {
+            t %= d;
+          } else {
+            t = d;
+            this.playing = false;
+            this.ended = true;
+          }
+        }
+        this.time = t;
+        this.dirty = true;
+      }
+      if (this.dirty) this.renderNow();
+      if (this.ended && !this._endSent) {
+        this._endSent = true;
+        this.dispatchEvent(new CustomEvent('end', { detail: { time: this.time } }));
+      }
+      if (!this.ended) this._endSent = false;
+    } catch (e) {
+      this.playing = false;
+      this.dispatchEvent(new CustomEvent('error', { detail: { message: String(e.message ?? e) } }));
+    }
+  }
+
+  /** Stops drawing and frees the face. */
+  destroy() {
+    cancelAnimationFrame(this._raf);
+    if (this.handle >= 0) this.x.fk_drop(this.handle);
+    this.handle = -1;
+  }
+}

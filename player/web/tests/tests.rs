@@ -1,0 +1,9 @@
+//! facekit-web's tests: the player natively, and the page in headless
+//! Chromium against facekit-render.
+
+#[path = "tests/browser.rs"]
+mod browser;
+#[path = "tests/player.rs"]
+mod player;
+#[path = "tests/server.rs"]
+mod server;

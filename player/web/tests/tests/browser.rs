@@ -1,0 +1,217 @@
+//! The page in a real browser: builds the package (`build.sh`), serves
+//! player/web on loopback, drives the demo page in Debian's headless
+//! Chromium through playwright-core (`tests/browser/run.mjs`), and compares a
+//! frame of the page with facekit-render's picture of the same frame.
+
+use crate::server::StaticServer;
+use facekit_render::{Camera, RenderOptions, Renderer, Textures};
+use facekit_web::Player;
+use serde_json::Value;
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+/// The frame compared, in seconds of the demo sequence: mid-speech, with
+/// the head turned and the mouth open.
+const FRAME_TIME: f64 = 2.6;
+/// The canvas side in pixels (small: SwiftShader renders on the CPU).
+const SIZE: u32 = 256;
+/// A pixel matches when no channel differs by more than this (of 255):
+/// the page and facekit-render shade with the same formula, but the GPU
+/// interpolates in its own precision and antialiases edges differently.
+const CHANNEL_TOLERANCE: u8 = 24;
+/// At least this share of the pixels must match...
+const MIN_MATCHING: f64 = 0.97;
+/// ... and the mean absolute difference over all channels stay below this.
+const MAX_MEAN_DIFFERENCE: f64 = 3.0;
+
+fn web_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
+}
+
+fn chromium() -> Option<PathBuf> {
+    let p =
+        PathBuf::from(std::env::var_os("CHROMIUM").unwrap_or_else(|| "/usr/bin/chromium".into()));
+    p.is_file().then_some(p)
+}
+
+/// Builds player/web/pkg with build.sh; its output line with the payload.
+fn build_package() -> String {
+    let out = Command::new("bash")
+        .arg(web_dir().join("build.sh"))
+        .output()
+        .expect("run build.sh");
+    assert!(
+        out.status.success(),
+        "build.sh failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    String::from_utf8_lossy(&out.stdout).trim().to_string()
+}
+
+fn decode_png(path: &Path) -> (u32, u32, Vec<u8>) {
+    let decoder = png::Decoder::new(std::io::BufReader::new(
+        std::fs::File::open(path).expect("the screenshot"),
+    ));
+    let mut reader = decoder.read_info().expect("a PNG");
+    let mut buf = vec![0; reader.output_buffer_size().expect("size")];
+    let info = reader.next_frame(&mut buf).expect("a frame");
+    let channels = info.color_type.samples();
+    let rgb = buf[..info.buffer_size()]
+        .chunks_exact(channels)
+        .flat_map(|p| [p[0], p[1], p[2]])
+        .collect();
+    (info.width, info.height, rgb)
+}
+
+/// facekit-render's picture of the demo face at `time_s`, with the page's
+/// camera (the neutral face framed, 30 degrees, margin 0.08).
+fn software_frame(time_s: f64) -> facekit_render::Image {
+    let mut player = Player::demo();
+    player.evaluate(time_s);
+    let options = RenderOptions {
+        width: SIZE,
+        height: SIZE,
+        supersampling: 2,
+        ..RenderOptions::default()
+    };
+    let (min, max) = player.bounds();
+    let camera = Camera::framing_box(min, max, &options);
+    let renderer = Renderer::new(&facekit_demo::face(), &Textures::default());
+    renderer.render(player.deformed(), &camera, &options)
+}
+
+#[test]
+fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws() {
+    const TEST: &str =
+        "the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws";
+    let scripts = web_dir().join("tests/browser");
+    if facekit_test_support::node::require(TEST, &scripts, &["playwright-core"]).is_none() {
+        return;
+    }
+    let Some(chromium) = chromium() else {
+        facekit_test_support::skip_or_fail(
+            TEST,
+            "no /usr/bin/chromium (run scripts/install-test-deps)",
+            facekit_test_support::in_ci(),
+        );
+        return;
+    };
+    let payload = build_package();
+    facekit_test_support::note(&payload);
+
+    let server = StaticServer::start(&web_dir());
+    let out_dir = std::env::temp_dir().join(format!("facekit-web-test-{}", std::process::id()));
+    std::fs::create_dir_all(&out_dir).unwrap();
+    let measure = std::env::var_os("FACEKIT_WEB_MEASURE").is_some();
+    let page_shot = std::env::var_os("FACEKIT_WEB_PAGE_SHOT");
+    let options = serde_json::json!({
+        "frameTime": FRAME_TIME,
+        "size": SIZE,
+        "measure": measure,
+        "pageShot": page_shot.as_ref().map(|p| p.to_string_lossy().into_owned()),
+    });
+    let out = Command::new("node")
+        .arg(scripts.join("run.mjs"))
+        .arg(server.url())
+        .arg(&out_dir)
+        .arg(options.to_string())
+        .env("CHROMIUM", &chromium)
+        .output()
+        .expect("run node");
+    drop(server);
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
+        panic!(
+            "run.mjs printed no JSON ({e}):\n{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    facekit_test_support::note(&format!("browser: {r}"));
+    assert_eq!(r["failure"], Value::Null, "{}", r["failure"]);
+    assert_eq!(r["errors"], serde_json::json!([]), "page errors");
+    assert_eq!(r["console"], serde_json::json!([]), "console errors");
+    assert_eq!(r["loaded"], true);
+    assert_eq!(r["webgl2"], true);
+
+    // It played the demo sequence to its end, telling the page as it went.
+    assert_eq!(r["duration"].as_f64(), Some(6.0));
+    assert_eq!(r["ends"], 1);
+    assert_eq!(r["endTime"].as_f64(), Some(6.0));
+    assert_eq!(
+        r["lastFrame"], 150,
+        "the last frame event is the end time's"
+    );
+    let distinct = r["distinctFrames"].as_u64().unwrap();
+    assert!(distinct >= 5, "frame events while playing: {distinct}");
+    let visemes: Vec<u64> = r["visemes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_u64)
+        .collect();
+    assert!(visemes.len() >= 3, "viseme events: {visemes:?}");
+    assert!(visemes.iter().all(|&v| v <= 14));
+
+    // A FAP set from JavaScript reached the engine and the picture, and the
+    // engine answered with the frame event of the new time.
+    assert_eq!(r["jawAfter"].as_f64(), Some(900.0));
+    assert_ne!(r["jawBefore"].as_f64(), Some(900.0));
+    assert_eq!(r["jawChangedPicture"], true);
+    assert_eq!(r["frameEventAfterSeek"], serde_json::json!([30]));
+
+    // A malformed .fap is an error event and a rejected promise naming
+    // where; a good one plays.
+    assert_eq!(r["badFap"]["rejected"], true);
+    let msg = r["badFap"]["message"].as_str().unwrap();
+    let at = msg.split("stream.fap:").nth(1).unwrap_or("");
+    assert!(
+        at.starts_with(|c: char| c.is_ascii_digit()),
+        "file:line:column in {msg}"
+    );
+    assert_eq!(r["badFap"]["events"][0].as_str(), Some(msg));
+    assert!((r["fapStream"]["duration"].as_f64().unwrap() - 0.12).abs() < 1e-6);
+    assert_eq!(r["fapStream"]["jawAtEnd"].as_f64(), Some(600.0));
+
+    // The chosen frame matches facekit-render's.
+    let (w, h, page) = decode_png(&out_dir.join("frame.png"));
+    assert_eq!((w, h), (SIZE, SIZE), "the canvas screenshot's size");
+    let soft = software_frame(FRAME_TIME);
+    let diffs: Vec<u8> = page
+        .chunks_exact(3)
+        .zip(soft.rgb.chunks_exact(3))
+        .map(|(a, b)| (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap())
+        .collect();
+    let matching =
+        diffs.iter().filter(|&&d| d <= CHANNEL_TOLERANCE).count() as f64 / diffs.len() as f64;
+    let mean = page
+        .iter()
+        .zip(&soft.rgb)
+        .map(|(a, b)| f64::from(a.abs_diff(*b)))
+        .sum::<f64>()
+        / page.len() as f64;
+    let face_pixels = soft
+        .rgb
+        .chunks_exact(3)
+        .filter(|p| p != &[40, 44, 52])
+        .count();
+    facekit_test_support::note(&format!(
+        "page vs facekit-render at {FRAME_TIME} s: {:.2}% of pixels within {CHANNEL_TOLERANCE}, mean |diff| {mean:.2}, face covers {face_pixels} px",
+        matching * 100.0
+    ));
+    if matching < MIN_MATCHING || mean > MAX_MEAN_DIFFERENCE {
+        let keep = out_dir.join("software.png");
+        std::fs::write(&keep, soft.to_png().unwrap()).unwrap();
+        panic!(
+            "the page's frame differs from facekit-render's: {:.2}% within {CHANNEL_TOLERANCE} (need {}), mean {mean:.2} (max {MAX_MEAN_DIFFERENCE}); see {} and {}",
+            matching * 100.0,
+            MIN_MATCHING * 100.0,
+            out_dir.join("frame.png").display(),
+            keep.display()
+        );
+    }
+    assert!(
+        face_pixels > (SIZE * SIZE / 4) as usize,
+        "the face fills the frame"
+    );
+    std::fs::remove_dir_all(&out_dir).unwrap();
+}
