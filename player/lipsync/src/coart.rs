@@ -105,7 +105,7 @@ pub struct DominanceModel {
     /// window of about ±300 ms"). It is the source's lookahead.
     pub window_us: i64,
     /// How much of each end of a segment is transition rather than core
-    /// (at most half the segment). Must be below `window_us`.
+    /// (at most half the segment). Must be below half of `window_us`.
     pub ramp_us: i64,
 }
 
@@ -148,8 +148,10 @@ impl DominanceModel {
         if !(self.window_us > 0 && self.window_us <= 10_000_000) {
             return Err("window_us must be in 1..=10,000,000".into());
         }
-        if !(0..self.window_us).contains(&self.ramp_us) {
-            return Err("ramp_us must be at least 0 and below window_us".into());
+        // Below half the window: a segment's ramps (and the bilabial
+        // closure over them) then stay inside the window it is kept for.
+        if !(0..=self.window_us / 2 - 1).contains(&self.ramp_us) {
+            return Err("ramp_us must be at least 0 and below half of window_us".into());
         }
         Ok(())
     }
@@ -182,6 +184,24 @@ fn shaped(alpha: f32, theta: f32, tau: f64, window: f64, shape: f32) -> f64 {
     let edge = (-th * window.powf(c)).exp();
     let d = (-th * tau.powf(c)).exp();
     f64::from(alpha) * ((d - edge) / (1.0 - edge)).max(0.0)
+}
+
+/// How much a bilabial segment forces closure at `t_us`: 1 over its core,
+/// falling as a raised cosine to 0 at `ramp_us` beyond each end.
+pub(crate) fn closure(s: &Segment, ramp_us: i64, t_us: i64) -> f32 {
+    let (c0, c1) = s.core(ramp_us);
+    let (dist, span) = if t_us < c0 {
+        (c0 - t_us, c0 - s.start_us + ramp_us)
+    } else if t_us > c1 {
+        (t_us - c1, s.end_us - c1 + ramp_us)
+    } else {
+        return 1.0;
+    };
+    if span <= 0 || dist >= span {
+        return 0.0;
+    }
+    let x = dist as f64 / span as f64;
+    (0.5 + 0.5 * (std::f64::consts::PI * x).cos()) as f32
 }
 
 /// Cohen-Massaro weights at `t_us` over `segments` (those not in reach add

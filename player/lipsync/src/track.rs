@@ -97,6 +97,16 @@ pub struct LipSyncOptions {
     pub release_us: i64,
     /// Unknown phonemes: refused or collected.
     pub on_unknown: OnUnknown,
+    /// With the dominance model, make the lips close at every p, b, m
+    /// (default true). The dominance model alone blends a short bilabial
+    /// with its open neighbours (about 70 % closed for a 60 ms /p/ between
+    /// long /ɑː/s); `content-sources.md` §1.5 proposes a hard constraint.
+    /// Here it is a continuous one: over each bilabial's core the weights
+    /// are mixed towards viseme 1 (PP) alone, the mix rising and falling
+    /// as a raised cosine over the segment's ramp ([`DominanceModel::ramp_us`]
+    /// beyond each end), so the lips close fully and the track stays
+    /// continuous.
+    pub bilabial_closure: bool,
 }
 
 impl Default for LipSyncOptions {
@@ -109,6 +119,7 @@ impl Default for LipSyncOptions {
             closing_us: DominanceModel::default().window_us,
             release_us: 120_000,
             on_unknown: OnUnknown::Error,
+            bilabial_closure: true,
         }
     }
 }
@@ -535,7 +546,19 @@ impl PhonemeTrackSource {
                 // Segments start in order; none starting past the window reaches t.
                 let reach = t.saturating_add(m.window_us);
                 let near = self.segments.iter().take_while(|s| s.start_us < reach);
-                coart::dominance_weights(&m, near, t)
+                let mut w = coart::dominance_weights(&m, near.clone(), t);
+                if self.options.bilabial_closure {
+                    let b = near
+                        .filter(|s| s.class == VisemeClass::Pp && !s.transparent)
+                        .map(|s| coart::closure(s, m.ramp_us, t))
+                        .fold(0f32, f32::max);
+                    if b > 0.0 {
+                        for (i, x) in w.iter_mut().enumerate() {
+                            *x = *x * (1.0 - b) + if i == 1 { b } else { 0.0 };
+                        }
+                    }
+                }
+                w
             }
             Coarticulation::Keyframe(m) => {
                 let mut keys: Vec<(i64, VisemeClass)> = self.prev_key.into_iter().collect();

@@ -229,3 +229,24 @@ fn keyframe_blending_differs_from_dominance_where_it_should() {
     let u_key = shown_weights(&key[5].viseme)[14];
     assert!(u_dom > 0.05 && u_key == 0.0, "{u_dom} {u_key}");
 }
+
+#[test]
+fn bilabials_close_the_lips_between_open_vowels() {
+    let phon = &[(0, 300, "AA1"), (300, 360, "P"), (360, 660, "AA1")];
+    // At 100 fps frame 33 is the /p/'s centre (330 ms).
+    let pp_at_centre = |closure: bool| {
+        let o = LipSyncOptions {
+            bilabial_closure: closure,
+            ..LipSyncOptions::at_fps(100.0)
+        };
+        let frames = drain(&mut track(Alphabet::Arpabet, o, phon));
+        shown_weights(&frames[33].viseme)[1]
+    };
+    let without = pp_at_centre(false);
+    println!("PP weight at the /p/'s centre without closure: {without}");
+    assert!(
+        without < 0.85,
+        "the dominance model alone leaves the lips part open: {without}"
+    );
+    assert_eq!(pp_at_centre(true), 1.0);
+}

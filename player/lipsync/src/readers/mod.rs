@@ -217,7 +217,10 @@ pub(crate) fn json_error(file: &str, e: &serde_json::Error) -> ReadError {
     let (expected, found) = if let Some((a, b)) = msg.split_once(", found ") {
         (a.trim_start_matches("expected ").to_owned(), b.to_owned())
     } else if let Some(field) = msg.strip_prefix("missing field ") {
-        (format!("the field {field}"), "an object without it".to_owned())
+        (
+            format!("the field {field}"),
+            "an object without it".to_owned(),
+        )
     } else if msg.starts_with("EOF while parsing") {
         ("more JSON".to_owned(), "the end of the input".to_owned())
     } else if let Some(rest) = msg.strip_prefix("invalid type: ") {
@@ -232,10 +235,7 @@ pub(crate) fn json_error(file: &str, e: &serde_json::Error) -> ReadError {
         file: file.to_owned(),
         line: e.line().max(1),
         column: e.column().max(1),
-        kind: ReadErrorKind::Expected {
-            expected,
-            found,
-        },
+        kind: ReadErrorKind::Expected { expected, found },
     }
 }
 
