@@ -228,6 +228,8 @@ pub struct PhonemeTrackSource {
     ended: bool,
     unknowns: Vec<UnknownPhoneme>,
     audio: Option<Audio>,
+    /// Keep only the last segment (a track that only measures its length).
+    probe: bool,
 }
 
 fn silence_weights() -> VisemeWeights {
@@ -285,6 +287,7 @@ impl PhonemeTrackSource {
             ended: false,
             unknowns: Vec::new(),
             audio: None,
+            probe: false,
         })
     }
 
@@ -300,6 +303,27 @@ impl PhonemeTrackSource {
         }
         track.finish();
         Ok(track)
+    }
+
+    /// The length (as [`FapSource::info`] gives it once finished) of a
+    /// track of `phonemes`, measured without keeping them: memory stays
+    /// constant however long the input. Phonemes the track would refuse are
+    /// refused here too.
+    pub fn duration_of(
+        alphabet: Alphabet,
+        options: LipSyncOptions,
+        phonemes: impl IntoIterator<Item = TimedPhoneme>,
+    ) -> Result<i64, LipSyncError> {
+        let mut track = PhonemeTrackSource::new(alphabet, options)?;
+        track.probe = true;
+        for p in phonemes {
+            track.push(p)?;
+        }
+        track.finish();
+        Ok(track
+            .info()
+            .duration_us
+            .expect("a finished track knows its length"))
     }
 
     /// The alphabet phoneme names are looked up in.
@@ -378,6 +402,9 @@ impl PhonemeTrackSource {
         }
         self.last_end_us = self.last_end_us.max(s.end_us);
         self.segments.push_back(s);
+        if self.probe && self.segments.len() > 1 {
+            self.segments.pop_front();
+        }
     }
 
     /// Adds the next phoneme. Phonemes come in time order; a gap before it

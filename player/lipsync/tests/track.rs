@@ -250,3 +250,41 @@ fn bilabials_close_the_lips_between_open_vowels() {
     );
     assert_eq!(pp_at_centre(true), 1.0);
 }
+
+#[test]
+fn the_length_is_measured_without_keeping_the_phonemes() {
+    for phon in [WORD, &[(0, 900, "AA1"), (900, 1000, "SIL")][..], &[][..]] {
+        let mut t = track(Alphabet::Arpabet, LipSyncOptions::default(), phon);
+        let whole = t.info().duration_us.unwrap();
+        let n = drain(&mut t).len() as i64;
+        assert_eq!(whole, n * 40_000);
+        let measured = PhonemeTrackSource::duration_of(
+            Alphabet::Arpabet,
+            LipSyncOptions::default(),
+            phon.iter()
+                .map(|&(s, e, p)| TimedPhoneme::new(s * 1000, e * 1000, p)),
+        );
+        assert_eq!(measured, Ok(whole));
+    }
+    let bad = [TimedPhoneme::new(0, 10, "QQ")];
+    assert!(
+        PhonemeTrackSource::duration_of(Alphabet::Arpabet, LipSyncOptions::default(), bad).is_err()
+    );
+    let tsv = "0.00\tX\n0.50\tD\n1.00\tX\n";
+    let d = fap_lipsync::readers::probe_duration_us(
+        fap_lipsync::readers::Format::RhubarbTsv,
+        tsv.as_bytes(),
+        "r.tsv",
+        LipSyncOptions::default(),
+    );
+    // 1 s + 300 ms closing = 1.3 s, rounded up to frame 33: 34 frames.
+    assert_eq!(d, Some(1_360_000));
+    let bad = "0.00\tX\nx\tD\n";
+    let d = fap_lipsync::readers::probe_duration_us(
+        fap_lipsync::readers::Format::RhubarbTsv,
+        bad.as_bytes(),
+        "r.tsv",
+        LipSyncOptions::default(),
+    );
+    assert_eq!(d, None);
+}

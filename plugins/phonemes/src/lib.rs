@@ -32,7 +32,7 @@ use std::fs::File;
 use std::io::{BufReader, Read, Seek};
 use std::path::{Path, PathBuf};
 
-use fap_lipsync::readers::{Format, PhonemeStreamSource};
+use fap_lipsync::readers::{Format, PhonemeStreamSource, probe_duration_us};
 use fap_lipsync::{Alphabet, LipSyncOptions};
 use fap_plugin::{FapSource, Plugin, Pull, SourceError, StreamInfo};
 
@@ -214,7 +214,14 @@ impl Plugin for PhonemesPlugin {
         if !config.coarticulation {
             options = options.keyframe();
         }
-        let source = PhonemeStreamSource::new(format, BufReader::new(file), &name, options)?;
+        let mut source = PhonemeStreamSource::new(format, BufReader::new(file), &name, options)?;
+        if format.streams() {
+            // A first pass for the length (the host and the command want it
+            // before playing); the phonemes are not kept.
+            let (again, _) = open_bounded(&config.path)?;
+            let d = probe_duration_us(format, BufReader::new(again), &name, options);
+            source = source.with_duration_us(d);
+        }
         Ok(PhonemesPlugin { source, format })
     }
 }

@@ -103,6 +103,14 @@ fn corpus_every_supported_file_plays_in_process_and_through_the_host() {
     for (path, format, frames) in &files {
         let mut own = PhonemesPlugin::new(&config(path, "")).unwrap();
         assert_eq!(own.format(), *format, "{}", path.display());
+        // The length is known before playing, and is the frames' length.
+        let duration = own.info().duration_us;
+        assert_eq!(
+            duration,
+            Some(*frames as i64 * 40_000),
+            "{}",
+            path.display()
+        );
         let expected = drain(&mut own).unwrap();
         check(&expected, *frames, &path.display().to_string());
         let mut hosted = plugin.create(&config(path, "")).unwrap();

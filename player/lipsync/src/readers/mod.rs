@@ -36,7 +36,7 @@ pub use espeak::{EVENTS_HEADER, EspeakEventReader, sniff_alphabet};
 pub use pho::{MbrolaReader, XfacePhoReader};
 pub use pocketsphinx::{FRAME_US, PocketSphinxReader, PocketSphinxSegment};
 pub use rhubarb::{RhubarbTsvReader, RhubarbXmlReader, read_rhubarb_json};
-pub use source::{PhonemeStreamSource, read_error};
+pub use source::{PhonemeStreamSource, probe_duration_us, read_error};
 
 /// The longest line a reader accepts.
 pub const MAX_LINE_BYTES: usize = 64 * 1024;

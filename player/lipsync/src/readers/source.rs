@@ -17,11 +17,15 @@ pub struct PhonemeStreamSource {
     track: PhonemeTrackSource,
     stream: Option<PhonemeStream<'static>>,
     file: String,
+    duration_us: Option<i64>,
 }
 
 impl PhonemeStreamSource {
     /// Reads `reader` (named `file` in errors) in `format`, playing with
-    /// `options`. For the JSON formats the whole input is read here.
+    /// `options`. For the JSON formats the whole input is read (and
+    /// checked) here, so [`FapSource::info`] knows the length at once; for
+    /// the streaming ones it is known at the end, or before when given
+    /// ([`PhonemeStreamSource::with_duration_us`]).
     pub fn new<R: BufRead + Send + 'static>(
         format: Format,
         reader: R,
@@ -30,17 +34,57 @@ impl PhonemeStreamSource {
     ) -> Result<PhonemeStreamSource, SourceError> {
         let track = PhonemeTrackSource::new(format.alphabet(), options)?;
         let stream = read_phonemes(format, reader, file).map_err(read_error)?;
-        Ok(PhonemeStreamSource {
+        let mut source = PhonemeStreamSource {
             track,
             stream: Some(stream),
             file: file.to_owned(),
-        })
+            duration_us: None,
+        };
+        if !format.streams() {
+            // Parsed whole already: push it all, so errors and the length
+            // are known before the first frame.
+            for item in source.stream.take().into_iter().flatten() {
+                let item = item.map_err(read_error)?;
+                push_located(&mut source.track, item, file).map_err(read_error)?;
+            }
+            source.track.finish();
+        }
+        Ok(source)
+    }
+
+    /// The same source, saying it lasts `duration_us` until it knows
+    /// ([`probe_duration_us`] measures a file in a first pass).
+    pub fn with_duration_us(mut self, duration_us: Option<i64>) -> PhonemeStreamSource {
+        self.duration_us = duration_us;
+        self
     }
 
     /// The track being played (its options, its [`PhonemeTrackSource::weights`]).
     pub fn track(&self) -> &PhonemeTrackSource {
         &self.track
     }
+}
+
+/// The length a [`PhonemeStreamSource`] over the same input will have, read
+/// in one pass without keeping the phonemes; `None` if the input is
+/// malformed (playing it then reports where).
+pub fn probe_duration_us<R: BufRead + Send>(
+    format: Format,
+    reader: R,
+    file: &str,
+    options: LipSyncOptions,
+) -> Option<i64> {
+    let stream = read_phonemes(format, reader, file).ok()?;
+    let mut ok = true;
+    let phonemes = stream.map_while(|r| match r {
+        Ok(l) => Some(l.value),
+        Err(_) => {
+            ok = false;
+            None
+        }
+    });
+    let d = PhonemeTrackSource::duration_of(format.alphabet(), options, phonemes).ok();
+    d.filter(|_| ok)
 }
 
 /// A reader's error as the [`SourceError`] it is: `Io` when the input could
@@ -65,7 +109,11 @@ impl PhonemeStreamSource {
 
 impl FapSource for PhonemeStreamSource {
     fn info(&self) -> StreamInfo {
-        self.track.info()
+        let mut info = self.track.info();
+        if info.duration_us.is_none() {
+            info.duration_us = self.duration_us;
+        }
+        info
     }
 
     fn pull(&mut self) -> Result<Pull, SourceError> {
