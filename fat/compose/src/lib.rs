@@ -20,7 +20,8 @@
 //! neutral's, so the table is exact at every shown value and linear between
 //! them (and beyond the outermost, by its slope). A vertex is stored only
 //! when it moves farther than [`Options::epsilon`] times the neutral face's
-//! size in some file of the target. Transforms are matched by name: a
+//! size in some file of the target. Transforms are matched by name (a plain
+//! VRML97 neutral face gets its Transforms back from [`restore_transforms`]): a
 //! target that is a facekit face model file, or a VRML97 scene with a
 //! `DEF`'d `Transform` of the name of one of the neutral face's transforms
 //! (eyes, jaw, teeth, tongue, head), gives that transform a table of
@@ -74,6 +75,7 @@ mod error;
 pub mod manifest;
 pub mod morph_sets;
 pub mod names;
+pub mod neutral;
 mod shape;
 
 pub use compose::{
@@ -81,4 +83,5 @@ pub use compose::{
 };
 pub use error::ComposeError;
 pub use names::{TargetSpec, target_from_file_name};
+pub use neutral::restore_transforms;
 pub use shape::{TargetShape, read_shape};

@@ -50,7 +50,19 @@ fn neutral(args: &ComposeArgs) -> Result<load::LoadedModel> {
         if args.fdp.is_some() {
             return Err(fail::usage("--fdp is for an .obj neutral face"));
         }
-        return load::model(&args.neutral);
+        let mut loaded = load::model(&args.neutral)?;
+        // A plain scene's Transforms were applied to its positions; the
+        // eyes, jaw and tongue are wanted back as transforms.
+        if loaded.model.metadata.get("importer").map(String::as_str) == Some("vrml97 scene") {
+            let bytes =
+                facekit_io::read_file(Path::new(&args.neutral)).map_err(load::io_failure)?;
+            let n = fat_compose::restore_transforms(&mut loaded.model, &bytes, &args.neutral)
+                .map_err(compose_failure)?;
+            if n > 0 {
+                say!("{}: {n} Transforms restored", args.neutral);
+            }
+        }
+        return Ok(loaded);
     }
     let path = PathBuf::from(&args.neutral);
     load::note_input(&path);

@@ -166,3 +166,75 @@ DEF Jaw Transform { center 0 1 0 translation 0 -0.2 0 children [
     );
     assert!((fat.meshes[0].displacements[1] - Vec3::new(0.0, 0.0, 0.3)).length() < 1e-6);
 }
+
+/// A neutral face from a modelling tool: skin and a left eye under a
+/// `DEF LeftEye Transform`, as a plain VRML97 scene.
+const PLAIN_NEUTRAL: &str = "#VRML V2.0 utf8
+DEF Skin Shape { geometry IndexedFaceSet {
+  coord Coordinate { point [-1 0 0, 1 0 0, 1 2 0, -1 2 0] } coordIndex [0 1 2 3 -1] } }
+DEF Face Transform { translation 0 0 0.5 children [
+  DEF LeftEye Transform { translation 0.4 1.5 0 children [
+    DEF LeftEyeball Shape { geometry IndexedFaceSet {
+      coord Coordinate { point [-0.1 0 0, 0.1 0 0, 0 0.1 0.1] } coordIndex [0 1 2 -1] } } ] } ] }
+";
+
+#[test]
+fn a_plain_vrml_neutral_gets_its_transforms_back_and_a_turned_eye_becomes_a_rotation() {
+    let file = "neutral.wrl";
+    let mut neutral = fat::import::vrml::import(PLAIN_NEUTRAL.as_bytes(), file).unwrap();
+    assert!(neutral.transforms.is_empty(), "the importer flattens");
+    let flat = Player::new(&neutral).at(&player::FapState::default());
+    let flat_eye = flat.world_positions(1);
+    let n = fat_compose::restore_transforms(&mut neutral, PLAIN_NEUTRAL.as_bytes(), file).unwrap();
+    assert_eq!(n, 2);
+    let names: Vec<&str> = neutral.transforms.iter().map(|t| t.name.as_str()).collect();
+    assert_eq!(names, ["Face", "LeftEye"]);
+    assert_eq!(neutral.transforms[1].role, TransformRole::LeftEye);
+    assert_eq!(neutral.transforms[1].parent, Some(0));
+    assert_eq!(neutral.meshes[1].parent, Some(1));
+    assert_eq!(neutral.meshes[0].parent, None);
+    assert!((neutral.meshes[1].positions[2] - Vec3::new(0.0, 0.1, 0.1)).length() < 1e-6);
+    // The face is where it was.
+    let rest = Player::new(&neutral).at(&player::FapState::default());
+    for (p, q) in rest.world_positions(1).iter().zip(&flat_eye) {
+        assert!((*p - *q).length() < 1e-6, "{p} vs {q}");
+    }
+
+    // The modelling tool's target: the same scene with the eye turned.
+    let target_text = PLAIN_NEUTRAL.replace(
+        "DEF LeftEye Transform { translation 0.4 1.5 0",
+        "DEF LeftEye Transform { translation 0.4 1.5 0 rotation 0 1 0 0.3",
+    );
+    let t = target("yaw_l_eyeball@30000.wrl", &target_text);
+    let composed = compose(&neutral, &[t], &Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    let fat = &composed.model.fats[0];
+    assert!(
+        fat.meshes.is_empty(),
+        "the eye turns as a whole: {:?}",
+        fat.meshes
+    );
+    assert_eq!(composed.report[0].transforms, ["LeftEye"]);
+    // At half the value the eye has turned by half the angle.
+    let half = Player::new(&composed.model).at(&state_at(FatTarget::LowLevel(23), 15000.0));
+    let tip = half.world_positions(1)[2];
+    let want = Vec3::new(0.4, 1.5, 0.5) + Quat::from_rotation_y(0.15) * Vec3::new(0.0, 0.1, 0.1);
+    assert!((tip - want).length() < 1e-5, "{tip} vs {want}");
+}
+
+#[test]
+fn a_scene_that_uses_a_transform_twice_stays_flattened() {
+    let text = "#VRML V2.0 utf8
+DEF Skin Shape { geometry IndexedFaceSet {
+  coord Coordinate { point [-1 0 0, 1 0 0, 1 2 0] } coordIndex [0 1 2 -1] } }
+DEF Eye Transform { translation 0.4 1.5 0 children [
+  Shape { geometry IndexedFaceSet { coord Coordinate { point [0 0 0, 0.1 0 0, 0 0.1 0] } coordIndex [0 1 2 -1] } } ] }
+Transform { translation -0.8 0 0 children [ USE Eye ] }
+";
+    let mut model = fat::import::vrml::import(text.as_bytes(), "two.wrl").unwrap();
+    let before = model.clone();
+    assert_eq!(
+        fat_compose::restore_transforms(&mut model, text.as_bytes(), "two.wrl").unwrap(),
+        0
+    );
+    assert_eq!(model, before);
+}

@@ -177,3 +177,39 @@ fn a_bad_target_fails_with_its_file_named_and_writes_nothing() {
     assert!(!out.exists(), "nothing written after a failure");
     assert!(leftovers(&dir).is_empty());
 }
+
+#[test]
+fn a_plain_vrml_neutral_and_target_compose_with_the_eye_as_a_transform() {
+    let dir = scratch("compose-plain");
+    let scene = |rotation: &str| {
+        format!(
+            "#VRML V2.0 utf8
+DEF Skin Shape {{ geometry IndexedFaceSet {{
+  coord Coordinate {{ point [-1 0 0, 1 0 0, 1 2 0, -1 2 0] }} coordIndex [0 1 2 3 -1] }} }}
+DEF LeftEye Transform {{ translation 0.4 1.5 0 {rotation} children [
+  DEF LeftEyeball Shape {{ geometry IndexedFaceSet {{
+    coord Coordinate {{ point [-0.1 0 0, 0.1 0 0, 0 0.1 0.1] }} coordIndex [0 1 2 -1] }} }} ] }}
+"
+        )
+    };
+    let neutral = dir.join("neutral.wrl");
+    std::fs::write(&neutral, scene("")).unwrap();
+    let target = dir.join("yaw_l_eyeball.wrl");
+    std::fs::write(&target, scene("rotation 0 1 0 0.2")).unwrap();
+    let out = dir.join("face.wrl");
+    let o = facekit(&["compose", &s(&neutral), &s(&target), "--out", &s(&out)]);
+    ok(&o);
+    assert!(
+        stdout(&o).contains("1 Transforms restored"),
+        "{}",
+        stdout(&o)
+    );
+    assert!(
+        stdout(&o).contains("yaw_l_eyeball: borders [0, 20000], 0 vertices, transforms LeftEye"),
+        "{}",
+        stdout(&o)
+    );
+    let face = fat::format::read(std::fs::read_to_string(&out).unwrap(), "face.wrl").unwrap();
+    assert_eq!(face.transforms[0].role, fat::TransformRole::LeftEye);
+    assert_eq!(face.fats[0].transforms.len(), 1);
+}
