@@ -125,6 +125,22 @@ pub fn viseme_of(alphabet: Alphabet, phoneme: &str) -> Result<VisemeClass, Unkno
     articulation_of(alphabet, phoneme).map(Articulation::main)
 }
 
+/// The base letter of the precomposed letters with a diacritic that IPA
+/// output uses (nasal õ ã ẽ, centralised ä ö ü ...): NFD for just these,
+/// without a Unicode-tables dependency.
+fn base_letter(c: char) -> char {
+    match c {
+        'ã' | 'ä' | 'à' | 'á' | 'â' => 'a',
+        'ẽ' | 'ë' | 'è' | 'é' | 'ê' => 'e',
+        'ĩ' | 'ï' | 'ì' | 'í' | 'î' => 'i',
+        'õ' | 'ö' | 'ò' | 'ó' | 'ô' => 'o',
+        'ũ' | 'ü' | 'ù' | 'ú' | 'û' => 'u',
+        'ỹ' | 'ÿ' | 'ý' => 'y',
+        'ñ' => 'n',
+        other => other,
+    }
+}
+
 fn find(table: &[(&str, Articulation)], name: &str) -> Option<Articulation> {
     table.iter().find(|(n, _)| *n == name).map(|(_, a)| *a)
 }
@@ -142,12 +158,19 @@ fn lookup(alphabet: Alphabet, raw: &str) -> Option<Articulation> {
                 .collect();
             let s = s.replace('g', "ɡ");
             find(table, &s).or_else(|| {
-                // Syllabic, nasal and half-long marks: the base sound.
+                // Diacritics (syllabic, nasal, lowered, centralised: the
+                // combining marks), secondary articulations (ʲ ʷ ˠ ˤ ʰ),
+                // half-length, tone digits and espeak-ng's `-` and `.`
+                // suffixes: the base sound shows the same mouth.
                 let t: String = s
                     .chars()
-                    .filter(|c| !matches!(c, '\u{329}' | '\u{30D}' | '\u{303}' | 'ˑ'))
+                    .filter(|c| {
+                        !matches!(c, '\u{300}'..='\u{36F}' | 'ʲ' | 'ʷ' | 'ˠ' | 'ˤ' | 'ʰ' | 'ˑ')
+                    })
+                    .map(base_letter)
                     .collect();
-                find(table, &t).or_else(|| find(table, &t.replace('ː', "")))
+                let t = t.trim_end_matches(['1', '2', '3', '4', '5', '-', '.']);
+                find(table, t).or_else(|| find(table, &t.replace('ː', "")))
             })
         }
         Alphabet::EspeakAscii => {
@@ -223,8 +246,10 @@ const EL: Articulation = Articulation::Visemes(&[V::E, V::Nn]);
 /// `phoneme_pairs_en-{us,gb}_ascii_ipa.tsv`), with the MPEG-4 groups of
 /// ISO/IEC 14496-2's viseme table; a few symbols of other languages
 /// (palatals, front rounded vowels, trills) by place of articulation.
-/// Pauses are the empty name (IPA mode) and espeak's `_` names; `ʔ` and `h`
-/// are transparent (§1.4: "hold the previous viseme", "use the following
+/// Checked on espeak-ng 1.51's `--ipa` output for it, de, fr, es, pt, nl,
+/// sv, pl, ru, fi, cmn and ja sentences (the unit test
+/// `espeak_ng_ipa_of_other_languages_maps`). Pauses are the empty name (IPA
+/// mode) and espeak's `_` names; `ʔ` and `h` are transparent (§1.4: "hold the previous viseme", "use the following
 /// vowel's viseme").
 pub const IPA: &[(&str, Articulation)] = &[
     ("", SIL),
@@ -262,6 +287,14 @@ pub const IPA: &[(&str, Articulation)] = &[
     ("ʒ", CH),
     ("ɕ", CH),
     ("ʑ", CH),
+    ("tɕ", CH),
+    ("dʑ", CH),
+    ("ʂ", CH),
+    ("ʐ", CH),
+    ("ʈ", DD),
+    ("ɖ", DD),
+    ("c", KK),
+    ("ɟ", KK),
     ("s", SS),
     ("z", SS),
     ("ts", SS),
@@ -271,11 +304,15 @@ pub const IPA: &[(&str, Articulation)] = &[
     ("ɫ", NN),
     ("ɲ", NN),
     ("ʎ", NN),
+    ("ɭ", NN),
+    ("ɳ", NN),
+    ("ɬ", NN),
     ("əl", EL),
     ("ɹ", RR),
     ("r", RR),
     ("ʁ", RR),
     ("ɻ", RR),
+    ("ʀ", RR),
     ("ɚ", RR),
     ("ɝ", RR),
     ("ɑː", V_AA),
@@ -308,6 +345,7 @@ pub const IPA: &[(&str, Articulation)] = &[
     ("oː", V_O),
     ("ø", V_O),
     ("œ", V_O),
+    ("ɵ", V_O),
     ("ɔːɹ", OR),
     ("oːɹ", OR),
     ("ʊ", V_U),
@@ -316,9 +354,11 @@ pub const IPA: &[(&str, Articulation)] = &[
     ("ʊə", V_U),
     ("y", V_U),
     ("ʏ", V_U),
+    ("ʉ", V_U),
     ("ʊɹ", UR),
     ("w", V_U),
     ("ʍ", V_U),
+    ("ʋ", FF),
     ("j", V_I),
     ("h", HIDDEN),
     ("ɦ", HIDDEN),
@@ -326,6 +366,8 @@ pub const IPA: &[(&str, Articulation)] = &[
     ("aʊ", AU),
     ("ɔɪ", OI),
     ("eɪ", EI),
+    ("ɛɪ", EI),
+    ("ju", Articulation::Visemes(&[V::I, V::U])),
     ("oʊ", OU),
     ("əʊ", EU),
     ("aɪə", AIE),
@@ -665,6 +707,38 @@ mod tests {
             articulation_of(Alphabet::EspeakAscii, "oU"),
             Ok(Articulation::Visemes(&[V::O, V::U]))
         );
+    }
+
+    /// Every phoneme espeak-ng 1.51 printed (`-q --ipa --sep=' '`) for a
+    /// pangram or two in each language (the output copied here; the `(en)`
+    /// language-switch marks left out: they are not phonemes).
+    #[test]
+    fn espeak_ng_ipa_of_other_languages_maps() {
+        let outputs = [
+            "i n  k w ˌe s t a  p ˈi kː o l a  s t ˈa n ts a  v ʊ ˈɔ t a  tʃ ˈi   ˌɛ r a  p ˈɛ r o  s o l t ˈa n t o   ˌʊ n a  z v ˈe ʎ a ʎ ɪ  ɲ ˈo kː ɪ  s ˌo n o  b ʊ ˈɔ n ɪ",
+            "ts v ˈœ l f  b ˈɔ k s k ɛ m p f ɜ  j ˈɑː ɡ ə n  v ˈɪ k t oː ɾ  k v ˈeː ɾ     ˌyː b ɜ  d eː n  ɡ ɾ ˈoː s ə n  z ˈy l t ɜ  d ˈaɪ ç ɪ ç  m ˈœ ç t ə  b ˈyː ç ɜ",
+            "p ɔ ʁ t ˈe  s ə-  v j ˈø  w ˈɪ s k i  o  ʒ ˈy ʒ  b l ˈɔ̃  k i  f ˈy m œ̃  b ˈɔ̃  v ˈɛ̃  b l ˈɑ̃ ɑ̃ f ˈɑ̃",
+            "e l  β e l ˈo θ  m u ɾ θ j ˈe l a ɣ o  i n d ˈu  k o m ˈi  a  f e l ˈi θ  k a ɾ ð ˈi ʎ o  i  k ˈi w i l a  θ ˌi ɣ u ˈe ɲ a  t o k ˈa β a  e l  s ˌa k s o f ˈo n",
+            "l w ˈi z  ˌɐ ɾ ə ɡ u ˈi   ˌaː  ʒ ˈu l j ɐ  k ɨ  b ɹ ɐ s ˈõ j ʃ f ˈɛ ʃ ˈa",
+            "p ˈaː  s  ʋ ˈɛɪ z ə  l ˈɪ n k s  b ə z ˈɑ x  v r ˈoː m  h ə t  f ˈɪ k s ə   ˈaː k v aː d ˌɵ k t",
+            "f l ˈyː ɡ a n d ə  b ˌɛ kː a s ˈiː n ə r  s ˈøː k a  h v ˈiː l a  p oː  m j ˈʉ k a  t ˈʉ v uː r",
+            "p x n ˈɔ ɲ tɕ  f  t ˈɛ  w ˈu tɕ  j ˈɛ ʒ a   l ˈu p  ˈɔ ɕ m   s k ʃ ˈɨ ɲ  f ˈi k",
+            "s j j ˈe ʒ  ʒ ˈɛ  j ɪ ɕ ˈɵ  ˈɛ tʲ i x  mʲ ˈɑ x kʲ i x  f  r a n ts ˈu s s kʲ i x  b ˈu ɭ ʌ k  d ˈɑ  v ˈy pʲ i j  tʃʲ ˈɑ ju",
+            "t ˈø r k y l ˌe m p ɪ j æ v ˌo ŋ ŋ a h d u s",
+            "n ɪ5 θ ɹ ˈiː5 h ˌeɪ5 ə5 s. ˈi.5 dʒ iː1",
+            "k ˌo̞ n n i tɕ ˈi h ä",
+        ];
+        let mut n = 0;
+        for line in outputs {
+            for p in line.split_whitespace() {
+                articulation_of(Alphabet::Ipa, p).unwrap_or_else(|e| panic!("{e}"));
+                n += 1;
+            }
+        }
+        assert!(n > 300, "{n}");
+        assert_eq!(viseme_of(Alphabet::Ipa, "tʲ"), Ok(V::Dd));
+        assert_eq!(viseme_of(Alphabet::Ipa, "ɔ̃"), Ok(V::O));
+        assert_eq!(viseme_of(Alphabet::Ipa, "ə-"), Ok(V::E));
     }
 
     #[test]
