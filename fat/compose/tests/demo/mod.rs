@@ -5,6 +5,7 @@ use std::sync::OnceLock;
 
 use fat::{FaceModel, FatTarget};
 use fat_compose::{Options, Target, compose, names::target_name};
+use player::FapState;
 
 use crate::support::{
     Player, borders_of, face_file_at, max_difference, obj_at, size, state_at, target, without_fats,
@@ -292,4 +293,27 @@ fn a_composed_target_replaces_the_neutrals_table_and_keeps_the_others() {
     // The other FATs are untouched: a smile plays as before.
     let smile = state_at(FatTarget::LowLevel(12), 300.0);
     assert_eq!(max_difference(&played, &smile, &original, &smile), 0.0);
+}
+
+#[test]
+fn an_obj_neutral_and_obj_targets_compose_and_play_the_targets_shapes() {
+    let demo = facekit_demo::face();
+    let player = Player::new(&demo);
+    let rest = obj_at(&player, &FapState::default());
+    let neutral = fat_compose::read_shape(rest.as_bytes(), "neutral.obj")
+        .unwrap()
+        .model;
+    let jaw = FatTarget::LowLevel(3);
+    let t = target("open_jaw@400.obj", &obj_at(&player, &state_at(jaw, 400.0)));
+    let shown = t.shape.model.clone();
+    let composed = compose(&neutral, &[t], &Options::default()).unwrap_or_else(|e| panic!("{e}"));
+    let played = Player::new(&composed.model).at(&state_at(jaw, 400.0));
+    let tol = 3.0 * fat_compose::DEFAULT_EPSILON * size(&demo);
+    let mut worst = 0.0f32;
+    for (m, mesh) in shown.meshes.iter().enumerate() {
+        for (p, q) in played.world_positions(m).iter().zip(&mesh.positions) {
+            worst = worst.max((*p - *q).length());
+        }
+    }
+    assert!(worst <= tol, "{worst}");
 }
