@@ -51,6 +51,7 @@ pub fn run(command: Command) -> Result<()> {
     match command {
         Command::Info { model } => info(&model),
         Command::Play(args) => play(&args),
+        Command::Say(args) => crate::say::run(&args),
         Command::Render(args) => render(&args),
         Command::Convert { model, out, batch: true } => crate::scene::batch(&model, &out),
         Command::Convert { model, out, .. } => convert(&model, &out),
@@ -351,6 +352,9 @@ fn info(model: &str) -> Result<()> {
 // play, render, convert
 
 fn play(args: &PlayArgs) -> Result<()> {
+    if crate::say::is_video(&args.out) {
+        return crate::say::play_with_sound(args);
+    }
     let kind = output::output_kind(&args.out)?;
     let loaded = load::model(&args.model)?;
     let engine = engine_of(&loaded)?;

@@ -22,6 +22,7 @@ mod compose;
 mod fail;
 mod load;
 mod output;
+mod say;
 mod scene;
 
 use std::process::ExitCode;
@@ -63,6 +64,9 @@ pub enum Command {
     },
     /// Play a FAP source on a face and write frames, a contact sheet or a GLB.
     Play(PlayArgs),
+    /// Say a text with a face: espeak-ng speech (the fap-espeak plugin, loaded at run time)
+    /// and the visemes, expressions, blinks and head motion that go with it.
+    Say(say::SayArgs),
     /// Render one still of a face (neutral, or with the FAPs given) to a PNG.
     Render(RenderArgs),
     /// Write a face model as GLB (morph targets, nodes) or as a face model file (.wrl, .wrl.gz).
@@ -143,7 +147,8 @@ pub struct PlayArgs {
     /// Frames on a contact sheet.
     #[arg(long, default_value_t = 16)]
     pub sheet_frames: usize,
-    /// Where to write: a folder/ of PNG frames, a .png contact sheet, or a .glb.
+    /// Where to write: a folder/ of PNG frames, a .png contact sheet, a .glb, or a .mp4 video
+    /// (H.264, with the source's sound as AAC; through ffmpeg).
     #[arg(long)]
     pub out: String,
     #[command(flatten)]

@@ -25,7 +25,7 @@ pub fn output_kind(out: &str) -> Result<OutputKind> {
         Some("png") => Ok(OutputKind::Sheet(path)),
         Some("glb") => Ok(OutputKind::Glb(path)),
         _ => Err(fail::usage(format!(
-            "cannot tell what to write to {out}: give a folder for PNG frames (ending in /), a .png for a contact sheet or a .glb"
+            "cannot tell what to write to {out}: give a folder for PNG frames (ending in /), a .png for a contact sheet, a .glb or a .mp4"
         ))),
     }
 }
