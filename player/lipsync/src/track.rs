@@ -230,6 +230,8 @@ pub struct PhonemeTrackSource {
     audio: Option<Audio>,
     /// Keep only the last segment (a track that only measures its length).
     probe: bool,
+    /// Keep every segment (a track built whole), so it can seek back.
+    keep_all: bool,
 }
 
 fn silence_weights() -> VisemeWeights {
@@ -288,6 +290,7 @@ impl PhonemeTrackSource {
             unknowns: Vec::new(),
             audio: None,
             probe: false,
+            keep_all: false,
         })
     }
 
@@ -298,6 +301,8 @@ impl PhonemeTrackSource {
         phonemes: impl IntoIterator<Item = TimedPhoneme>,
     ) -> Result<Self, LipSyncError> {
         let mut track = PhonemeTrackSource::new(alphabet, options)?;
+        // Everything is held anyway: keep it, so the track can seek back.
+        track.keep_all = true;
         for p in phonemes {
             track.push(p)?;
         }
@@ -557,9 +562,13 @@ impl PhonemeTrackSource {
 
     fn weights_at(&mut self, t: i64) -> VisemeWeights {
         let model = *self.options.model.model();
-        // Segments wholly behind the window can no longer matter.
+        // Segments wholly behind the window can no longer matter: a
+        // streamed track forgets them, a whole one skips them.
         while let Some(front) = self.segments.front() {
-            if front.core(model.ramp_us).1 + model.window_us < t && self.segments.len() > 1 {
+            if !self.keep_all
+                && front.core(model.ramp_us).1 + model.window_us < t
+                && self.segments.len() > 1
+            {
                 let s = self.segments.pop_front().expect("front exists");
                 if !s.transparent {
                     self.prev_key = Some((s.core(model.ramp_us).1, s.class));
@@ -568,11 +577,18 @@ impl PhonemeTrackSource {
                 break;
             }
         }
+        // Segments are contiguous and in order: none ending a window before t reaches it.
+        let first = self
+            .segments
+            .partition_point(|s| s.end_us.saturating_add(model.window_us) < t);
         match self.options.model {
             Coarticulation::Dominance(m) => {
-                // Segments start in order; none starting past the window reaches t.
+                // None starting past the window reaches t either.
                 let reach = t.saturating_add(m.window_us);
-                let near = self.segments.iter().take_while(|s| s.start_us < reach);
+                let near = self
+                    .segments
+                    .range(first..)
+                    .take_while(|s| s.start_us < reach);
                 let mut w = coart::dominance_weights(&m, near.clone(), t);
                 if self.options.bilabial_closure {
                     let b = near
@@ -588,8 +604,16 @@ impl PhonemeTrackSource {
                 w
             }
             Coarticulation::Keyframe(m) => {
-                let mut keys: Vec<(i64, VisemeClass)> = self.prev_key.into_iter().collect();
-                for s in self.segments.iter().filter(|s| !s.transparent) {
+                // The key before t: the last keyed segment skipped, or forgotten.
+                let before = self
+                    .segments
+                    .range(..first)
+                    .rev()
+                    .find(|s| !s.transparent)
+                    .map(|s| (s.core(m.ramp_us).1, s.class));
+                let mut keys: Vec<(i64, VisemeClass)> =
+                    before.or(self.prev_key).into_iter().collect();
+                for s in self.segments.range(first..).filter(|s| !s.transparent) {
                     let (c0, c1) = s.core(m.ramp_us);
                     keys.push((c0, s.class));
                     if c1 > c0 {
@@ -678,6 +702,32 @@ impl FapSource for PhonemeTrackSource {
         self.next_frame += 1;
         self.last_weights = w;
         Ok(Pull::Frame(self.frame(t, &w)))
+    }
+
+    /// A track built whole ([`PhonemeTrackSource::from_phonemes`]) seeks
+    /// anywhere; a pushed one only forward (it forgets what it has shown);
+    /// a stopped one not at all.
+    fn seek(&mut self, time_us: i64) -> Result<(), SourceError> {
+        if self.release.is_some() {
+            return Err(SourceError::Unsupported("seeking a stopped track"));
+        }
+        // The first frame at or after time_us.
+        let num = i128::from(self.fps_num);
+        let den = i128::from(self.fps_den) * 1_000_000;
+        let t = i128::from(time_us.max(0));
+        let mut k = u64::try_from((t * num + den - 1) / den).unwrap_or(u64::MAX);
+        while k > 0 && self.frame_time(k - 1) >= time_us {
+            k -= 1;
+        }
+        while self.frame_time(k) < time_us {
+            k += 1;
+        }
+        if k < self.next_frame && !self.keep_all {
+            return Err(SourceError::Unsupported("seeking back in a streamed track"));
+        }
+        self.next_frame = k;
+        self.ended = false;
+        Ok(())
     }
 
     fn audio(&mut self) -> Result<Option<Audio>, SourceError> {

@@ -148,4 +148,25 @@ proptest! {
             }
         }
     }
+
+    /// Pushing phonemes one at a time, pulling whatever is ready between
+    /// pushes, gives exactly the frames of the track built whole (the
+    /// streamed track forgets what is behind its window; the whole one
+    /// keeps it to seek).
+    #[test]
+    fn streamed_equals_whole(p in phonemes(), keyframe in any::<bool>()) {
+        let o = options(keyframe, 25.0);
+        let whole = drain(&mut PhonemeTrackSource::from_phonemes(Alphabet::Ipa, o, p.clone()).unwrap());
+        let mut t = PhonemeTrackSource::new(Alphabet::Ipa, o).unwrap();
+        let mut got = Vec::new();
+        for ph in p {
+            t.push(ph).unwrap();
+            while let fap_source::Pull::Frame(f) = t.pull().unwrap() {
+                got.push(f);
+            }
+        }
+        t.finish();
+        got.extend(drain(&mut t));
+        prop_assert_eq!(got, whole);
+    }
 }

@@ -288,3 +288,38 @@ fn the_length_is_measured_without_keeping_the_phonemes() {
     );
     assert_eq!(d, None);
 }
+
+#[test]
+fn a_whole_track_seeks_anywhere_a_streamed_one_only_forward() {
+    for options in [
+        LipSyncOptions::default(),
+        LipSyncOptions::default().keyframe(),
+    ] {
+        let mut t = track(Alphabet::Arpabet, options, WORD);
+        let all = drain(&mut t);
+        for at in [0, 1, 200_000, 239_999, 800_000] {
+            t.seek(at).unwrap();
+            let rest = drain(&mut t);
+            let from = all.iter().position(|f| f.time_us >= at).unwrap();
+            assert_eq!(rest, all[from..].to_vec(), "seek to {at}");
+        }
+        t.seek(10_000_000).unwrap();
+        assert_eq!(t.pull().unwrap(), Pull::End);
+    }
+    let mut t = PhonemeTrackSource::new(Alphabet::Arpabet, LipSyncOptions::default()).unwrap();
+    for &(s, e, p) in WORD {
+        t.push(TimedPhoneme::new(s * 1000, e * 1000, p)).unwrap();
+    }
+    t.finish();
+    t.seek(400_000).unwrap();
+    let Pull::Frame(f) = t.pull().unwrap() else {
+        panic!()
+    };
+    assert_eq!(f.time_us, 400_000);
+    assert!(
+        t.seek(0).is_err(),
+        "a streamed track forgets what it showed"
+    );
+    t.stop();
+    assert!(t.seek(800_000).is_err());
+}
