@@ -220,17 +220,39 @@ fn measure(neutral: &FaceModel, target: &Target, eps: f32) -> Result<Measured, C
         })
         .collect();
     let target_world = world_matrices(&neutral.transforms, &values);
+    // The target file's own scene graph, for its meshes that hang under
+    // transforms the neutral face does not put them under.
+    let own_values: Vec<&Transform> = shape.transforms.iter().collect();
+    let own_world = world_matrices(&shape.transforms, &own_values);
 
     let mut displacements = Vec::with_capacity(neutral.meshes.len());
     let mut moved = false;
     for ((n, t), map) in neutral.meshes.iter().zip(&shape.meshes).zip(&maps) {
-        // A mesh under a transform in the target file is in that
-        // transform's coordinates already; a flattened one (OBJ, plain
-        // scene) is in world coordinates and is taken back into the
-        // neutral mesh's transform as the target places it.
-        let to_local = match (t.parent, n.parent) {
-            (None, Some(p)) => target_world.get(p).map(|w| w.inverse()),
-            _ => None,
+        // A mesh under the same transform in the target file is in that
+        // transform's coordinates already. Otherwise its world position
+        // (a flattened mesh, OBJ or plain scene, is in world coordinates)
+        // is taken into the neutral mesh's transform as the target places it.
+        let same_parent = match (t.parent, n.parent) {
+            (None, None) => true,
+            (Some(pt), Some(pn)) => {
+                shape.transforms.get(pt).map(|x| &x.name)
+                    == neutral.transforms.get(pn).map(|x| &x.name)
+            }
+            _ => false,
+        };
+        let to_local = if same_parent {
+            None
+        } else {
+            let to_world = t
+                .parent
+                .and_then(|p| own_world.get(p))
+                .copied()
+                .unwrap_or(Mat4::IDENTITY);
+            let from_world = n
+                .parent
+                .and_then(|p| target_world.get(p))
+                .map_or(Mat4::IDENTITY, |w| w.inverse());
+            Some(from_world * to_world)
         };
         let local = |p: Vec3| to_local.map_or(p, |m| m.transform_point3(p));
         let mut d = vec![Vec3::ZERO; n.positions.len()];

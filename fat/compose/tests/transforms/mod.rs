@@ -238,3 +238,32 @@ Transform { translation -0.8 0 0 children [ USE Eye ] }
     );
     assert_eq!(model, before);
 }
+
+#[test]
+fn a_face_model_target_over_a_flat_neutral_is_compared_in_world_coordinates() {
+    // The neutral is flat (an OBJ's meshes); the target a face model file
+    // whose chin hangs under a turned `Jaw`.
+    let mut flat = jawed_face();
+    flat.transforms.clear();
+    flat.meshes[1].parent = None;
+    let mut shown = jawed_face();
+    shown.transforms[0].rotation = [1.0, 0.0, 0.0, 0.3];
+    let text = fat::format::write(&shown).unwrap();
+    let composed = compose(
+        &flat,
+        &[target("open_jaw@800.wrl", &text)],
+        &Options::default(),
+    )
+    .unwrap_or_else(|e| panic!("{e}"));
+    let played = deformed(&composed.model, &state_at(FatTarget::LowLevel(3), 800.0));
+    let want = deformed(&shown, &player::FapState::default());
+    for m in 0..2 {
+        for (p, q) in played
+            .world_positions(m)
+            .iter()
+            .zip(want.world_positions(m))
+        {
+            assert!((*p - q).length() < 1e-5, "mesh {m}: {p} vs {q}");
+        }
+    }
+}
