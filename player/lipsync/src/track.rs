@@ -331,6 +331,12 @@ impl PhonemeTrackSource {
             .expect("a finished track knows its length"))
     }
 
+    /// Keeps every segment from now on, so the track can seek back (what
+    /// [`PhonemeTrackSource::from_phonemes`] does).
+    pub(crate) fn keep_everything(&mut self) {
+        self.keep_all = true;
+    }
+
     /// The alphabet phoneme names are looked up in.
     pub fn alphabet(&self) -> Alphabet {
         self.alphabet

@@ -234,6 +234,10 @@ impl FapSource for PhonemesPlugin {
     fn pull(&mut self) -> Result<Pull, SourceError> {
         self.source.pull()
     }
+
+    fn seek(&mut self, time_us: i64) -> Result<(), SourceError> {
+        self.source.seek(time_us)
+    }
 }
 
 fap_plugin::export_fap_source!(PhonemesPlugin);

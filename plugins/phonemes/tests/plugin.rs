@@ -116,6 +116,23 @@ fn corpus_every_supported_file_plays_in_process_and_through_the_host() {
         let mut hosted = plugin.create(&config(path, "")).unwrap();
         assert_eq!(hosted.info().fps(), 25.0);
         assert_eq!(drain(&mut hosted).unwrap(), expected, "{}", path.display());
+        // Seeking: JSON inputs are held whole and seek back; streamed ones
+        // seek forward only.
+        let mut fresh = plugin.create(&config(path, "")).unwrap();
+        fresh.seek(1_000_000).unwrap();
+        assert_eq!(
+            drain(&mut fresh).unwrap(),
+            expected[25..].to_vec(),
+            "{}",
+            path.display()
+        );
+        let back = fresh.seek(0);
+        if format.streams() {
+            assert!(matches!(back, Err(SourceError::Unsupported(_))), "{back:?}");
+        } else {
+            back.unwrap();
+            assert_eq!(drain(&mut fresh).unwrap(), expected, "{}", path.display());
+        }
     }
     assert_eq!(files.len(), 11);
 }

@@ -42,7 +42,8 @@ impl PhonemeStreamSource {
         };
         if !format.streams() {
             // Parsed whole already: push it all, so errors and the length
-            // are known before the first frame.
+            // are known before the first frame, and keep it to seek.
+            source.track.keep_everything();
             for item in source.stream.take().into_iter().flatten() {
                 let item = item.map_err(read_error)?;
                 push_located(&mut source.track, item, file).map_err(read_error)?;
@@ -114,6 +115,12 @@ impl FapSource for PhonemeStreamSource {
             info.duration_us = self.duration_us;
         }
         info
+    }
+
+    /// Anywhere for the JSON formats (held whole); forward only for the
+    /// streaming ones, which forget what they have shown.
+    fn seek(&mut self, time_us: i64) -> Result<(), SourceError> {
+        self.track.seek(time_us)
     }
 
     fn pull(&mut self) -> Result<Pull, SourceError> {
