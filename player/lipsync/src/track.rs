@@ -395,18 +395,9 @@ impl PhonemeTrackSource {
             return;
         }
         let silent = s.class == VisemeClass::Silence && !s.transparent;
+        // Neighbouring silences stay two segments: merging them would move
+        // the first one's centre, and so frames already given.
         if silent {
-            // Neighbouring silences are one pause, not two cores.
-            if let Some(last) = self.segments.back_mut()
-                && last.class == VisemeClass::Silence
-                && !last.transparent
-                && last.end_us == s.start_us
-            {
-                last.end_us = s.end_us;
-                self.trailing_silence_us += s.end_us - s.start_us;
-                self.last_end_us = self.last_end_us.max(s.end_us);
-                return;
-            }
             self.trailing_silence_us += s.end_us - s.start_us;
         } else {
             self.trailing_silence_us = 0;
