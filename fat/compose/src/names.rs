@@ -166,6 +166,12 @@ pub fn check_value(target: FatTarget, value: f32, file: &str) -> Result<(), Comp
             "0 is the neutral face; a target shows the FAP at a value other than 0",
         ));
     }
+    if value.abs() < fat::validate::MIN_INTERVAL_WIDTH {
+        return Err(bad(&format!(
+            "too close to 0 for a table interval (at least {} from it)",
+            fat::validate::MIN_INTERVAL_WIDTH
+        )));
+    }
     match target {
         FatTarget::LowLevel(n) => {
             let info = fap::info(n).ok_or_else(|| bad("no such FAP"))?;

@@ -122,6 +122,8 @@ fn a_value_of_zero_or_of_the_wrong_sign_is_refused() {
         "open_jaw@-100.obj",
         "open_jaw at -100: the FAP is unidirectional",
     );
+    let e = attempt("open_jaw@0.0001.obj", "");
+    assert_names(&e, "open_jaw@0.0001.obj", "too close to 0");
     let e = attempt("joy@70.obj", "");
     assert_names(&e, "joy@70.obj", "in 0 ..= 63");
     let e = attempt("open_jaw@wide.obj", "");
