@@ -323,3 +323,20 @@ fn a_whole_track_seeks_anywhere_a_streamed_one_only_forward() {
     t.stop();
     assert!(t.seek(800_000).is_err());
 }
+
+#[test]
+fn a_release_of_zero_ends_at_the_next_frame_on_the_neutral_face() {
+    let options = LipSyncOptions {
+        release_us: 0,
+        ..LipSyncOptions::default()
+    };
+    let mut t = track(Alphabet::Arpabet, options, &[(0, 900, "AA1")]);
+    for _ in 0..10 {
+        t.pull().unwrap();
+    }
+    t.stop();
+    let after = drain(&mut t);
+    assert_eq!(after.len(), 1);
+    assert_eq!(after[0].time_us, 400_000);
+    assert_eq!(shown_weights(&after[0].viseme)[0], 1.0);
+}
