@@ -15,12 +15,17 @@
 //! - [`PhonemeTrackSource`]: timed phonemes in (all at once, or pushed as
 //!   they come: `Pending` until the lookahead is covered), FAP frames out
 //!   (FAP 1 and, optionally, low-level jaw and lip FAPs); `stop()` returns
-//!   the mouth to neutral within [`LipSyncOptions::release_us`].
+//!   the mouth to neutral within [`LipSyncOptions::release_us`]; the lips
+//!   close at every p, b, m ([`LipSyncOptions::bilabial_closure`]); a track
+//!   built whole seeks anywhere. Pushed one phoneme at a time it gives
+//!   exactly the frames of the whole track.
 //! - [`readers`]: timed phonemes from MBROLA and Xface `.pho`, PocketSphinx
 //!   `-time` output, Rhubarb TSV/XML/JSON, espeak-ng event dumps, Azure
 //!   viseme events, and word- or character-level alignment JSON through a
-//!   [`Phonemiser`](readers::Phonemiser). Readers take `BufRead`/`&str`:
-//!   this crate opens no files (it builds for `wasm32-unknown-unknown`).
+//!   [`Phonemiser`](readers::Phonemiser), and
+//!   [`PhonemeStreamSource`](readers::PhonemeStreamSource) playing any of
+//!   them. Readers take `BufRead`/`&str`: this crate opens no files (it
+//!   builds for `wasm32-unknown-unknown`); the `fap-phonemes` plugin does.
 //!
 //! ```
 //! use fap_lipsync::{Alphabet, LipSyncOptions, PhonemeTrackSource, TimedPhoneme, VisemeClass};
