@@ -204,15 +204,25 @@ fn ratio(fps: f64) -> Result<(u32, u32)> {
         .ok_or_else(|| fail::usage(format!("--fps {fps}: give a rate in (0, 1000]")))
 }
 
-/// Plays the source through a timeline and records every output state.
-fn sample(
+/// A source behind a timeline at the output rate, with how long to play it.
+struct Playing {
+    timeline: Timeline<Box<dyn fap_source::FapSource>>,
+    limits: RecordLimits,
+    label: String,
+    /// The number of output frames, when the source says how long it is.
+    expected: Option<u64>,
+}
+
+/// Puts the source behind a timeline at `--fps` (or its own rate) and
+/// works out how long to play it (`--duration`, its own length, or 600 s).
+fn open_timeline(
     opened: load::OpenedSource,
     fps: Option<f64>,
     duration: Option<f64>,
-) -> Result<Recording> {
+) -> Result<Playing> {
     let label = opened.label.clone();
     let info = opened.source.info();
-    let mut timeline = match fps {
+    let timeline = match fps {
         Some(f) => {
             let (n, d) = ratio(f)?;
             Timeline::new(opened.source, n, d)
@@ -239,28 +249,205 @@ fn sample(
         Some(s) => n.min((s * timeline.info().fps()).ceil() as u64),
         None => n,
     });
-    let bar = progress(expected, "playing");
-    let limits = RecordLimits {
-        duration_s: limit_s,
-        ..RecordLimits::default()
-    };
-    let recording = timeline
-        .record(&limits, &mut |_| bar.inc(1))
-        .map_err(|e| match e {
-            player::TimelineError::Source(e) => load::source_error(&label, e),
-            e @ player::TimelineError::OutOfOrder { .. } => {
-                fail::Failure::new(Kind::Invalid, anyhow::anyhow!("{label}: {e}"))
-            }
-            e => fail::runtime(format!("{label}: {e}")),
-        })?;
+    Ok(Playing {
+        timeline,
+        limits: RecordLimits {
+            duration_s: limit_s,
+            ..RecordLimits::default()
+        },
+        label,
+        expected,
+    })
+}
+
+/// A timeline's error, sorted into an exit code.
+fn timeline_failure(label: &str, e: player::TimelineError) -> fail::Failure {
+    match e {
+        player::TimelineError::Source(e) => load::source_error(label, e),
+        e @ player::TimelineError::OutOfOrder { .. } => {
+            fail::Failure::new(Kind::Invalid, anyhow::anyhow!("{label}: {e}"))
+        }
+        e => fail::runtime(format!("{label}: {e}")),
+    }
+}
+
+/// An error while playing: the timeline's, or one of the output's.
+enum PlayError {
+    Timeline(player::TimelineError),
+    Output(fail::Failure),
+}
+
+impl From<player::TimelineError> for PlayError {
+    fn from(e: player::TimelineError) -> Self {
+        PlayError::Timeline(e)
+    }
+}
+
+impl PlayError {
+    fn failure(self, label: &str) -> fail::Failure {
+        match self {
+            PlayError::Timeline(e) => timeline_failure(label, e),
+            PlayError::Output(f) => f,
+        }
+    }
+}
+
+fn no_frames(label: &str) -> fail::Failure {
+    fail::Failure::new(Kind::Invalid, anyhow::anyhow!("{label} gave no frames"))
+}
+
+/// Plays the source through a timeline and records every output state
+/// (for outputs that hold every sample: a GLB animation, the demo).
+fn sample(
+    opened: load::OpenedSource,
+    fps: Option<f64>,
+    duration: Option<f64>,
+) -> Result<Recording> {
+    record(open_timeline(opened, fps, duration)?)
+}
+
+fn record(mut playing: Playing) -> Result<Recording> {
+    let bar = progress(playing.expected, "playing");
+    let recording = playing
+        .timeline
+        .record(&playing.limits, &mut |_| bar.inc(1))
+        .map_err(|e| timeline_failure(&playing.label, e))?;
     bar.finish_and_clear();
     if recording.is_empty() {
-        return Err(fail::Failure::new(
-            Kind::Invalid,
-            anyhow::anyhow!("{label} gave no frames"),
-        ));
+        return Err(no_frames(&playing.label));
     }
     Ok(recording)
+}
+
+/// Output frames rendered together (on every core) while streaming: what a
+/// play holds at once, whatever its length.
+const STREAM_BATCH: usize = 64;
+
+/// Plays the source into a folder of PNG frames, rendering a batch at a
+/// time as the frames come: memory does not grow with the stream.
+fn stream_frames(
+    stage: &Stage<'_>,
+    mut playing: Playing,
+    dir: &Path,
+) -> Result<(PathBuf, u64, f64)> {
+    prepare_output(dir)?;
+    let mut frames = FrameDir::create(dir).map_err(load::io_failure)?;
+    let bar = progress(playing.expected, "frames");
+    let mut batch: Vec<FapState> = Vec::with_capacity(STREAM_BATCH);
+    let mut written = 0usize;
+    let mut last_s = 0.0;
+    let mut flush = |batch: &mut Vec<FapState>, written: &mut usize| -> Result<()> {
+        let base = *written;
+        stage.images(batch, &bar, &mut |i, img| {
+            frames
+                .write(base + i, &png_of(&img)?)
+                .map_err(load::io_failure)
+        })?;
+        *written += batch.len();
+        batch.clear();
+        Ok(())
+    };
+    let given = playing
+        .timeline
+        .play(&playing.limits, &mut |f| {
+            last_s = f.time_us as f64 * 1e-6;
+            batch.push(f.state);
+            if batch.len() == STREAM_BATCH {
+                flush(&mut batch, &mut written).map_err(PlayError::Output)?;
+            }
+            Ok(())
+        })
+        .map_err(|e: PlayError| e.failure(&playing.label))?;
+    flush(&mut batch, &mut written)?;
+    bar.finish_and_clear();
+    if given == 0 {
+        return Err(no_frames(&playing.label));
+    }
+    let dir = frames.commit().map_err(load::io_failure)?;
+    Ok((dir, given, last_s))
+}
+
+/// Keeps a bounded, evenly spread choice of a stream's frames for a
+/// contact sheet: every `stride`-th frame, the stride doubling whenever more
+/// than `4 n` are kept, and the last frame.
+struct SheetSampler {
+    n: usize,
+    stride: u64,
+    kept: Vec<(u64, FapState)>,
+    last: Option<(u64, FapState)>,
+    seen: u64,
+}
+
+impl SheetSampler {
+    fn new(n: usize) -> SheetSampler {
+        SheetSampler {
+            n: n.max(1),
+            stride: 1,
+            kept: Vec::new(),
+            last: None,
+            seen: 0,
+        }
+    }
+
+    fn offer(&mut self, state: FapState) {
+        let i = self.seen;
+        self.seen += 1;
+        if i.is_multiple_of(self.stride) {
+            self.kept.push((i, state.clone()));
+            if self.kept.len() > 4 * self.n {
+                self.stride *= 2;
+                let stride = self.stride;
+                self.kept.retain(|(k, _)| k.is_multiple_of(stride));
+            }
+        }
+        self.last = Some((i, state));
+    }
+
+    /// The frames for the sheet: for each of `sheet_indices(seen, n)`, the
+    /// kept frame nearest to it (the very one while the stream is short).
+    fn picks(mut self) -> Vec<FapState> {
+        if let Some(last) = self.last.take()
+            && self.kept.last().is_none_or(|k| k.0 != last.0)
+        {
+            self.kept.push(last);
+        }
+        if self.kept.is_empty() {
+            return Vec::new();
+        }
+        sheet_indices(self.seen as usize, self.n)
+            .into_iter()
+            .map(|target| {
+                let target = target as u64;
+                let at = self.kept.partition_point(|(k, _)| *k < target);
+                let best = [at.saturating_sub(1), at.min(self.kept.len() - 1)]
+                    .into_iter()
+                    .min_by_key(|&j| self.kept[j].0.abs_diff(target))
+                    .unwrap_or(0);
+                self.kept[best].1.clone()
+            })
+            .collect()
+    }
+}
+
+/// Plays the source into a contact sheet of `n` frames spread over it,
+/// keeping a bounded number of frames whatever the stream's length.
+fn stream_sheet(stage: &Stage<'_>, mut playing: Playing, n: usize, path: &Path) -> Result<u64> {
+    let bar = progress(playing.expected, "playing");
+    let mut sampler = SheetSampler::new(n);
+    let given = playing
+        .timeline
+        .play(&playing.limits, &mut |f| {
+            bar.inc(1);
+            sampler.offer(f.state);
+            Ok::<(), player::TimelineError>(())
+        })
+        .map_err(|e| timeline_failure(&playing.label, e))?;
+    bar.finish_and_clear();
+    if given == 0 {
+        return Err(no_frames(&playing.label));
+    }
+    write_sheet_of(stage, &sampler.picks(), path)?;
+    Ok(given)
 }
 
 /// Writes the frames of `states` as PNGs into the folder `dir`.
@@ -290,9 +477,13 @@ fn write_sheet(stage: &Stage<'_>, recording: &Recording, n: usize, path: &Path) 
         .into_iter()
         .map(|i| samples[i].state.clone())
         .collect();
+    write_sheet_of(stage, &picks, path)
+}
+
+fn write_sheet_of(stage: &Stage<'_>, picks: &[FapState], path: &Path) -> Result<()> {
     let bar = progress(Some(picks.len() as u64), "sheet");
     let mut images = Vec::with_capacity(picks.len());
-    stage.images(&picks, &bar, &mut |_, img| {
+    stage.images(picks, &bar, &mut |_, img| {
         images.push(img);
         Ok(())
     })?;
@@ -356,35 +547,56 @@ fn play(args: &PlayArgs) -> Result<()> {
         return crate::say::play_with_sound(args);
     }
     let kind = output::output_kind(&args.out)?;
+    if args.max_frames == 0 {
+        return Err(fail::usage("--max-frames must be at least 1"));
+    }
     let loaded = load::model(&args.model)?;
     let engine = engine_of(&loaded)?;
     let opened = load::source(&args.source, args.config.as_deref())?;
     let label = opened.label.clone();
-    let recording = sample(opened, args.fps, args.duration)?;
-    let seconds = recording.samples().last().map_or(0.0, |s| s.time_s);
+    let mut playing = open_timeline(opened, args.fps, args.duration)?;
     match kind {
         OutputKind::Glb(path) => {
+            // A GLB animation holds every sample: bounded by --max-frames,
+            // checked before playing when the source says how long it is,
+            // and as it plays otherwise.
+            let too_long = |frames: String| {
+                fail::usage(format!(
+                    "{label}: the GLB animation would hold {frames} frames, more than --max-frames {} \
+                     (a GLB keeps every sample); lower --fps, give --duration, or raise --max-frames",
+                    args.max_frames
+                ))
+            };
+            if let Some(n) = playing.expected
+                && n > args.max_frames
+            {
+                return Err(too_long(n.to_string()));
+            }
+            playing.limits.max_frames = Some(args.max_frames + 1);
+            let recording = record(playing)?;
+            if recording.len() as u64 > args.max_frames {
+                return Err(too_long(format!("over {}", args.max_frames)));
+            }
             let glb = glb_bytes(&loaded, &engine, Some((&recording, &label)))?;
             write_file(&path, &glb.bytes)?;
             say!("wrote {} ({})", path.display(), glb_note(&glb));
         }
         OutputKind::Frames(dir) => {
             let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
-            let dir = write_frames(&stage, &recording, &dir)?;
+            let (dir, frames, seconds) = stream_frames(&stage, playing, &dir)?;
             say!(
-                "wrote {} PNG frames ({seconds:.2} s) to {}",
-                recording.len(),
+                "wrote {frames} PNG frames ({seconds:.2} s) to {}",
                 dir.display()
             );
         }
         OutputKind::Sheet(path) => {
             let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);
-            write_sheet(&stage, &recording, args.sheet_frames, &path)?;
+            prepare_output(&path)?;
+            let frames = stream_sheet(&stage, playing, args.sheet_frames, &path)?;
             say!(
-                "wrote {} (contact sheet of {} of {} frames)",
+                "wrote {} (contact sheet of {} of {frames} frames)",
                 path.display(),
-                args.sheet_frames.min(recording.len()),
-                recording.len()
+                (args.sheet_frames as u64).min(frames),
             );
         }
     }
@@ -613,7 +825,7 @@ fn plugins_list() -> Result<()> {
 }
 
 fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()> {
-    use fap_codec::fba::{CodecSummary, Encoder, EncoderConfig};
+    use fap_codec::fba::{EncodeStreamError, Encoder, EncoderConfig};
     if quant > 31 {
         return Err(fail::usage(format!("--quant {quant}: fap_quant is 0..=31")));
     }
@@ -625,34 +837,46 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
             anyhow::anyhow!("{input}: no such file"),
         ));
     }
-    let (header, frames) = fap_codec::text::read_fap_file(path).map_err(fail::invalid)?;
-    if frames.is_empty() {
-        return Err(fail::invalid(anyhow::anyhow!(
-            "{input}: the file has no frames"
-        )));
-    }
+    // Streamed: frames are read, coded and written a group at a time, so
+    // memory does not grow with the file (a 1.5 GB .fap takes a few MB).
+    let mut reader = fap_codec::text::FapFileReader::open(path).map_err(fail::invalid)?;
     let config = EncoderConfig {
         fap_quant: quant,
-        fps: header.fps,
+        fps: reader.header().fps,
         intra_period,
         ..EncoderConfig::default()
     };
     let encoder = Encoder::new(config).map_err(|e| fail::usage(format!("{input}: {e}")))?;
-    let encoded = encoder
-        .encode_full(&frames)
-        .map_err(|e| fail::invalid(anyhow::anyhow!("{input}: {e}")))?;
-    write_file(Path::new(output), &encoded.bytes)?;
-    let s = CodecSummary::compare(
-        &frames,
-        &encoded.reconstruction,
-        encoded.bytes.len(),
-        encoder.coded_fps(),
+    let out = Path::new(output);
+    prepare_output(out)?;
+    let coded = |e: EncodeStreamError| match e {
+        EncodeStreamError::Encode(e) => fail::invalid(anyhow::anyhow!("{input}: {e}")),
+        EncodeStreamError::Io(e) => fail::runtime(format!("cannot write {output}: {e}")),
+    };
+    let bar = progress(
+        Some(reader.header().frame_count).filter(|&n| n > 0),
+        "encoding",
     );
+    let done = facekit_io::write_atomically_with(out, |w| {
+        let mut stream = encoder.stream(w);
+        for frame in reader.by_ref() {
+            stream.push(frame.map_err(fail::invalid)?).map_err(coded)?;
+            bar.inc(1);
+        }
+        if stream.frames() == 0 {
+            return Err(fail::invalid(anyhow::anyhow!(
+                "{input}: the file has no frames"
+            )));
+        }
+        let done = stream.finish().map_err(coded)?;
+        Ok((done.intra_frames, done.predicted_frames, done.summary))
+    })
+    .map_err(load::io_failure)?;
+    bar.finish_and_clear();
+    let (intra, predicted, s) = done?;
     say!(
-        "wrote {output}: {} frames ({} intra, {} predicted), {:.2} s at {} fps, {} bytes, {:.3} kbit/s",
+        "wrote {output}: {} frames ({intra} intra, {predicted} predicted), {:.2} s at {} fps, {} bytes, {:.3} kbit/s",
         s.frames,
-        encoded.intra_frames,
-        encoded.predicted_frames,
         s.duration_s,
         encoder.coded_fps(),
         s.bytes,
@@ -668,29 +892,40 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
 }
 
 fn decode(input: &str, output: &str) -> Result<()> {
-    use fap_codec::fba::Decoder;
+    use fap_codec::fba::{Decoder, SummaryTally};
     load::note_input(Path::new(input));
     let bytes = fail::read_file(Path::new(input))?;
     let size = bytes.len();
-    let mut decoder =
-        Decoder::new(bytes).map_err(|e| fail::invalid(anyhow::anyhow!("{input}: {e}")))?;
-    let mut frames = Vec::new();
-    while let Some(f) = decoder
-        .next_frame()
-        .map_err(|e| fail::invalid(anyhow::anyhow!("{input}: {e}")))?
-    {
-        frames.push(f);
+    let malformed = |e: fap_codec::fba::FbaError| fail::invalid(anyhow::anyhow!("{input}: {e}"));
+    // A first pass checks the whole stream and counts its frames (the .fap
+    // header states the count) before anything is written; the second
+    // writes them as they decode. Neither keeps the frames.
+    let mut probe = Decoder::new(&bytes[..]).map_err(malformed)?;
+    let mut tally = SummaryTally::default();
+    let mut count = 0u64;
+    while let Some(f) = probe.next_frame().map_err(malformed)? {
+        tally.add(&f, &f);
+        count += 1;
     }
-    let params = decoder.params();
+    let params = probe.params();
     let fps = params.map_or(fap_codec::fba::DEFAULT_FPS, |p| p.fps);
     let name = Path::new(output)
         .file_stem()
         .map_or("facekit".into(), |s| s.to_string_lossy().into_owned());
-    let header = fap_codec::text::FapHeader::new(name, fps, frames.len() as u64);
-    let text =
-        fap_codec::text::write_fap_file(Vec::new(), &header, &frames).map_err(fail::runtime)?;
-    write_file(Path::new(output), &text)?;
-    let s = fap_codec::fba::CodecSummary::compare(&frames, &frames, size, fps);
+    let header = fap_codec::text::FapHeader::new(name, fps, count);
+    let out = Path::new(output);
+    prepare_output(out)?;
+    facekit_io::write_atomically_with(out, |w| {
+        let mut writer = fap_codec::text::FapFileWriter::new(w, &header).map_err(fail::runtime)?;
+        let mut decoder = Decoder::new(&bytes[..]).map_err(malformed)?;
+        while let Some(f) = decoder.next_frame().map_err(malformed)? {
+            writer.write_frame(&f).map_err(fail::runtime)?;
+        }
+        writer.finish().map_err(fail::runtime)?;
+        Ok::<(), fail::Failure>(())
+    })
+    .map_err(load::io_failure)??;
+    let s = tally.summary(size, fps);
     say!(
         "wrote {output}: {} frames, {:.2} s at {fps} fps; the stream is {size} bytes, {:.3} kbit/s{}",
         s.frames,

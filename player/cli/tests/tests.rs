@@ -895,3 +895,4 @@ mod bmp_textures {
 }
 
 mod compose;
+mod streams;

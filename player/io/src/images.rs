@@ -62,16 +62,48 @@ pub fn read_images(model: &FaceModel, policy: &ReadPolicy) -> (Images, Vec<Warni
     (out, warnings.into_iter().map(|(_, w)| w).collect())
 }
 
+/// The largest texture side read (the renderer's own limit): a header that
+/// declares more is refused before anything is decoded or embedded.
+pub const MAX_TEXTURE_SIDE: u32 = 16_384;
+
+/// The most memory one texture's decoding may take (a 16,384-pixel square
+/// of RGBA8).
+const MAX_TEXTURE_ALLOC: u64 = 4 * 16_384 * 16_384;
+
 /// PNG and JPEG bytes as they are; any other image the `image` crate
-/// decodes, re-encoded as PNG.
-fn to_png_or_jpeg(bytes: &[u8]) -> Result<Vec<u8>, image::ImageError> {
-    let format = image::guess_format(bytes)?;
+/// decodes, re-encoded as PNG. The dimensions are read from the header
+/// first: an image that declares more than [`MAX_TEXTURE_SIDE`] pixels a
+/// side (a 100,000 x 100,000 "PNG bomb") is refused there, and the decoding
+/// runs under `image::Limits`, so a header that lies cannot allocate more.
+fn to_png_or_jpeg(bytes: &[u8]) -> Result<Vec<u8>, String> {
+    let reader = || {
+        image::ImageReader::new(std::io::Cursor::new(bytes))
+            .with_guessed_format()
+            .map_err(|e| e.to_string())
+    };
+    let first = reader()?;
+    let Some(format) = first.format() else {
+        return Err("not an image format facekit reads (PNG, JPEG, BMP, GIF)".into());
+    };
+    let (w, h) = first.into_dimensions().map_err(|e| e.to_string())?;
+    if w == 0 || h == 0 || w > MAX_TEXTURE_SIDE || h > MAX_TEXTURE_SIDE {
+        return Err(format!(
+            "the image declares {w} x {h} pixels; a texture has 1..={MAX_TEXTURE_SIDE} a side"
+        ));
+    }
     if matches!(format, image::ImageFormat::Png | image::ImageFormat::Jpeg) {
         return Ok(bytes.to_vec());
     }
-    let img = image::load_from_memory_with_format(bytes, format)?;
+    let mut decoding = reader()?;
+    let mut limits = image::Limits::default();
+    limits.max_image_width = Some(MAX_TEXTURE_SIDE);
+    limits.max_image_height = Some(MAX_TEXTURE_SIDE);
+    limits.max_alloc = Some(MAX_TEXTURE_ALLOC);
+    decoding.limits(limits);
+    let img = decoding.decode().map_err(|e| e.to_string())?;
     let mut png = Vec::new();
-    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)?;
+    img.write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+        .map_err(|e| e.to_string())?;
     Ok(png)
 }
 
@@ -114,6 +146,50 @@ mod tests {
             assert_eq!((back.width(), back.height()), (4, 2));
         }
         assert!(to_png_or_jpeg(b"not an image").is_err());
+    }
+
+    fn crc32(bytes: &[u8]) -> u32 {
+        let mut c = !0u32;
+        for &b in bytes {
+            c ^= u32::from(b);
+            for _ in 0..8 {
+                c = if c & 1 == 1 {
+                    (c >> 1) ^ 0xEDB8_8320
+                } else {
+                    c >> 1
+                };
+            }
+        }
+        !c
+    }
+
+    /// A PNG whose header declares `w x h` pixels (its IHDR CRC mended),
+    /// with the data of a 4 x 2 image.
+    fn png_declaring(w: u32, h: u32) -> Vec<u8> {
+        let mut png = encoded(image::ImageFormat::Png);
+        // Signature (8), IHDR length (4), "IHDR" (4), width, height.
+        png[16..20].copy_from_slice(&w.to_be_bytes());
+        png[20..24].copy_from_slice(&h.to_be_bytes());
+        let crc = crc32(&png[12..29]);
+        png[29..33].copy_from_slice(&crc.to_be_bytes());
+        png
+    }
+
+    #[test]
+    fn an_image_that_declares_too_many_pixels_fails_on_its_header() {
+        // The mended header itself still reads as 4 x 2.
+        assert!(to_png_or_jpeg(&png_declaring(4, 2)).is_ok());
+        let e = to_png_or_jpeg(&png_declaring(100_000, 100_000)).unwrap_err();
+        assert!(e.contains("100000 x 100000"), "{e}");
+        assert!(to_png_or_jpeg(&png_declaring(16_385, 1)).is_err());
+        // A BMP bomb (width and height at bytes 18 and 22) fails the same
+        // way, before decoding would allocate 40 GB.
+        let mut bmp = encoded(image::ImageFormat::Bmp);
+        bmp[18..22].copy_from_slice(&100_000i32.to_le_bytes());
+        bmp[22..26].copy_from_slice(&100_000i32.to_le_bytes());
+        // (The BMP decoder's own header check may speak first.)
+        let e = to_png_or_jpeg(&bmp).unwrap_err();
+        assert!(e.contains("100000"), "{e}");
     }
 
     #[test]
