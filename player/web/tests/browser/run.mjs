@@ -8,6 +8,8 @@
 // with facekit-render.
 import { chromium } from 'playwright-core';
 import { join } from 'node:path';
+import { execFileSync } from 'node:child_process';
+import { readFileSync } from 'node:fs';
 
 const [base, outDir, optText] = process.argv.slice(2);
 const opt = JSON.parse(optText ?? '{}');
@@ -16,8 +18,32 @@ const result = { errors: [], console: [] };
 
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-  args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  // The tag finds this browser's processes for the memory figure.
+  args: [`--facekit-run=${process.pid}`, '--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
 });
+// Proportional set size (Linux smaps_rollup: each shared page divided among
+// the processes that map it) of this browser's processes: the browser and
+// all its children (GPU, renderers, utilities), in bytes.
+function browserPss() {
+  const rows = execFileSync('ps', ['-eo', 'pid=,ppid=,args='], { encoding: 'utf8' })
+    .trim().split('\n').map((l) => l.trim().split(/\s+/));
+  const root = rows.find((r) => r.slice(2).some((a) => a === `--facekit-run=${process.pid}`));
+  if (!root) return null;
+  const ours = new Set([root[0]]);
+  let grew = true;
+  while (grew) {
+    grew = false;
+    for (const r of rows) if (!ours.has(r[0]) && ours.has(r[1])) { ours.add(r[0]); grew = true; }
+  }
+  let total = 0;
+  for (const pid of ours) {
+    try {
+      const m = readFileSync(`/proc/${pid}/smaps_rollup`, 'utf8').match(/^Pss:\s+(\d+) kB/m);
+      if (m) total += Number(m[1]) * 1024;
+    } catch { /* the process ended */ }
+  }
+  return total;
+}
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
 async function openDemo(context, query) {
@@ -30,6 +56,8 @@ async function openDemo(context, query) {
 }
 
 try {
+  await sleep(1000);
+  result.browserPssAtLaunchBytes = browserPss();
   const context = await browser.newContext({ viewport: { width: 800, height: 560 } });
   const page = await openDemo(context, `size=${size}&autoplay=0&loop=0`);
   result.loaded = true;
@@ -108,6 +136,27 @@ try {
     return { duration: p.duration, jawAtEnd: p.fap(3) };
   });
 
+  // A phone-sized viewport with touch: a tap blinks (FAP 19 shut), a drag
+  // turns the head (FAP 49).
+  {
+    const phone = await browser.newContext({ viewport: { width: 412, height: 800 }, isMobile: true, hasTouch: true });
+    const pp = await openDemo(phone, 'size=320&autoplay=0&loop=1');
+    const box = await pp.locator('#face').boundingBox();
+    const cx = box.x + box.width / 2;
+    const cy = box.y + box.height / 2;
+    await pp.touchscreen.tap(cx, cy);
+    result.touchTap = await pp.evaluate(() => { const p = window.facekitPlayer; p.renderNow(); return { blinks: window.facekitBlinks ?? 0, fap19: p.fap(19) }; });
+    const pc = await phone.newCDPSession(pp);
+    await pc.send('Input.dispatchTouchEvent', { type: 'touchStart', touchPoints: [{ x: cx, y: cy }] });
+    for (let k = 1; k <= 5; k++) {
+      await pc.send('Input.dispatchTouchEvent', { type: 'touchMove', touchPoints: [{ x: cx + k * 16, y: cy }] });
+    }
+    result.touchDragFap49 = await pp.evaluate(() => { const p = window.facekitPlayer; p.renderNow(); return p.fap(49); });
+    await pc.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: [] });
+    result.phoneCanvasWidth = box.width;
+    await phone.close();
+  }
+
   // The frame the Rust test compares with facekit-render.
   await page.evaluate((t) => {
     const p = window.facekitPlayer;
@@ -159,6 +208,7 @@ try {
     result.memory = await cdp.send('Memory.getDOMCounters').catch(() => null);
     const heap = await page.evaluate(() => (performance.memory ? performance.memory.usedJSHeapSize : null));
     result.performanceMemoryUsed = heap;
+    result.browserPssBytes = browserPss();
     result.wasmMemoryBytes = await page.evaluate(() => window.facekitPlayer.x.memory.buffer.byteLength);
 
     // A phone: mobile viewport with touch, CPU throttled 4x.
@@ -169,39 +219,25 @@ try {
     const pcdp = await phone.newCDPSession(ppage);
     await pcdp.send('Emulation.setCPUThrottlingRate', { rate: 4 });
     result.phone = { page: await measureFps(ppage), bareRafFps: await baseline(ppage) };
-    // Touch: a tap blinks (FAP 19 rises), a drag turns the head (FAP 49).
-    const box = await ppage.locator('#face').boundingBox();
-    await ppage.evaluate(() => { const p = window.facekitPlayer; p.clearFaps(); p.pause(); });
-    await ppage.touchscreen.tap(box.x + box.width / 2, box.y + box.height / 2);
-    let maxLid = 0;
-    for (let i = 0; i < 20; i++) {
-      await sleep(25);
-      maxLid = Math.max(maxLid, await ppage.evaluate(() => { const p = window.facekitPlayer; p.renderNow(); return p.fap(19); }));
-    }
-    result.phone.tapBlinkMaxFap19 = maxLid;
-    const cx = box.x + box.width / 2;
-    const cy = box.y + box.height / 2;
-    await pcdp.send('Input.dispatchTouchEvent', { type: 'touchStart', touchPoints: [{ x: cx, y: cy }] });
-    for (let k = 1; k <= 5; k++) {
-      await pcdp.send('Input.dispatchTouchEvent', { type: 'touchMove', touchPoints: [{ x: cx + k * 20, y: cy }] });
-    }
-    result.phone.dragYawFap49 = await ppage.evaluate(() => { const p = window.facekitPlayer; p.renderNow(); return p.fap(49); });
-    await pcdp.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: [] });
     await phone.close();
   }
 
   if (opt.pageShot) {
-    await page.evaluate(() => {
+    // The page as a person sees it: the default canvas, mid-speech, with
+    // joy pushed from the page.
+    const shot = await browser.newContext({ viewport: { width: 1000, height: 640 } });
+    const sp = await openDemo(shot, 'autoplay=0');
+    await sp.evaluate(() => {
       const p = window.facekitPlayer;
-      p.loop = true;
-      p.clearFaps();
       p.playDemo();
       p.pause();
       p.seek(2.6);
-      p.setExpression(1, 0.6);
     });
-    await sleep(300);
-    await page.screenshot({ path: opt.pageShot });
+    await sp.selectOption('#expression', '1');
+    await sp.locator('#seek').evaluate((e) => { e.value = 2.6; });
+    await sleep(1500);
+    await sp.screenshot({ path: opt.pageShot });
+    await shot.close();
   }
   result.seen = await page.evaluate(() => ({ errors: window.seen.errors }));
   await context.close();

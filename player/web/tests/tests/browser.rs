@@ -172,6 +172,15 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     assert!((r["fapStream"]["duration"].as_f64().unwrap() - 0.12).abs() < 1e-6);
     assert_eq!(r["fapStream"]["jawAtEnd"].as_f64(), Some(600.0));
 
+    // In a phone-sized viewport with touch, a tap blinks and a drag turns
+    // the head.
+    // (The eyelid shuts at the tap and opens over 250 ms, so a slow machine
+    // may read it open again; the blink itself is counted.)
+    assert_eq!(r["touchTap"]["blinks"], 1, "a tap blinks: {}", r["touchTap"]);
+    let yaw = r["touchDragFap49"].as_f64().unwrap();
+    assert!(yaw > 1000.0, "a drag to the right turns the head: FAP 49 = {yaw}");
+    assert!(r["phoneCanvasWidth"].as_f64().unwrap() <= 412.0, "the canvas fits the phone");
+
     // The chosen frame matches facekit-render's.
     let (w, h, page) = decode_png(&out_dir.join("frame.png"));
     assert_eq!((w, h), (SIZE, SIZE), "the canvas screenshot's size");
