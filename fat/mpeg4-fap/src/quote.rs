@@ -27,9 +27,15 @@ pub const QUOTE_CHARS: usize = 80;
 /// overrides. Other
 /// characters (accents, CJK) are kept as they are.
 pub fn quote(text: &str) -> String {
-    let mut out = String::with_capacity(text.len().min(QUOTE_CHARS * 4) + 3);
+    quote_limited(text, QUOTE_CHARS)
+}
+
+/// [`quote`] with another bound, for longer text that is still not to be
+/// trusted (a plugin's own error message: [`quote_bytes_limited`]).
+pub fn quote_limited(text: &str, max_chars: usize) -> String {
+    let mut out = String::with_capacity(text.len().min(max_chars * 4) + 3);
     for (count, c) in text.chars().enumerate() {
-        if count == QUOTE_CHARS {
+        if count == max_chars {
             out.push('…');
             break;
         }
@@ -41,7 +47,12 @@ pub fn quote(text: &str) -> String {
 /// [`quote`] for bytes that may not be UTF-8: each invalid byte is shown as
 /// `\xNN` (and counts as one character).
 pub fn quote_bytes(bytes: &[u8]) -> String {
-    let mut out = String::with_capacity(bytes.len().min(QUOTE_CHARS * 4) + 3);
+    quote_bytes_limited(bytes, QUOTE_CHARS)
+}
+
+/// [`quote_bytes`] with another bound on the characters kept.
+pub fn quote_bytes_limited(bytes: &[u8], max_chars: usize) -> String {
+    let mut out = String::with_capacity(bytes.len().min(max_chars * 4) + 3);
     let mut count = 0;
     let mut rest = bytes;
     while !rest.is_empty() {
@@ -57,7 +68,7 @@ pub fn quote_bytes(bytes: &[u8]) -> String {
             }
         };
         for c in valid.chars() {
-            if count == QUOTE_CHARS {
+            if count == max_chars {
                 out.push('…');
                 return out;
             }
@@ -67,7 +78,7 @@ pub fn quote_bytes(bytes: &[u8]) -> String {
         rest = &rest[valid.len()..];
         if let Some(n) = bad {
             for &b in &rest[..n] {
-                if count == QUOTE_CHARS {
+                if count == max_chars {
                     out.push('…');
                     return out;
                 }

@@ -115,7 +115,8 @@ fn parse_size(s: &str) -> Result<(u32, u32)> {
     match (parse(w), parse(h)) {
         (Some(w), Some(h)) => Ok((w, h)),
         _ => Err(fail::usage(format!(
-            "--size {s}: give WIDTH or WIDTHxHEIGHT, each 16..=8192 pixels"
+            "--size {}: give WIDTH or WIDTHxHEIGHT, each 16..=8192 pixels",
+            fap_codec::quote(s)
         ))),
     }
 }
@@ -607,7 +608,8 @@ fn play(args: &PlayArgs) -> Result<()> {
 fn parse_fap(s: &str) -> Result<(usize, f32)> {
     let bad = || {
         fail::usage(format!(
-            "--fap {s}: give FAP=VALUE, the FAP as 3..=68 or its name (e.g. open_jaw=400)"
+            "--fap {}: give FAP=VALUE, the FAP as 3..=68 or its name (e.g. open_jaw=400)",
+            fap_codec::quote(s)
         ))
     };
     let (f, v) = s.split_once('=').ok_or_else(bad)?;
@@ -667,7 +669,8 @@ fn render(args: &RenderArgs) -> Result<()> {
             .filter(|n| (1..=14).contains(n))
             .ok_or_else(|| {
                 fail::usage(format!(
-                    "--viseme {v}: give 1..=14 or a viseme name (viseme_aa ...)"
+                    "--viseme {}: give 1..=14 or a viseme name (viseme_aa ...)",
+                    fap_codec::quote(v)
                 ))
             })?;
         state.visemes[n] = 1.0;
@@ -686,7 +689,8 @@ fn render(args: &RenderArgs) -> Result<()> {
             .filter(|n| (1..=6).contains(n))
             .ok_or_else(|| {
                 fail::usage(format!(
-                    "--expression {e}: give 1..=6 or an expression name (joy ...)"
+                    "--expression {}: give 1..=6 or an expression name (joy ...)",
+                    fap_codec::quote(e)
                 ))
             })?;
         state.expressions[n] = 1.0;

@@ -159,3 +159,29 @@ fn a_damaged_fba_file_plays_up_to_the_damage_then_fails() {
     assert_eq!(got, expected[..got.len()].to_vec());
     assert!(err.to_string().contains("cut.fba"), "{err}");
 }
+
+/// The one pause rule (`fap_codec::MAX_FRAME_GAP_US`) holds through the
+/// plugin too: a .fap whose frame numbers jump to 1,000,000,000 is malformed
+/// there as in `facekit play` and `facekit encode`, with file:line:column.
+#[test]
+fn a_jump_to_frame_one_billion_is_malformed_through_the_plugin() {
+    let mask: Vec<&str> = (1..=68).map(|f| if f == 3 { "1" } else { "0" }).collect();
+    let mask = mask.join(" ");
+    let path = scratch().join("jump.fap");
+    std::fs::write(
+        &path,
+        format!("2.1 jump 25 3\n{mask}\n0 10\n{mask}\n1 20\n{mask}\n1000000000 30\n"),
+    )
+    .unwrap();
+    let mut source = FapFilePlugin::new(&config(&path)).unwrap();
+    let e = drain(&mut source).unwrap_err();
+    assert!(matches!(e, SourceError::Malformed(_)), "{e:?}");
+    assert!(e.to_string().contains("jump.fap:7:1:"), "{e}");
+    assert!(e.to_string().contains("at most 3600 s apart"), "{e}");
+    // And through the host, as a loaded library.
+    let plugin = fap_plugin_host::Plugin::open(plugin_library()).unwrap();
+    let mut source = plugin.create(&config(&path)).unwrap();
+    let e = drain(&mut source).unwrap_err();
+    assert!(matches!(e, SourceError::Malformed(_)), "{e:?}");
+    assert!(e.to_string().contains("at most 3600 s apart"), "{e}");
+}

@@ -91,6 +91,10 @@ unsafe extern "C" fn host_set_error(data: *mut c_void, message: FapStr) {
     }));
 }
 
+/// The most characters of a plugin's message (an error, a log line) that
+/// the host passes on.
+pub const MAX_PLUGIN_MESSAGE_CHARS: usize = 1024;
+
 /// The text of a borrowed string; invalid UTF-8 is replaced, a null pointer
 /// with a length reads as a note saying so.
 ///
@@ -99,7 +103,9 @@ unsafe extern "C" fn host_set_error(data: *mut c_void, message: FapStr) {
 unsafe fn lossy(s: FapStr) -> String {
     // SAFETY: by the caller's guarantee.
     match unsafe { s.as_bytes() } {
-        Some(bytes) => String::from_utf8_lossy(bytes).into_owned(),
+        // A plugin's text is not to be trusted either: control characters
+        // escaped, at most MAX_PLUGIN_MESSAGE_CHARS kept.
+        Some(bytes) => mpeg4_fap::quote::quote_bytes_limited(bytes, MAX_PLUGIN_MESSAGE_CHARS),
         None => format!("(a null string of length {})", s.len),
     }
 }
@@ -504,5 +510,29 @@ impl std::fmt::Debug for PluginSource {
             .field("info", &self.info)
             .field("poisoned", &self.poisoned)
             .finish()
+    }
+}
+
+#[cfg(test)]
+mod message_tests {
+    use super::*;
+
+    #[test]
+    fn a_plugins_message_is_escaped_and_bounded() {
+        let text = b"bad \x00 config \x1b[2J\xff";
+        let s = FapStr {
+            ptr: text.as_ptr(),
+            len: text.len(),
+        };
+        // SAFETY: `s` borrows `text`, alive for the call.
+        assert_eq!(unsafe { lossy(s) }, "bad \\0 config \\x1b[2J\\xff");
+        let long = vec![b'x'; 10 << 20];
+        let s = FapStr {
+            ptr: long.as_ptr(),
+            len: long.len(),
+        };
+        // SAFETY: as above.
+        let m = unsafe { lossy(s) };
+        assert_eq!(m.chars().count(), MAX_PLUGIN_MESSAGE_CHARS + 1);
     }
 }
