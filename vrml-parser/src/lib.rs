@@ -156,8 +156,9 @@ pub struct Limits {
     pub max_scene_nodes: usize,
     /// Most bytes (an estimate of the heap a [`Scene`] holds: nodes, names, values)
     /// [`Document::scene`] may build, checked as it grows, so that PROTOs instantiating
-    /// PROTOs fail fast instead of exhausting memory. The budget is this or 16 times the
-    /// input's size, whichever is larger. Default 256 MiB.
+    /// PROTOs fail fast instead of exhausting memory. The budget is this or 32 times the
+    /// input's size, whichever is larger. Default 128 MiB (a 30-deep PROTO doubling chain
+    /// then fails in about half a second at about 200 MB resident).
     pub max_scene_bytes: usize,
     /// Also accept the MPEG-4 BIFS face node types (`Face`, `FDP`, `FaceDefTables`,
     /// `FaceDefMesh`, `FaceDefTransform`, `FAP`, `Viseme`, `Expression`, `FIT`;
@@ -181,7 +182,7 @@ impl Default for Limits {
             max_decompressed: 1 << 30,
             max_depth: 256,
             max_scene_nodes: 10_000_000,
-            max_scene_bytes: 256 << 20,
+            max_scene_bytes: 128 << 20,
             mpeg4_face_nodes: false,
             mode: Mode::Strict,
             max_resolve_depth: 16,

@@ -118,7 +118,7 @@ impl Document {
         let budget = self
             .limits
             .max_scene_bytes
-            .max(self.text.len().saturating_mul(16));
+            .max(self.text.len().saturating_mul(32));
         let mut ex = Expander {
             doc: self,
             scene: Scene::default(),

@@ -475,3 +475,34 @@ fn conflicting_proto_declarations_keep_the_first() {
     assert_eq!(strict_error(text).kind, ErrorKind::BadDeclaration);
     doc.scene().unwrap();
 }
+
+/// Issue 15: a declared size is checked against what the file holds before anything is
+/// allocated for it (SFImage width x height; gzip is inflated under `max_decompressed`).
+#[test]
+fn declared_sizes_are_checked_before_allocating() {
+    let text = "#VRML V2.0 utf8\nShape { appearance Appearance { texture PixelTexture { image 65535 65535 4 255 } } }\n";
+    let e = strict_error(text);
+    assert_eq!(e.kind, ErrorKind::TypeMismatch);
+    assert!(e.expected.contains("4294836225 pixels, found 1"), "{e}");
+    let doc = lenient(text);
+    assert_eq!(doc.warnings().len(), 1);
+    let scene = doc.scene().unwrap();
+    let pt = scene
+        .nodes
+        .iter()
+        .find(|n| n.type_name == "PixelTexture")
+        .unwrap();
+    assert!(pt.field("image").is_none());
+    let small = Limits {
+        max_decompressed: 1 << 10,
+        ..Limits::lenient()
+    };
+    let mut gz = flate2::write::GzEncoder::new(Vec::new(), flate2::Compression::fast());
+    std::io::Write::write_all(
+        &mut gz,
+        format!("#VRML V2.0 utf8\n#{}\n", "x".repeat(1 << 20)).as_bytes(),
+    )
+    .unwrap();
+    let e = parse_bytes(&gz.finish().unwrap(), "big.wrl.gz", &small).unwrap_err();
+    assert!(matches!(e, vrml_parser::Error::TooLarge { .. }), "{e}");
+}
