@@ -49,6 +49,9 @@ pub struct Opened {
     pub model: FaceModel,
     /// What the file held.
     pub kind: ModelKind,
+    /// What the lenient parse read past (`file:line:column: ...`), and the
+    /// EXTERNPROTO and Inline urls that could not be loaded.
+    pub warnings: Vec<String>,
 }
 
 /// Why [`read`] could not read a file.
@@ -73,12 +76,24 @@ pub enum OpenError {
 /// Reads the model in `bytes`; `file` is its name, for errors and to tell a
 /// `.wfm` by its extension.
 pub fn read(bytes: &[u8], file: &str) -> Result<Opened, OpenError> {
+    read_resolving(bytes, file, None)
+}
+
+/// [`read`], with the EXTERNPROTO and Inline urls of a VRML file loaded
+/// through `resolver` (fat does no I/O: `facekit-io` gives one confined to
+/// the model's folder).
+pub fn read_resolving(
+    bytes: &[u8],
+    file: &str,
+    resolver: Option<&mut dyn vrml_parser::Resolver>,
+) -> Result<Opened, OpenError> {
     let lower = file.to_ascii_lowercase();
     if lower.ends_with(".wfm") {
         let model = crate::import::candide3::import(bytes, file)?;
         return Ok(Opened {
             model,
             kind: ModelKind::Candide3,
+            warnings: Vec::new(),
         });
     }
     let vrml_name = [".wrl", ".wrl.gz", ".gz", ".x3dv", ".wrz"]
@@ -95,7 +110,11 @@ pub fn read(bytes: &[u8], file: &str) -> Result<Opened, OpenError> {
             file: file.to_string(),
         });
     }
-    let doc = crate::import::vrml::parse(bytes, file)?;
+    let mut doc = crate::import::vrml::parse(bytes, file)?;
+    if let Some(r) = resolver {
+        doc.resolve(r);
+    }
+    let warnings = doc.warnings().iter().map(|w| w.to_string()).collect();
     if crate::import::vrml::is_face_model(&doc) {
         let kind = if doc.roots().any(|n| n.type_name() == "FaceKitModel") {
             ModelKind::FaceModel
@@ -103,11 +122,16 @@ pub fn read(bytes: &[u8], file: &str) -> Result<Opened, OpenError> {
             ModelKind::Bifs
         };
         let model = crate::format::read_document(&doc, file)?;
-        return Ok(Opened { model, kind });
+        return Ok(Opened {
+            model,
+            kind,
+            warnings,
+        });
     }
     let model = crate::import::vrml::import_document(&doc, file)?;
     Ok(Opened {
         model,
         kind: ModelKind::PlainScene,
+        warnings,
     })
 }

@@ -98,11 +98,12 @@ pub fn import(bytes: &[u8], file: &str) -> Result<FaceModel, ImportError> {
 }
 
 /// Parses bytes the way [`import`] does (the MPEG-4 face nodes admitted, as
-/// [`crate::format::read`] does), mapping the parser's error.
+/// [`crate::format::read`] does; leniently, as browsers read: what it reads
+/// past is in [`Document::warnings`]), mapping the parser's error.
 pub fn parse(bytes: &[u8], file: &str) -> Result<Document, ImportError> {
     let limits = vrml_parser::Limits {
         mpeg4_face_nodes: true,
-        ..vrml_parser::Limits::default()
+        ..vrml_parser::Limits::lenient()
     };
     vrml_parser::parse_bytes(bytes, file, &limits).map_err(|e| parse_error(&e, file))
 }
@@ -235,7 +236,11 @@ pub fn import_document(doc: &Document, file: &str) -> Result<FaceModel, ImportEr
                     push(&mut stack, vec![n], m);
                 }
             }
-            "Inline" => w.inlines += 1,
+            // A resolved Inline (vrml_parser::Document::resolve) holds its file's roots.
+            "Inline" => match children("children") {
+                c if c.is_empty() => w.inlines += 1,
+                c => push(&mut stack, c, m),
+            },
             _ => push(&mut stack, children("children"), m),
         }
     }

@@ -67,6 +67,7 @@ pub fn run(command: Command) -> Result<()> {
             intra_period,
         } => encode(&input, &output, quant, intra_period),
         Command::Decode { input, output } => decode(&input, &output),
+        Command::Check(args) => crate::check::run(&args),
         Command::Demo { out, size } => demo(&out, size),
     }
 }

@@ -46,7 +46,7 @@ pub fn model(arg: &str) -> Result<LoadedModel> {
     note_input(Path::new(arg));
     let opened = facekit_io::open_model_allowing(Path::new(arg), &crate::commands::options().allow)
         .map_err(io_failure)?;
-    for w in &opened.warnings {
+    for w in opened.warnings.iter().filter(|_| !crate::check::quiet()) {
         eprintln!("{w}");
     }
     Ok(LoadedModel {

@@ -17,6 +17,7 @@ macro_rules! say {
     };
 }
 
+mod check;
 mod commands;
 mod compose;
 mod fail;
@@ -51,6 +52,9 @@ pub struct Cli {
     /// are confined to the model's own folder.
     #[arg(long = "allow-path", value_name = "DIR", global = true)]
     pub allow_path: Vec<std::path::PathBuf>,
+    /// Do not print the warnings of loading (what lenient reading read past).
+    #[arg(long, global = true)]
+    pub quiet: bool,
     #[command(subcommand)]
     pub command: Command,
 }
@@ -101,6 +105,9 @@ pub enum Command {
     },
     /// Decode an FBA bitstream (.fba) to a .fap text file.
     Decode { input: String, output: String },
+    /// Check VRML97 / X3D classic files: every warning and error as file:line:column with
+    /// the source line (lenient reading, as info/convert/import load; --strict: by the standard).
+    Check(check::CheckArgs),
     /// The main job on the built-in default: the demo face played by the
     /// demo sequence, written as a GLB, PNG frames and a contact sheet.
     Demo {
@@ -240,6 +247,7 @@ fn main() -> ExitCode {
         facekit_io::remove_unfinished_outputs();
         std::process::exit(130);
     });
+    check::set_quiet(cli.quiet);
     commands::set_options(commands::Options {
         parents: cli.parents,
         allow: cli.allow_path.clone(),

@@ -28,6 +28,7 @@ pub mod import;
 mod model;
 mod output;
 mod paths;
+pub mod resolve;
 pub mod video;
 
 use std::path::PathBuf;

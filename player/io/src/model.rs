@@ -38,7 +38,6 @@ pub fn open_model(path: &Path) -> Result<OpenedModel, Error> {
 pub fn open_model_allowing(path: &Path, allow: &[PathBuf]) -> Result<OpenedModel, Error> {
     let bytes = read_file(path)?;
     let label = path.display().to_string();
-    let opened = fat::open::read(&bytes, &label)?;
     let dir = match path.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
@@ -46,7 +45,11 @@ pub fn open_model_allowing(path: &Path, allow: &[PathBuf]) -> Result<OpenedModel
     let policy = allow
         .iter()
         .fold(ReadPolicy::for_model(&dir), |p, d| p.allow(d));
+    // EXTERNPROTO and Inline urls under the same rule as textures.
+    let mut resolver = crate::resolve::ConfinedResolver::new(&label, policy.clone());
+    let opened = fat::open::read_resolving(&bytes, &label, Some(&mut resolver))?;
     let (images, mut warnings) = read_images(&opened.model, &policy);
+    warnings.extend(opened.warnings.iter().cloned().map(Warning));
     warnings.extend(
         opened
             .model

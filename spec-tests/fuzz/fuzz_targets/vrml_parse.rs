@@ -1,4 +1,4 @@
-//! vrml-parser on any bytes, with the default limits and with strict ones:
+//! vrml-parser on any bytes, with the default limits, with strict ones and in lenient mode:
 //! never a panic or a hang; a parsed document writes back its text byte for
 //! byte (the input itself when it is plain UTF-8), its pretty form parses to
 //! the same meaning, and (under the strict limits) its scene expands.
@@ -14,6 +14,7 @@ fn strict() -> Limits {
         max_depth: 32,
         max_scene_nodes: 10_000,
         mpeg4_face_nodes: true,
+        ..Limits::default()
     }
 }
 
@@ -21,7 +22,11 @@ fuzz_target!(|data: &[u8]| {
     let plain_utf8 = !data.starts_with(&[0x1f, 0x8b])
         && !data.starts_with(&[0xff, 0xfe])
         && !data.starts_with(&[0xfe, 0xff]);
-    for (limits, is_strict) in [(Limits::default(), false), (strict(), true)] {
+    let lenient = Limits {
+        max_scene_bytes: 16 << 20,
+        ..Limits::lenient()
+    };
+    for (limits, is_strict) in [(Limits::default(), false), (strict(), true), (lenient, true)] {
         let doc = match parse_bytes(data, "fuzz.wrl", &limits) {
             Ok(doc) => doc,
             Err(e) => {
@@ -31,7 +36,8 @@ fuzz_target!(|data: &[u8]| {
         };
         let lossless = doc.write_lossless();
         assert_eq!(lossless, doc.text(), "write_lossless differs from the text");
-        if plain_utf8 {
+        // Lenient mode reads bytes that are not UTF-8 as U+FFFD (and says so).
+        if plain_utf8 && std::str::from_utf8(data).is_ok() {
             assert!(
                 lossless.as_bytes() == data,
                 "write_lossless differs from the input"
