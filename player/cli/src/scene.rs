@@ -202,7 +202,10 @@ pub fn batch(in_dir: &str, out_dir: &str) -> Result<()> {
 
 /// `a/b.wrl.gz` -> `a/b.glb`.
 fn glb_name(rel: &Path) -> PathBuf {
-    let name = rel.file_name().map(|n| n.to_string_lossy().to_string()).unwrap_or_default();
+    let name = rel
+        .file_name()
+        .map(|n| n.to_string_lossy().to_string())
+        .unwrap_or_default();
     let lower = name.to_ascii_lowercase();
     let stem_len = [".wrl.gz", ".wrl", ".wrz", ".x3dv"]
         .iter()

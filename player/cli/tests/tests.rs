@@ -767,8 +767,21 @@ mod render {
 }
 
 mod vrml_scene {
-    //! Plain VRML97 scenes (no FaceKitModel, no FDP) through `fat::import::vrml`.
+    //! Plain VRML97 scenes (no FaceKitModel, no FDP): `info`, `render` and
+    //! `import vrml` through `fat::import::vrml`, `convert` to GLB through
+    //! the scene exporter (`vrml-gltf`).
     use super::*;
+
+    /// The validator finds no error and no warning in a scene GLB (three.js
+    /// counts placed meshes where the validator counts shared ones once, so
+    /// `node::check_glb`'s comparison does not apply).
+    fn check_scene_glb(file: &Path) {
+        if let Some(checks) = facekit_test_support::node::GltfChecks::find("check_scene_glb") {
+            let report = checks.validate(file);
+            assert_eq!(report["errors"], 0, "{report}");
+            assert_eq!(report["warnings"], 0, "{report}");
+        }
+    }
 
     #[test]
     fn info_reads_a_plain_scene_and_says_so() {
@@ -793,7 +806,13 @@ mod vrml_scene {
         let glb = dir.join("scene.glb");
         let o = facekit(&["convert", &data("plain-scene.wrl"), &s(&glb)]);
         ok(&o);
-        node::check_glb(&glb);
+        // The Card Shape USE'd twice is one mesh placed twice.
+        assert!(
+            stdout(&o).contains("1 meshes placed 2 times, 4 triangles drawn"),
+            "{}",
+            stdout(&o)
+        );
+        check_scene_glb(&glb);
         let wrl = dir.join("scene-model.wrl");
         let o = facekit(&[
             "import",
@@ -835,8 +854,14 @@ mod vrml_scene {
             "#VRML V2.0 utf8\nShape { geometry IndexedFaceSet {\n  coord Coordinate { point [0 0 0] }\n  coordIndex [0 1 2] } }\n",
         )
         .unwrap();
-        let out = dir.join("bad.glb");
-        let o = facekit(&["convert", &s(&bad), &s(&out)]);
+        // The scene exporter leaves the face out with a warning, as browsers do.
+        let glb = dir.join("bad.glb");
+        let o = facekit(&["convert", &s(&bad), &s(&glb)]);
+        ok(&o);
+        assert!(stderr(&o).contains("1 faces left out"), "{}", stderr(&o));
+        // The face-model importer refuses it, saying where.
+        let out = dir.join("bad-model.wrl");
+        let o = facekit(&["import", "vrml", &s(&bad), "--out", &s(&out)]);
         assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
         assert!(
             stderr(&o).contains("bad.wrl:4:14: coordinate 1 is out of range"),
@@ -856,12 +881,13 @@ mod vrml_scene {
         let wuson = corpus.join("vrml/assimp-wrl/WRL/Wuson.wrl");
         let o = facekit(&["convert", &s(&wuson), &s(&glb)]);
         ok(&o);
+        // creaseAngle 0 (the default): faceted, three vertices a triangle.
         assert!(
-            stdout(&o).contains("1 meshes, 3205 vertices"),
+            stdout(&o).contains("1 meshes placed 1 times, 3732 triangles drawn, 11196 vertices"),
             "{}",
             stdout(&o)
         );
-        node::check_glb(&glb);
+        check_scene_glb(&glb);
     }
 }
 

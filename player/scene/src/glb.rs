@@ -32,7 +32,7 @@ pub(crate) struct Doc {
 impl Doc {
     /// Appends bytes as a buffer view (4-byte aligned).
     pub fn view(&mut self, bytes: &[u8], target: Option<u32>) -> Result<usize, ExportError> {
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         if self.bin.len() + bytes.len() > self.max_bytes {
@@ -131,10 +131,10 @@ impl Doc {
     /// chunk (padded with zeros).
     pub fn into_glb(mut self, root: Value) -> Result<Vec<u8>, ExportError> {
         let mut json = serde_json::to_vec(&root).map_err(ExportError::Json)?;
-        while json.len() % 4 != 0 {
+        while !json.len().is_multiple_of(4) {
             json.push(b' ');
         }
-        while self.bin.len() % 4 != 0 {
+        while !self.bin.len().is_multiple_of(4) {
             self.bin.push(0);
         }
         let bin_chunk = if self.bin.is_empty() {

@@ -848,12 +848,8 @@ impl Exporter<'_> {
     }
 
     fn finish(mut self, roots: Vec<usize>) -> Result<Export, ExportError> {
-        // An empty scene has no `nodes` (glTF forbids an empty array).
-        let mut scene = if roots.is_empty() {
-            json!({})
-        } else {
-            json!({"nodes": roots})
-        };
+        let no_nodes = roots.is_empty();
+        let mut scene = json!({"nodes": roots});
         let mut asset = json!({"version": "2.0", "generator": concat!("facekit vrml-gltf ", env!("CARGO_PKG_VERSION"))});
         if let Some(w) = self.world_info {
             let n = self.scene.node(w);
@@ -867,7 +863,13 @@ impl Exporter<'_> {
             }
         }
         let d = &mut self.doc;
-        let mut root = json!({"asset": asset, "scene": 0, "scenes": [scene]});
+        // A scene without nodes is left out: glTF forbids an empty `nodes`,
+        // and some readers (gltf-json) refuse a scene without one.
+        let mut root = if no_nodes {
+            json!({"asset": asset})
+        } else {
+            json!({"asset": asset, "scene": 0, "scenes": [scene]})
+        };
         let arrays: [(&str, &mut Vec<Value>); 11] = [
             ("nodes", &mut d.nodes),
             ("meshes", &mut d.meshes),
@@ -893,7 +895,7 @@ impl Exporter<'_> {
             }
         }
         if !d.bin.is_empty() {
-            while d.bin.len() % 4 != 0 {
+            while !d.bin.len().is_multiple_of(4) {
                 d.bin.push(0);
             }
             root["buffers"] = json!([{"byteLength": d.bin.len()}]);

@@ -86,11 +86,11 @@ impl Exporter<'_> {
         }
         if let Some((t, _)) = texture {
             let mut info = json!({"index": t});
-            if let Some(tt) = app.and_then(|a| node(a, "textureTransform")) {
-                if let Some(ext) = self.texture_transform(tt) {
-                    info["extensions"] = json!({"KHR_texture_transform": ext});
-                    self.doc.extensions_used.insert("KHR_texture_transform");
-                }
+            if let Some(tt) = app.and_then(|a| node(a, "textureTransform"))
+                && let Some(ext) = self.texture_transform(tt)
+            {
+                info["extensions"] = json!({"KHR_texture_transform": ext});
+                self.doc.extensions_used.insert("KHR_texture_transform");
             }
             pbr["baseColorTexture"] = info;
         }

@@ -165,9 +165,9 @@ fn crease_normals(mesh: &PolyMesh, face_normals: &[Vec3]) -> Vec<Vec3> {
     let nf = mesh.faces();
     let mut out = vec![Vec3::ZERO; mesh.corners.len()];
     if mesh.crease_angle <= 0.0 {
-        for f in 0..nf {
+        for (f, &n) in face_normals.iter().enumerate() {
             for c in mesh.face_range(f) {
-                out[c] = unit_or_up(face_normals[f]);
+                out[c] = unit_or_up(n);
             }
         }
         return out;
