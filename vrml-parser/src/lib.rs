@@ -158,7 +158,7 @@ pub struct Limits {
     /// [`Document::scene`] may build, checked as it grows, so that PROTOs instantiating
     /// PROTOs fail fast instead of exhausting memory. The budget is this or 32 times the
     /// input's size, whichever is larger. Default 128 MiB (a 30-deep PROTO doubling chain
-    /// then fails in about half a second at about 200 MB resident).
+    /// then fails in under a second at about 210 MB resident).
     pub max_scene_bytes: usize,
     /// Also accept the MPEG-4 BIFS face node types (`Face`, `FDP`, `FaceDefTables`,
     /// `FaceDefMesh`, `FaceDefTransform`, `FAP`, `Viseme`, `Expression`, `FIT`;
