@@ -4,7 +4,16 @@
 use glam::{Quat, Vec2, Vec3};
 use vrml_parser::{FieldValue, NodeId, SceneNode};
 
+// The single values below fall back to the default when the file's value
+// is not finite (1e39 reads as infinity): a NaN in a light or camera would
+// reach the JSON as `null`.
+
 pub fn f32_or(n: &SceneNode, name: &str, default: f32) -> f32 {
+    let v = f32_raw(n, name, default);
+    if v.is_finite() { v } else { default }
+}
+
+fn f32_raw(n: &SceneNode, name: &str, default: f32) -> f32 {
     match n.field(name) {
         Some(FieldValue::SFFloat(v)) => *v,
         Some(FieldValue::SFDouble(v)) => *v as f32,
@@ -36,6 +45,11 @@ pub fn i32_or(n: &SceneNode, name: &str, default: i32) -> i32 {
 }
 
 pub fn vec3_or(n: &SceneNode, name: &str, default: Vec3) -> Vec3 {
+    let v = vec3_raw(n, name, default);
+    if v.is_finite() { v } else { default }
+}
+
+fn vec3_raw(n: &SceneNode, name: &str, default: Vec3) -> Vec3 {
     match n.field(name) {
         Some(FieldValue::SFVec3f(v) | FieldValue::SFColor(v)) => Vec3::from(*v),
         Some(FieldValue::SFVec3d(v)) => Vec3::new(v[0] as f32, v[1] as f32, v[2] as f32),
@@ -45,7 +59,7 @@ pub fn vec3_or(n: &SceneNode, name: &str, default: Vec3) -> Vec3 {
 
 pub fn vec2_or(n: &SceneNode, name: &str, default: Vec2) -> Vec2 {
     match n.field(name) {
-        Some(FieldValue::SFVec2f(v)) => Vec2::from(*v),
+        Some(FieldValue::SFVec2f(v)) if v.iter().all(|c| c.is_finite()) => Vec2::from(*v),
         _ => default,
     }
 }

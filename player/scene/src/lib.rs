@@ -737,6 +737,13 @@ impl Exporter<'_> {
         if prim.indices.is_empty() || prim.positions.is_empty() {
             return Ok(None);
         }
+        if !prim.positions.iter().all(|p| p.is_finite()) {
+            self.warn_once(format!(
+                "{}: left out: a coordinate is not a finite number",
+                label(self.scene, g)
+            ));
+            return Ok(None);
+        }
         self.count_vertices(prim.positions.len(), g)?;
         let d = &mut self.doc;
         let mut attributes =

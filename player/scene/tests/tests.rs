@@ -322,6 +322,46 @@ mod fixtures {
     }
 
     #[test]
+    fn numbers_too_large_for_f32_never_reach_the_gltf() {
+        // 1e39 reads as infinity: the IndexedFaceSet is left out, the light
+        // and the Transform fall back to their defaults, the GLB validates.
+        let text = "#VRML V2.0 utf8\nPointLight { location 1e39 0 0 intensity 1e39 }\n\
+            Transform { translation 0 1e39 0 children [\n\
+            Shape { geometry IndexedFaceSet { coord Coordinate { point [0 0 0, 1e39 0 0, 0 1 0] } coordIndex [0 1 2] } }\n\
+            Shape { geometry Sphere { radius 1e39 } } ] }\n";
+        let scene = vrml_parser::parse(text, "inf.wrl")
+            .unwrap()
+            .scene()
+            .unwrap();
+        let done = export_glb(&scene, &ExportOptions::default(), &mut NoTextures).unwrap();
+        assert!(
+            done.warnings
+                .iter()
+                .any(|w| w.contains("not a finite number")),
+            "{:?}",
+            done.warnings
+        );
+        assert_eq!(
+            done.summary.placed_triangles, 480,
+            "the Sphere at its default radius"
+        );
+        let json = glb_json(&done.bytes);
+        assert!(
+            !serde_json::to_string(&json).unwrap().contains("null"),
+            "{json}"
+        );
+        let dir = out_dir("inf");
+        let glb = dir.join("inf.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        if let Some(r) = check(
+            "numbers_too_large_for_f32_never_reach_the_gltf",
+            &[(glb, None)],
+        ) {
+            assert_eq!(r[0]["errors"], 0, "{}", r[0]);
+        }
+    }
+
+    #[test]
     fn textures_come_through_the_loader_only() {
         let text = "#VRML V2.0 utf8\nShape { appearance Appearance { texture ImageTexture { url [\"missing.png\" \"skin.png\"] } } geometry Box { } }\n";
         let scene = vrml_parser::parse(text, "t.wrl").unwrap().scene().unwrap();
