@@ -82,6 +82,20 @@ pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
                    node: usize,
                    path: &str|
      -> Result<(), ExportError> {
+        // glTF allows one channel per node and path in an animation: the
+        // first ROUTE wins, as the first event of a timestamp does in VRML.
+        if let Some(&slot) = sensor_slot.get(&sensor)
+            && per_sensor[slot]
+                .2
+                .iter()
+                .any(|c| c["target"]["node"] == node && c["target"]["path"] == path)
+        {
+            ex.warn_once(format!(
+                "{}: a second interpolator drives node {node} {path}; left out",
+                label(ex.scene, sensor)
+            ));
+            return Ok(());
+        }
         let i = ex.doc.floats(&input, "SCALAR", 1, true)?;
         let o = ex.doc.floats(&output, kind, width, false)?;
         let slot = *sensor_slot.entry(sensor).or_insert_with(|| {

@@ -237,6 +237,13 @@ mod fixtures {
         let clock = anims.iter().find(|a| a["name"] == "CLOCK").unwrap();
         assert_eq!(clock["extras"]["loop"], true);
         assert_eq!(clock["channels"].as_array().unwrap().len(), 2);
+        assert!(
+            done.warnings
+                .iter()
+                .any(|w| w.contains("a second interpolator drives")),
+            "{:?}",
+            done.warnings
+        );
         let wave = anims.iter().find(|a| a["name"] == "WAVE").unwrap();
         assert_eq!(wave["channels"][0]["target"]["path"], "weights");
         assert!(
