@@ -1,5 +1,7 @@
 //! Parses VRML files and prints what it found, with the parse time:
-//! `cargo run --release -p vrml-parser --example vrml_info -- file.wrl [--decode] [--scene] [--pretty]`.
+//! `cargo run --release -p vrml-parser --example vrml_info -- file.wrl [--decode] [--scene] [--pretty] [--lenient]`.
+//! `--lenient` reads in `Mode::Lenient` and prints the warnings; the last line counts the files
+//! accepted.
 
 use std::time::Instant;
 
@@ -8,11 +10,22 @@ fn main() {
     let scene = args.iter().any(|a| a == "--scene");
     let pretty = args.iter().any(|a| a == "--pretty");
     let decode = args.iter().any(|a| a == "--decode");
+    let limits = if args.iter().any(|a| a == "--lenient") {
+        vrml_parser::Limits::lenient()
+    } else {
+        vrml_parser::Limits::default()
+    };
+    let (mut files, mut accepted) = (0, 0);
     let mut failed = false;
     for path in args.iter().filter(|a| !a.starts_with("--")) {
         let t0 = Instant::now();
-        match vrml_parser::load(path) {
+        files += 1;
+        match vrml_parser::load_with(path, &limits) {
             Ok(doc) => {
+                accepted += 1;
+                for w in doc.warnings() {
+                    println!("  warning: {w}");
+                }
                 let dt = t0.elapsed().as_secs_f64();
                 let mb = doc.text().len() as f64 / 1e6;
                 println!(
@@ -57,5 +70,6 @@ fn main() {
             }
         }
     }
+    println!("accepted {accepted} of {files} files");
     std::process::exit(i32::from(failed));
 }
