@@ -872,6 +872,50 @@ mod vrml_scene {
     }
 
     #[test]
+    fn batch_converts_a_tree_and_one_bad_file_does_not_stop_it() {
+        let dir = scratch("vrml-batch");
+        let input = dir.join("in");
+        std::fs::create_dir_all(input.join("sub")).unwrap();
+        std::fs::write(
+            input.join("box.wrl"),
+            "#VRML V2.0 utf8\nShape { geometry Box { } }\n",
+        )
+        .unwrap();
+        std::fs::write(
+            input.join("sub/cone.wrl"),
+            "#VRML V2.0 utf8\nShape { geometry Cone { } }\nShape { geometry Text { string \"x\" } }\n",
+        )
+        .unwrap();
+        std::fs::write(
+            input.join("sub/bad.wrl"),
+            "#VRML V2.0 utf8\nShape { geometry [ }\n",
+        )
+        .unwrap();
+        let out = dir.join("out");
+        let o = facekit(&["convert", "--batch", &s(&input), &s(&out)]);
+        // Some file failed: exit 3 after the whole tree, with the table.
+        assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
+        let table = stdout(&o);
+        let row = |label: &str| -> u64 {
+            let line = table
+                .lines()
+                .find(|l| l.trim_start().starts_with(label))
+                .unwrap_or_else(|| panic!("no {label} row: {table}"));
+            let rest = line.trim_start()[label.len()..].split_whitespace().next();
+            rest.and_then(|n| n.parse().ok())
+                .unwrap_or_else(|| panic!("{line}"))
+        };
+        assert_eq!(row("files"), 3, "{table}");
+        assert_eq!(row("converted"), 2, "{table}");
+        assert_eq!(row("of which with warnings"), 1, "{table}");
+        assert_eq!(row("failed"), 1, "{table}");
+        assert!(table.contains("sub/bad.wrl: "), "{table}");
+        check_scene_glb(&out.join("box.glb"));
+        check_scene_glb(&out.join("sub/cone.glb"));
+        assert!(!out.join("sub/bad.glb").exists());
+    }
+
+    #[test]
     fn corpus_wuson_converts_to_a_valid_glb() {
         let Some(corpus) = corpus("corpus_wuson_converts_to_a_valid_glb") else {
             return;
