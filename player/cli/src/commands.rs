@@ -53,7 +53,11 @@ pub fn run(command: Command) -> Result<()> {
         Command::Play(args) => play(&args),
         Command::Say(args) => crate::say::run(&args),
         Command::Render(args) => render(&args),
-        Command::Convert { model, out, batch: true } => crate::scene::batch(&model, &out),
+        Command::Convert {
+            model,
+            out,
+            batch: true,
+        } => crate::scene::batch(&model, &out),
         Command::Convert { model, out, .. } => convert(&model, &out),
         Command::Import(args) => import(args.kind),
         Command::Compose(args) => crate::compose::run(&args),
