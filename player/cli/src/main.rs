@@ -38,7 +38,7 @@ Exit codes:
   3  an input file is malformed (the message says file:line:column)
   4  an input file or plugin does not exist or cannot be opened
 
-MODEL is a facekit face model file (.wrl, .wrl.gz), a CANDIDE-3 .wfm, or `demo` (the built-in face); a .wrl that is not a face model is imported as a plain VRML97 scene (meshes only, no FDP).
+MODEL is a facekit face model file (.wrl, .wrl.gz), a CANDIDE-3 .wfm, or `demo` (the built-in face); a .wrl that is not a face model is imported as a plain VRML97 scene (meshes only, no FDP); `convert SCENE.wrl OUT.glb` exports such a scene whole (every geometry node, materials, hierarchy, cameras, lights, animations), and `convert --batch IN_DIR OUT_DIR` a folder tree.
 OUT decides what is written: a folder (ending in /) of PNG frames, a .png contact sheet, or a .glb.";
 
 /// Plays MPEG-4 facial animation (FAP streams) on faces.
