@@ -60,6 +60,8 @@ pub fn run(command: Command) -> Result<()> {
         } => crate::scene::batch(&model, &out),
         Command::Convert { model, out, .. } => convert(&model, &out),
         Command::Import(args) => import(args.kind),
+        Command::Clone(args) => crate::clone::run(&args),
+        Command::Fdp { command } => crate::clone::fdp(&command),
         Command::Compose(args) => crate::compose::run(&args),
         Command::Plugins {
             command: PluginsCommand::List,

@@ -18,6 +18,7 @@ macro_rules! say {
 }
 
 mod check;
+mod clone;
 mod commands;
 mod compose;
 mod fail;
@@ -84,6 +85,14 @@ pub enum Command {
     },
     /// Import a face made elsewhere into a facekit face model file.
     Import(ImportArgs),
+    /// Copy every FAT of a SOURCE face onto a TARGET face (Facial Motion Cloning), or make
+    /// the cloning grid of several faces (--grid).
+    Clone(clone::CloneArgs),
+    /// Feature points (FDP): `fdp suggest` proposes them from a face's geometry.
+    Fdp {
+        #[command(subcommand)]
+        command: clone::FdpCommand,
+    },
     /// Compose a neutral face and morph target files (FAPs, visemes, expressions) into a face
     /// model with FATs.
     Compose(compose::ComposeArgs),

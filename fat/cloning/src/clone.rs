@@ -1,0 +1,632 @@
+//! The cloning itself: alignment, the source triangulations, the weights
+//! of every target vertex, and the tables built from them.
+
+use std::collections::{BTreeMap, BTreeSet, HashSet};
+
+use fat::{FaceAnimationTable, FaceModel, FeaturePoint, MeshTable, TransformRole, TransformTable};
+use glam::{Mat3, Vec2, Vec3};
+
+use crate::error::{CloneError, Which};
+use crate::space::{Layer, Line, Prepared, Side, across, transform_worlds};
+use crate::surface::Surface;
+use crate::tri::Tri;
+
+/// A face with the cloned tables, and what was done.
+#[derive(Clone, Debug)]
+pub struct Cloned {
+    /// The target's geometry, FDP and transforms with the cloned FATs.
+    pub model: FaceModel,
+    /// What the cloning made and left out.
+    pub report: CloneReport,
+}
+
+/// What [`clone_face`] made.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct CloneReport {
+    /// FATs written (one per source FAT that moves something on the target).
+    pub fats: usize,
+    /// Mesh tables written.
+    pub mesh_tables: usize,
+    /// Transform tables written.
+    pub transform_tables: usize,
+    /// Target vertices that some table moves.
+    pub moved_vertices: usize,
+    /// What was left out, and why.
+    pub notes: Vec<String>,
+}
+
+/// One source vertex at a point of a triangulation.
+#[derive(Clone, Copy, Debug)]
+struct SourceVertex {
+    global: u32,
+    side: Side,
+    norm: Vec3,
+}
+
+/// The source's vertices, flat over its meshes.
+struct Flat {
+    norm: Vec<Vec3>,
+    uv: Vec<Vec2>,
+    side: Vec<Side>,
+    /// The cylinder's radius at the nose: angles times it are lengths.
+    radius: f32,
+}
+
+/// The triangulated source vertices of one layer.
+struct Layered {
+    tri: Tri,
+    copies: Vec<Vec<SourceVertex>>,
+    surface: Surface,
+}
+
+impl Layered {
+    /// The source vertices and weights a target vertex takes its motion
+    /// from: at `p` in the alignment space, on side `side`; `norm` is its
+    /// aligned position in the normalised space.
+    fn weights(
+        &self,
+        flat: &Flat,
+        p: Vec2,
+        side: Side,
+        norm: Vec3,
+        scratch: &mut Vec<(usize, f32)>,
+        out: &mut Vec<(u32, f32)>,
+    ) {
+        self.weights_2d(p, side, norm, scratch, out);
+        // A fold of the alignment space: the corners are much farther
+        // apart on the face than in the projection.
+        let (mut spread3, mut spread2) = (0.0f32, 0.0f32);
+        for (i, &(a, _)) in out.iter().enumerate() {
+            for &(b, _) in &out[i + 1..] {
+                let (a, b) = (a as usize, b as usize);
+                spread3 = spread3.max((flat.norm[a] - flat.norm[b]).length());
+                let d = flat.uv[a] - flat.uv[b];
+                spread2 = spread2.max(Vec2::new(d.x * flat.radius, d.y).length());
+            }
+        }
+        if spread3 > 3.0 * spread2 + 1e-4 {
+            let accept = |t: &[u32; 3]| match side {
+                Some((id, s)) if s != 0 => {
+                    t.iter().all(|&g| flat.side[g as usize] != Some((id, -s)))
+                }
+                _ => true,
+            };
+            if let Some((t, w)) = self.surface.nearest(&flat.norm, norm, &accept) {
+                out.clear();
+                out.extend(t.into_iter().zip(w).filter(|x| x.1 > 0.0));
+            }
+        }
+    }
+
+    fn weights_2d(
+        &self,
+        p: Vec2,
+        side: Side,
+        norm: Vec3,
+        scratch: &mut Vec<(usize, f32)>,
+        out: &mut Vec<(u32, f32)>,
+    ) {
+        out.clear();
+        self.tri.weights(p, scratch);
+        for &(h, w) in scratch.iter() {
+            let Some(copies) = self.copies.get(h) else {
+                continue;
+            };
+            if copies.is_empty() || w == 0.0 {
+                continue;
+            }
+            // Copies on the vertex's own side first, then those on no side,
+            // then any; among those, the one nearest in the facial space
+            // (which makes a face cloned onto itself exact).
+            let pick = |f: &dyn Fn(&SourceVertex) -> bool| {
+                copies
+                    .iter()
+                    .filter(|c| f(c))
+                    .min_by(|a, b| {
+                        (a.norm - norm)
+                            .length_squared()
+                            .total_cmp(&(b.norm - norm).length_squared())
+                    })
+                    .copied()
+            };
+            let chosen = match side {
+                Some((_, s)) if s != 0 => pick(&|c| c.side == side)
+                    .or_else(|| pick(&|c| matches!(c.side, None | Some((_, 0)))))
+                    .or_else(|| pick(&|_| true)),
+                _ => pick(&|_| true),
+            };
+            if let Some(c) = chosen {
+                out.push((c.global, w));
+            }
+        }
+    }
+}
+
+/// Moves the target's alignment space onto the source's: feature points
+/// exactly, everything else by the barycentric pull of the three feature
+/// points around it.
+struct Aligner {
+    /// Per side variant (none, above, below): the triangulation of the
+    /// target's feature points and each point's offset to the source's.
+    variants: Vec<(Side, Tri, Vec<(Vec2, Vec3)>)>,
+}
+
+impl Aligner {
+    fn new(t: &Prepared, s: &Prepared) -> Result<Aligner, CloneError> {
+        let mut variants = Vec::new();
+        for side in [None, Some((0, 1)), Some((0, -1))] {
+            let mut tri = Tri::new();
+            let mut offsets: Vec<(Vec2, Vec3)> = Vec::new();
+            for (fp, tp) in &t.fp_uv {
+                let Some(sp) = s.fp_uv.get(fp) else { continue };
+                if across(*fp, side) {
+                    continue;
+                }
+                let i = tri.insert(*tp).map_err(|what| CloneError::Triangulation {
+                    which: Which::Target,
+                    what,
+                })?;
+                if i == offsets.len() {
+                    let n3 = s.normalise(s.fp_world[fp]) - t.normalise(t.fp_world[fp]);
+                    offsets.push((*sp - *tp, n3));
+                }
+            }
+            tri.finish();
+            variants.push((side, tri, offsets));
+        }
+        Ok(Aligner { variants })
+    }
+
+    /// The aligned position of a target point at `p` (alignment space)
+    /// and `n` (normalised space) on side `side`.
+    fn align(&self, p: Vec2, n: Vec3, side: Side, scratch: &mut Vec<(usize, f32)>) -> (Vec2, Vec3) {
+        let variant = match side {
+            Some((_, 1)) => &self.variants[1],
+            Some((_, -1)) => &self.variants[2],
+            _ => &self.variants[0],
+        };
+        variant.1.weights(p, scratch);
+        let (mut d2, mut d3) = (Vec2::ZERO, Vec3::ZERO);
+        for &(i, w) in scratch.iter() {
+            if let Some((a, b)) = variant.2.get(i) {
+                d2 += *a * w;
+                d3 += *b * w;
+            }
+        }
+        (p + d2, n + d3)
+    }
+}
+
+/// Keeps an aligned point on its own side of the source's line, so that
+/// it is located among the triangles of its own lip or lid.
+fn keep_side(p: Vec2, side: Side, lines: &[Line]) -> Vec2 {
+    let Some((id, s)) = side else { return p };
+    if s == 0 {
+        return p;
+    }
+    let Some(line) = lines.iter().find(|l| l.id == id) else {
+        return p;
+    };
+    let v = line.v_at(p.x);
+    let eps = 1e-4 * line.band.max(1e-3);
+    match s {
+        1 if p.y < v + eps => Vec2::new(p.x, v + eps),
+        -1 if p.y > v - eps => Vec2::new(p.x, v - eps),
+        _ => p,
+    }
+}
+
+/// The source's lines with the points where its upper and lower halves
+/// touch (vertices of both sides at one position) added, so that the
+/// constraint follows the real contact line of a closed mouth.
+fn source_lines(model: &FaceModel, s: &Prepared) -> Vec<Line> {
+    let mut lines = s.lines.clone();
+    for line in &mut lines {
+        let mut up = HashSet::new();
+        let mut down = HashSet::new();
+        for (m, sides) in s.sides.iter().enumerate() {
+            if s.layers[m] != Layer::Skin || model.meshes[m].positions.is_empty() {
+                continue;
+            }
+            for (v, side) in sides.iter().enumerate() {
+                let key = (s.uv[m][v].x.to_bits(), s.uv[m][v].y.to_bits());
+                match side {
+                    Some((id, 1)) if *id == line.id => {
+                        up.insert(key);
+                    }
+                    Some((id, -1)) if *id == line.id => {
+                        down.insert(key);
+                    }
+                    _ => {}
+                }
+            }
+        }
+        for k in up.intersection(&down) {
+            line.points
+                .push(Vec2::new(f32::from_bits(k.0), f32::from_bits(k.1)));
+        }
+        line.points.sort_by(|a, b| a.x.total_cmp(&b.x));
+        line.points
+            .dedup_by(|a, b| (*a - *b).length_squared() < 1e-14);
+    }
+    lines
+}
+
+fn build_layer(
+    model: &FaceModel,
+    s: &Prepared,
+    include: &dyn Fn(usize) -> bool,
+    layer: Layer,
+    offsets: &[usize],
+    lines: &[Line],
+    flat: &Flat,
+) -> Result<Option<Layered>, CloneError> {
+    let mut tri = Tri::new();
+    let mut copies: Vec<Vec<SourceVertex>> = Vec::new();
+    let tri_err = |what| CloneError::Triangulation {
+        which: Which::Source,
+        what,
+    };
+    let mut all: Vec<(Vec2, SourceVertex)> = Vec::new();
+    let mut tris = Vec::new();
+    for (m, mesh) in model.meshes.iter().enumerate() {
+        if !include(m) {
+            continue;
+        }
+        let n = mesh.positions.len() as u32;
+        tris.extend(
+            mesh.triangles
+                .iter()
+                .filter(|t| t.iter().all(|&i| i < n))
+                .map(|t| t.map(|i| offsets[m] as u32 + i)),
+        );
+        for v in 0..mesh.positions.len() {
+            let copy = SourceVertex {
+                global: (offsets[m] + v) as u32,
+                side: s.sides[m][v],
+                norm: s.norm[m][v],
+            };
+            if !s.uv[m][v].is_finite() {
+                continue;
+            }
+            let h = tri.insert(s.uv[m][v]).map_err(tri_err)?;
+            if copies.len() <= h {
+                copies.resize(h + 1, Vec::new());
+            }
+            copies[h].push(copy);
+            all.push((s.uv[m][v], copy));
+        }
+    }
+    if all.is_empty() {
+        return Ok(None);
+    }
+    if layer == Layer::Skin {
+        for line in lines {
+            let mut handles = Vec::new();
+            for &p in &line.points {
+                let h = tri.insert(p).map_err(tri_err)?;
+                if copies.len() <= h {
+                    copies.resize(h + 1, Vec::new());
+                }
+                if copies[h].is_empty() {
+                    // A line point between vertices: each side's nearest vertex.
+                    for want in [1i8, -1] {
+                        let best = all
+                            .iter()
+                            .filter(|(_, c)| c.side == Some((line.id, want)))
+                            .min_by(|a, b| {
+                                (a.0 - p)
+                                    .length_squared()
+                                    .total_cmp(&(b.0 - p).length_squared())
+                            });
+                        if let Some((_, c)) = best {
+                            copies[h].push(*c);
+                        }
+                    }
+                    if copies[h].is_empty()
+                        && let Some((_, c)) = all.iter().min_by(|a, b| {
+                            (a.0 - p)
+                                .length_squared()
+                                .total_cmp(&(b.0 - p).length_squared())
+                        })
+                    {
+                        copies[h].push(*c);
+                    }
+                }
+                handles.push(h);
+            }
+            for w in handles.windows(2) {
+                tri.constrain(w[0], w[1]);
+            }
+        }
+    }
+    tri.finish();
+    copies.resize(tri.len().max(copies.len()), Vec::new());
+    Ok(Some(Layered {
+        tri,
+        copies,
+        surface: Surface::new(&flat.norm, tris),
+    }))
+}
+
+/// How a target mesh gets its motion.
+enum Source {
+    /// Per vertex: source vertices and weights.
+    PerVertex(Vec<Vec<(u32, f32)>>),
+    /// Every vertex moves as the skin at one point (lower teeth and tongue
+    /// follow the chin when the source has none of their own).
+    Rigid(Vec<(u32, f32)>, Vec3),
+    /// Nothing moves it.
+    None,
+}
+
+/// Copies every FAT of `source` onto `target`: the result is `target`'s
+/// geometry, FDP and transforms with tables cloned from `source`'s (the
+/// target's own FATs are replaced).
+///
+/// Both faces need the feature points of [`crate::REQUIRED_POINTS`]
+/// (and one eye's two lids); a face that lacks some gives
+/// [`CloneError::MissingFeaturePoints`] naming them.
+pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, CloneError> {
+    let s = Prepared::new(source, Which::Source)?;
+    let t = Prepared::new(target, Which::Target)?;
+    let mut report = CloneReport::default();
+
+    // The source vertices, flat.
+    let mut offsets = Vec::with_capacity(source.meshes.len());
+    let mut total = 0usize;
+    for m in &source.meshes {
+        offsets.push(total);
+        total += m.positions.len();
+    }
+    let lines = source_lines(source, &s);
+    let flat = Flat {
+        norm: s.norm.iter().flatten().copied().collect(),
+        uv: s.uv.iter().flatten().copied().collect(),
+        side: s.sides.iter().flatten().copied().collect(),
+        radius: s.cylinder,
+    };
+    let mut layers: BTreeMap<Layer, Layered> = BTreeMap::new();
+    for layer in [
+        Layer::Skin,
+        Layer::Eyes,
+        Layer::UpperMouth,
+        Layer::LowerMouth,
+    ] {
+        let include = |m: usize| s.layers[m] == layer;
+        if let Some(l) = build_layer(source, &s, &include, layer, &offsets, &lines, &flat)? {
+            layers.insert(layer, l);
+        }
+    }
+    // A target mesh named like a source mesh of its layer (the same face,
+    // remeshed) takes motion from that mesh only, so surfaces that overlap
+    // in the alignment space (lids over the eye, ears) stay apart.
+    let mut by_name: BTreeMap<&str, Layered> = BTreeMap::new();
+    for (m, mesh) in source.meshes.iter().enumerate() {
+        let named = target
+            .meshes
+            .iter()
+            .enumerate()
+            .any(|(tm, tmesh)| tmesh.name == mesh.name && t.layers[tm] == s.layers[m]);
+        if !named || mesh.name.is_empty() || by_name.contains_key(mesh.name.as_str()) {
+            continue;
+        }
+        if source.meshes.iter().filter(|o| o.name == mesh.name).count() > 1 {
+            continue;
+        }
+        let include = |k: usize| k == m;
+        if let Some(l) = build_layer(source, &s, &include, s.layers[m], &offsets, &lines, &flat)? {
+            by_name.insert(mesh.name.as_str(), l);
+        }
+    }
+    let skin = layers
+        .get(&Layer::Skin)
+        .ok_or(CloneError::NoSourceSurface)?;
+
+    // Where each target vertex takes its motion from.
+    let aligner = Aligner::new(&t, &s)?;
+    let mut scratch = Vec::new();
+    let mut sources = Vec::with_capacity(target.meshes.len());
+    for (m, mesh) in target.meshes.iter().enumerate() {
+        let layer = t.layers[m];
+        let own = by_name
+            .get(mesh.name.as_str())
+            .or_else(|| layers.get(&layer));
+        let src = if let Some(l) = own {
+            let mut per = Vec::with_capacity(mesh.positions.len());
+            for v in 0..mesh.positions.len() {
+                let side = t.sides[m][v];
+                let (p, n) = aligner.align(t.uv[m][v], t.norm[m][v], side, &mut scratch);
+                let p = keep_side(p, side, &lines);
+                let mut w = Vec::new();
+                l.weights(&flat, p, side, n, &mut scratch, &mut w);
+                per.push(w);
+            }
+            Source::PerVertex(per)
+        } else if layer == Layer::LowerMouth {
+            let chin = [FeaturePoint::new(2, 10), FeaturePoint::new(2, 1)]
+                .into_iter()
+                .find(|fp| s.fp_uv.contains_key(fp) && t.fp_world.contains_key(fp));
+            match chin {
+                Some(fp) => {
+                    let mut w = Vec::new();
+                    let n = s.normalise(s.fp_world[&fp]);
+                    skin.weights(&flat, s.fp_uv[&fp], None, n, &mut scratch, &mut w);
+                    report.notes.push(format!(
+                        "mesh {:?}: the source has no lower teeth or tongue; it follows the chin ({fp})",
+                        mesh.name
+                    ));
+                    Source::Rigid(w, t.unit_at(t.fp_world[&fp]))
+                }
+                None => Source::None,
+            }
+        } else {
+            if !mesh.positions.is_empty() {
+                report.notes.push(format!(
+                    "mesh {:?} ({layer:?}): the source has no part of this kind; no vertex table moves it",
+                    mesh.name
+                ));
+            }
+            Source::None
+        };
+        sources.push(src);
+    }
+
+    // Transforms by role.
+    let s_worlds = transform_worlds(source);
+    let t_worlds = transform_worlds(target);
+    let pivot = |worlds: &[glam::Mat4], model: &FaceModel, i: usize| {
+        worlds[i].transform_point3(model.transforms[i].center)
+    };
+    let target_of_role = |role: TransformRole| {
+        (role != TransformRole::Other)
+            .then(|| target.transforms.iter().position(|t| t.role == role))
+            .flatten()
+    };
+
+    let s_linear: Vec<Mat3> = s.world.iter().map(|w| Mat3::from_mat4(*w)).collect();
+    let scale_eps = 1e-6 * t.fapu.es0;
+    let mut moved: BTreeSet<(usize, u32)> = BTreeSet::new();
+    let mut fats = Vec::new();
+    let mut dropped_roles = BTreeSet::new();
+    for fat in &source.fats {
+        let mut borders: Vec<f32> = fat
+            .meshes
+            .iter()
+            .flat_map(|m| m.borders.iter().copied())
+            .filter(|b| b.is_finite())
+            .collect();
+        borders.push(0.0);
+        borders.sort_by(f32::total_cmp);
+        borders.dedup();
+        // Normalised source motion per border, dense over the flat vertices.
+        let mut motion = vec![vec![Vec3::ZERO; total]; borders.len()];
+        let mut any = false;
+        for table in &fat.meshes {
+            let ms = table.mesh;
+            if ms >= source.meshes.len() || table.borders.is_empty() {
+                continue;
+            }
+            for (j, &v) in table.vertices.iter().enumerate() {
+                let v = v as usize;
+                if v >= source.meshes[ms].positions.len() {
+                    continue;
+                }
+                let unit = s.units[ms][v];
+                for (k, &b) in borders.iter().enumerate() {
+                    let d = s_linear[ms] * table.displacement_at(j, b);
+                    if d != Vec3::ZERO {
+                        any = true;
+                        motion[k][offsets[ms] + v] += d / unit;
+                    }
+                }
+            }
+        }
+        let mut out = FaceAnimationTable {
+            target: fat.target,
+            meshes: Vec::new(),
+            transforms: Vec::new(),
+        };
+        if any {
+            for (m, src) in sources.iter().enumerate() {
+                let mut vertices = Vec::new();
+                let mut by_vertex: Vec<Vec<Vec3>> = Vec::new();
+                let n = target.meshes[m].positions.len();
+                let mut push = |v: usize, w: &[(u32, f32)], unit: Vec3| {
+                    let mut ds = Vec::with_capacity(borders.len());
+                    let mut big = false;
+                    for per_border in &motion {
+                        let mut d = Vec3::ZERO;
+                        for &(g, wt) in w {
+                            d += per_border[g as usize] * wt;
+                        }
+                        let local = t.to_local[m] * (d * unit);
+                        big |= local.abs().max_element() > scale_eps;
+                        ds.push(local);
+                    }
+                    if big {
+                        vertices.push(v as u32);
+                        by_vertex.push(ds);
+                    }
+                };
+                match src {
+                    Source::PerVertex(per) => {
+                        for (v, w) in per.iter().enumerate() {
+                            push(v, w, t.units[m][v]);
+                        }
+                    }
+                    Source::Rigid(w, unit) => {
+                        for v in 0..n {
+                            push(v, w, *unit);
+                        }
+                    }
+                    Source::None => {}
+                }
+                if vertices.is_empty() {
+                    continue;
+                }
+                let mut displacements = Vec::with_capacity(vertices.len() * borders.len());
+                for k in 0..borders.len() {
+                    for ds in &by_vertex {
+                        // The border 0 is the neutral face: exactly no motion.
+                        displacements.push(if borders[k] == 0.0 { Vec3::ZERO } else { ds[k] });
+                    }
+                }
+                moved.extend(vertices.iter().map(|&v| (m, v)));
+                out.meshes.push(MeshTable {
+                    mesh: m,
+                    borders: borders.clone(),
+                    vertices,
+                    displacements,
+                });
+            }
+        }
+        for tt in &fat.transforms {
+            let Some(st) = source.transforms.get(tt.transform) else {
+                continue;
+            };
+            let Some(ti) = target_of_role(st.role) else {
+                dropped_roles.insert(format!("{:?}", st.role));
+                continue;
+            };
+            let ratio = t.unit_at(pivot(&t_worlds, target, ti))
+                / s.unit_at(pivot(&s_worlds, source, tt.transform));
+            out.transforms.push(TransformTable {
+                transform: ti,
+                borders: tt.borders.clone(),
+                rotations: tt.rotations.clone(),
+                translations: tt.translations.iter().map(|d| *d * ratio).collect(),
+                scales: tt.scales.clone(),
+            });
+        }
+        if out.meshes.is_empty() && out.transforms.is_empty() {
+            report.notes.push(format!(
+                "{:?}: moves nothing on the target; left out",
+                fat.target
+            ));
+            continue;
+        }
+        report.mesh_tables += out.meshes.len();
+        report.transform_tables += out.transforms.len();
+        fats.push(out);
+    }
+    for role in dropped_roles {
+        report.notes.push(format!(
+            "the target has no {role} transform: the source's tables for it are left out"
+        ));
+    }
+    report.fats = fats.len();
+    report.moved_vertices = moved.len();
+
+    let mut model = target.clone();
+    model.fats = fats;
+    model
+        .metadata
+        .insert("cloning.source".into(), source.name.clone());
+    model.metadata.insert(
+        "cloning.method".into(),
+        "fat-cloning: FAPU-normalised motion, cylindrical alignment, constrained Delaunay interpolation".into(),
+    );
+    model.validate().map_err(CloneError::Invalid)?;
+    Ok(Cloned { model, report })
+}

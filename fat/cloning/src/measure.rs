@@ -1,0 +1,216 @@
+//! Measuring cloning: a face cloned onto a remeshed (subdivided), rescaled
+//! and non-uniformly stretched copy of itself should reproduce its own
+//! targets, stretched. [`remeshed_copy`] makes the copy and remembers where
+//! each of its vertices came from; [`accuracy`] compares the cloned tables
+//! with the source's, per FAT, in the target's local FAPU.
+
+use std::collections::HashMap;
+
+use fat::{FaceModel, FatTarget, FeaturePointBinding, Mesh};
+use glam::{Vec2, Vec3};
+
+use crate::CloneError;
+use crate::space::Prepared;
+
+/// Where a vertex of the copy came from: the mean of these vertices of the
+/// same mesh of the original (one for a kept vertex, two for an edge's
+/// midpoint).
+pub type Origin = Vec<u32>;
+
+/// Multiplies every position, pivot, translation and fixed feature point
+/// of `model` by `factor` per axis (about the origin), and its FAPU
+/// override to match. Transforms' rotations are kept, so `factor` should
+/// be uniform for a model whose neutral transforms rotate.
+pub fn stretch(model: &mut FaceModel, factor: Vec3) {
+    for m in &mut model.meshes {
+        for p in &mut m.positions {
+            *p *= factor;
+        }
+        m.normals.clear();
+    }
+    for t in &mut model.transforms {
+        t.translation *= factor;
+        t.center *= factor;
+    }
+    for b in model.fdp.points.values_mut() {
+        if let FeaturePointBinding::Position(p) = b {
+            *p *= factor;
+        }
+    }
+    for fat in &mut model.fats {
+        for t in &mut fat.meshes {
+            for d in &mut t.displacements {
+                *d *= factor;
+            }
+        }
+        for t in &mut fat.transforms {
+            for d in &mut t.translations {
+                *d *= factor;
+            }
+        }
+    }
+    if let Some(f) = &mut model.fapu_override {
+        f.es0 *= factor.x;
+        f.mw0 *= factor.x;
+        f.ens0 *= factor.y;
+        f.mns0 *= factor.y;
+        f.irisd0 *= factor.y;
+    }
+}
+
+/// Splits every triangle into four at its edges' midpoints. Vertices keep
+/// their indices (so the FDP stays bound), midpoints follow; the FATs are
+/// dropped (the copy is a target). Returns the copy and, per mesh, the
+/// [`Origin`] of each vertex.
+pub fn subdivide(model: &FaceModel) -> (FaceModel, Vec<Vec<Origin>>) {
+    let mut out = model.clone();
+    out.fats.clear();
+    let mut origins = Vec::new();
+    for mesh in &mut out.meshes {
+        let n = mesh.positions.len();
+        let mut origin: Vec<Origin> = (0..n as u32).map(|v| vec![v]).collect();
+        let uv = mesh.tex_triangles.is_empty() && mesh.tex_coords.len() == n;
+        if !uv {
+            mesh.tex_coords.clear();
+            mesh.tex_triangles.clear();
+            mesh.material.texture = None;
+        }
+        let mut mids: HashMap<(u32, u32), u32> = HashMap::new();
+        let mut tris = Vec::with_capacity(mesh.triangles.len() * 4);
+        let Mesh {
+            positions,
+            tex_coords,
+            triangles,
+            ..
+        } = mesh;
+        for t in triangles.iter() {
+            let mut mid = |a: u32, b: u32| {
+                *mids.entry((a.min(b), a.max(b))).or_insert_with(|| {
+                    positions.push((positions[a as usize] + positions[b as usize]) * 0.5);
+                    if uv {
+                        let c: Vec2 = (tex_coords[a as usize] + tex_coords[b as usize]) * 0.5;
+                        tex_coords.push(c);
+                    }
+                    origin.push(vec![a, b]);
+                    (positions.len() - 1) as u32
+                })
+            };
+            let [a, b, c] = *t;
+            let (ab, bc, ca) = (mid(a, b), mid(b, c), mid(c, a));
+            tris.extend([[a, ab, ca], [ab, b, bc], [ca, bc, c], [ab, bc, ca]]);
+        }
+        *triangles = tris;
+        mesh.normals.clear();
+        origins.push(origin);
+    }
+    (out, origins)
+}
+
+/// [`subdivide`] then [`stretch`] by `factor`: the target of the accuracy
+/// measurement.
+pub fn remeshed_copy(model: &FaceModel, factor: Vec3) -> (FaceModel, Vec<Vec<Origin>>) {
+    let (mut copy, origins) = subdivide(model);
+    stretch(&mut copy, factor);
+    (copy, origins)
+}
+
+/// How well one FAT was reproduced, in the target's local FAPU.
+#[derive(Clone, Debug, PartialEq)]
+pub struct FatAccuracy {
+    /// The FAT.
+    pub target: FatTarget,
+    /// The value the tables were compared at (the outermost border).
+    pub value: f32,
+    /// Vertices compared (those the expected or the cloned table moves).
+    pub vertices: usize,
+    /// Mean error over those vertices, as a fraction of the local FAPU
+    /// distances (the error per axis over the region's FAPU distance on that
+    /// axis, then its length).
+    pub mean: f32,
+    /// The worst vertex's error, likewise.
+    pub worst: f32,
+    /// Where the worst error is: mesh and vertex of the copy.
+    pub worst_at: (usize, u32),
+    /// The largest expected displacement, likewise (how far the FAT moves).
+    pub largest_motion: f32,
+}
+
+fn displacements(model: &FaceModel, target: FatTarget, value: f32) -> Vec<Vec<Vec3>> {
+    let mut out: Vec<Vec<Vec3>> = model
+        .meshes
+        .iter()
+        .map(|m| vec![Vec3::ZERO; m.positions.len()])
+        .collect();
+    for fat in model.fats.iter().filter(|f| f.target == target) {
+        for t in &fat.meshes {
+            if let Some(o) = out.get_mut(t.mesh) {
+                t.accumulate(value, 1.0, o);
+            }
+        }
+    }
+    out
+}
+
+/// Compares the tables of `cloned` (cloned from `source` onto a
+/// [`remeshed_copy`] made with `factor` and `origins`) with `source`'s own,
+/// stretched: one row per FAT of the source that moves vertices.
+pub fn accuracy(
+    source: &FaceModel,
+    cloned: &FaceModel,
+    origins: &[Vec<Origin>],
+    factor: Vec3,
+) -> Result<Vec<FatAccuracy>, CloneError> {
+    let t = Prepared::new(cloned, crate::Which::Target)?;
+    let mut rows = Vec::new();
+    let mut seen = std::collections::BTreeSet::new();
+    for fat in &source.fats {
+        if !seen.insert(fat.target) || fat.meshes.is_empty() {
+            continue;
+        }
+        let value = fat
+            .meshes
+            .iter()
+            .flat_map(|m| m.borders.iter().copied())
+            .max_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap_or(0.0);
+        if value == 0.0 {
+            continue;
+        }
+        let src = displacements(source, fat.target, value);
+        let got = displacements(cloned, fat.target, value);
+        let (mut sum, mut worst, mut largest, mut n) = (0.0f64, 0.0f32, 0.0f32, 0usize);
+        let mut worst_at = (0, 0);
+        for (m, origin) in origins.iter().enumerate() {
+            for (v, o) in origin.iter().enumerate() {
+                let expected =
+                    o.iter().map(|&i| src[m][i as usize]).sum::<Vec3>() / o.len() as f32 * factor;
+                let cloned = got[m][v];
+                let tiny = 1e-6 * t.fapu.es0;
+                if expected.abs().max_element() <= tiny && cloned.abs().max_element() <= tiny {
+                    continue;
+                }
+                let unit = t.units[m][v];
+                let e = ((cloned - expected) / unit).length();
+                sum += f64::from(e);
+                if e > worst {
+                    worst = e;
+                    worst_at = (m, v as u32);
+                }
+                largest = largest.max((expected / unit).length());
+                n += 1;
+            }
+        }
+        if n > 0 {
+            rows.push(FatAccuracy {
+                target: fat.target,
+                value,
+                vertices: n,
+                mean: (sum / n as f64) as f32,
+                worst,
+                worst_at,
+                largest_motion: largest,
+            });
+        }
+    }
+    Ok(rows)
+}

@@ -1,0 +1,283 @@
+//! fat-cloning's integration tests: identity and linearity (proptest), the
+//! accuracy on a remeshed, stretched copy, errors, the corpus faces, and
+//! suggested feature points.
+
+use fat::{FaceAnimationTable, FaceModel, FatTarget, FeaturePoint, MeshTable};
+use fat_cloning::{CloneError, clone_face, measure};
+use glam::Vec3;
+use proptest::prelude::*;
+
+fn demo() -> FaceModel {
+    facekit_demo::face()
+}
+
+/// The demo face with one random low-level table on the skin and lips.
+fn with_table(base: &FaceModel, moves: &[(usize, u32, Vec3)]) -> FaceModel {
+    let mut face = base.clone();
+    face.fats.clear();
+    let mut per_mesh: std::collections::BTreeMap<usize, Vec<(u32, Vec3)>> = Default::default();
+    for &(m, v, d) in moves {
+        let n = face.meshes[m].positions.len() as u32;
+        per_mesh.entry(m).or_default().push((v % n, d));
+    }
+    let mut meshes = Vec::new();
+    for (mesh, mut list) in per_mesh {
+        list.sort_by_key(|x| x.0);
+        list.dedup_by_key(|x| x.0);
+        let vertices: Vec<u32> = list.iter().map(|x| x.0).collect();
+        let mut displacements = vec![Vec3::ZERO; vertices.len()];
+        displacements.extend(list.iter().map(|x| x.1));
+        meshes.push(MeshTable {
+            mesh,
+            borders: vec![0.0, 1000.0],
+            vertices,
+            displacements,
+        });
+    }
+    face.fats.push(FaceAnimationTable {
+        target: FatTarget::LowLevel(3),
+        meshes,
+        transforms: vec![],
+    });
+    face.validate().unwrap();
+    face
+}
+
+fn table_at(model: &FaceModel, value: f32) -> Vec<Vec<Vec3>> {
+    let mut out: Vec<Vec<Vec3>> = model
+        .meshes
+        .iter()
+        .map(|m| vec![Vec3::ZERO; m.positions.len()])
+        .collect();
+    for fat in &model.fats {
+        for t in &fat.meshes {
+            t.accumulate(value, 1.0, &mut out[t.mesh]);
+        }
+    }
+    out
+}
+
+fn skin_meshes(face: &FaceModel) -> Vec<usize> {
+    ["Skin", "Lips"]
+        .iter()
+        .map(|n| face.meshes.iter().position(|m| m.name == *n).unwrap())
+        .collect()
+}
+
+fn moves() -> impl Strategy<Value = Vec<(usize, u32, Vec3)>> {
+    prop::collection::vec(
+        (
+            0usize..2,
+            any::<u32>(),
+            (-0.05f32..0.05, -0.05f32..0.05, -0.05f32..0.05)
+                .prop_map(|(x, y, z)| Vec3::new(x, y, z)),
+        ),
+        1..40,
+    )
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 6, ..ProptestConfig::default() })]
+
+    /// A face cloned onto itself gets its own tables back.
+    #[test]
+    fn cloning_a_face_onto_itself_is_the_identity(mv in moves()) {
+        let base = demo();
+        let skin = skin_meshes(&base);
+        let mv: Vec<_> = mv.into_iter().map(|(k, v, d)| (skin[k], v, d)).collect();
+        let face = with_table(&base, &mv);
+        let cloned = clone_face(&face, &face).unwrap().model;
+        let (want, got) = (table_at(&face, 700.0), table_at(&cloned, 700.0));
+        for (m, (w, g)) in want.iter().zip(&got).enumerate() {
+            for (v, (a, b)) in w.iter().zip(g).enumerate() {
+                prop_assert!((*a - *b).length() < 1e-5, "mesh {m} vertex {v}: {a} -> {b}");
+            }
+        }
+    }
+
+    /// The cloned motion is linear in the source's displacement:
+    /// clone(a·D1 + b·D2) = a·clone(D1) + b·clone(D2), on a stretched target.
+    #[test]
+    fn motion_is_linear_in_the_source_displacement(
+        m1 in moves(), m2 in moves(), a in -2.0f32..2.0, b in -2.0f32..2.0
+    ) {
+        let base = demo();
+        let skin = skin_meshes(&base);
+        let fix = |mv: Vec<(usize, u32, Vec3)>| -> Vec<_> {
+            mv.into_iter().map(|(k, v, d)| (skin[k], v, d)).collect()
+        };
+        let (m1, m2) = (fix(m1), fix(m2));
+        // Both fields over the same vertices (zeros where one does not move).
+        let mut all: Vec<(usize, u32, Vec3, Vec3)> = Vec::new();
+        for &(m, v, d) in &m1 {
+            all.push((m, v, d, Vec3::ZERO));
+        }
+        for &(m, v, d) in &m2 {
+            all.push((m, v, Vec3::ZERO, d));
+        }
+        let f1 = with_table(&base, &all.iter().map(|x| (x.0, x.1, x.2)).collect::<Vec<_>>());
+        let f2 = with_table(&base, &all.iter().map(|x| (x.0, x.1, x.3)).collect::<Vec<_>>());
+        let mix = with_table(
+            &base,
+            &all.iter().map(|x| (x.0, x.1, x.2 * a + x.3 * b)).collect::<Vec<_>>(),
+        );
+        let mut target = base.clone();
+        target.fats.clear();
+        measure::stretch(&mut target, Vec3::new(1.2, 0.9, 1.1));
+        let c = |f: &FaceModel| table_at(&clone_face(f, &target).unwrap().model, 1000.0);
+        let (c1, c2, cm) = (c(&f1), c(&f2), c(&mix));
+        for m in 0..cm.len() {
+            for v in 0..cm[m].len() {
+                let want = c1[m][v] * a + c2[m][v] * b;
+                prop_assert!(
+                    (cm[m][v] - want).length() < 1e-4,
+                    "mesh {m} vertex {v}: {} vs {want}", cm[m][v]
+                );
+            }
+        }
+    }
+}
+
+/// The demo face onto a subdivided, rescaled and non-uniformly stretched
+/// copy of itself reproduces its own tables: the mean error of every FAT
+/// within 2% of the local FAPU (docs/cloning.md has the full table and
+/// `cargo run --release -p fat-cloning --example accuracy` prints it).
+#[test]
+fn a_remeshed_stretched_copy_gets_its_own_targets_back() {
+    let source = demo();
+    let factor = Vec3::new(1.3, 0.8, 1.1) * 2.5;
+    let (target, origins) = measure::remeshed_copy(&source, factor);
+    let cloned = clone_face(&source, &target).unwrap();
+    let rows = measure::accuracy(&source, &cloned.model, &origins, factor).unwrap();
+    assert!(rows.len() >= 80, "{} FATs compared", rows.len());
+    for r in &rows {
+        assert!(
+            r.mean < 0.02,
+            "{:?}: mean error {:.4} of the local FAPU",
+            r.target,
+            r.mean
+        );
+    }
+}
+
+#[test]
+fn a_target_without_feature_points_is_told_which_it_lacks() {
+    let source = demo();
+    let mut target = demo();
+    target
+        .fdp
+        .points
+        .retain(|p, _| p.group != 9 && *p != FeaturePoint::new(8, 3));
+    match clone_face(&source, &target).unwrap_err() {
+        CloneError::MissingFeaturePoints { which, missing, .. } => {
+            assert_eq!(which, fat_cloning::Which::Target);
+            assert_eq!(
+                missing,
+                [
+                    FeaturePoint::new(8, 3),
+                    FeaturePoint::new(9, 3),
+                    FeaturePoint::new(9, 15)
+                ]
+            );
+        }
+        e => panic!("{e}"),
+    }
+    let mut bare = demo();
+    bare.fdp.points.clear();
+    let e = clone_face(&source, &bare).unwrap_err();
+    assert!(
+        e.to_string()
+            .contains("3.1, 3.3, 3.5, 3.6, 8.3, 8.4, 9.3, 9.15"),
+        "{e}"
+    );
+}
+
+#[test]
+fn the_result_keeps_the_target_geometry_and_carries_the_eye_and_jaw_transforms() {
+    let source = demo();
+    let mut target = demo();
+    target.fats.clear();
+    measure::stretch(&mut target, Vec3::splat(0.5));
+    let cloned = clone_face(&source, &target).unwrap();
+    assert_eq!(cloned.model.meshes, target.meshes);
+    assert_eq!(cloned.model.fdp, target.fdp);
+    assert!(cloned.report.transform_tables > 0, "{:?}", cloned.report);
+    // Transform tables of the source's FATs land on the same roles.
+    for (s, t) in source.fats.iter().zip(&cloned.model.fats) {
+        assert_eq!(s.target, t.target);
+        for (a, b) in s.transforms.iter().zip(&t.transforms) {
+            assert_eq!(
+                source.transforms[a.transform].role,
+                target.transforms[b.transform].role
+            );
+            assert_eq!(a.rotations, b.rotations);
+        }
+    }
+}
+
+/// CANDIDE-3 (the corpus) and the demo face cloned onto each other: every
+/// table of the source arrives and validates, and open_jaw opens the
+/// target's mouth (the chin goes down, the upper lip stays).
+#[test]
+fn candide3_and_the_demo_face_clone_onto_each_other() {
+    use facekit_test_support::corpus;
+    let Some(root) = corpus::root("candide3_and_the_demo_face_clone_onto_each_other") else {
+        return;
+    };
+    let bytes = corpus::read(&root, "faces/candide3/candide3-v3.1.6.wfm");
+    let candide = fat::import::candide3::import(&bytes, "candide3-v3.1.6.wfm").unwrap();
+    let demo = demo();
+    for (s, t) in [(&candide, &demo), (&demo, &candide)] {
+        let cloned = clone_face(s, t).unwrap();
+        cloned.model.validate().unwrap();
+        let opens = |m: &FaceModel| {
+            let d = table_at(m, 512.0);
+            let at = |g, i| match m.fdp.points[&FeaturePoint::new(g, i)] {
+                fat::FeaturePointBinding::Vertex { mesh, vertex } => d[mesh][vertex as usize],
+                fat::FeaturePointBinding::Position(_) => Vec3::ZERO,
+            };
+            (at(2, 3).y, at(2, 2).y)
+        };
+        let mut only_jaw = cloned.model.clone();
+        only_jaw.fats.retain(|f| f.target == FatTarget::LowLevel(3));
+        let (lower, upper) = opens(&only_jaw);
+        let mns = t.fapu().unwrap().mns0;
+        assert!(
+            lower < -0.1 * mns,
+            "{} -> {}: the lower lip moves {lower}",
+            s.name,
+            t.name
+        );
+        assert!(
+            upper.abs() < 0.5 * lower.abs(),
+            "{} -> {}: the upper lip moves {upper}",
+            s.name,
+            t.name
+        );
+    }
+}
+
+/// On the demo face, the suggested points land near the ones the face was
+/// built with.
+#[test]
+fn suggested_points_land_near_the_demo_faces_own() {
+    let face = demo();
+    let s = fat_cloning::suggest_fdp(&face).unwrap();
+    let es = face.fapu().unwrap().es0;
+    let mut suggested = face.clone();
+    suggested.fdp = s.fdp.clone();
+    for fp in ["9.3", "8.3", "8.4", "3.5", "3.6", "2.2", "9.15"] {
+        let fp: FeaturePoint = fp.parse().unwrap();
+        let want = face.feature_point_position(fp).unwrap().unwrap();
+        let got = suggested.feature_point_position(fp).unwrap().unwrap();
+        assert!(
+            (want - got).length() < 0.25 * es,
+            "{fp}: suggested {got}, built {want} ({})",
+            s.how[&fp]
+        );
+    }
+    // And they are enough to clone onto.
+    let mut target = face.clone();
+    target.fdp = s.fdp;
+    clone_face(&face, &target).unwrap();
+}
