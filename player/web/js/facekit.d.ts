@@ -54,7 +54,7 @@ export class FacePlayer extends EventTarget {
   readonly bounds: { min: [number, number, number]; max: [number, number, number] };
 
   loadFace(source: 'demo' | Uint8Array | ArrayBuffer | string | URL): Promise<void>;
-  /** Plays a .fap text file from its start (paused until play()). */
+  /** Plays a FAP stream (.fap text or .fba bitstream, told apart by content) from its start (paused until play()). */
   loadFap(source: Uint8Array | ArrayBuffer | string | URL): Promise<void>;
   /** Plays the built-in demo sequence from its start. */
   playDemo(): void;

@@ -178,7 +178,7 @@ export class FacePlayer extends EventTarget {
     this.seek(0);
   }
 
-  /** Plays a .fap text file (bytes or URL) from its start. */
+  /** Plays a FAP stream, a .fap text file or an FBA bitstream (bytes or URL), from its start. */
   async loadFap(source) {
     try {
       putInput(this.x, await bytesOf(source));

@@ -132,11 +132,12 @@ pub extern "C" fn fk_drop(handle: u32) {
     });
 }
 
-/// Plays the .fap text in the input buffer; 0 or -1.
+/// Plays the FAP stream in the input buffer (an FBA bitstream, or .fap
+/// text); 0 or -1.
 #[unsafe(no_mangle)]
 pub extern "C" fn fk_load_fap(handle: u32) -> i32 {
     let bytes = take_input();
-    status(handle, |p| p.load_fap(&bytes, "stream.fap"))
+    status(handle, |p| p.load_stream(&bytes, "stream.fap"))
 }
 
 /// Plays the built-in demo sequence; 0 or -1.

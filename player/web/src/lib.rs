@@ -62,6 +62,9 @@ pub enum WebError {
     /// The .fap file is malformed (the message says file:line:column).
     #[error("{0}")]
     Fap(#[from] fap_codec::text::TextError),
+    /// The FBA bitstream is malformed (the message says at which bit).
+    #[error("stream.fba: {0}")]
+    Fba(#[from] fap_codec::fba::FbaError),
     /// The FAP stream could not be played.
     #[error("{0}")]
     Timeline(#[from] player::TimelineError),
@@ -214,6 +217,41 @@ impl Player {
             },
             frames: frames.into_iter(),
         })
+    }
+
+    /// Plays an MPEG-4 FBA bitstream (`.fba`, as `facekit encode` writes).
+    pub fn load_fba(&mut self, bytes: &[u8]) -> Result<(), WebError> {
+        let mut decoder = fap_codec::fba::Decoder::new(bytes)?;
+        let mut frames = Vec::new();
+        while let Some(f) = decoder.next_frame()? {
+            if frames.len() >= MAX_SEQUENCE_FRAMES {
+                return Err(WebError::TooLong);
+            }
+            frames.push(f);
+        }
+        let (fps_num, fps_den) = decoder
+            .params()
+            .map_or((25, 1), |p| (p.fps_num.max(1), p.fps_den.max(1)));
+        let period_us = 1_000_000 * i64::from(fps_den) / i64::from(fps_num);
+        let duration_us = frames.last().map(|f| f.time_us + period_us);
+        self.load_source(Frames {
+            info: StreamInfo {
+                fps_num,
+                fps_den,
+                duration_us,
+            },
+            frames: frames.into_iter(),
+        })
+    }
+
+    /// Plays a FAP stream given as bytes: an FBA bitstream when it opens
+    /// with an MPEG-4 start code (`00 00 01`), otherwise a `.fap` text file.
+    pub fn load_stream(&mut self, bytes: &[u8], name: &str) -> Result<(), WebError> {
+        if bytes.starts_with(&[0, 0, 1]) {
+            self.load_fba(bytes)
+        } else {
+            self.load_fap(bytes, name)
+        }
     }
 
     /// Plays `source` at its own rate: its output frames are held, so

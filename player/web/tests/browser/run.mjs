@@ -35,14 +35,18 @@ function browserPss() {
     grew = false;
     for (const r of rows) if (!ours.has(r[0]) && ours.has(r[1])) { ours.add(r[0]); grew = true; }
   }
+  const byType = {};
   let total = 0;
-  for (const pid of ours) {
+  for (const r of rows.filter((x) => ours.has(x[0]))) {
     try {
-      const m = readFileSync(`/proc/${pid}/smaps_rollup`, 'utf8').match(/^Pss:\s+(\d+) kB/m);
-      if (m) total += Number(m[1]) * 1024;
+      const m = readFileSync(`/proc/${r[0]}/smaps_rollup`, 'utf8').match(/^Pss:\s+(\d+) kB/m);
+      if (!m) continue;
+      const type = (r.slice(2).find((a) => a.startsWith('--type=')) ?? '--type=browser').slice(7);
+      byType[type] = (byType[type] ?? 0) + Number(m[1]) * 1024;
+      total += Number(m[1]) * 1024;
     } catch { /* the process ended */ }
   }
-  return total;
+  return { total, byType };
 }
 const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
@@ -62,6 +66,9 @@ try {
   const page = await openDemo(context, `size=${size}&autoplay=0&loop=0`);
   result.loaded = true;
   result.webgl2 = await page.evaluate(() => !!window.facekitPlayer.gl);
+  // The wasm needs nothing from the page (no wasm-bindgen glue).
+  result.wasmImports = await page.evaluate(async () => WebAssembly.Module.imports(
+    await WebAssembly.compileStreaming(fetch('../pkg/facekit.wasm'))).map((i) => `${i.module}.${i.name}`));
 
   // The page's side: listeners on the player's events.
   await page.evaluate(() => {
@@ -155,6 +162,18 @@ try {
     await pc.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: [] });
     result.phoneCanvasWidth = box.width;
     await phone.close();
+  }
+
+  // An FBA bitstream given as bytes plays (the Rust test encoded it).
+  if (opt.fba) {
+    result.fbaStream = await page.evaluate(async ({ bytes, t }) => {
+      const p = window.facekitPlayer;
+      p.clearFaps();
+      await p.loadFap(new Uint8Array(bytes));
+      p.seek(t);
+      p.renderNow();
+      return { duration: p.duration, fap48: p.fap(48) };
+    }, { bytes: opt.fba, t: opt.fbaTime });
   }
 
   // The frame the Rust test compares with facekit-render.

@@ -104,7 +104,19 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     std::fs::create_dir_all(&out_dir).unwrap();
     let measure = std::env::var_os("FACEKIT_WEB_MEASURE").is_some();
     let page_shot = std::env::var_os("FACEKIT_WEB_PAGE_SHOT");
+    // An FBA bitstream of the demo's first second, and what the engine
+    // plays from it natively at 0.6 s.
+    let frames: Vec<fat::FapFrame> = (0..25).map(facekit_demo::DemoSequence::frame).collect();
+    let fba = fap_codec::fba::Encoder::new(fap_codec::fba::EncoderConfig::default())
+        .unwrap()
+        .encode(&frames)
+        .unwrap();
+    let mut native = Player::demo();
+    native.load_stream(&fba, "first-second.fba").unwrap();
+    let fba_fap48 = native.sequence_state(0.6).fap(48);
     let options = serde_json::json!({
+        "fba": fba,
+        "fbaTime": 0.6,
         "frameTime": FRAME_TIME,
         "size": SIZE,
         "measure": measure,
@@ -132,6 +144,11 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     assert_eq!(r["console"], serde_json::json!([]), "console errors");
     assert_eq!(r["loaded"], true);
     assert_eq!(r["webgl2"], true);
+    assert_eq!(
+        r["wasmImports"],
+        serde_json::json!([]),
+        "the wasm imports nothing"
+    );
 
     // It played the demo sequence to its end, telling the page as it went.
     assert_eq!(r["duration"].as_f64(), Some(6.0));
@@ -176,10 +193,33 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     // the head.
     // (The eyelid shuts at the tap and opens over 250 ms, so a slow machine
     // may read it open again; the blink itself is counted.)
-    assert_eq!(r["touchTap"]["blinks"], 1, "a tap blinks: {}", r["touchTap"]);
+    assert_eq!(
+        r["touchTap"]["blinks"], 1,
+        "a tap blinks: {}",
+        r["touchTap"]
+    );
     let yaw = r["touchDragFap49"].as_f64().unwrap();
-    assert!(yaw > 1000.0, "a drag to the right turns the head: FAP 49 = {yaw}");
-    assert!(r["phoneCanvasWidth"].as_f64().unwrap() <= 412.0, "the canvas fits the phone");
+    assert!(
+        yaw > 1000.0,
+        "a drag to the right turns the head: FAP 49 = {yaw}"
+    );
+    assert!(
+        r["phoneCanvasWidth"].as_f64().unwrap() <= 412.0,
+        "the canvas fits the phone"
+    );
+
+    // The FBA stream played in the page as it does natively.
+    assert!(
+        (r["fbaStream"]["duration"].as_f64().unwrap() - 1.0).abs() < 1e-6,
+        "{}",
+        r["fbaStream"]
+    );
+    let page_fap48 = r["fbaStream"]["fap48"].as_f64().unwrap();
+    assert!(
+        (page_fap48 - f64::from(fba_fap48)).abs() < 1e-2,
+        "FAP 48: page {page_fap48}, native {fba_fap48}"
+    );
+    assert_ne!(fba_fap48, 0.0);
 
     // The chosen frame matches facekit-render's.
     let (w, h, page) = decode_png(&out_dir.join("frame.png"));

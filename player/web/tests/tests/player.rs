@@ -128,3 +128,35 @@ fn a_face_file_loads_and_a_malformed_one_is_a_typed_error() {
     assert!(matches!(err, WebError::Face(_)), "{err}");
     assert!(err.to_string().contains("bad.wrl:2:"), "{err}");
 }
+
+#[test]
+fn an_fba_stream_plays_the_frames_it_codes() {
+    let frames: Vec<fat::FapFrame> = (0..150).map(facekit_demo::DemoSequence::frame).collect();
+    let encoder = fap_codec::fba::Encoder::new(fap_codec::fba::EncoderConfig {
+        fap_quant: 0,
+        ..Default::default()
+    })
+    .unwrap();
+    let bytes = encoder.encode(&frames).unwrap();
+    let mut p = Player::demo();
+    p.load_stream(&bytes, "demo.fba").unwrap();
+    assert_eq!(p.frame_count(), 150);
+    assert!((p.duration_s() - 6.0).abs() < 1e-6, "{}", p.duration_s());
+    let demo = Player::demo();
+    for t in [0.0, 1.0, 2.6, 5.96] {
+        let (a, b) = (p.sequence_state(t), demo.sequence_state(t));
+        for f in 3..=68 {
+            // fap_quant 0 codes each FAP to one FAPU.
+            assert!(
+                (a.fap(f) - b.fap(f)).abs() <= 0.5 + 1e-3,
+                "FAP {f} at {t}: {} vs {}",
+                a.fap(f),
+                b.fap(f)
+            );
+        }
+    }
+    let err = p
+        .load_stream(&bytes[..bytes.len() / 2], "demo.fba")
+        .unwrap_err();
+    assert!(matches!(err, WebError::Fba(_)), "{err}");
+}
