@@ -43,6 +43,14 @@ struct SourceVertex {
     norm: Vec3,
 }
 
+/// How close (normalised units, about an eye separation) a target point
+/// must be to the source's surface for the fold fallback to use it.
+const NEAR_SURFACE: f32 = 0.05;
+
+/// How far outside the source's hull in the alignment space (radians /
+/// normalised heights) its border motion fades to nothing.
+const FADE_OUTSIDE: f32 = 0.35;
+
 /// The source's vertices, flat over its meshes.
 struct Flat {
     norm: Vec<Vec3>,
@@ -91,7 +99,12 @@ impl Layered {
                 }
                 _ => true,
             };
-            if let Some((t, w)) = self.surface.nearest(&flat.norm, norm, &accept) {
+            // Only where the faces coincide there (the same face remeshed,
+            // or very alike): elsewhere the nearest point in 3D could be
+            // on any part of a differently shaped face.
+            if let Some((t, w, d)) = self.surface.nearest(&flat.norm, norm, &accept)
+                && d < NEAR_SURFACE
+            {
                 out.clear();
                 out.extend(t.into_iter().zip(w).filter(|x| x.1 > 0.0));
             }
@@ -107,7 +120,13 @@ impl Layered {
         out: &mut Vec<(u32, f32)>,
     ) {
         out.clear();
-        self.tri.weights(p, scratch);
+        let outside = self.tri.weights(p, scratch);
+        // Beyond the source's reach (a neck, the back of a head the source
+        // does not have), the motion of its border fades out.
+        let fade = (1.0 - outside / FADE_OUTSIDE).max(0.0);
+        if fade <= 0.0 {
+            return;
+        }
         for &(h, w) in scratch.iter() {
             let Some(copies) = self.copies.get(h) else {
                 continue;
@@ -136,7 +155,7 @@ impl Layered {
                 _ => pick(&|_| true),
             };
             if let Some(c) = chosen {
-                out.push((c.global, w));
+                out.push((c.global, w * fade));
             }
         }
     }

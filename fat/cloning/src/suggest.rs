@@ -167,7 +167,7 @@ pub fn suggest_fdp(model: &FaceModel) -> Result<Suggestion, SuggestError> {
     let min = Vec3::new(min.x, min.y.max(nose.y - 2.0 * es), min.z);
 
     // The profile below the nose: the front-most z in each band of height.
-    let bins = 160usize;
+    let bins = 80usize;
     let dy = (nose.y - min.y) / bins as f32;
     let mut profile = vec![(f32::NEG_INFINITY, Vec3::ZERO); bins];
     for half in [0.02f32, 0.04, 0.08] {
@@ -185,11 +185,24 @@ pub fn suggest_fdp(model: &FaceModel) -> Result<Suggestion, SuggestError> {
         }
     }
     // Fill empty bands (an open mouth) with the lowest z, smooth.
-    let zmin = min.z;
-    let raw: Vec<f32> = profile
-        .iter()
-        .map(|b| if b.0.is_finite() { b.0 } else { zmin })
-        .collect();
+    // An empty band (an open mouth, a sparse mesh) takes its nearest
+    // filled neighbour's point.
+    let filled: Vec<usize> = (0..bins).filter(|&k| profile[k].0.is_finite()).collect();
+    if filled.is_empty() {
+        return Err(SuggestError::NotAFace(
+            "nothing below the nose tip near the middle".into(),
+        ));
+    }
+    for k in 0..bins {
+        if !profile[k].0.is_finite() {
+            let near = *filled
+                .iter()
+                .min_by_key(|&&f| f.abs_diff(k))
+                .expect("not empty");
+            profile[k] = profile[near];
+        }
+    }
+    let raw: Vec<f32> = profile.iter().map(|b| b.0).collect();
     let smooth: Vec<f32> = (0..bins)
         .map(|k| {
             let (a, b) = (k.saturating_sub(2), (k + 2).min(bins - 1));
@@ -252,14 +265,7 @@ pub fn suggest_fdp(model: &FaceModel) -> Result<Suggestion, SuggestError> {
     let k915 = arg(nose.y - 0.05 * es, y_of(k81) + 0.05 * es, false).unwrap_or(k81);
     let k_sulcus = arg(y_of(k82) - 0.05 * es, y_of(k82) - 0.5 * es, false).unwrap_or(k82);
     let k210 = arg(y_of(k_sulcus) - 0.03 * es, y_of(k_sulcus) - 0.6 * es, true).unwrap_or(k_sulcus);
-    let at_bin = |k: usize| {
-        let p = profile[k];
-        if p.0.is_finite() {
-            p.1
-        } else {
-            Vec3::new(cx, y_of(k), smooth[k])
-        }
-    };
+    let at_bin = |k: usize| profile[k].1;
     note(
         (9, 15),
         at_bin(k915),

@@ -111,7 +111,7 @@ impl Surface {
         points: &[Vec3],
         p: Vec3,
         accept: &dyn Fn(&[u32; 3]) -> bool,
-    ) -> Option<([u32; 3], [f32; 3])> {
+    ) -> Option<([u32; 3], [f32; 3], f32)> {
         if self.tris.is_empty() || !p.is_finite() {
             return None;
         }
@@ -150,6 +150,6 @@ impl Surface {
                 break;
             }
         }
-        best.map(|(_, t, w)| (t, w))
+        best.map(|(d, t, w)| (t, w, d.sqrt()))
     }
 }

@@ -81,11 +81,12 @@ impl Tri {
 
     /// The points around `p` and their barycentric weights (summing to 1):
     /// one point, two on an edge, three in a triangle; outside the hull the
-    /// nearest point of the hull.
-    pub fn weights(&self, p: Vec2, out: &mut Vec<(usize, f32)>) {
+    /// nearest point of the hull. Returns how far outside the hull `p` is
+    /// (0 inside).
+    pub fn weights(&self, p: Vec2, out: &mut Vec<(usize, f32)>) -> f32 {
         out.clear();
         if !p.is_finite() || self.cdt.num_vertices() == 0 {
-            return;
+            return 0.0;
         }
         let q = point(p);
         match self.cdt.locate(q) {
@@ -142,12 +143,13 @@ impl Tri {
                 if best.0.is_finite() {
                     out.push((best.1, 1.0 - best.3));
                     out.push((best.2, best.3));
-                } else {
-                    self.nearest(p, out);
+                    return best.0.sqrt();
                 }
+                self.nearest(p, out);
             }
             PositionInTriangulation::NoTriangulation => self.nearest(p, out),
         }
+        0.0
     }
 
     fn nearest(&self, p: Vec2, out: &mut Vec<(usize, f32)>) {
