@@ -213,6 +213,7 @@ fn engine(
             names,
             sample_rate: rate as u32,
         });
+        *SELECTED.lock().unwrap_or_else(|p| p.into_inner()) = None;
     }
     Ok(guard)
 }
@@ -226,7 +227,23 @@ pub fn voices() -> Result<Vec<VoiceInfo>, EspeakError> {
     voices_locked()
 }
 
+/// The installed voices, listed once per process (`espeak_ListVoices`
+/// reads every voice file; the list does not change while we run).
+static VOICES: std::sync::OnceLock<Vec<VoiceInfo>> = std::sync::OnceLock::new();
+
+/// The voice `espeak_SetVoiceByName` last selected (since the last
+/// initialisation), so that speaking again in it loads nothing again.
+static SELECTED: Mutex<Option<String>> = Mutex::new(None);
+
 fn voices_locked() -> Result<Vec<VoiceInfo>, EspeakError> {
+    if let Some(v) = VOICES.get() {
+        return Ok(v.clone());
+    }
+    let v = list_voices()?;
+    Ok(VOICES.get_or_init(|| v).clone())
+}
+
+fn list_voices() -> Result<Vec<VoiceInfo>, EspeakError> {
     // SAFETY: we hold the lock; a null spec lists every voice. The array
     // and the voices are espeak-ng's, valid until the next ListVoices call,
     // which cannot happen while we hold the lock; everything is copied out.
@@ -299,11 +316,17 @@ fn select(options: &SynthOptions) -> Result<(), EspeakError> {
     if !voices.iter().any(|v| v.answers_to(&options.voice)) {
         return Err(unknown());
     }
-    let name = CString::new(options.voice.as_str()).map_err(|_| unknown())?;
-    // SAFETY: we hold the lock; `name` is NUL-terminated and outlives the call.
-    let code = unsafe { ffi::espeak_SetVoiceByName(name.as_ptr()) };
-    if code != ffi::EE_OK {
-        return Err(unknown());
+    let mut selected = SELECTED.lock().unwrap_or_else(|p| p.into_inner());
+    if selected.as_deref() != Some(options.voice.as_str()) {
+        let name = CString::new(options.voice.as_str()).map_err(|_| unknown())?;
+        // SAFETY: we hold the lock; `name` is NUL-terminated and outlives
+        // the call.
+        let code = unsafe { ffi::espeak_SetVoiceByName(name.as_ptr()) };
+        if code != ffi::EE_OK {
+            *selected = None;
+            return Err(unknown());
+        }
+        *selected = Some(options.voice.clone());
     }
     for (parameter, value, call) in [
         (

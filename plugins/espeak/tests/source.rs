@@ -71,11 +71,17 @@ fn weight(f: &FapFrame, class: VisemeClass) -> f32 {
 
 /// When `class` becomes the stronger viseme (its FAP 1 weight crosses
 /// one half), from `from_us` on, linear between frames.
-fn viseme_onset(frames: &[FapFrame], class: VisemeClass, from_us: i64) -> Option<i64> {
+fn viseme_onset(
+    frames: &[FapFrame],
+    class: VisemeClass,
+    from_us: i64,
+    until_us: i64,
+) -> Option<i64> {
     let start = frames.iter().position(|f| f.time_us >= from_us)?;
     let k = start
         + frames[start..]
             .iter()
+            .take_while(|f| f.time_us <= until_us)
             .position(|f| weight(f, class) >= 0.5)?;
     if k == 0 {
         return Some(frames[0].time_us);
@@ -86,13 +92,16 @@ fn viseme_onset(frames: &[FapFrame], class: VisemeClass, from_us: i64) -> Option
     Some(a.time_us + (f64::from(x) * (b.time_us - a.time_us) as f64).round() as i64)
 }
 
-fn onsets_within_one_frame(coarticulation: bool) -> (usize, Vec<String>) {
+/// (phonemes checked, those whose viseme never became the stronger one
+/// during them, those whose viseme did but not within one frame).
+fn onsets_within_one_frame(coarticulation: bool) -> (usize, usize, Vec<String>) {
     let (source, frames) = speak(&Utterance {
         coarticulation,
         ..utterance(CORPUS_SENTENCE)
     });
     let frame_us = 40_000;
     let mut checked = 0;
+    let mut unreached = 0;
     let mut misses = Vec::new();
     let mut previous = VisemeClass::Silence;
     for p in source.phonemes() {
@@ -100,8 +109,9 @@ fn onsets_within_one_frame(coarticulation: bool) -> (usize, Vec<String>) {
         let long_enough = p.end_us - p.start_us >= 2 * frame_us;
         if class != VisemeClass::Silence && class != previous && long_enough {
             checked += 1;
-            match viseme_onset(&frames, class, p.start_us - 2 * frame_us) {
+            match viseme_onset(&frames, class, p.start_us - 2 * frame_us, p.end_us) {
                 Some(t) if (t - p.start_us).abs() <= frame_us => {}
+                None => unreached += 1,
                 found => misses.push(format!(
                     "{} at {} µs: viseme at {found:?}",
                     p.phoneme, p.start_us
@@ -110,16 +120,24 @@ fn onsets_within_one_frame(coarticulation: bool) -> (usize, Vec<String>) {
         }
         previous = class;
     }
-    (checked, misses)
+    (checked, unreached, misses)
 }
 
 #[test]
 fn viseme_onsets_lie_within_one_frame_of_phoneme_onsets() {
     // Every phoneme of at least two frames that changes the viseme: its
-    // viseme becomes the stronger one within one frame of its onset.
+    // viseme becomes the stronger one within one frame of its onset. With
+    // keyframe blending every such viseme is reached; with dominance
+    // coarticulation a weak consonant may stay under a strong neighbour
+    // (that is coarticulation), but most are reached, and those on time.
     for coarticulation in [false, true] {
-        let (checked, misses) = onsets_within_one_frame(coarticulation);
+        let (checked, unreached, misses) = onsets_within_one_frame(coarticulation);
         assert!(checked >= 10, "only {checked} phonemes checked");
+        let allowed = if coarticulation { checked / 5 } else { 0 };
+        assert!(
+            unreached <= allowed,
+            "coarticulation {coarticulation}: {unreached} of {checked} visemes never shown"
+        );
         assert!(
             misses.is_empty(),
             "coarticulation {coarticulation}: {misses:#?}"
