@@ -58,6 +58,13 @@ struct Flat {
     side: Vec<Side>,
     /// The cylinder's radius at the nose: angles times it are lengths.
     radius: f32,
+    /// Whether the faces coincide in the normalised space (every common
+    /// feature point within [`NEAR_SURFACE`]): only then is the nearest
+    /// point of the source's surface the same place on the face, and the
+    /// fold fallback used. Between differently shaped faces a switch from
+    /// the 2D triangle to the 3D surface would tear neighbouring vertices
+    /// apart.
+    coincide: bool,
 }
 
 /// The triangulated source vertices of one layer.
@@ -92,7 +99,7 @@ impl Layered {
                 spread2 = spread2.max(Vec2::new(d.x * flat.radius, d.y).length());
             }
         }
-        if spread3 > 3.0 * spread2 + 1e-4 {
+        if flat.coincide && spread3 > 3.0 * spread2 + 1e-4 {
             let accept = |t: &[u32; 3]| match side {
                 Some((id, s)) if s != 0 => {
                     t.iter().all(|&g| flat.side[g as usize] != Some((id, -s)))
@@ -161,13 +168,18 @@ impl Layered {
     }
 }
 
+/// One side variant of the alignment: its side, the triangulation of the
+/// target's feature points, and each point's offset to the source's (in
+/// the alignment space and in the normalised space).
+type Variant = (Side, Tri, Vec<(Vec2, Vec3)>);
+
 /// Moves the target's alignment space onto the source's: feature points
 /// exactly, everything else by the barycentric pull of the three feature
 /// points around it.
 struct Aligner {
     /// Per side variant (none, above, below): the triangulation of the
     /// target's feature points and each point's offset to the source's.
-    variants: Vec<(Side, Tri, Vec<(Vec2, Vec3)>)>,
+    variants: Vec<Variant>,
 }
 
 impl Aligner {
@@ -404,6 +416,11 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
         uv: s.uv.iter().flatten().copied().collect(),
         side: s.sides.iter().flatten().copied().collect(),
         radius: s.cylinder,
+        coincide: t.fp_world.iter().all(|(fp, p)| {
+            s.fp_world
+                .get(fp)
+                .is_none_or(|q| (s.normalise(*q) - t.normalise(*p)).length() < NEAR_SURFACE)
+        }),
     };
     let mut layers: BTreeMap<Layer, Layered> = BTreeMap::new();
     for layer in [

@@ -115,8 +115,6 @@ pub struct Prepared {
     pub lines: Vec<Line>,
     /// The FAPU of the face.
     pub fapu: Fapu,
-    /// The depth unit: how far the nose tip is in front of the pupils.
-    pub depth0: f32,
     origin: Vec3,
     global: Vec3,
     pub(crate) cylinder: f32,
@@ -311,7 +309,6 @@ impl Prepared {
             fp_uv: BTreeMap::new(),
             lines: Vec::new(),
             fapu,
-            depth0,
             origin: nose,
             global,
             cylinder: 1.0,
@@ -541,7 +538,7 @@ pub fn missing_points(points: &BTreeMap<FeaturePoint, Vec3>) -> Vec<FeaturePoint
         .filter(|(g, i)| !has(*g, *i))
         .map(|&(g, i)| FeaturePoint::new(g, i))
         .collect();
-    if !(has(3, 1) && has(3, 3)) && !(has(3, 2) && has(3, 4)) {
+    if !((has(3, 1) && has(3, 3)) || (has(3, 2) && has(3, 4))) {
         for (g, i) in [(3, 1), (3, 3)] {
             if !has(g, i) {
                 missing.push(FeaturePoint::new(g, i));
