@@ -560,8 +560,13 @@ fn play(args: &PlayArgs) -> Result<()> {
     }
     let loaded = load::model(&args.model)?;
     let engine = engine_of(&loaded)?;
-    let opened = load::source(&args.source, args.config.as_deref())?;
+    let mut opened = load::source(&args.source, args.config.as_deref())?;
     let label = opened.label.clone();
+    // A GLB gets the source's sound beside it, as a WAV file of its stem.
+    let sound = match &kind {
+        OutputKind::Glb(_) => crate::say::audio_of(opened.source.as_mut(), &label)?,
+        _ => None,
+    };
     let mut playing = open_timeline(opened, args.fps, args.duration)?;
     match kind {
         OutputKind::Glb(path) => {
@@ -588,6 +593,10 @@ fn play(args: &PlayArgs) -> Result<()> {
             let glb = glb_bytes(&loaded, &engine, Some((&recording, &label)))?;
             write_file(&path, &glb.bytes)?;
             say!("wrote {} ({})", path.display(), glb_note(&glb));
+            if let Some(sound) = &sound {
+                let wav = crate::say::write_wav_beside(&path, sound)?;
+                say!("wrote {} (the sound of {label})", wav.display());
+            }
         }
         OutputKind::Frames(dir) => {
             let stage = Stage::new(&loaded, &engine, render_options(&args.look)?);

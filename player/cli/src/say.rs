@@ -107,11 +107,7 @@ pub fn run(args: &SayArgs) -> Result<()> {
     // holds for `say` too.
     let cli = <crate::Cli as clap::Parser>::try_parse_from(argv)
         .map_err(|e| fail::usage(format!("say: {e}")))?;
-    match cli.command {
-        // A GLB gets the speech beside it as a WAV file.
-        crate::Command::Play(play) if has_extension(&play.out, "glb") => play_with_sound(&play),
-        command => crate::commands::run(command),
-    }
+    crate::commands::run(cli.command)
 }
 
 fn has_extension(out: &str, ext: &str) -> bool {

@@ -178,6 +178,10 @@ fn say_and_play_with_the_plugin_take_one_path_and_a_glb_gets_its_wav() {
         std::fs::read(&said).unwrap(),
         std::fs::read(&played).unwrap()
     );
+    assert_eq!(
+        std::fs::read(dir.join("said.wav")).unwrap(),
+        std::fs::read(dir.join("played.wav")).unwrap()
+    );
     let (rate, channels, samples) = wav_samples(&dir.join("said.wav"));
     assert_eq!((rate, channels), (22_050, 1));
     // "Hello there." is about a second of speech.

@@ -216,14 +216,19 @@ impl Mp4Writer {
             .file_name()
             .map(|n| n.to_string_lossy().into_owned())
             .unwrap_or_default();
-        let video_tmp = tempfile::Builder::new()
+        let video_file = tempfile::Builder::new()
             .prefix(&format!(".{stem}."))
             .suffix(".tmp.mp4")
             .permissions(std::os::unix::fs::PermissionsExt::from_mode(0o666))
             .tempfile_in(&dir)
-            .map_err(write_err)?
-            .into_temp_path();
-        let video_listed = Unfinished::list(&video_tmp);
+            .map_err(write_err)?;
+        let video_listed = Unfinished::list(video_file.path());
+        // ffmpeg writes the video through its standard output, which is this
+        // file, opened as `/dev/stdout` (a regular file, so seekable): it
+        // never creates a file by name, so a temporary file removed by an
+        // interrupted run (Ctrl-C) cannot come back when ffmpeg ends.
+        let video_out = video_file.as_file().try_clone().map_err(write_err)?;
+        let video_tmp = video_file.into_temp_path();
         let mut audio_seconds = None;
         let mut sound_file = None;
         let wav = match audio {
@@ -269,17 +274,13 @@ impl Mp4Writer {
             // yuv420p (what players expect) needs an even width and height.
             .args(["-vf", "pad=ceil(iw/2)*2:ceil(ih/2)*2"])
             .args(["-c:v", "libx264", "-preset", "veryfast", "-crf", "20"])
-            .args([
-                "-pix_fmt",
-                "yuv420p",
-                "-movflags",
-                "+faststart",
-                "-f",
-                "mp4",
-            ])
-            .arg(video_tmp.as_os_str())
+            // No `-movflags +faststart`: it reopens the output by name when
+            // done, which would bring back a temporary file that an
+            // interrupted run (Ctrl-C) had removed.
+            .args(["-pix_fmt", "yuv420p", "-f", "mp4"])
+            .arg("/dev/stdout")
             .stdin(Stdio::piped())
-            .stdout(Stdio::null())
+            .stdout(Stdio::from(video_out))
             .stderr(Stdio::piped());
         let mut child = command.spawn().map_err(|e| {
             if e.kind() == std::io::ErrorKind::NotFound {
