@@ -31,7 +31,7 @@ fn list(points: &[FeaturePoint]) -> String {
         .join(", ")
 }
 
-/// Why [`crate::clone`] failed.
+/// Why [`crate::clone_face`] failed.
 #[derive(Clone, Debug, PartialEq, Error)]
 pub enum CloneError {
     /// A face lacks feature points that the normalisation and alignment
