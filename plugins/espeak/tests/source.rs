@@ -248,12 +248,22 @@ fn blinks_and_head_motion_follow_the_seed_and_can_be_off() {
             .collect()
     };
     let (a, b, c) = (run(5, true), run(5, true), run(6, true));
+    // Blinks and head are a function of the seed and the frame time; the
+    // speech of a later synthesis in one process may end a frame earlier or
+    // later (see EspeakSource), so the frames they share are compared.
+    let n = a.len().min(b.len()).min(c.len());
+    assert!(
+        a.len().abs_diff(b.len()) <= 2,
+        "{} and {} frames",
+        a.len(),
+        b.len()
+    );
     assert_eq!(
-        faps(&a),
-        faps(&b),
+        faps(&a[..n]),
+        faps(&b[..n]),
         "the same seed gives the same blinks and head"
     );
-    assert_ne!(faps(&a), faps(&c), "another seed gives others");
+    assert_ne!(faps(&a[..n]), faps(&c[..n]), "another seed gives others");
     assert!(
         a.iter().any(|f| f.get(19).unwrap() > 1000.0),
         "a full blink in ~4 s"
