@@ -32,7 +32,10 @@
 //!
 //! espeak-ng is one global, non-thread-safe state per process: every call
 //! into it here holds one process-wide lock ([`espeak`]), so sources in
-//! several threads take turns synthesising.
+//! several threads take turns synthesising. The lock is this crate's: a
+//! process must speak through one copy of it, either linked in process or
+//! loaded as the plugin, never both (the two would share libespeak-ng but
+//! not the lock).
 //!
 //! In process, Rust code uses [`EspeakSource`] directly; [`EspeakPhonemiser`]
 //! is the [`Phonemiser`] that turns words into phonemes for word-timing
