@@ -324,9 +324,7 @@ impl Encoder {
         let mut stream = self.stream(Vec::new());
         stream.keep_reconstruction();
         for f in frames {
-            stream
-                .push(*f)
-                .map_err(EncodeStreamError::into_encode)?;
+            stream.push(*f).map_err(EncodeStreamError::into_encode)?;
         }
         let done = stream.finish().map_err(EncodeStreamError::into_encode)?;
         Ok(Encoded {
