@@ -63,6 +63,7 @@ pub fn run(command: Command) -> Result<()> {
         Command::Clone(args) => crate::clone::run(&args),
         Command::Fdp { command } => crate::clone::fdp(&command),
         Command::Compose(args) => crate::compose::run(&args),
+        Command::Check(args) => crate::check::run(&args),
         Command::Plugins {
             command: PluginsCommand::List,
         } => plugins_list(),
@@ -73,7 +74,6 @@ pub fn run(command: Command) -> Result<()> {
             intra_period,
         } => encode(&input, &output, quant, intra_period),
         Command::Decode { input, output } => decode(&input, &output),
-        Command::Check(args) => crate::check::run(&args),
         Command::Demo { out, size } => demo(&out, size),
     }
 }
