@@ -6,6 +6,8 @@ use std::collections::{BTreeMap, HashMap, HashSet};
 use glam::{Vec2, Vec3};
 use vrml_parser::{Document, FieldValue, NodeId, NodeView};
 
+use mpeg4_fap::quote::quote;
+
 use super::{FormatError, VERSION};
 use crate::model::{
     Deformation, FaceAnimationTable, FaceModel, Fapu, FatTarget, Fdp, FeaturePoint,
@@ -66,7 +68,7 @@ impl<'a> Ctx<'a> {
     pub(crate) fn node_err(&self, n: NodeView<'_>, message: impl Into<String>) -> FormatError {
         self.err(
             n.span().start,
-            format!("{}: {}", n.type_name(), message.into()),
+            format!("{}: {}", quote(n.type_name()), message.into()),
         )
     }
 
@@ -83,9 +85,16 @@ impl<'a> Ctx<'a> {
             .map_or(n.span().start, |f| f.name_span().start);
         self.err(
             offset,
-            format!("{} {name}: {}", n.type_name(), message.into()),
+            format!("{} {name}: {}", quote(n.type_name()), message.into()),
         )
     }
+}
+
+/// A field value that is not of the expected type, for a message: its
+/// debug form (which holds the file's strings when it is an `MFString`)
+/// bounded and escaped by [`quote`].
+fn found(value: &FieldValue) -> String {
+    quote(&format!("{value:?}"))
 }
 
 /// `e` with `cause` as its source (an `At` error; others are returned as
@@ -158,7 +167,9 @@ impl<'a> Fields<'a> {
             Some(FieldValue::MFRotation(v)) => v.into_iter().flatten().collect(),
             Some(FieldValue::MFInt32(v)) => v.into_iter().map(|x| x as f32).collect(),
             Some(FieldValue::SFInt32(x)) => vec![x as f32],
-            Some(other) => return Err(self.err(name, format!("expected numbers, found {other:?}"))),
+            Some(other) => {
+                return Err(self.err(name, format!("expected numbers, found {}", found(&other))));
+            }
         })
     }
 
@@ -221,7 +232,9 @@ impl<'a> Fields<'a> {
             None => Ok(Vec::new()),
             Some(FieldValue::MFInt32(v)) => Ok(v),
             Some(FieldValue::SFInt32(x)) => Ok(vec![x]),
-            Some(other) => Err(self.err(name, format!("expected integers, found {other:?}"))),
+            Some(other) => {
+                Err(self.err(name, format!("expected integers, found {}", found(&other))))
+            }
         }
     }
 
@@ -229,7 +242,10 @@ impl<'a> Fields<'a> {
         match self.value(name) {
             None => Ok(0),
             Some(FieldValue::SFInt32(x)) => Ok(x),
-            Some(other) => Err(self.err(name, format!("expected an integer, found {other:?}"))),
+            Some(other) => Err(self.err(
+                name,
+                format!("expected an integer, found {}", found(&other)),
+            )),
         }
     }
 
@@ -249,7 +265,9 @@ impl<'a> Fields<'a> {
             None => Ok(Vec::new()),
             Some(FieldValue::MFString(v)) => Ok(v),
             Some(FieldValue::SFString(s)) => Ok(vec![s]),
-            Some(other) => Err(self.err(name, format!("expected strings, found {other:?}"))),
+            Some(other) => {
+                Err(self.err(name, format!("expected strings, found {}", found(&other))))
+            }
         }
     }
 
@@ -257,7 +275,9 @@ impl<'a> Fields<'a> {
         match self.value(name) {
             None => Ok(String::new()),
             Some(FieldValue::SFString(s)) => Ok(s),
-            Some(other) => Err(self.err(name, format!("expected a string, found {other:?}"))),
+            Some(other) => {
+                Err(self.err(name, format!("expected a string, found {}", found(&other))))
+            }
         }
     }
 
@@ -265,7 +285,10 @@ impl<'a> Fields<'a> {
         match self.value(name) {
             None => Ok(default),
             Some(FieldValue::SFBool(b)) => Ok(b),
-            Some(other) => Err(self.err(name, format!("expected TRUE or FALSE, found {other:?}"))),
+            Some(other) => Err(self.err(
+                name,
+                format!("expected TRUE or FALSE, found {}", found(&other)),
+            )),
         }
     }
 
@@ -273,7 +296,7 @@ impl<'a> Fields<'a> {
         match self.value(name) {
             None | Some(FieldValue::SFNode(None)) => Ok(None),
             Some(FieldValue::SFNode(Some(id))) => Ok(Some(self.ctx.doc.node(id))),
-            Some(other) => Err(self.err(name, format!("expected a node, found {other:?}"))),
+            Some(other) => Err(self.err(name, format!("expected a node, found {}", found(&other)))),
         }
     }
 
@@ -283,7 +306,7 @@ impl<'a> Fields<'a> {
             None | Some(FieldValue::SFNode(None)) => Ok(Vec::new()),
             Some(FieldValue::MFNode(ids)) => Ok(ids.into_iter().map(|id| doc.node(id)).collect()),
             Some(FieldValue::SFNode(Some(id))) => Ok(vec![doc.node(id)]),
-            Some(other) => Err(self.err(name, format!("expected nodes, found {other:?}"))),
+            Some(other) => Err(self.err(name, format!("expected nodes, found {}", found(&other)))),
         }
     }
 }
@@ -328,7 +351,10 @@ pub(crate) fn read_mesh<'a>(
         other => {
             return Err(ctx.node_err(
                 node,
-                format!("expected a Shape with an IndexedFaceSet, found {other}"),
+                format!(
+                    "expected a Shape with an IndexedFaceSet, found {}",
+                    quote(other)
+                ),
             ));
         }
     };
@@ -608,7 +634,7 @@ pub(crate) fn read_ctx<'a>(ctx: &'a Ctx<'a>) -> Result<FaceModel, FormatError> {
     }
     for (t, r) in transforms.iter_mut().zip(&roles) {
         t.role = role(r).ok_or_else(|| {
-            mf.err("transformRoles", format!("expected Head, LeftEye, RightEye, Jaw, UpperTeeth, LowerTeeth, Tongue or Other, found \"{r}\""))
+            mf.err("transformRoles", format!("expected Head, LeftEye, RightEye, Jaw, UpperTeeth, LowerTeeth, Tongue or Other, found \"{}\"", quote(r)))
         })?;
     }
     let mesh_ids: Vec<NodeId> = mesh_nodes.iter().map(|n| n.id()).collect();
@@ -908,7 +934,10 @@ fn read_transform_table<'a>(
                 return Ok(None);
             };
             if n.type_name() != kind {
-                return Err(f.err(field, format!("expected a {kind}, found {}", n.type_name())));
+                return Err(f.err(
+                    field,
+                    format!("expected a {kind}, found {}", quote(n.type_name())),
+                ));
             }
             let i = Fields::new(ctx, n);
             let key = i.floats("key")?;

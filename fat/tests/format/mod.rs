@@ -3,6 +3,7 @@
 
 mod bifs;
 mod edits;
+mod hostile;
 pub mod sample;
 mod size;
 mod xite;
