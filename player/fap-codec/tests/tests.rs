@@ -4,6 +4,7 @@
 mod common;
 mod fba;
 mod fba_by_hand;
+mod fba_messages;
 mod fuzz_regressions;
 mod stream;
 mod text;
