@@ -304,6 +304,10 @@ enum Item<'a> {
 struct Cursor<'a> {
     file: &'a str,
     items: Vec<Item<'a>>,
+    /// `data_after[i]`: the data lines in `items[i..]`, counted once here so
+    /// that checking a declared count costs O(1), not a scan of the rest of
+    /// the file (a scan per unit made 200,000 empty units quadratic).
+    data_after: Vec<usize>,
     pos: usize,
     last_line: usize,
     /// Whether the file names its sections (then a missing header is an error).
@@ -339,9 +343,14 @@ impl<'a> Cursor<'a> {
                 });
             }
         }
+        let mut data_after = vec![0; items.len() + 1];
+        for (i, item) in items.iter().enumerate().rev() {
+            data_after[i] = data_after[i + 1] + usize::from(matches!(item, Item::Data { .. }));
+        }
         Cursor {
             file,
             items,
+            data_after,
             pos: 0,
             last_line,
             headed: false,
@@ -365,10 +374,7 @@ impl<'a> Cursor<'a> {
     /// Data lines left, a bound for declared counts (so a huge count cannot
     /// make us reserve memory for lines that are not there).
     fn data_left(&self) -> usize {
-        self.items[self.pos..]
-            .iter()
-            .filter(|i| matches!(i, Item::Data { .. }))
-            .count()
+        self.data_after[self.pos.min(self.items.len())]
     }
 
     /// Consumes comments up to the next data line.

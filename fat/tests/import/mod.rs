@@ -1,4 +1,5 @@
 mod candide3;
+mod declared_counts;
 mod morphfaces;
 mod obj_fdp;
 mod round_trip;
