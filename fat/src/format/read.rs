@@ -834,9 +834,17 @@ fn read_fdp<'a>(
     }
     let mut points = BTreeMap::new();
     let mut add = |field: &str, label: &str, b: FeaturePointBinding| -> Result<(), FormatError> {
-        let p: FeaturePoint = label
-            .parse()
-            .map_err(|e: crate::feature_points::ParseFeaturePointError| f.err_caused(field, e))?;
+        let p: FeaturePoint =
+            label
+                .parse()
+                .map_err(|e: crate::feature_points::ParseFeaturePointError| {
+                    // The error's Display shows the label whole: bound and escape
+                    // it first (a 10 MB label, a NUL byte).
+                    f.err_caused(
+                        field,
+                        crate::feature_points::ParseFeaturePointError(quote(&e.0)),
+                    )
+                })?;
         crate::feature_points::check_known(p).map_err(|e| f.err_caused(field, e))?;
         if points.insert(p, b).is_some() {
             return Err(f.err(field, format!("feature point {p} is bound twice")));

@@ -53,3 +53,20 @@ fn a_10_mb_string_where_numbers_belong_is_quoted_bounded() {
     assert!(!msg.contains('\0'), "{head:?}");
     assert!(msg.len() < 400, "{} bytes: {head}", msg.len());
 }
+
+/// A feature point label's parse error shows the label: quoted there too.
+#[test]
+fn a_10_mb_feature_point_label_with_a_nul_is_quoted_bounded_and_escaped() {
+    let text = fat::format::write(&sample_face()).unwrap();
+    let fdp = text.rfind("FaceKitFDP {").expect("an FDP node");
+    let label = fdp + text[fdp..].find("\"2.1\"").expect("2.1 bound");
+    let long = format!("\"2.\0{}\"", "z".repeat(10 << 20));
+    let bad = format!("{}{long}{}", &text[..label], &text[label + 5..]);
+    let err = fat::format::read(&bad, "hostile.wrl").unwrap_err();
+    let msg = err.to_string();
+    let head = &msg[..msg.floor_char_boundary(400)];
+    assert!(err.position().is_some(), "{head}");
+    assert!(msg.contains("2.\\0zzz"), "{head}");
+    assert!(!msg.contains('\0'), "{head:?}");
+    assert!(msg.len() < 400, "{} bytes: {head}", msg.len());
+}
