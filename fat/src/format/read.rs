@@ -552,8 +552,47 @@ pub(crate) fn validate_at(
                 }
                 _ => spans.model,
             };
-            Err(ctx.err_caused(offset, e))
+            Err(ctx.err_caused(offset, quoted_names(e)))
         }
+    }
+}
+
+/// `e` with the names it shows (the file's mesh, transform and deformation
+/// names) bounded and escaped by [`quote`], as every message quotes input.
+fn quoted_names(e: ModelError) -> ModelError {
+    match e {
+        ModelError::Mesh {
+            mesh,
+            name,
+            problem,
+        } => ModelError::Mesh {
+            mesh,
+            name: quote(&name),
+            problem,
+        },
+        ModelError::Transform {
+            transform,
+            name,
+            problem,
+        } => ModelError::Transform {
+            transform,
+            name: quote(&name),
+            problem,
+        },
+        ModelError::DuplicateName { what, name } => ModelError::DuplicateName {
+            what,
+            name: quote(&name),
+        },
+        ModelError::Deformation {
+            index,
+            name,
+            problem,
+        } => ModelError::Deformation {
+            index,
+            name: quote(&name),
+            problem,
+        },
+        other => other,
     }
 }
 

@@ -70,3 +70,27 @@ fn a_10_mb_feature_point_label_with_a_nul_is_quoted_bounded_and_escaped() {
     assert!(!msg.contains('\0'), "{head:?}");
     assert!(msg.len() < 400, "{} bytes: {head}", msg.len());
 }
+
+/// The model's own checks name meshes and transforms: a 10 MB name given
+/// twice in `transformNames` is quoted in the duplicate-name error.
+#[test]
+fn a_10_mb_duplicate_transform_name_with_a_nul_is_quoted_bounded() {
+    let m = sample_face();
+    let text = fat::format::write(&m).unwrap();
+    let name = format!("\"t\0{}\"", "w".repeat(10 << 20));
+    let names = vec![name.as_str(); m.transforms.len()].join(" ");
+    let at = text.rfind("FaceKitModel {").expect("a FaceKitModel node") + "FaceKitModel {".len();
+    let bad = format!(
+        "{}\n  transformNames [ {names} ]{}",
+        &text[..at],
+        &text[at..]
+    );
+    let err = fat::format::read(&bad, "hostile.wrl").unwrap_err();
+    let msg = err.to_string();
+    let head = &msg[..msg.floor_char_boundary(400)];
+    assert!(err.position().is_some(), "{head}");
+    assert!(msg.contains("names must be unique"), "{head}");
+    assert!(msg.contains("t\\0www"), "{head}");
+    assert!(!msg.contains('\0'), "{head:?}");
+    assert!(msg.len() < 400, "{} bytes: {head}", msg.len());
+}
