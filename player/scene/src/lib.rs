@@ -369,7 +369,12 @@ impl Exporter<'_> {
     ) -> Result<Vec<usize>, ExportError> {
         let mut out = Vec::new();
         for &c in ids {
-            if let Some(n) = self.node(c, depth + 1, world)? {
+            // The walk recurses once per nesting level (up to `max_depth`); a
+            // deep but legal scene must not overflow a small thread stack, so
+            // the stack grows on the heap as it is needed.
+            let placed =
+                stacker::maybe_grow(64 * 1024, 1024 * 1024, || self.node(c, depth + 1, world))?;
+            if let Some(n) = placed {
                 out.push(n);
             }
         }
