@@ -473,6 +473,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         lenient,
         warnings,
         omit: Default::default(),
+        open: Vec::new(),
         holes: &holes,
         holes_used: 0,
     };
@@ -658,6 +659,9 @@ struct Builder<'t> {
     warnings: Vec<Warning>,
     /// Start offsets of node statements left out of the scene (a node in a wrong role).
     omit: std::collections::HashSet<usize>,
+    /// The nodes whose bodies are being read, outermost first, each with whether
+    /// it is a Script (or another node whose fields may name its ancestors).
+    open: Vec<(NodeId, bool)>,
     holes: &'t Holes,
     holes_used: usize,
 }
@@ -978,6 +982,25 @@ impl<'t> Builder<'t> {
                 let id = p.into_inner().nth(1).expect("grammar: USE id");
                 let name = id.as_str();
                 match self.scopes.last().and_then(|s| s.defs.get(name)) {
+                    // A node used inside its own body would be its own ancestor: the
+                    // scene graph is acyclic (ISO 14772 4.4.2). A Script between the
+                    // two may name its ancestors (its fields are not children).
+                    Some(&n)
+                        if self
+                            .open
+                            .iter()
+                            .position(|&(o, _)| o == n)
+                            .is_some_and(|i| self.open[i..].iter().all(|&(_, script)| !script)) =>
+                    {
+                        let e = self.err(
+                            self.ps(&id),
+                            ErrorKind::UndefinedName,
+                            "a node that is not an ancestor of this USE (a node cannot contain itself)",
+                            quote(name),
+                        );
+                        self.recover(e, "the USE is left out of the scene")?;
+                        Ok(None)
+                    }
                     Some(&n) => Ok(Some(NodeStatement {
                         node: n,
                         is_use: true,
@@ -1096,6 +1119,7 @@ impl<'t> Builder<'t> {
                     self.nodes[id.0 as usize].type_name.as_str(),
                     "ComposedShader" | "PackagedShader" | "ShaderProgram"
                 ));
+        self.open.push((id, is_script));
         let mut fields: Vec<FieldItem> = Vec::new();
         let mut body: Vec<BodyEntry> = Vec::new();
         let mut prev_end = self.pe(&tp);
@@ -1162,6 +1186,7 @@ impl<'t> Builder<'t> {
             }
             prev_end = item_end;
         }
+        self.open.pop();
         self.depth -= 1;
         self.nodes[id.0 as usize].fields = fields;
         self.nodes[id.0 as usize].body = body;

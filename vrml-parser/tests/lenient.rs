@@ -506,3 +506,44 @@ fn declared_sizes_are_checked_before_allocating() {
     let e = parse_bytes(&gz.finish().unwrap(), "big.wrl.gz", &small).unwrap_err();
     assert!(matches!(e, vrml_parser::Error::TooLarge { .. }), "{e}");
 }
+
+#[test]
+fn a_node_used_inside_itself_is_a_cycle_refused_or_left_out() {
+    // xj3d's parsetest field2.wrl: `DEF grp Group { children [ Shape {} USE grp ] }`.
+    // A Script may still name itself (OpenVRML's self-referential-script.wrl).
+    let text = "#VRML V2.0 utf8\n\
+        DEF grp Group { children [ Shape { } USE grp ] }\n\
+        DEF S Script { field SFNode me USE S }\n";
+    let e = strict_error(text);
+    assert_eq!(
+        (e.line, e.column, e.kind),
+        (2, 42, ErrorKind::UndefinedName)
+    );
+    assert!(e.to_string().contains("cannot contain itself"), "{e}");
+    let doc = lenient(text);
+    assert_eq!(doc.warnings().len(), 1, "{:?}", doc.warnings());
+    assert_eq!(doc.write_lossless(), text);
+    let scene = doc.scene().unwrap();
+    // The Group keeps its Shape and loses the USE of itself, so a walk of its
+    // children ends; the Script still names itself.
+    let group = scene.node(scene.roots[0]);
+    let kids: Vec<_> = group
+        .fields
+        .iter()
+        .filter_map(|(_, v)| match v {
+            FieldValue::MFNode(cs) => Some(cs.clone()),
+            _ => None,
+        })
+        .flatten()
+        .collect();
+    assert_eq!(kids.len(), 1);
+    assert_eq!(scene.node(kids[0]).type_name, "Shape");
+    let script = scene.roots[1];
+    assert!(
+        scene
+            .node(script)
+            .fields
+            .iter()
+            .any(|(_, v)| matches!(v, FieldValue::SFNode(Some(n)) if *n == script))
+    );
+}
