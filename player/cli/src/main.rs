@@ -163,9 +163,9 @@ pub struct PlayArgs {
     /// Frames on a contact sheet.
     #[arg(long, default_value_t = 16)]
     pub sheet_frames: usize,
-    /// The most frames a GLB animation may hold (a GLB keeps every sample);
-    /// a longer play is an error that says so. Frames and contact sheets
-    /// stream and take any length.
+    /// The most frames a GLB animation or an MP4 video may hold (both are
+    /// made from a recording of the whole play); a longer play is an error
+    /// that says so. Frames and contact sheets stream and take any length.
     #[arg(long, default_value_t = 100_000)]
     pub max_frames: u64,
     /// Where to write: a folder/ of PNG frames, a .png contact sheet, a .glb, or a .mp4 video

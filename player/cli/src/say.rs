@@ -178,12 +178,16 @@ pub fn play_with_sound(args: &crate::PlayArgs) -> Result<()> {
     let mut opened = crate::load::source(&args.source, args.config.as_deref())?;
     let label = opened.label.clone();
     let audio = audio_of(opened.source.as_mut(), &label)?;
+    if args.max_frames == 0 {
+        return Err(fail::usage("--max-frames must be at least 1"));
+    }
     let (recording, rate) = record(
         opened.source,
         &label,
         args.fps,
         args.duration,
         audio.is_some(),
+        args.max_frames,
     )?;
     prepare_output(&out)?;
     if let Some(options) = options {
@@ -243,6 +247,7 @@ fn record(
     fps: Option<f64>,
     duration: Option<f64>,
     has_sound: bool,
+    max_frames: u64,
 ) -> Result<(Recording, (u32, u32))> {
     let info = source.info();
     let rate = match fps {
@@ -270,8 +275,11 @@ fn record(
             Some(600.0)
         }
     };
+    // The video is rendered from a recording of the whole play, so its
+    // length is bounded like a GLB's: one frame past the bound says so.
     let limits = player::RecordLimits {
         duration_s: limit_s,
+        max_frames: Some(max_frames.saturating_add(1)),
         ..player::RecordLimits::default()
     };
     let bar = progress(timeline.frame_count().unwrap_or(0), "playing");
@@ -282,6 +290,12 @@ fn record(
             e => fail::runtime(format!("{label}: {e}")),
         })?;
     bar.finish_and_clear();
+    if recording.len() as u64 > max_frames {
+        return Err(fail::usage(format!(
+            "{label}: the video would hold more than --max-frames {max_frames} frames; \
+             give --duration, lower --fps, or raise --max-frames"
+        )));
+    }
     if recording.is_empty() {
         return Err(fail::Failure::new(
             Kind::Invalid,

@@ -189,6 +189,27 @@ fn say_and_play_with_the_plugin_take_one_path_and_a_glb_gets_its_wav() {
 }
 
 #[test]
+fn a_video_longer_than_max_frames_is_refused_and_nothing_is_written() {
+    let dir = scratch("too-long");
+    let out = dir.join("demo.mp4");
+    let o = facekit(&[
+        "play",
+        "demo",
+        "--source",
+        "demo",
+        "--size",
+        "64",
+        "--max-frames",
+        "100",
+        "--out",
+        s(&out),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{}", text(&o));
+    assert!(text(&o).contains("--max-frames 100"), "{}", text(&o));
+    assert!(!out.exists());
+}
+
+#[test]
 fn play_writes_an_mp4_of_a_silent_source() {
     let dir = scratch("silent");
     let out = dir.join("demo.mp4");
