@@ -511,10 +511,12 @@ fn glb_bytes(
     loaded: &LoadedModel,
     engine: &Engine,
     recording: Option<(&Recording, &str)>,
+    sound: Option<String>,
 ) -> Result<facekit_gltf::Glb> {
     let anim = recording.map(|(r, name)| facekit_gltf::Animation {
         name: name.to_string(),
         recording: r.clone(),
+        sound,
     });
     facekit_gltf::write_glb_with_images(&loaded.model, engine, anim.as_ref(), &loaded.images)
         .map_err(fail::runtime)
@@ -590,7 +592,10 @@ fn play(args: &PlayArgs) -> Result<()> {
             if recording.len() as u64 > args.max_frames {
                 return Err(too_long(format!("over {}", args.max_frames)));
             }
-            let glb = glb_bytes(&loaded, &engine, Some((&recording, &label)))?;
+            let sound_name = sound
+                .as_ref()
+                .and_then(|_| crate::say::wav_name_beside(&path));
+            let glb = glb_bytes(&loaded, &engine, Some((&recording, &label)), sound_name)?;
             write_file(&path, &glb.bytes)?;
             say!("wrote {} ({})", path.display(), glb_note(&glb));
             if let Some(sound) = &sound {
@@ -978,7 +983,7 @@ fn demo(out: &str, size: u32) -> Result<()> {
     let recording = sample(opened, None, None)?;
 
     let glb_path = dir.join("demo.glb");
-    let glb = glb_bytes(&loaded, &engine, Some((&recording, "demo")))?;
+    let glb = glb_bytes(&loaded, &engine, Some((&recording, "demo")), None)?;
     write_file(&glb_path, &glb.bytes)?;
 
     let options = RenderOptions {

@@ -219,6 +219,7 @@ pub fn play_with_sound(args: &crate::PlayArgs) -> Result<()> {
     let anim = facekit_gltf::Animation {
         name: label.clone(),
         recording,
+        sound: audio.as_ref().and_then(|_| wav_name_beside(&out)),
     };
     let glb =
         facekit_gltf::write_glb_with_images(&loaded.model, &engine, Some(&anim), &loaded.images)
@@ -337,6 +338,14 @@ pub fn audio_of(source: &mut dyn fap_source::FapSource, label: &str) -> Result<O
 
 /// Writes `audio` as a WAV file beside the GLB `glb` (same stem), whole or
 /// not at all; returns its path. A sound file the source names is copied.
+/// The file name of the WAV that [`write_wav_beside`] writes beside `glb`,
+/// as the GLB names it (relative to itself).
+pub fn wav_name_beside(glb: &Path) -> Option<String> {
+    glb.with_extension("wav")
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+}
+
 pub fn write_wav_beside(glb: &Path, audio: &Audio) -> Result<PathBuf> {
     let wav = glb.with_extension("wav");
     let bytes = match audio {

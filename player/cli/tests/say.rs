@@ -31,6 +31,17 @@ fn facekit(args: &[&str]) -> Output {
         .expect("facekit runs")
 }
 
+/// A GLB's JSON chunk, parsed, and its binary chunk.
+fn glb_chunks(glb: &[u8]) -> (serde_json::Value, Vec<u8>) {
+    let word = |at: usize| u32::from_le_bytes(glb[at..at + 4].try_into().unwrap()) as usize;
+    assert_eq!(&glb[0..4], b"glTF");
+    let json_len = word(12);
+    let json = serde_json::from_slice(&glb[20..20 + json_len]).expect("GLB JSON");
+    let bin_at = 20 + json_len;
+    let bin = glb[bin_at + 8..bin_at + 8 + word(bin_at)].to_vec();
+    (json, bin)
+}
+
 fn text(o: &Output) -> String {
     format!(
         "{}{}",
@@ -173,11 +184,19 @@ fn say_and_play_with_the_plugin_take_one_path_and_a_glb_gets_its_wav() {
         s(&played),
     ]));
     // Each run is a fresh process, whose first synthesis is the same on
-    // every run: the same animation to the byte.
+    // every run: the same animation to the byte; each GLB names its own WAV
+    // in its animation's extras.
+    let (mut said_json, said_bin) = glb_chunks(&std::fs::read(&said).unwrap());
+    let (mut played_json, played_bin) = glb_chunks(&std::fs::read(&played).unwrap());
+    assert_eq!(said_json["animations"][0]["extras"]["sound"], "said.wav");
     assert_eq!(
-        std::fs::read(&said).unwrap(),
-        std::fs::read(&played).unwrap()
+        played_json["animations"][0]["extras"]["sound"],
+        "played.wav"
     );
+    said_json["animations"][0]["extras"]["sound"] = serde_json::Value::Null;
+    played_json["animations"][0]["extras"]["sound"] = serde_json::Value::Null;
+    assert_eq!(said_json, played_json);
+    assert_eq!(said_bin, played_bin);
     assert_eq!(
         std::fs::read(dir.join("said.wav")).unwrap(),
         std::fs::read(dir.join("played.wav")).unwrap()

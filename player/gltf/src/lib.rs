@@ -86,6 +86,11 @@ pub struct Animation {
     pub name: String,
     /// The states and their times.
     pub recording: Recording,
+    /// The sound that goes with the animation: a file name (relative to the
+    /// GLB, e.g. `talk.wav` beside `talk.glb`), written in the glTF
+    /// animation's extras as `{"sound": "talk.wav"}`, since glTF has no
+    /// audio of its own.
+    pub sound: Option<String>,
 }
 
 /// What a written GLB holds.
@@ -924,9 +929,13 @@ pub fn write_glb_with_images(
         summary.animation_samples = frames;
         summary.animation_channels = channels.len();
         if !channels.is_empty() {
+            let extras = match &anim.sound {
+                Some(sound) => Some(serde_json::value::to_raw_value(&json!({ "sound": sound }))?),
+                None => Default::default(),
+            };
             root.push(json::Animation {
                 extensions: None,
-                extras: Default::default(),
+                extras,
                 channels,
                 name: Some(anim.name.clone()),
                 samplers,
