@@ -57,8 +57,11 @@ pub fn run(command: Command) -> Result<()> {
             model,
             out,
             batch: true,
+            ..
         } => crate::scene::batch(&model, &out),
-        Command::Convert { model, out, .. } => convert(&model, &out),
+        Command::Convert {
+            model, out, morphs, ..
+        } => convert(&model, &out, &morphs),
         Command::Import(args) => import(args.kind),
         Command::Clone(args) => crate::clone::run(&args),
         Command::Fdp { command } => crate::clone::fdp(&command),
@@ -735,13 +738,16 @@ fn render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-fn convert(model: &str, out: &str) -> Result<()> {
+fn convert(model: &str, out: &str, morphs: &str) -> Result<()> {
     // A plain scene to GLB goes through the scene exporter; face models stay here.
     if let Some(done) = crate::scene::convert(model, out) {
         return done;
     }
     let loaded = load::model(model)?;
     prepare_output(Path::new(out))?;
+    if morphs != "mpeg4" {
+        return crate::morphs::write_glb(&loaded, Path::new(out), morphs);
+    }
     let note = facekit_io::write_model(&loaded.model, &loaded.images, Path::new(out))
         .map_err(load::io_failure)?;
     say!("{note}");

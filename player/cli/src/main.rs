@@ -23,6 +23,7 @@ mod commands;
 mod compose;
 mod fail;
 mod load;
+mod morphs;
 mod output;
 mod say;
 mod scene;
@@ -82,6 +83,12 @@ pub enum Command {
         /// Convert every VRML file under the folder MODEL to a GLB under the folder OUT.
         #[arg(long)]
         batch: bool,
+        /// The GLB's morph targets: mpeg4 (one per FAT interval), arkit (the 52 ARKit
+        /// blendshapes), oculus (the 15 OVR visemes, viseme_sil all zero) or all; baked from
+        /// the FATs. arkit and oculus weights are not FAP-driven: a GLB animation (play
+        /// --out x.glb) drives only the mpeg4 targets, and none is written with arkit/oculus.
+        #[arg(long, default_value = "mpeg4", value_parser = morphs::CHOICES)]
+        morphs: String,
     },
     /// Import a face made elsewhere into a facekit face model file.
     Import(ImportArgs),

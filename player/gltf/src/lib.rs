@@ -16,6 +16,10 @@
 //!   normals across its interval (the table acting alone), so lighting
 //!   follows the deformation in glTF viewers; positions are exact, normals a
 //!   first-order approximation (normals of a sum are not the sum of normals);
+//! - optionally ([`write_glb_with_options`]), named morph targets given by
+//!   the caller ([`NamedTarget`]: ARKit blendshapes, Oculus visemes), after
+//!   the FAT ones or instead of them, on every mesh, at weight 0 in an
+//!   animation;
 //! - materials as metallic-roughness from the VRML material, with the
 //!   texture embedded when [`write_glb_with_images`] is given its bytes
 //!   (PNG or JPEG);
@@ -113,6 +117,51 @@ pub struct GlbSummary {
     /// Animated node properties (translation, rotation, scale, morph
     /// weights), 0 without an animation.
     pub animation_channels: usize,
+}
+
+/// A morph target named by the caller rather than baked from a FAT
+/// interval: an ARKit blendshape (`jawOpen`), an Oculus viseme
+/// (`viseme_aa`) ... given as plain displacements (e.g. from
+/// `fat_compose::morph_sets`), so this crate needs no baker of its own.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NamedTarget {
+    /// The name engines know it by, written in `mesh.extras.targetNames`.
+    pub name: String,
+    /// Per mesh, the vertices it moves; a mesh not listed is not moved
+    /// (it still gets the target, zero, so every mesh has the whole set).
+    pub meshes: Vec<NamedMeshTarget>,
+}
+
+/// A [`NamedTarget`]'s displacements on one model mesh.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct NamedMeshTarget {
+    /// Index into `FaceModel::meshes`.
+    pub mesh: usize,
+    /// Model vertices it moves (indices into `Mesh::positions`).
+    pub vertices: Vec<u32>,
+    /// One displacement per entry of `vertices`, in the mesh's own
+    /// coordinates, at weight 1.
+    pub displacements: Vec<Vec3>,
+}
+
+/// Which morph targets a GLB carries.
+#[derive(Clone, Debug, PartialEq)]
+pub struct GlbOptions {
+    /// The MPEG-4 targets, one per FAT interval (the default, and what the
+    /// animation's weights drive).
+    pub fat_targets: bool,
+    /// Named targets, after the FAT ones, on every mesh with vertices. An
+    /// animation holds them at weight 0 (they are not FAP-driven).
+    pub named_targets: Vec<NamedTarget>,
+}
+
+impl Default for GlbOptions {
+    fn default() -> Self {
+        GlbOptions {
+            fat_targets: true,
+            named_targets: Vec::new(),
+        }
+    }
 }
 
 /// A GLB file in memory.
@@ -412,6 +461,19 @@ pub fn write_glb_with_images(
     animation: Option<&Animation>,
     images: &Images,
 ) -> Result<Glb, GltfError> {
+    write_glb_with_options(model, engine, animation, images, &GlbOptions::default())
+}
+
+/// [`write_glb_with_images`] with the morph targets `options` chooses: the
+/// FAT ones, named ones (ARKit, Oculus visemes), or both. Without FAT
+/// targets an animation still moves the nodes but no morph weights.
+pub fn write_glb_with_options(
+    model: &FaceModel,
+    engine: &Engine,
+    animation: Option<&Animation>,
+    images: &Images,
+    options: &GlbOptions,
+) -> Result<Glb, GltfError> {
     use json::accessor::{ComponentType as C, Type as T};
 
     let mut out = engine.new_output();
@@ -477,6 +539,8 @@ pub fn write_glb_with_images(
     let mut texture_of: BTreeMap<String, Index<json::Texture>> = BTreeMap::new();
     let mut sampler: Option<Index<json::texture::Sampler>> = None;
     let mut mesh_nodes: Vec<(usize, Index<json::Node>, Vec<TargetRef<'_>>)> = Vec::new();
+    // Named targets per mesh node, after its FAT ones: weight 0 in an animation.
+    let mut named_counts: Vec<usize> = Vec::new();
     for (m, mesh) in model.meshes.iter().enumerate() {
         // glTF vertices: one per (position, texture coordinate) corner.
         let textured = !mesh.tex_coords.is_empty()
@@ -569,7 +633,7 @@ pub fn write_glb_with_images(
         };
 
         // Morph targets.
-        let targets = if count > 0 {
+        let targets = if count > 0 && options.fat_targets {
             mesh_targets(model, m)
         } else {
             Vec::new()
@@ -635,6 +699,56 @@ pub fn write_glb_with_images(
                 tangents: None,
             });
         }
+        let named: &[NamedTarget] = if count > 0 {
+            &options.named_targets
+        } else {
+            &[]
+        };
+        let mesh_normals = |p: &[Vec3]| {
+            engine.normals_of(m, p).ok_or_else(|| {
+                GltfError::EngineMismatch(format!(
+                    "mesh {m} has {} vertices in the model, {} in the engine",
+                    mesh.positions.len(),
+                    engine.vertex_count(m)
+                ))
+            })
+        };
+        let rest_normals = if named.is_empty() {
+            Vec::new()
+        } else {
+            mesh_normals(&mesh.positions)?
+        };
+        for t in named {
+            let mut entries: Vec<(u32, Vec3)> = Vec::new();
+            let mut normal_entries: Vec<(u32, Vec3)> = Vec::new();
+            if let Some(mt) = t.meshes.iter().find(|mt| mt.mesh == m) {
+                let mut p = mesh.positions.clone();
+                for (&v, &d) in mt.vertices.iter().zip(&mt.displacements) {
+                    if let (Some(q), Some(gs)) =
+                        (p.get_mut(v as usize), of_position.get(v as usize))
+                    {
+                        *q += d;
+                        entries.extend(gs.iter().map(|&g| (g, d)));
+                    }
+                }
+                // As for the FAT targets: the change of the engine's vertex
+                // normals, exact at weight 1.
+                let moved = mesh_normals(&p)?;
+                for (v, gs) in of_position.iter().enumerate() {
+                    let d = moved[v] - rest_normals[v];
+                    if d.length_squared() > 1e-8 {
+                        normal_entries.extend(gs.iter().map(|&g| (g, d)));
+                    }
+                }
+            }
+            let positions = sparse_vec3(&mut root, &mut bin, count, entries, true);
+            let normals = sparse_vec3(&mut root, &mut bin, count, normal_entries, false);
+            morphs.push(json::mesh::MorphTarget {
+                positions: Some(positions),
+                normals: Some(normals),
+                tangents: None,
+            });
+        }
 
         let mut look = material(&mesh.material, &mesh.name);
         if textured
@@ -692,8 +806,12 @@ pub fn write_glb_with_images(
             ];
         }
         let material = root.push(look);
-        let names: Vec<&str> = targets.iter().map(|t| t.name.as_str()).collect();
-        let extras = if targets.is_empty() {
+        let names: Vec<&str> = targets
+            .iter()
+            .map(|t| t.name.as_str())
+            .chain(named.iter().map(|t| t.name.as_str()))
+            .collect();
+        let extras = if names.is_empty() {
             Default::default()
         } else {
             Some(serde_json::value::to_raw_value(
@@ -717,15 +835,15 @@ pub fn write_glb_with_images(
                     Some(morphs)
                 },
             }],
-            weights: if targets.is_empty() {
+            weights: if names.is_empty() {
                 None
             } else {
-                Some(vec![0.0; targets.len()])
+                Some(vec![0.0; names.len()])
             },
         });
         summary.vertices += count;
         summary.triangles += indices.len() / 3;
-        summary.morph_targets += targets.len();
+        summary.morph_targets += names.len();
         let trs = if mesh.parent.is_none() {
             Some(Trs::of(root_mesh_local(&neutral, m)))
         } else {
@@ -743,6 +861,7 @@ pub fn write_glb_with_images(
             Some(p) if p < children.len() => children[p].push(node),
             _ => roots.push(node),
         }
+        named_counts.push(named.len());
         mesh_nodes.push((m, node, targets));
     }
     for (i, c) in children.into_iter().enumerate() {
@@ -768,7 +887,8 @@ pub fn write_glb_with_images(
         let mut root_mesh_tracks: BTreeMap<usize, Vec<Trs>> = BTreeMap::new();
         let mut weights: Vec<Vec<f32>> = mesh_nodes
             .iter()
-            .map(|(_, _, t)| Vec::with_capacity(t.len() * frames))
+            .zip(&named_counts)
+            .map(|((_, _, t), n)| Vec::with_capacity((t.len() + n) * frames))
             .collect();
         for state in anim.recording.states() {
             engine.evaluate(state, &mut out);
@@ -808,6 +928,13 @@ pub fn write_glb_with_images(
                     }
                     let ws = &cache.as_ref().expect("cached").1;
                     w.push(ws[t.interval]);
+                }
+            }
+            for (((_, _, targets), w), &n) in
+                mesh_nodes.iter().zip(weights.iter_mut()).zip(&named_counts)
+            {
+                if !targets.is_empty() {
+                    w.extend(std::iter::repeat_n(0.0, n));
                 }
             }
         }

@@ -19,6 +19,8 @@ const loader = new GLTFLoader().register(() => ({
 }));
 const gltf = await new Promise((resolve, reject) => loader.parse(buffer, '', resolve, reject));
 let meshes = 0, vertices = 0, morphTargets = 0, named = 0;
+// Per mesh, its morph target names in target order (morphTargetDictionary).
+const meshMorphNames = [];
 gltf.scene.traverse((o) => {
   if (!o.isMesh) return;
   meshes += 1;
@@ -26,6 +28,8 @@ gltf.scene.traverse((o) => {
   const morphs = o.geometry.morphAttributes.position || [];
   morphTargets += morphs.length;
   named += Object.keys(o.morphTargetDictionary || {}).length;
+  const dict = o.morphTargetDictionary || {};
+  meshMorphNames.push(Object.keys(dict).sort((x, y) => dict[x] - dict[y]));
 });
 const animations = gltf.animations.map((a) => ({ name: a.name, duration: a.duration, tracks: a.tracks.length }));
-console.log(JSON.stringify({ meshes, vertices, morphTargets, namedMorphTargets: named, textures, animations }));
+console.log(JSON.stringify({ meshes, vertices, morphTargets, namedMorphTargets: named, meshMorphNames, textures, animations }));
