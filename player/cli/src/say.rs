@@ -28,7 +28,7 @@ pub struct SayArgs {
     /// An installed espeak-ng voice (`espeak-ng --voices` lists them), e.g. en-us, it.
     #[arg(long, default_value = "en-us")]
     pub voice: String,
-    /// The text is SSML: <prosody>, <break>, and <mark name="joy"/> (any MPEG-4
+    /// The text is SSML: `<prosody>`, `<break>`, and `<mark name="joy"/>` (any MPEG-4
     /// expression: joy, sadness, anger, fear, disgust, surprise; neutral ends one).
     #[arg(long)]
     pub ssml: bool,
