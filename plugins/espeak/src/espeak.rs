@@ -430,6 +430,9 @@ pub fn synthesize(
     if let Some(panic) = PANIC.with(Cell::take) {
         resume_unwind(panic);
     }
+    if stopped {
+        drain_stopped_clause();
+    }
     if code != ffi::EE_OK {
         return Err(EspeakError::Call {
             call: "espeak_Synth",
@@ -576,6 +579,25 @@ pub fn text_to_phonemes(text: &str, voice: &str) -> Result<Vec<Vec<String>>, Esp
         }
     }
     Ok(words)
+}
+
+/// A synthesis stopped mid-clause leaves the rest of its translated clause
+/// in espeak-ng's translator (`espeak_Cancel` does not clear it), and the
+/// next `espeak_TextToPhonemes` would return it in front of its own first
+/// word ("disposed" came back as `ɪ d ɪ s p oʊ z d`). One throwaway call
+/// takes it out. Called with the lock held.
+fn drain_stopped_clause() {
+    let text = c"a";
+    let mut ptr: *const c_void = text.as_ptr().cast();
+    let mode = ffi::PHONEMES_IPA | ((b'_' as c_int) << 8);
+    while !ptr.is_null() {
+        // SAFETY: the caller holds the lock; `ptr` points into a static
+        // NUL-terminated string or was set by espeak-ng to the rest of it.
+        let out = unsafe { ffi::espeak_TextToPhonemes(&mut ptr, ffi::CHARS_UTF8 as c_int, mode) };
+        if out.is_null() {
+            break;
+        }
+    }
 }
 
 /// espeak-ng's version and data folder (`espeak_Info`).

@@ -81,9 +81,12 @@ enum Message {
 /// at espeak-ng's rate (22,050 Hz), whose sample 0 is the time of frame 0.
 ///
 /// espeak-ng's synthesis depends slightly on what it synthesised before in
-/// the same process (a pitch-flutter phase that libespeak-ng 1.51 keeps in
-/// a static and offers no way to reset): the first utterance of a process
-/// is the same on every run, later ones may differ by a few milliseconds.
+/// the same process (state that libespeak-ng 1.51 keeps in statics and
+/// offers no way to reset: a pitch-flutter phase, and after an utterance of
+/// several sentences a shift growing along the next one): the first
+/// utterance of a process is the same on every run, later ones may differ
+/// by up to about 2% of their length (31 ms in 2 s, measured). The audio
+/// and the frames of one utterance always agree.
 pub struct EspeakSource {
     track: PhonemeTrackSource,
     messages: Receiver<Message>,

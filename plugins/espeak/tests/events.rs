@@ -99,27 +99,84 @@ fn the_corpus_sentence_gives_the_corpus_events_and_audio_length() {
     }
 }
 
+/// The phoneme onsets (ms) and names of a TSV of [`tsv_of`].
+fn onsets(tsv: &str) -> Vec<(i64, String)> {
+    tsv.lines()
+        .filter(|l| l.contains("\tphoneme\t"))
+        .map(|l| {
+            let f: Vec<&str> = l.split('\t').collect();
+            (f[0].parse().unwrap(), f[3].to_owned())
+        })
+        .collect()
+}
+
+/// The largest onset difference (ms) between two runs of the same text,
+/// after checking that they carry the same phonemes.
+fn worst_onset_shift(a: &[(i64, String)], b: &[(i64, String)]) -> i64 {
+    assert_eq!(
+        a.iter().map(|x| &x.1).collect::<Vec<_>>(),
+        b.iter().map(|x| &x.1).collect::<Vec<_>>()
+    );
+    a.iter()
+        .zip(b)
+        .map(|(x, y)| (x.0 - y.0).abs())
+        .max()
+        .unwrap()
+}
+
+/// Run by [`what_came_before_shifts_later_syntheses_by_at_most_two_percent`]
+/// in a fresh process, so that no other test synthesises in between: the
+/// onsets of the corpus sentence said first, said again, and said after a
+/// two-sentence utterance.
 #[test]
-fn later_syntheses_stay_within_a_few_milliseconds_of_the_first() {
-    // What the fresh-process rule above is about, measured: the same
-    // phonemes, each within 10 ms, the length within 1%.
-    let first = tsv_of(PhonemeNames::Ipa);
-    let second = tsv_of(PhonemeNames::Ipa);
-    let rows = |t: &str| -> Vec<(i64, String)> {
-        t.lines()
-            .filter(|l| l.contains("\tphoneme\t"))
-            .map(|l| {
-                let f: Vec<&str> = l.split('\t').collect();
-                (f[0].parse().unwrap(), f[3].to_owned())
-            })
-            .collect()
-    };
-    let (a, b) = (rows(&first), rows(&second));
-    assert_eq!(a.len(), b.len());
-    for (x, y) in a.iter().zip(&b) {
-        assert_eq!(x.1, y.1);
-        assert!((x.0 - y.0).abs() <= 10, "{x:?} {y:?}");
+#[ignore = "a helper the history test runs in its own process"]
+fn history_in_a_fresh_process() {
+    if std::env::var_os("FAP_ESPEAK_HISTORY").is_none() {
+        panic!("run by what_came_before_shifts_later_syntheses_by_at_most_two_percent");
     }
+    let first = onsets(&tsv_of(PhonemeNames::Ipa));
+    let again = onsets(&tsv_of(PhonemeNames::Ipa));
+    espeak::synthesize(
+        &format!("{CORPUS_SENTENCE} {CORPUS_SENTENCE}"),
+        &SynthOptions::default(),
+        &mut |_, _| Flow::Continue,
+    )
+    .unwrap();
+    let after_two = onsets(&tsv_of(PhonemeNames::Ipa));
+    let end = first.last().unwrap().0;
+    println!(
+        "<<<\n{end}\t{}\t{}\n>>>",
+        worst_onset_shift(&first, &again),
+        worst_onset_shift(&first, &after_two)
+    );
+}
+
+#[test]
+fn what_came_before_shifts_later_syntheses_by_at_most_two_percent() {
+    // libespeak-ng 1.51 keeps state from one synthesis to the next that no
+    // call resets (espeak_Cancel and a second espeak_Initialize leave it):
+    // a pitch-flutter phase (about 1 ms on this sentence) and, after an
+    // utterance of several sentences, a shift that grows along the sentence
+    // (31 ms at the end of its 2,018 ms, measured). Audio and events of one
+    // synthesis always agree; this bounds how far two syntheses of the same
+    // text may differ, as the facekit-say docs promise.
+    let out = Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "events::history_in_a_fresh_process", "--ignored"])
+        .args(["--nocapture", "--test-threads=1"])
+        .env("FAP_ESPEAK_HISTORY", "1")
+        .output()
+        .expect("the test binary runs");
+    let text = String::from_utf8_lossy(&out.stdout).into_owned();
+    assert!(out.status.success(), "{text}");
+    let start = text.find("<<<\n").expect("the result") + 4;
+    let line = text[start..].lines().next().unwrap();
+    let v: Vec<i64> = line.split('\t').map(|f| f.parse().unwrap()).collect();
+    let (end, again, after_two) = (v[0], v[1], v[2]);
+    assert!(again <= 5, "said again: onsets {again} ms apart");
+    assert!(
+        after_two * 50 <= end,
+        "after two sentences: onsets {after_two} ms apart in {end} ms"
+    );
 }
 
 #[test]
@@ -189,6 +246,12 @@ fn a_sink_that_stops_stops_the_synthesis() {
     .unwrap();
     assert!(s.stopped);
     assert_eq!(chunks, 3);
+    // Nothing of the stopped clause is left for the next call (espeak-ng
+    // keeps it in its translator; `synthesize` takes it out).
+    assert_eq!(
+        espeak::text_to_phonemes("disposed", "en-us").unwrap(),
+        [vec!["d", "ɪ", "s", "p", "oʊ", "z", "d"]]
+    );
 }
 
 #[test]
