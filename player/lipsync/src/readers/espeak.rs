@@ -2,7 +2,7 @@
 
 use std::io::BufRead;
 
-use super::lines::{Lines, millis_us, tabs};
+use super::lines::{Lines, line_reader, millis_us, tabs};
 use super::{Located, ReadError};
 use crate::track::TimedPhoneme;
 
@@ -24,8 +24,7 @@ pub struct EspeakEventReader<R> {
     pending: Option<Located<TimedPhoneme>>,
     last_us: i64,
     header: bool,
-    failed: bool,
-    done: bool,
+    ended: bool,
 }
 
 /// The alphabet of an event dump's phoneme names: IPA if any name is
@@ -62,15 +61,14 @@ impl<R: BufRead> EspeakEventReader<R> {
             pending: None,
             last_us: 0,
             header: false,
-            failed: false,
-            done: false,
+            ended: false,
         }
     }
 
     /// One line: `Some(time)` for an event that ends the pending phoneme,
     /// with the new phoneme if it is one.
     #[allow(clippy::type_complexity)]
-    fn parse(
+    fn parse_event(
         &mut self,
         line: &str,
     ) -> Result<Option<(i64, Option<Located<TimedPhoneme>>)>, ReadError> {
@@ -131,51 +129,30 @@ impl<R: BufRead> EspeakEventReader<R> {
             _ => None,
         })
     }
-}
 
-impl<R: BufRead> Iterator for EspeakEventReader<R> {
-    type Item = Result<Located<TimedPhoneme>, ReadError>;
+    /// An event ends the pending phoneme, which is then complete.
+    fn parse_line(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
+        let Some((t, next)) = self.parse_event(line)? else {
+            return Ok(None);
+        };
+        let done = self.pending.take().map(|mut p| {
+            p.value.end_us = t;
+            p
+        });
+        self.pending = next;
+        Ok(done)
+    }
 
-    fn next(&mut self) -> Option<Self::Item> {
-        while !self.failed && !self.done {
-            let line = match self.lines.next_line() {
-                None => {
-                    self.done = true;
-                    if !self.header {
-                        self.failed = true;
-                        return Some(Err(self.lines.expected(
-                            1,
-                            &format!("the header {EVENTS_HEADER:?}"),
-                            "",
-                        )));
-                    }
-                    // No end event: the last phoneme has no known length.
-                    return self.pending.take().map(Ok);
-                }
-                Some(Err(e)) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-                Some(Ok(l)) => l,
-            };
-            match self.parse(&line) {
-                Ok(None) => {}
-                Ok(Some((t, next))) => {
-                    let done = self.pending.take().map(|mut p| {
-                        p.value.end_us = t;
-                        p
-                    });
-                    self.pending = next;
-                    if let Some(p) = done {
-                        return Some(Ok(p));
-                    }
-                }
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            }
+    /// The end of the input.
+    fn finish(&mut self) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
+        if !self.header {
+            return Err(self
+                .lines
+                .expected(1, &format!("the header {EVENTS_HEADER:?}"), ""));
         }
-        None
+        // No end event: the last phoneme has no known length.
+        Ok(self.pending.take())
     }
 }
+
+line_reader!(EspeakEventReader, Located<TimedPhoneme>, finish = finish);

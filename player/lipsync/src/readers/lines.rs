@@ -101,6 +101,87 @@ impl<R: BufRead> Lines<R> {
     }
 }
 
+/// A reader that parses its input line by line: [`next_item`] is its
+/// `Iterator::next`, the same for every line format.
+/// [`line_reader!`] implements it for a struct with the fields `lines` and
+/// `ended` and a `parse_line` method, and `Iterator` on top.
+pub(crate) trait LineParser {
+    /// What the reader yields.
+    type Item;
+    /// Where its lines come from.
+    type Source: BufRead;
+    /// Its lines.
+    fn lines(&mut self) -> &mut Lines<Self::Source>;
+    /// Set once the input has ended or an error was returned: nothing more
+    /// is read after either.
+    fn ended(&mut self) -> &mut bool;
+    /// One line: an item completed by it, or nothing yet (blank lines,
+    /// comments, a cue that waits for the next to know its end).
+    fn parse(&mut self, line: &str) -> Result<Option<Self::Item>, ReadError>;
+    /// The end of the input: an item still open, or an error for an input
+    /// that ends too early.
+    fn finish(&mut self) -> Result<Option<Self::Item>, ReadError> {
+        Ok(None)
+    }
+}
+
+/// The next item of `parser`: lines are parsed until one completes an item;
+/// the first error (of reading or of parsing) is returned and ends it.
+pub(crate) fn next_item<P: LineParser>(parser: &mut P) -> Option<Result<P::Item, ReadError>> {
+    while !*parser.ended() {
+        let parsed = match parser.lines().next_line() {
+            None => {
+                *parser.ended() = true;
+                return parser.finish().transpose();
+            }
+            Some(Err(e)) => Err(e),
+            Some(Ok(line)) => parser.parse(&line),
+        };
+        match parsed {
+            Ok(Some(item)) => return Some(Ok(item)),
+            Ok(None) => {}
+            Err(e) => {
+                *parser.ended() = true;
+                return Some(Err(e));
+            }
+        }
+    }
+    None
+}
+
+/// `LineParser` (with `parse_line` as its `parse`, and `finish` if given)
+/// and `Iterator` for a line reader struct `$reader<R>` that has the fields
+/// `lines: Lines<R>` and `ended: bool`.
+macro_rules! line_reader {
+    ($reader:ident, $item:ty $(, finish = $finish:ident)?) => {
+        impl<R: std::io::BufRead> super::lines::LineParser for $reader<R> {
+            type Item = $item;
+            type Source = R;
+            fn lines(&mut self) -> &mut super::lines::Lines<R> {
+                &mut self.lines
+            }
+            fn ended(&mut self) -> &mut bool {
+                &mut self.ended
+            }
+            fn parse(&mut self, line: &str) -> Result<Option<$item>, ReadError> {
+                self.parse_line(line)
+            }
+            $(fn finish(&mut self) -> Result<Option<$item>, ReadError> {
+                self.$finish()
+            })?
+        }
+
+        impl<R: std::io::BufRead> Iterator for $reader<R> {
+            type Item = Result<$item, ReadError>;
+
+            fn next(&mut self) -> Option<Self::Item> {
+                super::lines::next_item(self)
+            }
+        }
+    };
+}
+pub(crate) use line_reader;
+
 /// The whitespace-separated fields of `line` with their 1-based columns (in
 /// characters).
 pub(crate) fn fields(line: &str) -> Vec<(usize, &str)> {

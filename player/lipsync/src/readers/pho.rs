@@ -2,7 +2,7 @@
 
 use std::io::BufRead;
 
-use super::lines::{Lines, fields, millis_us, seconds_us};
+use super::lines::{Lines, fields, line_reader, millis_us, seconds_us};
 use super::{Located, ReadError};
 use crate::track::TimedPhoneme;
 
@@ -15,7 +15,7 @@ use crate::track::TimedPhoneme;
 pub struct MbrolaReader<R> {
     lines: Lines<R>,
     t_us: i64,
-    failed: bool,
+    ended: bool,
 }
 
 impl<R: BufRead> MbrolaReader<R> {
@@ -24,11 +24,11 @@ impl<R: BufRead> MbrolaReader<R> {
         MbrolaReader {
             lines: Lines::new(reader, file),
             t_us: 0,
-            failed: false,
+            ended: false,
         }
     }
 
-    fn parse(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
+    fn parse_line(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
         let data = line.split(';').next().unwrap_or("");
         let f = fields(data);
         let Some(&(col, name)) = f.first() else {
@@ -83,30 +83,7 @@ impl<R: BufRead> MbrolaReader<R> {
     }
 }
 
-impl<R: BufRead> Iterator for MbrolaReader<R> {
-    type Item = Result<Located<TimedPhoneme>, ReadError>;
-
-    fn next(&mut self) -> Option<Self::Item> {
-        while !self.failed {
-            let line = match self.lines.next_line()? {
-                Ok(l) => l,
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            };
-            match self.parse(&line) {
-                Ok(Some(p)) => return Some(Ok(p)),
-                Ok(None) => {}
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            }
-        }
-        None
-    }
-}
+line_reader!(MbrolaReader, Located<TimedPhoneme>);
 
 /// Xface's `.pho` variant (its `PHOLoader`): one phoneme a line, `name
 /// end_s`, the end a cumulative time in seconds (Festival's phone names,
@@ -115,7 +92,7 @@ impl<R: BufRead> Iterator for MbrolaReader<R> {
 pub struct XfacePhoReader<R> {
     lines: Lines<R>,
     t_us: i64,
-    failed: bool,
+    ended: bool,
 }
 
 impl<R: BufRead> XfacePhoReader<R> {
@@ -124,11 +101,11 @@ impl<R: BufRead> XfacePhoReader<R> {
         XfacePhoReader {
             lines: Lines::new(reader, file),
             t_us: 0,
-            failed: false,
+            ended: false,
         }
     }
 
-    fn parse(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
+    fn parse_line(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
         let f = fields(line);
         let Some(&(col, name)) = f.first() else {
             return Ok(None);
@@ -167,27 +144,4 @@ impl<R: BufRead> XfacePhoReader<R> {
     }
 }
 
-impl<R: BufRead> Iterator for XfacePhoReader<R> {
-    type Item = Result<Located<TimedPhoneme>, ReadError>;
-
-    fn next(&mut self) -> Option<Self::Item> {
-        while !self.failed {
-            let line = match self.lines.next_line()? {
-                Ok(l) => l,
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            };
-            match self.parse(&line) {
-                Ok(Some(p)) => return Some(Ok(p)),
-                Ok(None) => {}
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            }
-        }
-        None
-    }
-}
+line_reader!(XfacePhoReader, Located<TimedPhoneme>);

@@ -2,7 +2,7 @@
 
 use std::io::BufRead;
 
-use super::lines::{Lines, fields, seconds_us};
+use super::lines::{Lines, fields, line_reader, seconds_us};
 use super::{Located, ReadError, TimedWord};
 use crate::tables::{Alphabet, articulation_of};
 use crate::track::TimedPhoneme;
@@ -84,7 +84,7 @@ pub struct PocketSphinxReader<R> {
     lines: Lines<R>,
     last_start_us: i64,
     hypothesis: Option<String>,
-    failed: bool,
+    ended: bool,
 }
 
 impl<R: BufRead> PocketSphinxReader<R> {
@@ -94,7 +94,7 @@ impl<R: BufRead> PocketSphinxReader<R> {
             lines: Lines::new(reader, file),
             last_start_us: 0,
             hypothesis: None,
-            failed: false,
+            ended: false,
         }
     }
 
@@ -103,7 +103,10 @@ impl<R: BufRead> PocketSphinxReader<R> {
         self.hypothesis.as_deref()
     }
 
-    fn parse(&mut self, line: &str) -> Result<Option<Located<PocketSphinxSegment>>, ReadError> {
+    fn parse_line(
+        &mut self,
+        line: &str,
+    ) -> Result<Option<Located<PocketSphinxSegment>>, ReadError> {
         let f = fields(line);
         if f.is_empty() {
             return Ok(None);
@@ -158,27 +161,4 @@ impl<R: BufRead> PocketSphinxReader<R> {
     }
 }
 
-impl<R: BufRead> Iterator for PocketSphinxReader<R> {
-    type Item = Result<Located<PocketSphinxSegment>, ReadError>;
-
-    fn next(&mut self) -> Option<Self::Item> {
-        while !self.failed {
-            let line = match self.lines.next_line()? {
-                Ok(l) => l,
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            };
-            match self.parse(&line) {
-                Ok(Some(p)) => return Some(Ok(p)),
-                Ok(None) => {}
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            }
-        }
-        None
-    }
-}
+line_reader!(PocketSphinxReader, Located<PocketSphinxSegment>);

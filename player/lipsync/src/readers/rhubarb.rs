@@ -2,7 +2,7 @@
 
 use std::io::BufRead;
 
-use super::lines::{Lines, seconds_us, tabs};
+use super::lines::{Lines, line_reader, seconds_us, tabs};
 use super::{Located, ReadError, array_object_positions, json_error};
 use crate::track::TimedPhoneme;
 
@@ -13,7 +13,7 @@ use crate::track::TimedPhoneme;
 pub struct RhubarbTsvReader<R> {
     lines: Lines<R>,
     pending: Option<Located<TimedPhoneme>>,
-    failed: bool,
+    ended: bool,
 }
 
 impl<R: BufRead> RhubarbTsvReader<R> {
@@ -22,11 +22,12 @@ impl<R: BufRead> RhubarbTsvReader<R> {
         RhubarbTsvReader {
             lines: Lines::new(reader, file),
             pending: None,
-            failed: false,
+            ended: false,
         }
     }
 
-    fn parse(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
+    /// One cue (its end not known yet).
+    fn parse_cue(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
         if line.is_empty() {
             return Ok(None);
         }
@@ -57,42 +58,26 @@ impl<R: BufRead> RhubarbTsvReader<R> {
             column: f[1].0,
         }))
     }
-}
 
-impl<R: BufRead> Iterator for RhubarbTsvReader<R> {
-    type Item = Result<Located<TimedPhoneme>, ReadError>;
+    /// A cue ends the one before it, which is then complete.
+    fn parse_line(&mut self, line: &str) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
+        let Some(cue) = self.parse_cue(line)? else {
+            return Ok(None);
+        };
+        let t = cue.value.start_us;
+        Ok(self.pending.replace(cue).map(|mut p| {
+            p.value.end_us = t;
+            p
+        }))
+    }
 
-    fn next(&mut self) -> Option<Self::Item> {
-        while !self.failed {
-            let line = match self.lines.next_line() {
-                None => return self.pending.take().map(Ok),
-                Some(Err(e)) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-                Some(Ok(l)) => l,
-            };
-            match self.parse(&line) {
-                Ok(None) => {}
-                Ok(Some(cue)) => {
-                    let t = cue.value.start_us;
-                    let done = self.pending.replace(cue).map(|mut p| {
-                        p.value.end_us = t;
-                        p
-                    });
-                    if let Some(p) = done {
-                        return Some(Ok(p));
-                    }
-                }
-                Err(e) => {
-                    self.failed = true;
-                    return Some(Err(e));
-                }
-            }
-        }
-        None
+    /// The end of the input.
+    fn finish(&mut self) -> Result<Option<Located<TimedPhoneme>>, ReadError> {
+        Ok(self.pending.take())
     }
 }
+
+line_reader!(RhubarbTsvReader, Located<TimedPhoneme>, finish = finish);
 
 /// Reads Rhubarb's JSON export (`-f json`): `{"metadata": {"soundFile",
 /// "duration"}, "mouthCues": [{"start", "end", "value"}, ...]}`. Cues come
