@@ -2,7 +2,9 @@
 //! folder of frames is made from.
 
 use crate::state::FapState;
-use crate::timeline::{OutputFrame, Step, Timeline, TimelineError};
+use crate::timeline::{OutputFrame, Timeline};
+#[cfg(not(target_arch = "wasm32"))]
+use crate::timeline::{Step, TimelineError};
 use fap_source::FapSource;
 
 /// One recorded output frame: its time and the FAP values in force then.
