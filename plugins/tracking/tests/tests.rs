@@ -1,0 +1,3 @@
+//! fap-tracking's integration tests, one module per area.
+
+mod arkit;
