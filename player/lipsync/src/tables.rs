@@ -337,6 +337,8 @@ pub const IPA: &[(&str, Articulation)] = &[
     ("iː", V_I),
     ("iə", V_I),
     ("ɨ", V_I),
+    // espeak-ng's en-us reduced vowel between ɪ and ə ("roses" ɹˈoʊzᵻz).
+    ("ᵻ", V_I),
     ("ɪɹ", IR),
     ("ɒ", V_O),
     ("ɔ", V_O),
@@ -727,6 +729,10 @@ mod tests {
             "t ˈø r k y l ˌe m p ɪ j æ v ˌo ŋ ŋ a h d u s",
             "n ɪ5 θ ɹ ˈiː5 h ˌeɪ5 ə5 s. ˈi.5 dʒ iː1",
             "k ˌo̞ n n i tɕ ˈi h ä",
+            // en-us: the reduced vowel ᵻ, a glottal stop, a syllabic n.
+            "w ˈɔ n t ᵻ d  ɹ ˈoʊ z ᵻ z  dʒ ˈæ k s  k ˈɪ ʔ n̩",
+            // Italian geminates.
+            "f ˈa tː o  ɡ ˈa tː o  p ˈi tsː a",
         ];
         let mut n = 0;
         for line in outputs {
@@ -739,6 +745,9 @@ mod tests {
         assert_eq!(viseme_of(Alphabet::Ipa, "tʲ"), Ok(V::Dd));
         assert_eq!(viseme_of(Alphabet::Ipa, "ɔ̃"), Ok(V::O));
         assert_eq!(viseme_of(Alphabet::Ipa, "ə-"), Ok(V::E));
+        assert_eq!(viseme_of(Alphabet::Ipa, "ᵻ"), Ok(V::I));
+        assert_eq!(viseme_of(Alphabet::Ipa, "tsː"), Ok(V::Ss));
+        assert_eq!(viseme_of(Alphabet::Ipa, "tː"), Ok(V::Dd));
     }
 
     #[test]
