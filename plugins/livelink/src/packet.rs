@@ -23,6 +23,8 @@
 
 use std::fmt;
 
+use fap_tracking::arkit::ARKIT_BLENDSHAPES;
+
 /// The packet version this reader knows (Unreal's `BLEND_SHAPE_PACKET_VER`).
 pub const VERSION: u8 = 6;
 
@@ -40,63 +42,9 @@ pub const MAX_NAME_BYTES: usize = 256;
 /// and 61 values.
 pub const MAX_PACKET_BYTES: usize = 1 + 2 * (4 + MAX_NAME_BYTES) + 16 + 1 + 4 * VALUE_COUNT;
 
-/// The values in wire order: the order of Unreal's `EARFaceBlendShape`
-/// (which PyLiveLinkFace's `FaceBlendShape` enum copies). It is not the
-/// column order of the app's CSV takes, which swap JawLeft/JawRight and
-/// MouthLeft/MouthRight; read the values by name, never by position.
-pub const NAMES: [&str; VALUE_COUNT] = [
-    "EyeBlinkLeft",
-    "EyeLookDownLeft",
-    "EyeLookInLeft",
-    "EyeLookOutLeft",
-    "EyeLookUpLeft",
-    "EyeSquintLeft",
-    "EyeWideLeft",
-    "EyeBlinkRight",
-    "EyeLookDownRight",
-    "EyeLookInRight",
-    "EyeLookOutRight",
-    "EyeLookUpRight",
-    "EyeSquintRight",
-    "EyeWideRight",
-    "JawForward",
-    "JawLeft",
-    "JawRight",
-    "JawOpen",
-    "MouthClose",
-    "MouthFunnel",
-    "MouthPucker",
-    "MouthLeft",
-    "MouthRight",
-    "MouthSmileLeft",
-    "MouthSmileRight",
-    "MouthFrownLeft",
-    "MouthFrownRight",
-    "MouthDimpleLeft",
-    "MouthDimpleRight",
-    "MouthStretchLeft",
-    "MouthStretchRight",
-    "MouthRollLower",
-    "MouthRollUpper",
-    "MouthShrugLower",
-    "MouthShrugUpper",
-    "MouthPressLeft",
-    "MouthPressRight",
-    "MouthLowerDownLeft",
-    "MouthLowerDownRight",
-    "MouthUpperUpLeft",
-    "MouthUpperUpRight",
-    "BrowDownLeft",
-    "BrowDownRight",
-    "BrowInnerUp",
-    "BrowOuterUpLeft",
-    "BrowOuterUpRight",
-    "CheekPuff",
-    "CheekSquintLeft",
-    "CheekSquintRight",
-    "NoseSneerLeft",
-    "NoseSneerRight",
-    "TongueOut",
+/// The head and eye angles after the blendshapes, as the app's CSV takes
+/// name them.
+pub const ANGLE_NAMES: [&str; VALUE_COUNT - BLENDSHAPE_COUNT] = [
     "HeadYaw",
     "HeadPitch",
     "HeadRoll",
@@ -107,6 +55,26 @@ pub const NAMES: [&str; VALUE_COUNT] = [
     "RightEyePitch",
     "RightEyeRoll",
 ];
+
+/// The values in wire order: ARKit's 52 blendshapes in ARKit's own order
+/// (`fap_tracking::arkit::ARKIT_BLENDSHAPES`, which is the order of
+/// Unreal's `EARFaceBlendShape` and of PyLiveLinkFace's `FaceBlendShape`
+/// enum), then [`ANGLE_NAMES`]. It is not the column order of the app's CSV
+/// takes, which swap JawLeft/JawRight and MouthLeft/MouthRight: read values
+/// by name ([`index_of`]), never by position.
+pub const NAMES: [&str; VALUE_COUNT] = {
+    let mut names = [""; VALUE_COUNT];
+    let mut i = 0;
+    while i < VALUE_COUNT {
+        names[i] = if i < BLENDSHAPE_COUNT {
+            ARKIT_BLENDSHAPES[i]
+        } else {
+            ANGLE_NAMES[i - BLENDSHAPE_COUNT]
+        };
+        i += 1;
+    }
+    names
+};
 
 /// The index in [`NAMES`] of `name` (ARKit's camelCase or the app's
 /// PascalCase: case is ignored).
@@ -646,7 +614,7 @@ mod tests {
             edit(69 + 4 * 17, &f32::INFINITY.to_be_bytes()),
             PacketError::NotFinite {
                 index: 17,
-                name: "JawOpen",
+                name: "jawOpen",
                 offset: 137,
                 value: f32::INFINITY
             }
@@ -697,9 +665,22 @@ mod tests {
 
     #[test]
     fn names_are_found_in_either_case() {
-        assert_eq!(index_of("jawLeft"), Some(15));
-        assert_eq!(index_of("JawRight"), Some(16));
-        assert_eq!(index_of("tongueOut"), Some(BLENDSHAPE_COUNT - 1));
+        // PyLiveLinkFace's FaceBlendShape numbers.
+        for (name, index) in [
+            ("EyeBlinkLeft", 0),
+            ("jawLeft", 15),
+            ("JawRight", 16),
+            ("JawOpen", 17),
+            ("MouthLeft", 21),
+            ("MouthRight", 22),
+            ("BrowInnerUp", 43),
+            ("tongueOut", 51),
+            ("HeadYaw", 52),
+            ("LeftEyeYaw", 55),
+            ("RightEyeRoll", 60),
+        ] {
+            assert_eq!(index_of(name), Some(index), "{name}");
+        }
         assert_eq!(index_of("nope"), None);
     }
 }

@@ -53,3 +53,74 @@ pub fn poll_until(r: &mut Receiver, datagrams: u64) -> Vec<Received> {
         std::thread::sleep(Duration::from_millis(1));
     }
 }
+
+/// Builds the plugin's `cdylib` (`liblivelink.so`: the library is named
+/// `livelink` so that `--source livelink` finds it) with the cargo running
+/// these tests, into the same target directory, once.
+pub fn plugin_library() -> &'static std::path::Path {
+    use std::path::PathBuf;
+    use std::sync::OnceLock;
+    static BUILT: OnceLock<PathBuf> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        let profile_dir = facekit_test_support::build::profile_dir();
+        build(&["-p", "fap-livelink", "--lib"], &profile_dir);
+        let lib = profile_dir.join(fap_plugin_host::library_file_name("livelink"));
+        assert!(lib.is_file(), "{} was not built", lib.display());
+        lib
+    })
+}
+
+/// `cargo build --quiet ARGS` into this test's target directory and profile.
+pub fn build(args: &[&str], profile_dir: &std::path::Path) {
+    let mut cargo = std::process::Command::new(env!("CARGO"));
+    cargo
+        .arg("build")
+        .arg("--quiet")
+        .args(args)
+        .env("CARGO_TARGET_DIR", profile_dir.parent().unwrap())
+        .current_dir(env!("CARGO_MANIFEST_DIR"));
+    let profile = profile_dir.file_name().and_then(|p| p.to_str()).unwrap();
+    if profile != "debug" {
+        cargo.args(["--profile", profile]);
+    }
+    assert!(
+        cargo.status().unwrap().success(),
+        "cargo build {args:?} failed"
+    );
+}
+
+/// A UDP port that was free a moment ago (for a receiver in another
+/// process or plugin, which cannot tell us the port it was given).
+pub fn free_port() -> u16 {
+    std::net::UdpSocket::bind("127.0.0.1:0")
+        .unwrap()
+        .local_addr()
+        .unwrap()
+        .port()
+}
+
+/// Sends 60 fps frames to 127.0.0.1:`port` from a thread, one every
+/// `every`, the jaw swinging, until `stop` is set or `max_packets` are
+/// sent; returns how many were sent.
+pub fn stream_to(
+    port: u16,
+    every: Duration,
+    max_packets: i32,
+    stop: std::sync::Arc<std::sync::atomic::AtomicBool>,
+) -> std::thread::JoinHandle<i32> {
+    std::thread::spawn(move || {
+        let mut s = Sender::new(([127, 0, 0, 1], port).into(), DEVICE, "iPhone", 60, 1).unwrap();
+        let start = Instant::now();
+        let mut sent = 0;
+        while sent < max_packets
+            && !stop.load(std::sync::atomic::Ordering::Relaxed)
+            && start.elapsed() < PATIENCE * 3
+        {
+            // Nobody listening yet is not an error for UDP.
+            let _ = s.send_frame(sent, jaw(0.5 + 0.5 * (sent as f32 / 10.0).sin()));
+            sent += 1;
+            std::thread::sleep(every);
+        }
+        sent
+    })
+}

@@ -1,5 +1,7 @@
 //! fap-livelink's tests: the receiver on loopback (raw packets), the
-//! source and the plugin through the host, the command.
+//! source in process, the plugin through the host, the command.
 
 mod common;
+mod plugin;
 mod receiver;
+mod source;
