@@ -67,7 +67,6 @@
 
 pub mod espeak;
 mod ffi;
-pub mod life;
 mod source;
 
 use std::ffi::CStr;

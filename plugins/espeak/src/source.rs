@@ -9,7 +9,8 @@ use fap_lipsync::{LipSyncOptions, OnUnknown, PhonemeTrackSource, TimedPhoneme, U
 use fap_plugin::{Audio, FapSource, Pull, SourceError, StreamInfo};
 
 use crate::espeak::{self, EspeakError, Event, EventKind, Flow, PhonemeNames, SynthOptions};
-use crate::life::{ExpressionCue, Life, expression_at, expression_of_mark};
+use fap_behaviour::expression::{ExpressionCue, expression_at, expression_of_mark};
+use fap_behaviour::{IdleLife, LifeParams};
 
 /// What an [`EspeakSource`] says and how.
 #[derive(Clone, Debug, PartialEq)]
@@ -77,7 +78,7 @@ enum Message {
 /// they can) long before the whole sentence has been synthesised. FAP 1
 /// (visemes) comes from the lip-sync track; FAP 2 from SSML marks named
 /// after expressions; FAPs 19-22 (blinks) and 48-50 (head) from a seeded
-/// [`Life`]. [`audio`](FapSource::audio) gives the speech, 16-bit mono PCM
+/// [`IdleLife`]. [`audio`](FapSource::audio) gives the speech, 16-bit mono PCM
 /// at espeak-ng's rate (22,050 Hz), whose sample 0 is the time of frame 0.
 ///
 /// espeak-ng's synthesis depends slightly on what it synthesised before in
@@ -103,7 +104,7 @@ pub struct EspeakSource {
     events: Vec<Event>,
     phonemes: Vec<TimedPhoneme>,
     cues: Vec<ExpressionCue>,
-    life: Life,
+    life: IdleLife,
     stopped: bool,
 }
 
@@ -171,7 +172,11 @@ impl EspeakSource {
             events: Vec::new(),
             phonemes: Vec::new(),
             cues: Vec::new(),
-            life: Life::new(utterance.seed, utterance.blinks, utterance.head_motion),
+            life: IdleLife::new(LifeParams::speaking(
+                utterance.seed,
+                utterance.blinks,
+                utterance.head_motion,
+            )),
             stopped: false,
         })
     }

@@ -1,0 +1,4 @@
+//! fap-behaviour's tests: idle life, the mixer, the SMIL-Agent subset.
+
+mod life;
+mod mix;
