@@ -51,6 +51,7 @@ pub mod groups;
 pub mod life;
 pub mod mix;
 mod rng;
+pub mod smil;
 
 pub use life::{IdleLife, IdleSource, LifeParams};
 pub use mix::{Blend, EndPolicy, Layer, MixConfig, MixOptions, Mixer};
