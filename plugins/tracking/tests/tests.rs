@@ -1,3 +1,6 @@
 //! fap-tracking's integration tests, one module per area.
 
 mod arkit;
+mod common;
+mod readers;
+mod source;
