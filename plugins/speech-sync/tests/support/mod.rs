@@ -1,0 +1,2 @@
+//! Helpers shared by the tests.
+#![allow(dead_code)]
