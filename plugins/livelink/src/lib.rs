@@ -13,6 +13,8 @@
 //!   a file a user can edit and name in the configuration).
 //! - [`sender`]: a [`Sender`] written from the packet layout (tests,
 //!   benchmarks, a stand-in for the phone).
+//! - [`export`]: the other way, ARKit frames written as a Live Link Face CSV
+//!   take or ARKit-named JSON (`facekit convert-stream`).
 //!
 //! The plugin's configuration (JSON; every key optional):
 //! ```json
@@ -69,6 +71,7 @@ use fap_plugin::{FapSource, Pull, SourceError, StreamInfo};
 use fap_tracking::arkit::ArkitMapping;
 use fap_tracking::mapping::MappingError;
 
+pub mod export;
 pub mod packet;
 pub mod receiver;
 pub mod sender;
