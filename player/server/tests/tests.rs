@@ -1,0 +1,1 @@
+//! facekit-server over real sockets.
