@@ -26,6 +26,7 @@ mod load;
 mod morphs;
 mod output;
 mod say;
+mod serve;
 mod scene;
 
 use std::process::ExitCode;
@@ -73,6 +74,9 @@ pub enum Command {
     /// Say a text with a face: espeak-ng speech (the fap-espeak plugin, loaded at run time)
     /// and the visemes, expressions, blinks and head motion that go with it.
     Say(say::SayArgs),
+    /// Serve the web player, a folder's face models and FAP/FBA streams, `POST /say` and a
+    /// `/live` WebSocket over HTTP (loopback unless --bind).
+    Serve(serve::ServeArgs),
     /// Render one still of a face (neutral, or with the FAPs given) to a PNG.
     Render(RenderArgs),
     /// Write a face model as GLB (morph targets, nodes) or as a face model file (.wrl, .wrl.gz).
