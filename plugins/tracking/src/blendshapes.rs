@@ -262,7 +262,7 @@ impl<R: BufRead + Send> TrackReader for BlendshapeCsvReader<R> {
         };
         let first = *self.first.get_or_insert(seconds);
         let time_us = ((seconds - first) * 1e6).round();
-        if !(time_us.abs() < 1e15) {
+        if !time_us.is_finite() || time_us.abs() >= 1e15 {
             return Err(lines.error(column, "a time out of range"));
         }
         let time_us = time_us as i64;
@@ -411,7 +411,7 @@ impl BlendshapeJsonReader {
             };
             let t0 = *first.get_or_insert(seconds);
             let time_us = ((seconds - t0) * 1e6).round();
-            if !(time_us.abs() < 1e15) || (time_us as i64) < last {
+            if (!time_us.is_finite() || time_us.abs() >= 1e15) || (time_us as i64) < last {
                 return Err(json_error(
                     file,
                     text,

@@ -46,9 +46,7 @@ impl OneEuroConfig {
     /// Checks the numbers: cutoffs positive, beta not negative, all finite.
     pub fn validate(&self) -> Result<(), String> {
         let ok = |v: f64| v.is_finite() && v > 0.0;
-        if !ok(self.min_cutoff)
-            || !ok(self.d_cutoff)
-            || !(self.beta.is_finite() && self.beta >= 0.0)
+        if !(ok(self.min_cutoff) && ok(self.d_cutoff) && self.beta.is_finite() && self.beta >= 0.0)
         {
             return Err(format!(
                 "filter: min_cutoff and d_cutoff must be positive and beta not negative (got {}, {}, {})",
@@ -266,7 +264,9 @@ impl SummaryBuilder {
         for ((c, lo), hi) in channels.iter().zip(&self.min).zip(&self.max) {
             if !c.present {
                 self.summary.missing.push(c.name.clone());
-            } else if self.summary.frames > 1 && !(hi - lo > 1e-6) {
+            } else if self.summary.frames > 1
+                && (hi - lo).partial_cmp(&1e-6) != Some(std::cmp::Ordering::Greater)
+            {
                 self.summary.never_moved.push(c.name.clone());
             }
         }

@@ -48,15 +48,14 @@
 //! file:line:column.
 //!
 //! ```no_run
-//! use fap_plugin::{FapSource, Plugin, Pull};
-//! use fap_tracking::TrackingPlugin;
+//! use fap_tracking::{FapSource, Plugin, Pull, TrackingPlugin};
 //!
 //! let mut source = TrackingPlugin::new(r#"{"format": "livelinkface", "path": "take.csv"}"#)?;
 //! println!("{}", source.source().summary());
 //! while let Pull::Frame(frame) = source.pull()? {
 //!     println!("{} µs: open_jaw {:?}", frame.time_us, frame.get(3));
 //! }
-//! # Ok::<(), fap_plugin::SourceError>(())
+//! # Ok::<(), fap_tracking::SourceError>(())
 //! ```
 
 #![forbid(unsafe_code)]
@@ -75,7 +74,9 @@ use std::fs::File;
 use std::io::{BufReader, Read};
 use std::path::{Path, PathBuf};
 
-use fap_plugin::{FapSource, Plugin, Pull, SourceError, StreamInfo};
+// The SDK's traits and types, for Rust code that plays tracking in
+// process without naming fap-plugin itself.
+pub use fap_plugin::{FapFrame, FapSource, Plugin, Pull, SourceError, StreamInfo};
 
 use crate::arkit::ArkitMapping;
 use crate::blendshapes::{BlendshapeCsvReader, BlendshapeJsonReader, CsvFlavour};

@@ -245,9 +245,10 @@ impl AuMapping {
         {
             aus.insert(45, blink);
         }
-        let mut mapping = AuMapping::default();
-        mapping.aus = aus;
-        Ok(mapping)
+        Ok(AuMapping {
+            aus,
+            ..AuMapping::default()
+        })
     }
 
     /// Reads a mapping file: Greta XML if it ends in `.xml` (or starts with
@@ -463,7 +464,7 @@ impl<R: BufRead + Send> TrackReader for OpenFaceReader<R> {
             };
             let first = *self.first_time.get_or_insert(seconds);
             let time_us = ((seconds - first) * 1e6).round();
-            if !(time_us.abs() < 1e15) {
+            if !time_us.is_finite() || time_us.abs() >= 1e15 {
                 return Err(lines.error(
                     fields[self.timestamp.unwrap_or(0)].column,
                     "a time out of range",

@@ -118,7 +118,9 @@ impl<R: BufRead> CsvLines<R> {
     pub(crate) fn next_line(&mut self) -> Result<bool, ReadError> {
         loop {
             self.buf.clear();
-            let n = self.input.by_ref()
+            let n = self
+                .input
+                .by_ref()
                 .take(MAX_LINE_BYTES as u64 + 1)
                 .read_until(b'\n', &mut self.buf)
                 .map_err(|source| ReadError::Io {

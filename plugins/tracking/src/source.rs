@@ -116,10 +116,18 @@ impl TrackingSource {
             .validate(&channels)
             .map_err(SourceError::InvalidConfig)?;
         let (fps_num, fps_den) = stream_rate(summary.fps, fallback_fps);
+        // The last frame lasts a frame period, as in a .fap file: 150
+        // frames at 30 fps play for 5 s.
+        let period = (1e6 * f64::from(fps_den) / f64::from(fps_num.max(1))).round() as i64;
+        let duration = if summary.frames == 0 {
+            0
+        } else {
+            summary.duration_us.saturating_add(period)
+        };
         let info = StreamInfo {
             fps_num,
             fps_den,
-            duration_us: Some(summary.duration_us),
+            duration_us: Some(duration),
         };
         let mut source = TrackingSource {
             reopen,

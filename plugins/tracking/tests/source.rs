@@ -298,7 +298,8 @@ fn seeking_lands_on_the_frame_as_played() {
     let k = all.iter().position(|f| f.time_us >= 1_000_000).unwrap();
     assert_eq!(rest, all[k..].to_vec());
     assert_eq!(p.info().fps(), 30.0);
-    assert_eq!(p.info().duration_us, Some(4_965_983));
+    // 149 steps of 33.3 ms and the last frame's own 33.3 ms.
+    assert_eq!(p.info().duration_us, Some(4_965_983 + 33_333));
 }
 
 #[test]
