@@ -64,6 +64,7 @@ pub fn run(command: Command) -> Result<()> {
             model, out, morphs, ..
         } => convert(&model, &out, &morphs),
         Command::Import(args) => import(args.kind),
+        Command::ConvertStream(args) => crate::convert_stream::run(&args),
         Command::Clone(args) => crate::clone::run(&args),
         Command::Fdp { command } => crate::clone::fdp(&command),
         Command::Compose(args) => crate::compose::run(&args),
@@ -782,7 +783,13 @@ fn import(kind: ImportKind) -> Result<()> {
         ImportKind::Vrml { wrl, out } => {
             let path = PathBuf::from(&wrl);
             load::note_input(&path);
-            (import::vrml(&path), out, path.parent().map(Path::to_owned))
+            let model = import::vrml_allowing(&path, &options().allow).map(|(m, warnings)| {
+                for w in warnings.iter().filter(|_| !crate::check::quiet()) {
+                    eprintln!("warning: {w}");
+                }
+                m
+            });
+            (model, out, path.parent().map(Path::to_owned))
         }
         ImportKind::Morphfaces { dir, out } => {
             let path = PathBuf::from(&dir);

@@ -1,4 +1,5 @@
-//! `facekit convert` of plain VRML scenes (not face models) to GLB through
+//! `facekit convert` of plain VRML and X3D scenes (classic or XML encoding;
+//! not face models) to GLB through
 //! the scene exporter (`vrml-gltf`), one file or a folder tree
 //! (`--batch`).
 
@@ -16,7 +17,7 @@ use crate::load;
 fn is_vrml(path: &Path) -> bool {
     matches!(
         facekit_io::extension(path).as_deref(),
-        Some("wrl" | "wrl.gz" | "wrz" | "x3dv")
+        Some("wrl" | "wrl.gz" | "wrz" | "x3dv" | "x3d" | "x3dz")
     )
 }
 
@@ -33,7 +34,7 @@ pub fn convert(model: &str, out: &str) -> Option<Result<()>> {
         Ok(b) => b,
         Err(e) => return Some(Err(e)),
     };
-    let doc = match fat::import::vrml::parse(&bytes, model) {
+    let doc = match load_scene(&bytes, input, model) {
         Ok(d) => d,
         Err(e) => return Some(Err(fail::invalid(e))),
     };
@@ -41,7 +42,11 @@ pub fn convert(model: &str, out: &str) -> Option<Result<()>> {
         return None;
     }
     Some(export_one(&doc, input, model).and_then(|done| {
-        for w in &done.warnings {
+        let quiet = crate::check::quiet();
+        for w in doc.warnings().iter().filter(|_| !quiet) {
+            eprintln!("warning: {w}");
+        }
+        for w in done.warnings.iter().filter(|_| !quiet) {
             eprintln!("warning: {model}: {w}");
         }
         write(output, &done.bytes)?;
@@ -50,18 +55,38 @@ pub fn convert(model: &str, out: &str) -> Option<Result<()>> {
     }))
 }
 
-/// The scene of a parsed file as GLB, its textures read from the file's
-/// folder tree (and `--allow-path` folders) by facekit-io's confined reader.
-fn export_one(doc: &vrml_parser::Document, input: &Path, label: &str) -> Result<vrml_gltf::Export> {
-    let scene = doc.scene().map_err(fail::invalid)?;
+/// The read rule for a model's urls (textures, Inline, EXTERNPROTO): its
+/// folder tree and the `--allow-path` folders.
+fn policy_for(input: &Path) -> facekit_io::ReadPolicy {
     let dir = match input.parent() {
         Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
         _ => PathBuf::from("."),
     };
-    let policy = crate::commands::options()
+    crate::commands::options()
         .allow
         .iter()
-        .fold(facekit_io::ReadPolicy::for_model(&dir), |p, d| p.allow(d));
+        .fold(facekit_io::ReadPolicy::for_model(&dir), |p, d| p.allow(d))
+}
+
+/// Parses a scene leniently (what browsers load) and loads the files its
+/// Inline and EXTERNPROTO urls name, confined to the model's folder tree;
+/// what cannot be loaded is a warning in `Document::warnings` and left out.
+fn load_scene(
+    bytes: &[u8],
+    input: &Path,
+    label: &str,
+) -> std::result::Result<vrml_parser::Document, fat::import::ImportError> {
+    let mut doc = fat::import::vrml::parse(bytes, label)?;
+    let mut resolver = facekit_io::resolve::ConfinedResolver::new(label, policy_for(input));
+    doc.resolve(&mut resolver);
+    Ok(doc)
+}
+
+/// The scene of a parsed file as GLB, its textures read from the file's
+/// folder tree (and `--allow-path` folders) by facekit-io's confined reader.
+fn export_one(doc: &vrml_parser::Document, input: &Path, label: &str) -> Result<vrml_gltf::Export> {
+    let scene = doc.scene().map_err(fail::invalid)?;
+    let policy = policy_for(input);
     let mut loader = |url: &str| policy.read(url).map_err(|e| chain(&e));
     vrml_gltf::export_glb(&scene, &vrml_gltf::ExportOptions::default(), &mut loader)
         .map_err(|e| fail::invalid(anyhow::anyhow!("{label}: {e}")))
@@ -207,7 +232,7 @@ fn glb_name(rel: &Path) -> PathBuf {
         .map(|n| n.to_string_lossy().to_string())
         .unwrap_or_default();
     let lower = name.to_ascii_lowercase();
-    let stem_len = [".wrl.gz", ".wrl", ".wrz", ".x3dv"]
+    let stem_len = [".wrl.gz", ".wrl", ".wrz", ".x3dv", ".x3dz", ".x3d"]
         .iter()
         .find(|e| lower.ends_with(*e))
         .map_or(name.len(), |e| name.len() - e.len());
@@ -237,7 +262,7 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>, depth: usize) {
 fn one_of_batch(file: &Path, out: &Path) -> std::result::Result<usize, String> {
     let label = file.display().to_string();
     let bytes = facekit_io::read_file(file).map_err(|e| chain(&e))?;
-    let doc = fat::import::vrml::parse(&bytes, &label).map_err(|e| e.to_string())?;
+    let doc = load_scene(&bytes, file, &label).map_err(|e| e.to_string())?;
     if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
     }
@@ -248,7 +273,7 @@ fn one_of_batch(file: &Path, out: &Path) -> std::result::Result<usize, String> {
     }
     let done = export_one(&doc, file, &label).map_err(|f| f.error.to_string())?;
     facekit_io::write_atomically(out, &done.bytes).map_err(|e| chain(&e))?;
-    Ok(done.warnings.len())
+    Ok(doc.warnings().len() + done.warnings.len())
 }
 
 #[cfg(test)]
@@ -260,5 +285,7 @@ mod tests {
         assert_eq!(glb_name(Path::new("a/b.wrl")), Path::new("a/b.glb"));
         assert_eq!(glb_name(Path::new("a/B.WRL.GZ")), Path::new("a/B.glb"));
         assert_eq!(glb_name(Path::new("c.x3dv")), Path::new("c.glb"));
+        assert_eq!(glb_name(Path::new("d.x3d")), Path::new("d.glb"));
+        assert_eq!(glb_name(Path::new("e.X3DZ")), Path::new("e.glb"));
     }
 }

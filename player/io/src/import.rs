@@ -26,6 +26,26 @@ pub fn vrml(path: &Path) -> Result<FaceModel, Error> {
     )?)
 }
 
+/// [`vrml`], read as the tools read scenes: leniently, with the files its
+/// Inline and EXTERNPROTO urls name loaded from the model's folder tree and
+/// the `allow` folders ([`crate::resolve::ConfinedResolver`]); the
+/// warnings (what was read past or could not be loaded) come with the model.
+pub fn vrml_allowing(path: &Path, allow: &[PathBuf]) -> Result<(FaceModel, Vec<String>), Error> {
+    let bytes = read_file(path)?;
+    let label = path.display().to_string();
+    let dir = match path.parent() {
+        Some(p) if !p.as_os_str().is_empty() => p.to_owned(),
+        _ => PathBuf::from("."),
+    };
+    let policy = allow
+        .iter()
+        .fold(crate::ReadPolicy::for_model(&dir), |p, d| p.allow(d));
+    let mut doc = fat::import::vrml::parse(&bytes, &label)?;
+    doc.resolve(&mut crate::resolve::ConfinedResolver::new(&label, policy));
+    let warnings = doc.warnings().iter().map(|w| w.to_string()).collect();
+    Ok((fat::import::vrml::import_document(&doc, &label)?, warnings))
+}
+
 /// The `.mtl` files an OBJ names with `mtllib`, read from beside it; those
 /// that cannot be read are left out (the OBJ importer then says which
 /// material it misses).

@@ -469,12 +469,24 @@ impl Exporter<'_> {
                 self.world_info.get_or_insert(id);
                 Ok(None)
             }
+            // A resolved Inline (`Document::resolve`) holds its file's roots
+            // in `children`: a group node, so the inlined part keeps its own
+            // hierarchy and can be found by the url it came from.
             "Inline" => {
-                self.warn_once(format!(
-                    "{}: Inline is left out (the scene exporter reads one file)",
-                    label(scene, id)
-                ));
-                Ok(None)
+                if n.field("children").is_none() {
+                    self.warn_once(format!(
+                        "{}: Inline {:?} is left out (its file was not loaded)",
+                        label(scene, id),
+                        strings(n, "url")
+                    ));
+                    return Ok(None);
+                }
+                let mut v = self.named(id);
+                v["extras"]["inlineUrl"] = json!(strings(n, "url"));
+                let at = self.push_node(v, id)?;
+                let kids = self.children(nodes(n, "children"), depth, world)?;
+                self.add_children(at, kids);
+                Ok(Some(at))
             }
             // Nodes that draw nothing glTF holds (their effect, if any, is
             // reported where it matters: interpolators in the animations).

@@ -1,0 +1,163 @@
+//! `facekit convert`, `info` and `import` of whole scenes made of several
+//! files (Inline) and of other encodings: what is loaded, what is left out
+//! with a warning, and the GLB under the Khronos validator.
+
+use std::path::{Path, PathBuf};
+use std::process::{Command, Output};
+
+use serde_json::Value;
+
+fn facekit(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_facekit"))
+        .args(args)
+        .env_remove("FACEKIT_PLUGIN_PATH")
+        .output()
+        .expect("facekit runs")
+}
+
+fn stdout(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stdout).into_owned()
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn ok(o: &Output) {
+    assert!(
+        o.status.success(),
+        "facekit failed ({:?}):\n{}{}",
+        o.status.code(),
+        stdout(o),
+        stderr(o)
+    );
+}
+
+/// A fresh scratch folder for one test.
+fn scratch(name: &str) -> PathBuf {
+    let dir = std::env::temp_dir().join(format!("facekit-scenes-{}-{name}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).expect("scratch");
+    dir
+}
+
+fn s(p: &Path) -> String {
+    p.display().to_string()
+}
+
+fn write(dir: &Path, name: &str, text: &str) -> PathBuf {
+    let p = dir.join(name);
+    std::fs::create_dir_all(p.parent().unwrap()).unwrap();
+    std::fs::write(&p, text).unwrap();
+    p
+}
+
+/// The JSON chunk of a GLB.
+fn glb_json(path: &Path) -> Value {
+    let b = std::fs::read(path).unwrap();
+    assert_eq!(&b[..4], b"glTF");
+    let len = u32::from_le_bytes(b[12..16].try_into().unwrap()) as usize;
+    serde_json::from_slice(&b[20..20 + len]).unwrap()
+}
+
+/// The validator finds no error and no warning in a scene GLB.
+fn validate(file: &Path) {
+    if let Some(checks) = facekit_test_support::node::GltfChecks::find("scenes") {
+        let report = checks.validate(file);
+        assert_eq!(report["errors"], 0, "{report}");
+        assert_eq!(report["warnings"], 0, "{report}");
+    }
+}
+
+/// A world whose Inlines name a part inside its folder (loaded), a file
+/// outside it, and a missing file (both warnings, left out).
+fn inline_world(dir: &Path) -> PathBuf {
+    write(
+        dir,
+        "secret.wrl",
+        "#VRML V2.0 utf8\nShape { geometry Sphere { } }\n",
+    );
+    write(
+        &dir.join("world"),
+        "parts/box.wrl",
+        "#VRML V2.0 utf8\nDEF Part Transform { translation 1 0 0 children Shape { geometry IndexedFaceSet { coord Coordinate { point [0 0 0, 1 0 0, 1 1 0, 0 1 0] } coordIndex [0 1 2 3 -1] } } }\n",
+    );
+    write(
+        &dir.join("world"),
+        "main.wrl",
+        "#VRML V2.0 utf8\n\
+         Transform { translation 0 2 0 children Inline { url \"parts/box.wrl\" } }\n\
+         Inline { url \"../secret.wrl\" }\n\
+         Inline { url \"missing.wrl\" }\n",
+    )
+}
+
+#[test]
+fn convert_loads_inlines_inside_the_model_folder_only() {
+    let dir = scratch("inline-convert");
+    let main = inline_world(&dir);
+    let glb = dir.join("world.glb");
+    let o = facekit(&["convert", &s(&main), &s(&glb)]);
+    ok(&o);
+    // The quad of parts/box.wrl is converted; the Sphere outside is not.
+    assert!(
+        stdout(&o).contains("1 meshes placed 1 times, 2 triangles drawn"),
+        "{}",
+        stdout(&o)
+    );
+    let err = stderr(&o);
+    assert!(err.contains("../secret.wrl"), "{err}");
+    assert!(err.contains("missing.wrl"), "{err}");
+    assert!(err.contains("main.wrl:3:"), "{err}");
+    assert!(err.contains("main.wrl:4:"), "{err}");
+    let json = glb_json(&glb);
+    let nodes = json["nodes"].as_array().unwrap();
+    // Transform > Inline > the inlined file's DEF Part Transform > the Shape.
+    let inline = nodes
+        .iter()
+        .position(|n| n["extras"]["inlineUrl"][0] == "parts/box.wrl")
+        .expect("the Inline is a node");
+    let part = nodes[inline]["children"][0].as_u64().unwrap() as usize;
+    assert_eq!(nodes[part]["name"], "Part");
+    assert_eq!(
+        nodes[part]["translation"],
+        serde_json::json!([1.0, 0.0, 0.0])
+    );
+    assert_eq!(json["meshes"].as_array().unwrap().len(), 1);
+    validate(&glb);
+
+    // --quiet hides the warnings of loading.
+    let o = facekit(&["--quiet", "convert", &s(&main), &s(&glb)]);
+    ok(&o);
+    assert!(!stderr(&o).contains("missing.wrl"), "{}", stderr(&o));
+}
+
+#[test]
+fn import_and_info_load_inlines_too() {
+    let dir = scratch("inline-import");
+    let main = inline_world(&dir);
+    let out = dir.join("model.wrl");
+    let o = facekit(&["import", "vrml", &s(&main), "--out", &s(&out)]);
+    ok(&o);
+    assert!(stdout(&o).contains("(1 meshes, 0 FATs)"), "{}", stdout(&o));
+    assert!(stderr(&o).contains("missing.wrl"), "{}", stderr(&o));
+    let o = facekit(&["info", &s(&main)]);
+    ok(&o);
+    assert!(stdout(&o).contains("meshes: 1"), "{}", stdout(&o));
+    assert!(stderr(&o).contains("../secret.wrl"), "{}", stderr(&o));
+}
+
+#[test]
+fn batch_loads_inlines_and_counts_their_warnings() {
+    let dir = scratch("inline-batch");
+    inline_world(&dir);
+    let out = dir.join("out");
+    let o = facekit(&["convert", "--batch", &s(&dir.join("world")), &s(&out)]);
+    ok(&o);
+    // main.wrl (with its part) and parts/box.wrl on its own.
+    assert!(out.join("main.glb").is_file());
+    assert!(out.join("parts/box.glb").is_file());
+    let json = glb_json(&out.join("main.glb"));
+    assert_eq!(json["meshes"].as_array().unwrap().len(), 1);
+    assert!(stdout(&o).contains("(2 warnings)"), "{}", stdout(&o));
+}
