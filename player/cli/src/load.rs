@@ -90,6 +90,9 @@ pub fn source(arg: &str, config: Option<&str>) -> Result<OpenedSource> {
             label: "the demo sequence".into(),
         });
     }
+    if crate::mix::handles(arg) {
+        return crate::mix::source(arg, config);
+    }
     let path = Path::new(arg);
     if matches!(facekit_io::extension(path).as_deref(), Some("fap" | "fba")) {
         if config.is_some() {

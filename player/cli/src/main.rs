@@ -23,6 +23,7 @@ mod commands;
 mod compose;
 mod fail;
 mod load;
+mod mix;
 mod morphs;
 mod output;
 mod say;
