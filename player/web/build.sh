@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
-# Builds the page's package into player/web/pkg/: facekit.wasm (release,
-# then wasm-opt -Oz from binaryen), facekit.js, facekit.d.ts, package.json.
-# Prints the payload (wasm + JS, gzip -9) in bytes.
+# Builds the page's package into player/web/pkg/: facekit.wasm (the core
+# player), facekit-demo.wasm and facekit-vrml.wasm (face modules loaded only
+# when needed), each release then wasm-opt -Oz from binaryen; the JS modules,
+# facekit.d.ts, package.json. Prints the payload (gzip -9) in bytes.
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -13,22 +14,53 @@ cd "$root"
 # Small over fast: the page's payload is the goal (issue 14: at most 100 KB
 # gzipped). The workspace's own release profile stays as it is.
 export CARGO_PROFILE_RELEASE_OPT_LEVEL=z CARGO_PROFILE_RELEASE_LTO=true \
-    CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 CARGO_PROFILE_RELEASE_PANIC=abort \
-    CARGO_PROFILE_RELEASE_DEBUG=0
-cargo build --quiet --release --target wasm32-unknown-unknown -p facekit-web --target-dir "$target"
-mkdir -p "$out"
-wasm="$target/wasm32-unknown-unknown/release/facekit_web.wasm"
-tmp="$out/.facekit.wasm.tmp"
-if command -v wasm-opt >/dev/null 2>&1; then
-    # The features rustc's wasm32 target enables by default.
-    wasm-opt -Oz --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
-        --enable-mutable-globals --enable-reference-types --enable-multivalue --strip-debug --strip-producers "$wasm" -o "$tmp"
+    CARGO_PROFILE_RELEASE_CODEGEN_UNITS=1 CARGO_PROFILE_RELEASE_DEBUG=0
+# The standard library rebuilt for size (-Z build-std on stable through
+# RUSTC_BOOTSTRAP, as scripts/fuzz does; it needs the rust-src component,
+# which scripts/install-test-deps adds): `optimize_for_size` picks std's
+# small float formatting, and panics abort at once without formatting a
+# message. It cut the core wasm by a fifth (110.5 KB to 88 KB gzipped).
+# Without rust-src the stable std is used, with panic = "abort".
+build_std=()
+if [ -d "$(rustc --print sysroot)/lib/rustlib/src/rust/library/std" ] && [ "${FACEKIT_WEB_BUILD_STD:-1}" != 0 ]; then
+    export RUSTC_BOOTSTRAP=1 RUSTFLAGS="${RUSTFLAGS:-} -Zunstable-options -Cpanic=immediate-abort"
+    build_std=(-Z build-std=std,panic_abort -Z build-std-features=optimize_for_size)
 else
-    echo "warning: wasm-opt (binaryen) is missing; the wasm is not optimised" >&2
-    cp "$wasm" "$tmp"
+    echo "warning: no rust-src component; the wasm is built with the stable std (larger)" >&2
+    export CARGO_PROFILE_RELEASE_PANIC=abort
 fi
-mv "$tmp" "$out/facekit.wasm"
-cp "$here/js/facekit.js" "$here/js/facekit.d.ts" "$out/"
+mkdir -p "$out"
+# Three modules of one crate: the core player (no default features: no VRML
+# parser, no demo face builder) and the two face modules the page loads only
+# when it needs them. Each is optimised with wasm-opt -Oz from binaryen.
+build() { # features output-name
+    cargo build --quiet --release --target wasm32-unknown-unknown -p facekit-web \
+        --no-default-features ${1:+--features "$1"} --target-dir "$target" "${build_std[@]}"
+    local wasm="$target/wasm32-unknown-unknown/release/facekit_web.wasm" tmp="$out/.$2.tmp"
+    if command -v wasm-opt >/dev/null 2>&1; then
+        # The features rustc's wasm32 target enables by default.
+        wasm-opt -Oz --enable-bulk-memory --enable-nontrapping-float-to-int --enable-sign-ext \
+            --enable-mutable-globals --enable-reference-types --enable-multivalue --strip-debug --strip-producers "$wasm" -o "$tmp"
+    else
+        echo "warning: wasm-opt (binaryen) is missing; the wasm is not optimised" >&2
+        cp "$wasm" "$tmp"
+    fi
+    mv "$tmp" "$out/$2"
+}
+build "" facekit.wasm
+build demo-module facekit-demo.wasm
+build vrml-module facekit-vrml.wasm
+# The JS modules without their whole-line comments and indentation (the
+# sources in js/ keep them): a fifth less over the wire, no tool needed.
+for f in "$here"/js/*.js; do
+    awk '{ t = $0; sub(/^[ \t]+/, "", t) }
+         block { if (index(t, "*/")) block = 0; next }
+         substr(t, 1, 2) == "/*" { if (!index(t, "*/")) block = 1; next }
+         substr(t, 1, 2) == "//" || t == "" { next }
+         { print t }' "$f" > "$out/.$(basename "$f").tmp"
+    mv "$out/.$(basename "$f").tmp" "$out/$(basename "$f")"
+done
+cp "$here/js/facekit.d.ts" "$out/"
 cat > "$out/package.json" <<JSON
 {
   "name": "facekit",
@@ -38,9 +70,20 @@ cat > "$out/package.json" <<JSON
   "type": "module",
   "main": "facekit.js",
   "types": "facekit.d.ts",
-  "files": ["facekit.js", "facekit.d.ts", "facekit.wasm"]
+  "files": ["*.js", "facekit.d.ts", "*.wasm"]
 }
 JSON
 gz() { gzip -9 -c "$1" | wc -c; }
-w=$(gz "$out/facekit.wasm"); j=$(gz "$out/facekit.js")
-echo "payload: facekit.wasm $(wc -c < "$out/facekit.wasm") B ($w B gzip -9), facekit.js $(wc -c < "$out/facekit.js") B ($j B gzip -9), total $((w + j)) B gzip -9"
+# The core payload: what every page loads, the core wasm and the JS modules
+# but those facekit.js imports only when a face needs them (glb.js); the
+# lazy ones are counted apart.
+core=0; list=""; lazy=""
+for f in facekit.wasm "$out"/*.js; do
+    f="$(basename "$f")"; n=$(gz "$out/$f")
+    case "$f" in
+        glb.js) lazy="$lazy $f $n (a GLB face),";;
+        *) core=$((core + n)); list="$list $f $n,";;
+    esac
+done
+demo=$(gz "$out/facekit-demo.wasm"); vrml=$(gz "$out/facekit-vrml.wasm")
+echo "payload (gzip -9 B): core$list total $core; lazy:$lazy facekit-demo.wasm $demo (the demo face), facekit-vrml.wasm $vrml (a .wrl face)"

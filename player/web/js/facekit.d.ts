@@ -3,12 +3,12 @@
 /** What the engine exports (the wasm's ABI, see player/web/src/abi.rs). */
 export type FacekitExports = WebAssembly.Exports & { memory: WebAssembly.Memory };
 
-/** Loads and instantiates facekit.wasm once (from beside facekit.js unless told). */
+/** Loads and instantiates the core facekit.wasm once (from beside facekit.js unless told). The face modules (facekit-demo.wasm, facekit-vrml.wasm) are fetched from beside it when a face needs them. */
 export function init(source?: string | URL | Response): Promise<FacekitExports>;
 
 export interface FacePlayerOptions {
-  /** 'demo' (the default), or the bytes or URL of a facekit face model file (.wrl). */
-  face?: 'demo' | Uint8Array | ArrayBuffer | string | URL;
+  /** 'demo' (the default), or the bytes or URL of a face: a GLB facekit writes, a facekit face model file (.wrl) or a compact face. */
+  face?: FaceSource;
   /** Where facekit.wasm is, when not beside facekit.js. */
   wasm?: string | URL | Response;
   /** Start again at the end of the sequence. */
@@ -23,7 +23,15 @@ export interface FacePlayerOptions {
   light?: [number, number, number];
 }
 
+/** A face: 'demo', or the bytes or URL of a GLB that facekit writes (morph targets named by FAP, viseme or expression), a facekit face model file (.wrl, read by the lazily loaded facekit-vrml.wasm) or a compact face ("FKF1"). */
+export type FaceSource = 'demo' | Uint8Array | ArrayBuffer | string | URL;
+/** What the face was loaded from. */
+export type FaceKind = 'demo' | 'glb' | 'vrml' | 'compact';
+
 export interface FrameDetail { index: number; time: number }
+/** A named point of the sequence (setMarks) that the time passed. */
+export interface MarkDetail { name: string; time: number }
+export interface Mark { time: number; name: string }
 export interface VisemeDetail { viseme: number; previous: number; time: number }
 export interface EndDetail { time: number }
 export interface ErrorDetail { message: string }
@@ -31,6 +39,7 @@ export interface ErrorDetail { message: string }
 export interface FacePlayerEventMap {
   frame: CustomEvent<FrameDetail>;
   viseme: CustomEvent<VisemeDetail>;
+  mark: CustomEvent<MarkDetail>;
   end: CustomEvent<EndDetail>;
   error: CustomEvent<ErrorDetail>;
 }
@@ -53,7 +62,23 @@ export class FacePlayer extends EventTarget {
   /** The neutral face's bounding box, which the camera frames. */
   readonly bounds: { min: [number, number, number]; max: [number, number, number] };
 
-  loadFace(source: 'demo' | Uint8Array | ArrayBuffer | string | URL): Promise<void>;
+  /** What the face was loaded from. */
+  readonly faceKind: FaceKind;
+  /** The marks set, by time. */
+  readonly marks: readonly Mark[];
+  /** The AudioContext of the attached sound (made by the first attachAudio). */
+  readonly audioContext?: AudioContext;
+  /** Whether the frame time follows the attached sound's clock now (it is playing). */
+  readonly audioClock: boolean;
+
+  loadFace(source: FaceSource): Promise<void>;
+  /** A face (as loadFace), or a .fap/.fba stream by URL (as loadFap). */
+  load(source: FaceSource): Promise<void>;
+  /** A sound played in sync through Web Audio (any format the browser decodes); its clock drives the frame time while it plays; `offset`: the sequence time it starts at. `null` detaches it. */
+  attachAudio(source: Uint8Array | ArrayBuffer | string | URL | null, options?: { offset?: number }): Promise<void>;
+  /** Named points of the sequence: a `mark` event as the time passes each. */
+  setMarks(marks: Mark[]): void;
+  addMark(time: number, name: string): void;
   /** Plays a FAP stream (.fap text or .fba bitstream, told apart by content) from its start (paused until play()). */
   loadFap(source: Uint8Array | ArrayBuffer | string | URL): Promise<void>;
   /** Plays the built-in demo sequence from its start. */

@@ -5,29 +5,69 @@
 const WASM_URL = new URL('facekit.wasm', import.meta.url);
 let wasmPromise = null;
 
-/** Loads and instantiates the engine once; later calls share it. */
-export function init(source = WASM_URL) {
-  if (!wasmPromise) {
-    wasmPromise = (async () => {
-      const res = source instanceof Response ? source : fetch(source);
-      let instance;
-      try {
-        ({ instance } = await WebAssembly.instantiateStreaming(res, {}));
-      } catch (e) {
-        // A server that sends another MIME type than application/wasm.
-        const bytes = await (await (source instanceof Response ? source : fetch(source))).arrayBuffer();
-        ({ instance } = await WebAssembly.instantiate(bytes, {}));
-      }
-      return instance.exports;
-    })();
+async function instantiate(source) {
+  const res = source instanceof Response ? source : fetch(source);
+  try {
+    return (await WebAssembly.instantiateStreaming(res, {})).instance.exports;
+  } catch (e) {
+    // A server that sends another MIME type than application/wasm.
+    const r = await (source instanceof Response ? source : fetch(source));
+    if (!r.ok) throw new Error(`${r.url}: HTTP ${r.status}`);
+    return (await WebAssembly.instantiate(await r.arrayBuffer(), {})).instance.exports;
   }
+}
+
+/** Loads and instantiates the core engine once; later calls share it. */
+export function init(source = WASM_URL) {
+  if (!wasmPromise) wasmPromise = instantiate(source);
   return wasmPromise;
+}
+
+// The face modules, loaded only when a face needs them: the demo face's
+// builder and the VRML parser of facekit face model files. Each turns a
+// face into the compact face the core reads (player/web/src/compact.rs).
+const faceModules = {};
+function faceModule(kind, base) {
+  const url = new URL(`facekit-${kind}.wasm`, base ?? import.meta.url);
+  faceModules[kind] ??= instantiate(url).catch((e) => { delete faceModules[kind]; throw e; });
+  return faceModules[kind];
+}
+
+/** The compact face of `bytes` (a .wrl file; nothing for the demo) by face module `kind`. */
+async function compactBy(kind, bytes, name, base) {
+  const m = await faceModule(kind, base);
+  const nameBytes = new TextEncoder().encode(name);
+  const ptr = m.fkm_input(nameBytes.length + bytes.length);
+  const moduleError = () => new Error(new TextDecoder().decode(new Uint8Array(m.memory.buffer, m.fkm_error_ptr(), m.fkm_error_len())));
+  if (ptr === 0) throw moduleError();
+  const input = new Uint8Array(m.memory.buffer, ptr, nameBytes.length + bytes.length);
+  input.set(nameBytes);
+  input.set(bytes, nameBytes.length);
+  const n = m.fkm_convert(nameBytes.length);
+  if (n < 0) throw moduleError();
+  return new Uint8Array(m.memory.buffer, m.fkm_output(), n).slice();
+}
+
+/** What a face's bytes are, by their first bytes. */
+function faceKind(bytes) {
+  const head = String.fromCharCode(...bytes.subarray(0, 4));
+  if (head === 'glTF') return 'glb';
+  if (head === 'FKF1') return 'compact';
+  return 'vrml'; // VRML97 text, UTF-16 or gzip: the VRML module tells
 }
 
 function errorOf(x) {
   const ptr = x.fk_error_ptr();
   const len = x.fk_error_len();
   return new Error(new TextDecoder().decode(new Uint8Array(x.memory.buffer, ptr, len)));
+}
+
+function nameOf(source, fallback) {
+  if (typeof source === 'string' || source instanceof URL) {
+    const path = String(source).split(/[?#]/)[0];
+    return decodeURIComponent(path.slice(path.lastIndexOf('/') + 1)) || fallback;
+  }
+  return fallback;
 }
 
 async function bytesOf(source) {
@@ -96,13 +136,15 @@ function compile(gl, type, text) {
 
 /**
  * A face in a canvas: plays a FAP sequence, takes FAPs, visemes and
- * expressions from the page, and tells the page what it shows through
- * events: `frame`, `viseme`, `end`, `error`.
+ * expressions from the page, plays a sound in sync (Web Audio: the sound's
+ * clock is the frame time), and tells the page what it shows through
+ * events: `frame`, `viseme`, `mark`, `end`, `error`.
  */
 export class FacePlayer extends EventTarget {
-  /** A player drawing into `canvas`; `options.face` is 'demo' (default), bytes or a URL of a facekit face model file. */
+  /** A player drawing into `canvas`; `options.face` is 'demo' (default), or the bytes or URL of a face (.glb, .wrl, compact). */
   static async create(canvas, options = {}) {
     const x = await init(options.wasm);
+    FacePlayer.moduleBase = options.wasm ? new URL(String(options.wasm), location.href) : undefined;
     const p = new FacePlayer(canvas, x, options);
     await p.loadFace(options.face ?? 'demo');
     return p;
@@ -125,6 +167,8 @@ export class FacePlayer extends EventTarget {
     this.lastViseme = -1;
     this.dirty = true;
     this.ended = false;
+    this.marks = [];
+    this.audio = null;
     const gl = canvas.getContext('webgl2', { antialias: true, preserveDrawingBuffer: true });
     if (!gl) throw new Error('WebGL2 is not available');
     this.gl = gl;
@@ -158,17 +202,35 @@ export class FacePlayer extends EventTarget {
     throw e;
   }
 
-  /** Loads a face: 'demo', or the bytes or URL of a facekit face model file (.wrl). */
+  /**
+   * Loads a face: 'demo', or the bytes or URL of a GLB that facekit writes
+   * (morph targets named by FAP, viseme or expression), a facekit face model
+   * file (.wrl: the VRML module is fetched then) or a compact face.
+   */
   async loadFace(source) {
     const x = this.x;
+    const base = FacePlayer.moduleBase;
     let h;
     try {
+      let compact;
       if (source === 'demo') {
-        h = x.fk_new_demo();
+        compact = await compactBy('demo', new Uint8Array(0), 'demo', base);
       } else {
-        putInput(x, await bytesOf(source));
-        h = this._check(x.fk_new_face());
+        const bytes = await bytesOf(source);
+        const kind = faceKind(bytes);
+        if (kind === 'glb') {
+          const { glbToCompact } = await import('./glb.js');
+          compact = glbToCompact(bytes, nameOf(source, 'face.glb'));
+        } else if (kind === 'compact') {
+          compact = bytes;
+        } else {
+          compact = await compactBy('vrml', bytes, nameOf(source, 'face.wrl'), base);
+        }
+        this.faceKind = kind;
       }
+      if (source === 'demo') this.faceKind = 'demo';
+      putInput(x, compact);
+      h = this._check(x.fk_new_model());
     } catch (e) {
       this._fail(e);
     }
@@ -176,6 +238,13 @@ export class FacePlayer extends EventTarget {
     this.handle = h;
     this._setupMesh();
     this.seek(0);
+  }
+
+  /** Loads a face (as loadFace) or, for a .fap/.fba stream, the stream (as loadFap). */
+  async load(source) {
+    const name = nameOf(source, '');
+    if (/\.(fap|fba)$/i.test(name)) return this.loadFap(source);
+    return this.loadFace(source);
   }
 
   /** Plays a FAP stream, a .fap text file or an FBA bitstream (bytes or URL), from its start. */
@@ -203,16 +272,85 @@ export class FacePlayer extends EventTarget {
     if (this.ended || this.time >= this.duration) this.seek(0);
     this.playing = true;
     this._last = undefined;
+    this._startAudio();
   }
 
-  pause() { this.playing = false; }
+  pause() {
+    this.playing = false;
+    this._stopAudio();
+  }
 
   /** Shows the sequence at `time` seconds. */
   seek(time) {
     this.time = Math.max(0, Math.min(time, this.duration));
     this.ended = false;
     this.dirty = true;
+    this._markFrom = this.time;
+    if (this.playing) this._startAudio();
   }
+
+  /**
+   * Plays a sound with the sequence (Web Audio): a URL, an ArrayBuffer or
+   * bytes of any format the browser decodes (WAV, Opus, MP3). While it
+   * plays, its AudioContext clock is the frame time, so lips and sound stay
+   * together whatever the frame rate. `options.offset`: the sequence time
+   * at which the sound starts (0). `null` detaches it.
+   */
+  async attachAudio(source, options = {}) {
+    this._stopAudio();
+    if (source === null) { this.audio = null; return; }
+    try {
+      const bytes = await bytesOf(source);
+      this.audioContext ??= new AudioContext();
+      // decodeAudioData detaches its buffer: give it a copy.
+      const buffer = await this.audioContext.decodeAudioData(bytes.slice().buffer);
+      this.audio = { buffer, offset: options.offset ?? 0, node: null, t0: 0, s0: 0 };
+    } catch (e) {
+      this._fail(e);
+    }
+    if (this.playing) this._startAudio();
+  }
+
+  /** Whether the frame time is following the attached sound's clock now. */
+  get audioClock() { return !!(this.audio && this.audio.node); }
+
+  _startAudio() {
+    const a = this.audio;
+    if (!a) return;
+    this._stopAudio();
+    const ctx = this.audioContext;
+    if (ctx.state === 'suspended') ctx.resume();
+    const into = this.time - a.offset;
+    if (into >= a.buffer.duration) return;
+    const node = ctx.createBufferSource();
+    node.buffer = a.buffer;
+    node.connect(ctx.destination);
+    // A sound that starts later in the sequence is scheduled for then.
+    const start = ctx.currentTime + Math.max(0, -into);
+    node.start(start, Math.max(0, into));
+    node.onended = () => { if (a.node === node) a.node = null; };
+    a.node = node;
+    a.t0 = ctx.currentTime;
+    a.s0 = this.time;
+  }
+
+  _stopAudio() {
+    const a = this.audio;
+    if (a && a.node) {
+      const node = a.node;
+      a.node = null;
+      try { node.stop(); } catch { /* not started */ }
+    }
+  }
+
+  /** Named points in the sequence (`{time, name}`, seconds): a `mark` event when the time passes one. */
+  setMarks(marks) {
+    this.marks = [...marks].map((m) => ({ time: Number(m.time), name: String(m.name) })).sort((a, b) => a.time - b.time);
+    this._markFrom = this.time;
+  }
+
+  /** Adds one mark (see setMarks). */
+  addMark(time, name) { this.setMarks([...this.marks, { time, name }]); }
 
   /** Pushes low-level FAPs over the sequence: `{3: 400, 48: -20000}` (FAPU counts). */
   setFaps(faps) {
@@ -360,6 +498,10 @@ export class FacePlayer extends EventTarget {
         const dt = this._last === undefined ? 0 : (now - this._last) / 1000;
         this._last = now;
         let t = this.time + dt;
+        const a = this.audio;
+        // The sound's clock drives the frames while it plays.
+        if (a && a.node) t = a.s0 + (this.audioContext.currentTime - a.t0);
+        const from = this._markFrom ?? this.time;
         const d = this.duration;
         if (t >= d) {
           if (this.loop && d > 0) {
@@ -372,6 +514,15 @@ export class FacePlayer extends EventTarget {
         }
         this.time = t;
         this.dirty = true;
+        const wrapped = t < from; // looped back to the start
+        for (const m of this.marks) {
+          if (wrapped ? m.time > from || m.time <= t : m.time > from && m.time <= t) {
+            this.dispatchEvent(new CustomEvent('mark', { detail: { name: m.name, time: m.time } }));
+          }
+        }
+        this._markFrom = t;
+        if (this.ended) this._stopAudio();
+        else if (wrapped) this._startAudio();
       }
       if (this.dirty) this.renderNow();
       if (this.ended && !this._endSent) {
@@ -388,6 +539,8 @@ export class FacePlayer extends EventTarget {
   /** Stops drawing and frees the face. */
   destroy() {
     cancelAnimationFrame(this._raf);
+    this._stopAudio();
+    if (this.audioContext) this.audioContext.close();
     if (this.handle >= 0) this.x.fk_drop(this.handle);
     this.handle = -1;
   }

@@ -99,12 +99,6 @@ pub extern "C" fn fk_error_len() -> u32 {
     ERROR.with(|m| m.borrow().len() as u32)
 }
 
-/// A player of the demo face and sequence; its handle.
-#[unsafe(no_mangle)]
-pub extern "C" fn fk_new_demo() -> i32 {
-    add(Player::demo())
-}
-
 /// A player of the face model file in the input buffer; its handle, or -1.
 #[unsafe(no_mangle)]
 pub extern "C" fn fk_new_face() -> i32 {
@@ -117,6 +111,16 @@ pub extern "C" fn fk_new_face() -> i32 {
         Err(WebError::NoFaceFiles)
     };
     match player {
+        Ok(p) => add(p),
+        Err(e) => fail(e),
+    }
+}
+
+/// A player of the compact face in the input buffer (`src/compact.rs`:
+/// what facekit-vrml.wasm and the page's GLB reader write); its handle, or -1.
+#[unsafe(no_mangle)]
+pub extern "C" fn fk_new_model() -> i32 {
+    match Player::from_compact(&take_input()) {
         Ok(p) => add(p),
         Err(e) => fail(e),
     }

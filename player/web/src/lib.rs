@@ -34,8 +34,17 @@
 //! assert_eq!(player.positions().len(), 3 * player.vertex_count());
 //! ```
 
-#[cfg(target_arch = "wasm32")]
+#[cfg(all(
+    target_arch = "wasm32",
+    not(any(feature = "vrml-module", feature = "demo-module"))
+))]
 mod abi;
+pub mod compact;
+#[cfg(all(
+    target_arch = "wasm32",
+    any(feature = "vrml-module", feature = "demo-module")
+))]
+mod face_module;
 
 use fap_source::{FapSource, Pull, SourceError, StreamInfo};
 use fat::{FaceModel, FapFrame};
@@ -53,6 +62,9 @@ pub enum WebError {
     #[cfg(feature = "face-file")]
     #[error("{0}")]
     Face(#[from] fat::format::FormatError),
+    /// The compact face is malformed (the message says at which byte).
+    #[error("{0}")]
+    Compact(#[from] compact::CompactError),
     /// This build reads no face model files (feature `face-file`).
     #[error("this build of facekit-web reads no face model files (feature `face-file`)")]
     NoFaceFiles,
@@ -136,6 +148,12 @@ impl Player {
     pub fn from_face_file(bytes: &[u8], name: &str) -> Result<Player, WebError> {
         let model = fat::format::read(bytes, name)?;
         Player::new(&model)
+    }
+
+    /// A player for a compact face ([`compact`]: what `facekit-vrml.wasm`
+    /// and the page's GLB reader hand the core), with no sequence.
+    pub fn from_compact(bytes: &[u8]) -> Result<Player, WebError> {
+        Player::new(&compact::read(bytes)?)
     }
 
     /// A player for `model`, with no sequence.

@@ -3,6 +3,8 @@
 
 #[path = "tests/browser.rs"]
 mod browser;
+#[path = "tests/compact.rs"]
+mod compact;
 #[path = "tests/player.rs"]
 mod player;
 #[path = "tests/server.rs"]

@@ -19,7 +19,7 @@ const result = { errors: [], console: [] };
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
   // The tag finds this browser's processes for the memory figure.
-  args: [`--facekit-run=${process.pid}`, '--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  args: [`--facekit-run=${process.pid}`, '--no-sandbox', '--autoplay-policy=no-user-gesture-required', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
 });
 // Proportional set size (Linux smaps_rollup: each shared page divided among
 // the processes that map it) of this browser's processes: the browser and
@@ -176,6 +176,87 @@ try {
     }, { bytes: opt.fba, t: opt.fbaTime });
   }
 
+  // A GLB that facekit wrote (the Rust test wrote the demo face's), given
+  // by URL: it shows the same face as the demo face, and its morph targets
+  // move it.
+  if (opt.glb) {
+    await page.route('**/test-face.glb', (route) => route.fulfill({ body: readFileSync(opt.glb), contentType: 'model/gltf-binary' }));
+    result.glb = await page.evaluate(async () => {
+      const p = window.facekitPlayer;
+      const gl = p.gl;
+      const pixels = () => {
+        p.renderNow();
+        const px = new Uint8Array(gl.drawingBufferWidth * gl.drawingBufferHeight * 4);
+        gl.readPixels(0, 0, gl.drawingBufferWidth, gl.drawingBufferHeight, gl.RGBA, gl.UNSIGNED_BYTE, px);
+        return px;
+      };
+      const compare = (a, b) => {
+        let same = 0;
+        let face = 0;
+        for (let i = 0; i < a.length; i += 4) {
+          const d = Math.max(Math.abs(a[i] - b[i]), Math.abs(a[i + 1] - b[i + 1]), Math.abs(a[i + 2] - b[i + 2]));
+          if (d <= 24) same++;
+          if (a[i] !== 40 || a[i + 1] !== 44 || a[i + 2] !== 52) face++;
+        }
+        return { same: same / (a.length / 4), facePixels: face };
+      };
+      p.clearFaps();
+      await p.loadFace('demo');
+      const demo = pixels();
+      const t0 = performance.now();
+      await p.load('../test-face.glb');
+      const loadMs = performance.now() - t0;
+      const glb = pixels();
+      const vertexCount = p.vertexCount;
+      p.setFaps({ 3: 700 });
+      const jaw = pixels();
+      p.clearFaps();
+      const out = { kind: p.faceKind, loadMs, vertexCount, neutral: compare(glb, demo), jaw: compare(jaw, glb) };
+      await p.loadFace('demo');
+      return out;
+    });
+  }
+
+  // A sound attached through Web Audio drives the frame time: the time
+  // advances while it plays, and stands still when its AudioContext is
+  // suspended although animation frames go on; a mark is passed on the way.
+  result.audio = await page.evaluate(async () => {
+    const p = window.facekitPlayer;
+    const rate = 16000;
+    const n = rate * 3;
+    const wav = new DataView(new ArrayBuffer(44 + n * 2));
+    const str = (o, t) => [...t].forEach((c, i) => wav.setUint8(o + i, c.charCodeAt(0)));
+    str(0, 'RIFF'); wav.setUint32(4, 36 + n * 2, true); str(8, 'WAVEfmt ');
+    wav.setUint32(16, 16, true); wav.setUint16(20, 1, true); wav.setUint16(22, 1, true);
+    wav.setUint32(24, rate, true); wav.setUint32(28, rate * 2, true); wav.setUint16(32, 2, true); wav.setUint16(34, 16, true);
+    str(36, 'data'); wav.setUint32(40, n * 2, true);
+    for (let i = 0; i < n; i++) wav.setInt16(44 + i * 2, Math.round(8000 * Math.sin((2 * Math.PI * 220 * i) / rate)), true);
+    const marks = [];
+    p.addEventListener('mark', (e) => marks.push(e.detail.name));
+    p.clearFaps();
+    p.loop = false;
+    await p.attachAudio(wav.buffer);
+    p.setMarks([{ time: 0.2, name: 'hello' }, { time: 5.9, name: 'late' }]);
+    const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+    p.playDemo();
+    await sleep(900);
+    const clockOn = p.audioClock;
+    const t1 = p.time;
+    await p.audioContext.suspend();
+    const frames0 = p.stats.frames;
+    await sleep(150);
+    const t2 = p.time;
+    await sleep(400);
+    const t3 = p.time;
+    const framesWhileSuspended = p.stats.frames - frames0;
+    await p.audioContext.resume();
+    await sleep(500);
+    const t4 = p.time;
+    p.pause();
+    await p.attachAudio(null);
+    return { state: p.audioContext.state, clockOn, t1, t2, t3, t4, framesWhileSuspended, marks };
+  });
+
   // The frame the Rust test compares with facekit-render.
   await page.evaluate((t) => {
     const p = window.facekitPlayer;
@@ -236,8 +317,22 @@ try {
     });
     const ppage = await openDemo(phone, 'size=360&autoplay=0&loop=1');
     const pcdp = await phone.newCDPSession(ppage);
+    // The device as CDP sets it (what DevTools' device mode does): a Pixel 7
+    // sized screen with touch, then the CPU throttled 4x.
+    await pcdp.send('Emulation.setDeviceMetricsOverride', { width: 412, height: 915, deviceScaleFactor: 2.625, mobile: true });
+    await pcdp.send('Emulation.setTouchEmulationEnabled', { enabled: true, maxTouchPoints: 5 });
     await pcdp.send('Emulation.setCPUThrottlingRate', { rate: 4 });
     result.phone = { page: await measureFps(ppage), bareRafFps: await baseline(ppage) };
+    await pcdp.send('Performance.enable');
+    const pm = (await pcdp.send('Performance.getMetrics')).metrics;
+    result.phone.metrics = Object.fromEntries(pm.filter((m) => /Heap|Nodes|Documents|Frames|Listeners/.test(m.name)).map((m) => [m.name, m.value]));
+    result.phone.wasmMemoryBytes = await ppage.evaluate(() => window.facekitPlayer.x.memory.buffer.byteLength);
+    result.phone.browserPssBytes = browserPss();
+    if (opt.phoneShot) {
+      await ppage.evaluate(() => { const p = window.facekitPlayer; p.pause(); p.seek(2.6); p.renderNow(); });
+      await sleep(500);
+      await ppage.screenshot({ path: opt.phoneShot });
+    }
     await phone.close();
   }
 

@@ -104,6 +104,13 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     std::fs::create_dir_all(&out_dir).unwrap();
     let measure = std::env::var_os("FACEKIT_WEB_MEASURE").is_some();
     let page_shot = std::env::var_os("FACEKIT_WEB_PAGE_SHOT");
+    let phone_shot = std::env::var_os("FACEKIT_WEB_PHONE_SHOT");
+    // The demo face as a GLB that facekit writes (FAT intervals as named
+    // morph targets), for the page's GLB reader.
+    let face = facekit_demo::face();
+    let glb = facekit_gltf::write_glb(&face, &player::Engine::new(&face).unwrap(), None).unwrap();
+    let glb_path = out_dir.join("demo-face.glb");
+    std::fs::write(&glb_path, &glb.bytes).unwrap();
     // An FBA bitstream of the demo's first second, and what the engine
     // plays from it natively at 0.6 s.
     let frames: Vec<fat::FapFrame> = (0..25).map(facekit_demo::DemoSequence::frame).collect();
@@ -121,6 +128,8 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
         "size": SIZE,
         "measure": measure,
         "pageShot": page_shot.as_ref().map(|p| p.to_string_lossy().into_owned()),
+        "phoneShot": phone_shot.as_ref().map(|p| p.to_string_lossy().into_owned()),
+        "glb": glb_path.to_string_lossy(),
     });
     let out = Command::new("node")
         .arg(scripts.join("run.mjs"))
@@ -220,6 +229,41 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
         "FAP 48: page {page_fap48}, native {fba_fap48}"
     );
     assert_ne!(fba_fap48, 0.0);
+
+    // A GLB that facekit wrote loads by URL and shows the face: the demo
+    // face's GLB draws as the demo face does (same meshes, same framing;
+    // normals are recomputed from the GLB's split vertices, so edges may
+    // differ), and its open_jaw morph targets move the picture.
+    let g = &r["glb"];
+    assert_eq!(g["kind"], "glb", "{g}");
+    assert!(g["vertexCount"].as_u64().unwrap() > 1000, "{g}");
+    let same = g["neutral"]["same"].as_f64().unwrap();
+    assert!(same >= 0.95, "GLB vs demo face, pixels within 24: {g}");
+    assert!(
+        g["neutral"]["facePixels"].as_u64().unwrap() > 2000,
+        "the face is drawn: {g}"
+    );
+    assert!(
+        g["jaw"]["same"].as_f64().unwrap() < 0.999,
+        "FAP 3 moves the GLB's face: {g}"
+    );
+
+    // A sound drives the frame time: the time advanced while it played,
+    // stood still while its AudioContext was suspended (frames were drawn
+    // all the same), went on after; the mark on the way was an event.
+    let a = &r["audio"];
+    assert_eq!(a["clockOn"], true, "{a}");
+    let t = |k: &str| a[k].as_f64().unwrap();
+    assert!(t("t1") > 0.1, "the time advanced with the sound: {a}");
+    // (A suspended context may report one late render quantum's time; the
+    // page waited 400 ms between t2 and t3.)
+    assert!(
+        t("t3") - t("t2") < 0.2,
+        "a suspended sound stops the time: {a}"
+    );
+    assert!(a["framesWhileSuspended"].as_u64().unwrap() > 0, "{a}");
+    assert!(t("t4") > t("t3"), "the time goes on with the sound: {a}");
+    assert_eq!(a["marks"], serde_json::json!(["hello"]), "{a}");
 
     // The chosen frame matches facekit-render's.
     let (w, h, page) = decode_png(&out_dir.join("frame.png"));
