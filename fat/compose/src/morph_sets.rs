@@ -491,6 +491,22 @@ pub fn arkit(model: &FaceModel) -> Result<MorphSet, BakeError> {
     bake(model, &shapes)
 }
 
+/// MPEG-4's six expressions of `model` at full intensity (FAP 2 at 63),
+/// named as [`fat::expression::EXPRESSIONS`] names them (`joy`, `sadness`,
+/// `anger`, `fear`, `disgust`, `surprise`): what VRM's emotion presets bind.
+pub fn expressions(model: &FaceModel) -> Result<MorphSet, BakeError> {
+    let shapes: Vec<(String, FapState, FapState)> = fat::expression::EXPRESSIONS
+        .iter()
+        .skip(1)
+        .map(|e| {
+            let mut s = FapState::default();
+            s.expressions[usize::from(e.number)] = 1.0;
+            (e.name.to_string(), FapState::default(), s)
+        })
+        .collect();
+    bake(model, &shapes)
+}
+
 /// The 15 Oculus (OVR LipSync) visemes of `model`: `viseme_sil` (the
 /// neutral face, no displacement) and MPEG-4's 14 at full weight, named as
 /// [`fat::viseme::VISEMES`] names them (`viseme_PP` ... `viseme_U` is
