@@ -65,6 +65,8 @@ use serde_json::json;
 
 use player::{Engine, Recording};
 
+pub mod vrm;
+
 /// Why a GLB could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum GltfError {
