@@ -747,6 +747,9 @@ fn convert(model: &str, out: &str, morphs: &str) -> Result<()> {
     }
     let loaded = load::model(model)?;
     prepare_output(Path::new(out))?;
+    if crate::morphs::is_vrm(out) {
+        return crate::morphs::write_vrm(&loaded, Path::new(out), morphs);
+    }
     if morphs != "mpeg4" {
         return crate::morphs::write_glb(&loaded, Path::new(out), morphs);
     }

@@ -83,7 +83,9 @@ pub enum Command {
     /// Write a face model as GLB (morph targets, nodes) or as a face model file (.wrl, .wrl.gz).
     Convert {
         model: String,
-        /// OUT.glb, OUT.wrl or OUT.wrl.gz.
+        /// OUT.glb, OUT.wrl, OUT.wrl.gz, or OUT.vrm (a VRM 1.0 avatar: the Oculus visemes, the
+        /// MPEG-4 expressions and the ARKit shapes bound to VRM expressions, on a minimal
+        /// humanoid skeleton).
         out: String,
         /// Convert every VRML file under the folder MODEL to a GLB under the folder OUT.
         #[arg(long)]
