@@ -226,6 +226,9 @@ pub struct ChannelSummary {
     /// The frame rate the frames' times give (frames - 1 over the
     /// duration), if there are two frames or more.
     pub fps: Option<f64>,
+    /// The error the file stops at, if it has one (the counts are of the
+    /// frames before it).
+    pub error: Option<String>,
 }
 
 /// A [`ChannelSummary`] being gathered.
@@ -300,6 +303,9 @@ impl std::fmt::Display for ChannelSummary {
         }
         if !self.missing.is_empty() {
             write!(f, "; not in the file: {}", self.missing.join(", "))?;
+        }
+        if let Some(e) = &self.error {
+            write!(f, "; stops at {e}")?;
         }
         Ok(())
     }

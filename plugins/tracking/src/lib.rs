@@ -45,7 +45,8 @@
 //! clamped, frames not tracked, and the channels the file never moves or
 //! does not have, so that a FAP which stays at 0 is explained rather than
 //! silent. A malformed file is the `MALFORMED` status with
-//! file:line:column.
+//! file:line:column: at the start for a bad header, else from the `pull`
+//! that reaches the bad frame, after the frames before it.
 //!
 //! ```no_run
 //! use fap_tracking::{FapSource, Plugin, Pull, TrackingPlugin};
@@ -283,6 +284,9 @@ impl Plugin for TrackingPlugin {
                 summary.never_moved.join(", "),
                 summary.missing.join(", ")
             ));
+        }
+        if let Some(e) = &summary.error {
+            fap_plugin::log::warn(&format!("the stream will stop at {e}"));
         }
         Ok(TrackingPlugin { source })
     }

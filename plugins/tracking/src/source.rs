@@ -57,12 +57,28 @@ pub fn source_error(e: ReadError) -> SourceError {
 
 /// One pass over a reader: its [`ChannelSummary`].
 pub fn scan(reader: &mut dyn TrackReader) -> Result<ChannelSummary, ReadError> {
-    let mut summary = SummaryBuilder::new(reader.channels().len());
-    while let Some(s) = reader.next_sample()? {
-        summary.add(&s);
+    match scan_to_error(reader) {
+        (summary, None) => Ok(summary),
+        (_, Some(e)) => Err(e),
     }
+}
+
+/// One pass over a reader up to its end or its first error: the summary
+/// of the frames before, and the error ([`ChannelSummary::error`] says it
+/// too).
+pub fn scan_to_error(reader: &mut dyn TrackReader) -> (ChannelSummary, Option<ReadError>) {
+    let mut summary = SummaryBuilder::new(reader.channels().len());
+    let error = loop {
+        match reader.next_sample() {
+            Ok(Some(s)) => summary.add(&s),
+            Ok(None) => break None,
+            Err(e) => break Some(e),
+        }
+    };
     let channels = reader.channels().to_vec();
-    Ok(summary.finish(&channels, reader.clamped()))
+    let mut summary = summary.finish(&channels, reader.clamped());
+    summary.error = error.as_ref().map(ToString::to_string);
+    (summary, error)
 }
 
 /// The frame rate as [`StreamInfo`] holds it: a rate within 0.5% of a whole
@@ -109,7 +125,13 @@ impl TrackingSource {
     ) -> Result<TrackingSource, SourceError> {
         filter.validate().map_err(SourceError::InvalidConfig)?;
         let mut first = reopen()?;
-        let summary = scan(first.as_mut()).map_err(source_error)?;
+        // A malformed frame is reported when the stream reaches it, as a
+        // streaming reader does, after the frames before it have played;
+        // a file that cannot be read fails now.
+        let summary = match scan_to_error(first.as_mut()) {
+            (_, Some(e @ ReadError::Io { .. })) => return Err(source_error(e)),
+            (summary, _) => summary,
+        };
         let reader = reopen()?;
         let channels = reader.channels().to_vec();
         calibration

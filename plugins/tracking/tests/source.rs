@@ -326,12 +326,20 @@ fn the_plugin_plays_through_the_host() {
     // A malformed file is MALFORMED with its place.
     let bad = scratch("host").join("bad.csv");
     std::fs::write(&bad, "Timecode,JawOpen\n00:00:00:00.000,x\n").unwrap();
+    // The stream reaches it as the first frame: the error is the pull's.
+    let mut hosted = plugin
+        .create(&config("livelinkface", &bad, json!({})))
+        .unwrap();
+    let e = drain(&mut hosted).unwrap_err();
+    let text = e.to_string();
+    assert!(text.contains("bad.csv:2:17"), "{text}");
+    // A bad header fails at once.
+    std::fs::write(&bad, "Timecode,JawShut\n").unwrap();
     let e = plugin
         .create(&config("livelinkface", &bad, json!({})))
         .err()
         .unwrap();
-    let text = e.to_string();
-    assert!(text.contains("bad.csv:2:17"), "{text}");
+    assert!(e.to_string().contains("bad.csv:1:10"), "{e}");
 }
 
 #[test]
