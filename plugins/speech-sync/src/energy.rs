@@ -49,6 +49,9 @@ struct Analysis {
     energy_db: f32,
     formants: Option<(f32, f32)>,
     zcr: f32,
+    /// The loudest energy heard up to this frame (decaying): the level
+    /// silence is judged against, as it was known then.
+    peak_db: f32,
 }
 
 /// Energy 35 dB below the loudest heard so far counts as silence; the
@@ -135,7 +138,9 @@ impl EnergySource {
             pushed: 0,
             analyses: VecDeque::new(),
             first_analysis: 0,
-            peak_db: -60.0,
+            // A quiet speaking level: before any speech is heard, sound
+            // 35 dB below it (-60 dBFS) is silence.
+            peak_db: -25.0,
             next_frame: 0,
             finished: false,
             ended: false,
@@ -193,6 +198,7 @@ impl EnergySource {
                 energy_db,
                 formants,
                 zcr: dsp::zero_crossing_rate(&window),
+                peak_db: self.peak_db,
             });
             self.pending.drain(..HOP);
         }
@@ -226,7 +232,10 @@ impl EnergySource {
         let around = (at.saturating_sub(HISTORY as u64)..=last)
             .filter_map(|i| get(i).map(|a| a.energy_db))
             .fold(f32::NEG_INFINITY, f32::max);
-        let floor = self.peak_db - RANGE_DB;
+        // The level as known at the lookahead's edge, so that pushing the
+        // audio in any blocks gives the same frames.
+        let peak_db = get(last).map_or(now.peak_db, |a| a.peak_db);
+        let floor = peak_db - RANGE_DB;
         let open = ((now.energy_db - floor) / OPEN_DB).clamp(0.0, 1.0);
         let in_speech = around > floor + 10.0;
         if in_speech && now.energy_db < around - DIP_DB {

@@ -47,6 +47,7 @@
 #![warn(missing_docs)]
 
 mod align;
+pub mod cues;
 mod dsp;
 mod energy;
 mod recognise;
@@ -180,6 +181,10 @@ pub struct Config {
     /// Send jaw and lip FAPs.
     #[serde(default)]
     pub low_level: bool,
+    /// Also write the cues found to this TSV file ([`cues`]), whole or
+    /// not at all, when the source is made.
+    #[serde(default)]
+    pub cues_tsv: Option<PathBuf>,
 }
 
 impl Config {
@@ -199,6 +204,7 @@ impl Config {
             coarticulation: true,
             visemes: true,
             low_level: false,
+            cues_tsv: None,
         }
     }
 
@@ -310,6 +316,9 @@ pub enum SpeechSyncError {
     /// The lip-sync track refused its phonemes or options.
     #[error(transparent)]
     LipSync(#[from] fap_lipsync::LipSyncError),
+    /// Playing a source failed.
+    #[error("playing: {0}")]
+    Play(String),
     /// The recogniser failed.
     #[error("recogniser: {0}")]
     Recogniser(String),
@@ -423,6 +432,23 @@ impl SpeechSyncSource {
         }
     }
 
+    /// The cues this source shows: its phonemes in a phoneme mode; in
+    /// energy mode, the runs of the viseme shown (from a second pass over
+    /// `speech`, so this source's frames are left for the player).
+    pub fn cues(
+        &self,
+        config: &Config,
+        speech: &Speech,
+    ) -> Result<Vec<cues::Cue>, SpeechSyncError> {
+        match self {
+            SpeechSyncSource::Phonemes { timing, .. } => Ok(cues::cues_of_timing(timing)),
+            SpeechSyncSource::Energy(_) => {
+                let mut again = SpeechSyncSource::new(config, speech)?;
+                cues::cues_of_frames(&mut again)
+            }
+        }
+    }
+
     fn inner(&mut self) -> &mut dyn FapSource {
         match self {
             SpeechSyncSource::Phonemes { track, .. } => track.as_mut(),
@@ -463,14 +489,19 @@ impl Plugin for SpeechSyncPlugin {
         c"Visemes that follow a recorded voice: espeak-ng + MFCC/DTW alignment of a transcript, a real-time energy/formant mode without text, or PocketSphinx.",
     );
     const CONFIG_SCHEMA: Option<&'static CStr> = Some(
-        cr#"{"$schema":"https://json-schema.org/draft/2020-12/schema","type":"object","required":["wav"],"additionalProperties":false,"properties":{"wav":{"type":"string","description":"the recording (WAV, any rate and channels)"},"mode":{"enum":["recognise","align","energy"],"description":"default: align with a transcript, else energy"},"transcript":{"type":"string"},"transcript_file":{"type":"string"},"voice":{"type":"string","default":"en-us"},"hmm":{"type":"string","default":"/usr/share/pocketsphinx/model/en-us/en-us"},"dict":{"type":"string","default":"/usr/share/pocketsphinx/model/en-us/cmudict-en-us.dict"},"phone_lm":{"type":"string","default":"/usr/share/pocketsphinx/model/en-us/en-us-phone.lm.bin"},"lookahead_ms":{"type":"integer","minimum":0,"maximum":500,"default":20},"fps":{"type":"number","exclusiveMinimum":0,"maximum":1000,"default":25},"coarticulation":{"type":"boolean","default":true},"visemes":{"type":"boolean","default":true},"low_level":{"type":"boolean","default":false}}}"#,
+        cr#"{"$schema":"https://json-schema.org/draft/2020-12/schema","type":"object","required":["wav"],"additionalProperties":false,"properties":{"wav":{"type":"string","description":"the recording (WAV, any rate and channels)"},"mode":{"enum":["recognise","align","energy"],"description":"default: align with a transcript, else energy"},"transcript":{"type":"string"},"transcript_file":{"type":"string"},"voice":{"type":"string","default":"en-us"},"hmm":{"type":"string","default":"/usr/share/pocketsphinx/model/en-us/en-us"},"dict":{"type":"string","default":"/usr/share/pocketsphinx/model/en-us/cmudict-en-us.dict"},"phone_lm":{"type":"string","default":"/usr/share/pocketsphinx/model/en-us/en-us-phone.lm.bin"},"lookahead_ms":{"type":"integer","minimum":0,"maximum":500,"default":20},"fps":{"type":"number","exclusiveMinimum":0,"maximum":1000,"default":25},"coarticulation":{"type":"boolean","default":true},"visemes":{"type":"boolean","default":true},"low_level":{"type":"boolean","default":false},"cues_tsv":{"type":"string","description":"also write the cues found to this TSV file"}}}"#,
     );
 
     fn new(config_json: &str) -> Result<Self, SourceError> {
         let config: Config = fap_plugin::parse_config(config_json)?;
         config.check()?;
         let speech = Speech::read(&config.wav).map_err(SpeechSyncError::from)?;
-        Ok(SpeechSyncPlugin(SpeechSyncSource::new(&config, &speech)?))
+        let source = SpeechSyncSource::new(&config, &speech)?;
+        if let Some(path) = &config.cues_tsv {
+            let cues = source.cues(&config, &speech)?;
+            cues::write_atomically(path, &cues::tsv(&cues))?;
+        }
+        Ok(SpeechSyncPlugin(source))
     }
 }
 
