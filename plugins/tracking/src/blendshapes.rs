@@ -61,9 +61,18 @@ pub fn channel_of(name: &str) -> Option<usize> {
         .map(|i| 52 + i)
 }
 
-/// Live Link Face's columns that are neither a blendshape nor a mapped
-/// angle (its eyes' roll: an eyeball does not roll in MPEG-4).
-const IGNORED: [&str; 4] = ["blendshapecount", "lefteyeroll", "righteyeroll", "_neutral"];
+/// Columns that are neither a blendshape nor a mapped angle: Live Link
+/// Face's count and its eyes' roll (an eyeball does not roll in MPEG-4),
+/// MediaPipe's `_neutral`, a frame number (the time comes from the time
+/// column or the frame's index).
+const IGNORED: [&str; 6] = [
+    "blendshapecount",
+    "lefteyeroll",
+    "righteyeroll",
+    "_neutral",
+    "frame",
+    "frame_index",
+];
 
 /// The kinds of blendshape CSV.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]

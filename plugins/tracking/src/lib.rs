@@ -285,6 +285,13 @@ impl Plugin for TrackingPlugin {
                 summary.missing.join(", ")
             ));
         }
+        if summary.clamped > 0 {
+            fap_plugin::log::warn(&format!(
+                "{}: {} blendshape values were outside [0, 1] and were clamped",
+                config.path.display(),
+                summary.clamped
+            ));
+        }
         if let Some(e) = &summary.error {
             fap_plugin::log::warn(&format!("the stream will stop at {e}"));
         }

@@ -235,6 +235,15 @@ fn mediapipe_has_no_tongue_out_and_never_moves_cheek_puff() {
     assert_eq!(s.len(), 4);
     assert_eq!(s[1].time_us, 33_333);
     assert_eq!(s[2].values[index_of("eyeBlinkLeft").unwrap()], 0.95);
+    // A frame-number column is not a blendshape.
+    let csv = "frame,jawOpen\n0,0.5\n1,0.25\n";
+    let mut r =
+        BlendshapeCsvReader::new(csv.as_bytes(), "f.csv", CsvFlavour::Generic, 25.0).unwrap();
+    let s = all(&mut r);
+    assert_eq!(
+        (s[1].time_us, s[1].values[index_of("jawOpen").unwrap()]),
+        (40_000, 0.25)
+    );
     assert!(!r.channels()[tongue].present);
 }
 
