@@ -364,3 +364,65 @@ fn the_path_is_a_regular_file() {
     .unwrap();
     assert!(e.to_string().contains("not a regular file"), "{e}");
 }
+
+/// Columns of an OpenFace CSV by name, per row.
+fn columns(text: &str, names: &[&str]) -> Vec<Vec<f64>> {
+    let mut lines = text.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').map(str::trim).collect();
+    let at: Vec<usize> = names
+        .iter()
+        .map(|n| header.iter().position(|h| h == n).unwrap())
+        .collect();
+    lines
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').map(str::trim).collect();
+            at.iter().map(|&i| f[i].parse().unwrap()).collect()
+        })
+        .collect()
+}
+
+#[test]
+fn openface_head_yaw_and_roll_signs_agree_with_the_landmarks() {
+    let Some(root) = corpus("openface_head_yaw_and_roll_signs_agree_with_the_landmarks") else {
+        return;
+    };
+    let mut ran = 0;
+    for name in [
+        "pyfeat_OpenFace_Test_first5frames.csv",
+        "facsvatar_demo_openface2_first10frames.csv",
+    ] {
+        let path = root.join("tracking/openface").join(name);
+        let text = std::fs::read_to_string(&path).unwrap();
+        // Face contour ends (0, 16), nose tip (30), outer eye corners (36: image left, the
+        // person's right eye; 45: the person's left eye), in image pixels (y down).
+        let lm = columns(&text, &["x_0", "x_16", "x_30", "y_36", "y_45"]);
+        let frames = play("openface", &path, unfiltered());
+        assert_eq!(frames.len(), lm.len());
+        for (f, p) in frames.iter().zip(&lm) {
+            // The nose right of the face's middle in the image: the head turned to the
+            // person's left, head_yaw's positive direction.
+            let nose = p[2] - (p[0] + p[1]) / 2.0;
+            if nose.abs() > 0.003 * (p[1] - p[0]) {
+                assert_eq!(
+                    f.get(49).unwrap() > 0.0,
+                    nose > 0.0,
+                    "{name}: yaw {:?} nose {nose}",
+                    f.get(49)
+                );
+            }
+            // The person's left eye higher in the image: the head rolled towards the
+            // person's right, head_roll's positive direction.
+            let tilt = p[3] - p[4];
+            if tilt.abs() > 1.0 {
+                assert_eq!(
+                    f.get(50).unwrap() > 0.0,
+                    tilt > 0.0,
+                    "{name}: roll {:?} tilt {tilt}",
+                    f.get(50)
+                );
+            }
+        }
+        ran += 1;
+    }
+    assert_eq!(ran, 2);
+}
