@@ -1,0 +1,179 @@
+//! `facekit serve` in a real browser: `player/web/tests/browser/serve.mjs`
+//! starts the server (this crate's binary) on a free loopback port, the
+//! demo page plays a stream from it and a `say()` through the real
+//! espeak-ng plugin, and the script stops the server.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+use std::sync::OnceLock;
+
+use serde_json::Value;
+
+fn web_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../web")
+}
+
+/// Builds the `fap-espeak` cdylib next to the facekit binary, once.
+fn plugin() {
+    static BUILT: OnceLock<PathBuf> = OnceLock::new();
+    BUILT.get_or_init(|| {
+        use facekit_test_support::build;
+        build::cargo_build_library(
+            "fap-espeak",
+            &["--lib"],
+            &build::profile_dir(),
+            Path::new(env!("CARGO_MANIFEST_DIR")),
+        )
+    });
+}
+
+/// The page's package (player/web/pkg) built by its build.sh, in a target
+/// folder of its own beside this test's.
+fn build_package() {
+    let target = build_target();
+    let out = Command::new("bash")
+        .arg(web_dir().join("build.sh"))
+        .env("FACEKIT_WEB_TARGET_DIR", &target)
+        .output()
+        .expect("run build.sh");
+    assert!(
+        out.status.success(),
+        "build.sh failed:\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+}
+
+fn build_target() -> PathBuf {
+    facekit_test_support::build::profile_dir()
+        .parent()
+        .expect("the target folder")
+        .join("facekit-web-wasm")
+}
+
+/// Viseme numbers the page reported, in order, without the neutral 0.
+fn visemes(seen: &Value) -> Vec<u64> {
+    seen["visemes"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(|v| v["viseme"].as_u64())
+        .filter(|&v| v != 0)
+        .collect()
+}
+
+fn event_ms(seen: &Value, name: &str) -> Vec<f64> {
+    seen["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["name"] == name)
+        .map(|e| e["ms"].as_f64().unwrap())
+        .collect()
+}
+
+/// The frames the player held at each load: partial streams first, the
+/// whole one last.
+fn chunk_frames(seen: &Value) -> Vec<u64> {
+    seen["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["name"] == "chunk")
+        .map(|e| e["detail"]["frames"].as_u64().unwrap())
+        .collect()
+}
+
+/// What every stream played in the page shows: no failure, the face
+/// started on part of the stream before all of it had come, and moved
+/// (viseme events).
+fn check_played(what: &str, seen: &Value) {
+    assert_eq!(seen["failure"], Value::Null, "{what}: {}", seen["failure"]);
+    let first = event_ms(seen, "firstframe");
+    let end = event_ms(seen, "end");
+    assert_eq!((first.len(), end.len()), (1, 1), "{what}: {seen}");
+    assert!(first[0] <= end[0], "{what}: the face started after the end");
+    let chunks = chunk_frames(seen);
+    assert!(
+        chunks.len() >= 2 && chunks[0] < *chunks.last().unwrap(),
+        "{what}: the player never had part of the stream: {chunks:?}"
+    );
+    // The face moved: FAP 1 visemes came back to the page as events.
+    let shown = visemes(seen);
+    assert!(!shown.is_empty(), "{what}: no viseme events");
+}
+
+#[test]
+fn the_page_plays_a_stream_and_says_text_from_facekit_serve() {
+    const TEST: &str = "the_page_plays_a_stream_and_says_text_from_facekit_serve";
+    let scripts = web_dir().join("tests/browser");
+    if facekit_test_support::node::require(TEST, &scripts, &["playwright-core"]).is_none() {
+        return;
+    }
+    let chromium =
+        PathBuf::from(std::env::var_os("CHROMIUM").unwrap_or_else(|| "/usr/bin/chromium".into()));
+    if !chromium.is_file() {
+        facekit_test_support::skip_or_fail(
+            TEST,
+            "no /usr/bin/chromium (run scripts/install-test-deps)",
+            facekit_test_support::in_ci(),
+        );
+        return;
+    }
+    plugin();
+    build_package();
+    // A folder with a face file and the demo's first four seconds as FBA.
+    let dir = std::env::temp_dir().join(format!("facekit-serve-browser-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let frames: Vec<fat::FapFrame> = (0..100).map(facekit_demo::DemoSequence::frame).collect();
+    let fba = fap_codec::fba::Encoder::new(fap_codec::fba::EncoderConfig::default())
+        .unwrap()
+        .encode(&frames)
+        .unwrap();
+    std::fs::write(dir.as_path().join("demo.fba"), fba).unwrap();
+    std::fs::write(dir.as_path().join("face.wrl"), "#VRML V2.0 utf8\n").unwrap();
+
+    let out = Command::new("node")
+        .arg(scripts.join("serve.mjs"))
+        .arg(env!("CARGO_BIN_EXE_facekit"))
+        .arg(dir.as_path())
+        .arg(web_dir())
+        .arg("/streams/demo.fba")
+        .env("CHROMIUM", &chromium)
+        .env_remove("FACEKIT_PLUGIN_PATH")
+        .output()
+        .expect("run node");
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
+        panic!(
+            "serve.mjs printed no JSON ({e}):\n{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    });
+    let _ = std::fs::remove_dir_all(&dir);
+    facekit_test_support::note(&format!("serve in the browser: {r}"));
+    assert_eq!(r["failure"], Value::Null, "{}", r["failure"]);
+    assert_eq!(r["errors"], serde_json::json!([]), "page errors");
+    // The server was stopped by the script (SIGTERM: facekit exits 130).
+    let exit = &r["serverExit"];
+    assert!(
+        exit["code"] == 130 || exit["signal"] == "SIGTERM",
+        "the server did not stop: {exit}"
+    );
+    assert_eq!(r["faces"][0]["name"], "face.wrl");
+
+    check_played("stream", &r["stream"]);
+    assert_eq!(r["stream"]["summary"]["frames"], 100);
+    assert!(visemes(&r["stream"]).len() >= 2, "{}", r["stream"]);
+
+    let say = &r["say"];
+    check_played("say", say);
+    let v = visemes(say);
+    let distinct: std::collections::BTreeSet<_> = v.iter().collect();
+    assert!(
+        distinct.len() >= 3,
+        "say(): the page saw visemes {v:?} (FAP 1 events)"
+    );
+    assert!(say["summary"]["frames"].as_u64().unwrap() > 25, "{say}");
+    assert!(say["audioBytes"].as_u64().unwrap() > 44 + 22_050, "{say}");
+    assert_eq!(r["badSay"]["status"], 400, "{}", r["badSay"]);
+}

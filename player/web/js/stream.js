@@ -1,0 +1,260 @@
+// The page's client for `facekit serve`: plays the server's streams in a
+// FacePlayer as they arrive (fetch streaming of chunked answers, or the
+// /live WebSocket), says text through POST /say, and plays the sound that
+// comes alongside through Web Audio. Types in stream.d.ts; the record
+// format is described in player/server/src/stream.rs and docs/serve.md.
+//
+//   import { FacePlayer } from '../pkg/facekit.js';
+//   import { FaceStream } from '../js/stream.js';
+//   const s = new FaceStream(player);           // same origin as the page
+//   await s.say('Hello there.', { voice: 'en-us' });
+
+const TAG_META = 0x4d; // M
+const TAG_AUDIO = 0x41; // A
+const TAG_FBA = 0x46; // F
+const TAG_END = 0x45; // E
+const TAG_ERROR = 0x58; // X
+const END_CODE = [0, 0, 1, 0xb1];
+
+/** Grows a byte buffer by appending. */
+class Bytes {
+  constructor() { this.buf = new Uint8Array(4096); this.length = 0; }
+  push(part) {
+    if (this.length + part.length > this.buf.length) {
+      const grown = new Uint8Array(Math.max(this.buf.length * 2, this.length + part.length));
+      grown.set(this.buf.subarray(0, this.length));
+      this.buf = grown;
+    }
+    this.buf.set(part, this.length);
+    this.length += part.length;
+  }
+  view() { return this.buf.subarray(0, this.length); }
+}
+
+/**
+ * The FBA bytes that decode now: up to the last plane start code that opens
+ * a group of frames (not the first), then the end code; null before a second
+ * group has begun. Each group opens with a byte-aligned `00 00 01 BB`.
+ */
+export function decodablePrefix(fba, from = 0) {
+  let last = -1;
+  let groups = 0;
+  for (let i = 0; i + 3 < fba.length; i++) {
+    if (fba[i] === 0 && fba[i + 1] === 0 && fba[i + 2] === 1 && fba[i + 3] === 0xbb) {
+      groups += 1;
+      if (groups >= 2 && i > from) last = i;
+    }
+  }
+  if (last < 0) return null;
+  const out = new Uint8Array(last + 4);
+  out.set(fba.subarray(0, last));
+  out.set(END_CODE, last);
+  return out;
+}
+
+/** Splits whole records off `bytes`: [records, bytes left over]. */
+export function splitRecords(bytes) {
+  const records = [];
+  let at = 0;
+  while (bytes.length - at >= 5) {
+    const len = new DataView(bytes.buffer, bytes.byteOffset + at + 1, 4).getUint32(0, true);
+    if (bytes.length - at - 5 < len) break;
+    records.push({ tag: bytes[at], payload: bytes.subarray(at + 5, at + 5 + len) });
+    at += 5 + len;
+  }
+  return [records, bytes.subarray(at)];
+}
+
+/**
+ * A stream from `facekit serve` played by a FacePlayer. Events: `meta`
+ * (what the stream holds), `chunk` ({frames so far, bytes}), `firstframe`
+ * (the face starts moving; {latencyMs}), `end` ({frames, fba_bytes,
+ * audio_bytes, duration_s}), `error` ({message}).
+ */
+export class FaceStream extends EventTarget {
+  /** `options.base`: the server's URL (default: the page's origin); `options.audio`: false for silence. */
+  constructor(player, options = {}) {
+    super();
+    this.player = player;
+    this.base = options.base ?? '';
+    this.audioWanted = options.audio ?? true;
+    this.audioContext = options.audioContext ?? null;
+    this._generation = 0;
+    this._reset();
+  }
+
+  _reset() {
+    this.fba = new Bytes();
+    this.wav = new Bytes();
+    this.loadedAt = 0;
+    this.meta = null;
+    this.summary = null;
+    this.started = false;
+    this.startedAt = performance.now();
+    this._chain = Promise.resolve();
+    this._stopAudio();
+  }
+
+  /** Plays a stream of the served folder: `/streams/talk.fba` (or a full URL). */
+  async play(path) {
+    const url = /^[a-z]+:/.test(path) ? path : `${this.base}${path.startsWith('/') ? '' : '/streams/'}${path}`;
+    return this._fetch(fetch(url));
+  }
+
+  /** Says `text` through the server's espeak plugin; resolves when the stream has arrived. */
+  async say(text, options = {}) {
+    const body = { ...options };
+    if (options.ssml) { body.ssml = text; } else { body.text = text; }
+    return this._fetch(fetch(`${this.base}/say`, {
+      method: 'POST',
+      headers: { 'Content-Type': 'application/json' },
+      body: JSON.stringify(body),
+    }));
+  }
+
+  /** Forwards a live source over the /live WebSocket; resolves when it ends. */
+  live(source, config = {}) {
+    const generation = this._begin();
+    const base = this.base || location.origin;
+    const url = `${base.replace(/^http/, 'ws')}/live?source=${encodeURIComponent(source)}`;
+    return new Promise((resolve, reject) => {
+      const ws = new WebSocket(url);
+      this._ws = ws;
+      ws.binaryType = 'arraybuffer';
+      ws.onopen = () => ws.send(JSON.stringify(config));
+      ws.onmessage = (m) => {
+        if (generation !== this._generation) return;
+        const [records] = splitRecords(new Uint8Array(m.data));
+        for (const r of records) this._record(r, generation);
+      };
+      ws.onerror = () => reject(this._error('the WebSocket failed'));
+      ws.onclose = () => this._chain.then(() => resolve(this.summary));
+    });
+  }
+
+  /** Stops what is arriving (a new say() does this itself). */
+  stop() {
+    this._generation += 1;
+    if (this._abort) this._abort.abort();
+    if (this._ws) this._ws.close();
+    this._stopAudio();
+  }
+
+  _begin() {
+    this.stop();
+    this._reset();
+    return this._generation;
+  }
+
+  _error(message) {
+    this.dispatchEvent(new CustomEvent('error', { detail: { message } }));
+    return new Error(message);
+  }
+
+  async _fetch(pending) {
+    const generation = this._begin();
+    const res = await pending;
+    if (!res.ok) {
+      let message = `HTTP ${res.status}`;
+      try { message = (await res.json()).error ?? message; } catch { /* not JSON */ }
+      throw this._error(message);
+    }
+    const reader = res.body.getReader();
+    let rest = new Uint8Array(0);
+    for (;;) {
+      const { value, done } = await reader.read();
+      if (done) break;
+      if (generation !== this._generation) { reader.cancel(); return null; }
+      const joined = new Uint8Array(rest.length + value.length);
+      joined.set(rest);
+      joined.set(value, rest.length);
+      const [records, left] = splitRecords(joined);
+      rest = left.slice();
+      for (const r of records) this._record(r, generation);
+    }
+    await this._chain;
+    if (generation === this._generation && !this.summary) throw this._error('the stream was cut off');
+    return this.summary;
+  }
+
+  _record({ tag, payload }, generation) {
+    const json = () => JSON.parse(new TextDecoder().decode(payload));
+    switch (tag) {
+      case TAG_META:
+        this.meta = json();
+        this.dispatchEvent(new CustomEvent('meta', { detail: this.meta }));
+        break;
+      case TAG_AUDIO:
+        this.wav.push(payload);
+        break;
+      case TAG_FBA: {
+        this.fba.push(payload);
+        const prefix = decodablePrefix(this.fba.view(), this.loadedAt);
+        if (prefix) this._load(prefix, generation, false);
+        break;
+      }
+      case TAG_END:
+        this._load(this.fba.view().slice(), generation, true, json());
+        break;
+      case TAG_ERROR:
+        this._error(json().error);
+        break;
+      default:
+        break;
+    }
+  }
+
+  /** Hands the FBA bytes so far to the player, keeping its place in time. */
+  _load(bytes, generation, last, summary) {
+    this.loadedAt = bytes.length - 4;
+    this._chain = this._chain.then(async () => {
+      if (generation !== this._generation) return;
+      const p = this.player;
+      const t = this.started ? p.time : 0;
+      await p.loadFap(bytes);
+      p.seek(t);
+      if (t < p.duration) p.play();
+      if (!this.started) {
+        this.started = true;
+        const latencyMs = performance.now() - this.startedAt;
+        this.dispatchEvent(new CustomEvent('firstframe', { detail: { latencyMs } }));
+        this._startAudio(t);
+      }
+      this.dispatchEvent(new CustomEvent('chunk', { detail: { frames: Math.round(p.duration * p.fps), bytes: bytes.length } }));
+      if (last) {
+        this.summary = summary;
+        this.dispatchEvent(new CustomEvent('end', { detail: summary }));
+      }
+    });
+  }
+
+  /** The sound so far as a WAV Blob (the whole file once the stream has ended). */
+  wavBlob() { return new Blob([this.wav.view().slice()], { type: 'audio/wav' }); }
+
+  async _startAudio(at) {
+    if (!this.audioWanted || !this.meta || this.meta.audio !== 'wav') return;
+    try {
+      const Ctx = globalThis.AudioContext ?? globalThis.webkitAudioContext;
+      if (!Ctx) return;
+      this.audioContext ??= new Ctx();
+      const ctx = this.audioContext;
+      // The sound arrives ahead of the frames; what has come is decoded
+      // whole and started at the face's time.
+      const buffer = await ctx.decodeAudioData(this.wav.view().slice().buffer);
+      const node = ctx.createBufferSource();
+      node.buffer = buffer;
+      node.connect(ctx.destination);
+      node.start(0, Math.min(this.player.time ?? at, buffer.duration));
+      this._audioNode = node;
+    } catch {
+      // No sound (no audio device, autoplay policy): the face still moves.
+    }
+  }
+
+  _stopAudio() {
+    if (this._audioNode) {
+      try { this._audioNode.stop(); } catch { /* already stopped */ }
+      this._audioNode = null;
+    }
+  }
+}

@@ -1,0 +1,87 @@
+// Starts `facekit serve` on a free loopback port, plays a stream from it and
+// a say() in the demo page in Debian's headless Chromium (playwright-core),
+// stops the server, and prints what it saw as one JSON object.
+//
+//   node serve.mjs FACEKIT_BIN FOLDER WEB_DIR STREAM_PATH
+//
+// FOLDER holds STREAM_PATH (an .fba); WEB_DIR is player/web with pkg/ built.
+import { chromium } from 'playwright-core';
+import { spawn } from 'node:child_process';
+
+const [bin, folder, web, streamPath] = process.argv.slice(2);
+const result = { errors: [], console: [] };
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// Port 0: the server picks a free port and prints its URL.
+const server = spawn(bin, ['serve', folder, '--port', '0', '--web', web], { stdio: ['ignore', 'pipe', 'pipe'] });
+let serverOut = '';
+let serverErr = '';
+server.stderr.on('data', (d) => { serverErr += d; });
+const exited = new Promise((resolve) => server.on('exit', (code, signal) => resolve({ code, signal })));
+const base = await new Promise((resolve, reject) => {
+  const timer = setTimeout(() => reject(new Error(`facekit serve printed no URL: ${serverOut} ${serverErr}`)), 60000);
+  server.stdout.on('data', (d) => {
+    serverOut += d;
+    const m = serverOut.match(/http:\/\/127\.0\.0\.1:(\d+)\//);
+    if (m) { clearTimeout(timer); resolve(`http://127.0.0.1:${m[1]}`); }
+  });
+  server.on('exit', () => reject(new Error(`facekit serve exited: ${serverErr}`)));
+});
+result.base = base;
+
+const browser = await chromium.launch({
+  executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
+  args: ['--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+    '--autoplay-policy=no-user-gesture-required'],
+});
+try {
+  const page = await browser.newPage({ viewport: { width: 400, height: 400 } });
+  page.on('pageerror', (e) => result.errors.push(String(e)));
+  page.on('console', (m) => { if (m.type() === 'error') result.console.push(m.text()); });
+  await page.goto(`${base}/demo/index.html?size=128&autoplay=0&loop=0`);
+  await page.waitForFunction(() => window.facekitReady === true, null, { timeout: 60000 });
+  result.faces = await page.evaluate(async () => (await fetch('/faces')).json());
+
+  // The page's side: the player's viseme events and the stream's events,
+  // each with the time it came.
+  const run = async (what, arg) => page.evaluate(async ([what, arg]) => {
+    const { FaceStream } = await import('/js/stream.js');
+    const p = window.facekitPlayer;
+    const t0 = performance.now();
+    const seen = { visemes: [], events: [] };
+    const onViseme = (e) => seen.visemes.push({ viseme: e.detail.viseme, ms: performance.now() - t0 });
+    p.addEventListener('viseme', onViseme);
+    const s = new FaceStream(p);
+    for (const name of ['meta', 'firstframe', 'chunk', 'end', 'error']) {
+      s.addEventListener(name, (e) => seen.events.push({ name, ms: performance.now() - t0, detail: e.detail }));
+    }
+    try {
+      seen.summary = what === 'say' ? await s.say(arg, { voice: 'en-us', seed: 1 }) : await s.play(arg);
+    } catch (e) {
+      seen.failure = String(e.message ?? e);
+    }
+    // Let the face play on to the end of what arrived.
+    const until = performance.now() + (p.duration - p.time) * 1000 + 500;
+    while (performance.now() < until && p.playing) await new Promise((r) => setTimeout(r, 50));
+    p.removeEventListener('viseme', onViseme);
+    seen.duration = p.duration;
+    seen.audioBytes = s.wavBlob().size;
+    return seen;
+  }, [what, arg]);
+
+  result.stream = await run('play', streamPath);
+  result.say = await run('say', 'Hello there. How are you today?');
+  result.badSay = await page.evaluate(async () => {
+    const r = await fetch('/say', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"text": 3}' });
+    return { status: r.status, body: await r.json() };
+  });
+} catch (e) {
+  result.failure = String(e.stack ?? e);
+} finally {
+  await browser.close();
+  server.kill('SIGTERM');
+  const timer = sleep(20000).then(() => 'timeout');
+  result.serverExit = await Promise.race([exited, timer]);
+  if (result.serverExit === 'timeout') server.kill('SIGKILL');
+}
+console.log(JSON.stringify(result));
