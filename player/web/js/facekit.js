@@ -545,3 +545,6 @@ export class FacePlayer extends EventTarget {
     this.handle = -1;
   }
 }
+
+// The client for `facekit serve` (stream.js, types in stream.d.ts).
+export { FaceStream } from './stream.js';
