@@ -39,60 +39,62 @@ use crate::mapping::{MappingError, check_fap, invalid, read_mapping, toml_syntax
 /// names into a GLB (a test keeps the two equal). Live Link Face CSV files
 /// list them in another order (and PascalCase): readers find columns by
 /// name with [`index_of`].
-pub const ARKIT_BLENDSHAPES: [&str; 52] = [
-    "eyeBlinkLeft",
-    "eyeLookDownLeft",
-    "eyeLookInLeft",
-    "eyeLookOutLeft",
-    "eyeLookUpLeft",
-    "eyeSquintLeft",
-    "eyeWideLeft",
-    "eyeBlinkRight",
-    "eyeLookDownRight",
-    "eyeLookInRight",
-    "eyeLookOutRight",
-    "eyeLookUpRight",
-    "eyeSquintRight",
-    "eyeWideRight",
-    "jawForward",
-    "jawLeft",
-    "jawRight",
-    "jawOpen",
-    "mouthClose",
-    "mouthFunnel",
-    "mouthPucker",
-    "mouthLeft",
-    "mouthRight",
-    "mouthSmileLeft",
-    "mouthSmileRight",
-    "mouthFrownLeft",
-    "mouthFrownRight",
-    "mouthDimpleLeft",
-    "mouthDimpleRight",
-    "mouthStretchLeft",
-    "mouthStretchRight",
-    "mouthRollLower",
-    "mouthRollUpper",
-    "mouthShrugLower",
-    "mouthShrugUpper",
-    "mouthPressLeft",
-    "mouthPressRight",
-    "mouthLowerDownLeft",
-    "mouthLowerDownRight",
-    "mouthUpperUpLeft",
-    "mouthUpperUpRight",
-    "browDownLeft",
-    "browDownRight",
-    "browInnerUp",
-    "browOuterUpLeft",
-    "browOuterUpRight",
-    "cheekPuff",
-    "cheekSquintLeft",
-    "cheekSquintRight",
-    "noseSneerLeft",
-    "noseSneerRight",
-    "tongueOut",
-];
+///
+/// The names are written once, as the keys of the shipped mapping's
+/// `[blendshapes]` table (`mappings/arkit.toml`), and read from it when
+/// the crate is compiled.
+pub const ARKIT_BLENDSHAPES: [&str; 52] = blendshape_keys(DEFAULT_ARKIT_TOML);
+
+/// The keys of the `[blendshapes]` table of the shipped mapping, in order:
+/// the lines `name = { ... }` after the line `[blendshapes]`. A compile
+/// error if there are not exactly 52.
+const fn blendshape_keys(toml: &str) -> [&str; 52] {
+    let b = toml.as_bytes();
+    let mut names = [""; 52];
+    let mut count = 0;
+    let mut in_table = false;
+    let mut line = 0;
+    while line < b.len() {
+        let mut end = line;
+        while end < b.len() && b[end] != b'\n' {
+            end += 1;
+        }
+        if b[line] == b'[' {
+            in_table = matches_at(b, line, b"[blendshapes]");
+        } else if in_table && b[line].is_ascii_alphabetic() {
+            let mut key = line;
+            while key < end && b[key].is_ascii_alphanumeric() {
+                key += 1;
+            }
+            assert!(count < 52, "arkit.toml: more than 52 blendshapes");
+            let (head, _) = b.split_at(key);
+            let (_, name) = head.split_at(line);
+            names[count] = match core::str::from_utf8(name) {
+                Ok(n) => n,
+                Err(_) => panic!("arkit.toml: a name that is not UTF-8"),
+            };
+            count += 1;
+        }
+        line = end + 1;
+    }
+    assert!(count == 52, "arkit.toml: fewer than 52 blendshapes");
+    names
+}
+
+/// Whether `b[at..]` starts with `what`.
+const fn matches_at(b: &[u8], at: usize, what: &[u8]) -> bool {
+    if b.len() - at < what.len() {
+        return false;
+    }
+    let mut i = 0;
+    while i < what.len() {
+        if b[at + i] != what[i] {
+            return false;
+        }
+        i += 1;
+    }
+    true
+}
 
 /// The index in [`ARKIT_BLENDSHAPES`] of `name`, compared without regard
 /// to ASCII case (ARKit's `eyeBlinkLeft`, Live Link Face's `EyeBlinkLeft`).
