@@ -6,7 +6,7 @@
 //!   head drift ([`IdleLife`], played by [`IdleSource`]); the same seed gives
 //!   the same frames, and each part can be off. fap-espeak adds it to its
 //!   mouth.
-//! - [`mix`]: the **mixer**, a [`FapSource`] of layered sources: by FAP
+//! - [`mix`]: the **mixer**, a [`FapSource`](fap_source::FapSource) of layered sources: by FAP
 //!   group (speech the mouth, tracking the head, idle life the eyes) or
 //!   added by the player's blending rules ([`Mixer`], [`MixConfig`]).
 //! - [`smil`]: a **SMIL-Agent subset** (Xface's scripts): speech with marks
