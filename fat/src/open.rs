@@ -96,7 +96,7 @@ pub fn read_resolving(
             warnings: Vec::new(),
         });
     }
-    let vrml_name = [".wrl", ".wrl.gz", ".gz", ".x3dv", ".wrz"]
+    let vrml_name = [".wrl", ".wrl.gz", ".gz", ".x3dv", ".wrz", ".x3d", ".x3dz"]
         .iter()
         .any(|e| lower.ends_with(e));
     let vrml_bytes = bytes.starts_with(b"#VRML")

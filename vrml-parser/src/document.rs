@@ -203,6 +203,9 @@ pub struct Document {
     /// The text as given when lenient mode parsed `text` with its block comments blanked
     /// (same length, same offsets): what [`Document::text`] and the lossless writer give.
     pub(crate) original: Option<String>,
+    /// For a document read from the X3D XML encoding: where each part of its classic
+    /// transcoding came from, so positions found later (the scene's budget) are the XML's.
+    pub(crate) xml: Option<std::sync::Arc<crate::x3d::Origin>>,
 }
 
 /// A read-only view of one node of a [`Document`].

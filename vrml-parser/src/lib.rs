@@ -1,5 +1,8 @@
 //! VRML97 (ISO/IEC 14772-1) and X3D classic-encoding (ISO/IEC 19776-2) parser with a lossless
-//! syntax tree, typed fields, scene semantics and two writers.
+//! syntax tree, typed fields, scene semantics and two writers. X3D XML files (ISO/IEC
+//! 19776-1, `.x3d` and gzipped `.x3dz`) are read too, by every entry point: text starting with
+//! `<` is transcoded into the classic encoding and parsed by the same parser, errors and
+//! warnings at the XML's line and column ([`Document::is_xml`]).
 //!
 //! This crate knows nothing of faces; `fat` builds face models on top of it.
 //!
@@ -91,6 +94,8 @@ mod scene;
 mod syntax;
 mod types;
 pub mod write;
+mod x3d;
+mod x3d_container;
 #[allow(clippy::all)]
 mod x3d_data;
 
@@ -203,6 +208,9 @@ impl Limits {
 
 /// Parses VRML97 or X3D classic text with the default [`Limits`]. `file` is used in errors.
 pub fn parse(text: &str, file: &str) -> Result<Document, ParseError> {
+    if x3d::is_xml(text) {
+        return x3d::parse(text, file, &Limits::default());
+    }
     syntax::build(text.to_string(), file, &Limits::default())
 }
 
@@ -214,6 +222,11 @@ pub fn parse_string(text: String, file: &str, limits: &Limits) -> Result<Documen
             what: "input",
             limit: limits.max_input,
         });
+    }
+    // The X3D XML encoding (ISO/IEC 19776-1) starts with `<`; it is read through its
+    // classic transcoding (module `x3d`).
+    if x3d::is_xml(&text) {
+        return Ok(x3d::parse(&text, file, limits)?);
     }
     Ok(syntax::build(text, file, limits)?)
 }
@@ -290,7 +303,7 @@ fn gunzip(bytes: &[u8], file: &str, limit: usize) -> Result<Vec<u8>, Error> {
     }
     if !looks_like_a_header(head) {
         return Err(gzip_error(format!(
-            "the decompressed data does not start with a #VRML or #X3D header (it starts {})",
+            "the decompressed data does not start with a #VRML or #X3D header or X3D XML (it starts {})",
             escape_bytes(&head[..head.len().min(16)])
         )));
     }
@@ -307,13 +320,16 @@ fn gunzip(bytes: &[u8], file: &str, limit: usize) -> Result<Vec<u8>, Error> {
     Ok(out)
 }
 
-/// Whether text starts with `#` (a VRML or X3D header line), in UTF-8 (with
-/// or without a BOM) or UTF-16 with a BOM.
+/// Whether text starts with `#` (a VRML or X3D header line) or `<` (X3D XML,
+/// `.x3dz`), in UTF-8 (with or without a BOM) or UTF-16 with a BOM.
 fn looks_like_a_header(head: &[u8]) -> bool {
     let utf8 = head.strip_prefix(&[0xef, 0xbb, 0xbf]).unwrap_or(head);
-    utf8.first() == Some(&b'#')
+    let utf8 = &utf8[utf8.iter().take_while(|b| b.is_ascii_whitespace()).count()..];
+    matches!(utf8.first(), Some(b'#' | b'<'))
         || head.starts_with(&[0xff, 0xfe, b'#', 0])
         || head.starts_with(&[0xfe, 0xff, 0, b'#'])
+        || head.starts_with(&[0xff, 0xfe, b'<', 0])
+        || head.starts_with(&[0xfe, 0xff, 0, b'<'])
         || head.len() < 2
 }
 

@@ -127,9 +127,27 @@ impl Document {
             budget,
             depth: 0,
         };
-        let roots = ex.document_roots(self)?;
+        let roots = ex.document_roots(self).map_err(|e| self.xml_position(e))?;
         ex.scene.roots = roots;
         Ok(ex.scene)
+    }
+
+    /// Whether the document was read from the X3D XML encoding (ISO/IEC 19776-1): its
+    /// [`Document::text`] is then the classic transcoding, while every error and warning
+    /// names the XML file's lines and columns.
+    pub fn is_xml(&self) -> bool {
+        self.xml.is_some()
+    }
+
+    /// An error at an offset of this document's text, placed at the XML line and column it
+    /// came from (for documents read from XML).
+    fn xml_position(&self, mut e: ParseError) -> ParseError {
+        if let Some(x) = self.xml.as_ref().filter(|_| e.file == self.file) {
+            let at = x.xml_offset(e.offset);
+            (e.line, e.column) = crate::line_col(&x.text, at);
+            e.offset = at;
+        }
+        e
     }
 }
 

@@ -531,6 +531,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         externals: Default::default(),
         text,
         original,
+        xml: None,
     })
 }
 

@@ -132,10 +132,17 @@ fn check_file(file: &str, strict: bool) -> (Verdict, usize) {
         let mut resolver = facekit_io::resolve::ConfinedResolver::new(file, policy);
         doc.resolve(&mut resolver);
     }
+    // A document read from X3D XML holds its classic transcoding: quote the XML.
+    let xml = doc.is_xml().then(|| decoded(&bytes)).flatten();
+    let top = if doc.is_xml() {
+        xml.as_deref()
+    } else {
+        Some(doc.text())
+    };
     for w in doc.warnings() {
         let own;
         let text = if w.file == file {
-            Some(doc.text())
+            top
         } else {
             // A warning in a file an Inline or EXTERNPROTO loaded: its name
             // is the path the confined resolver read.
@@ -153,7 +160,7 @@ fn check_file(file: &str, strict: bool) -> (Verdict, usize) {
             e.column,
             "error",
             &format!("expected {}, found {}", e.expected, e.found),
-            Some(doc.text()),
+            top,
         );
         return (Verdict::Malformed, n);
     }

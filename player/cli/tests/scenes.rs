@@ -161,3 +161,80 @@ fn batch_loads_inlines_and_counts_their_warnings() {
     assert_eq!(json["meshes"].as_array().unwrap().len(), 1);
     assert!(stdout(&o).contains("(2 warnings)"), "{}", stdout(&o));
 }
+
+const X3D_WORLD: &str = "<?xml version='1.0' encoding='UTF-8'?>
+<X3D profile='Interchange' version='3.3'>
+  <Scene>
+    <Transform DEF='T' translation='0 1 0'>
+      <Shape DEF='S'>
+        <Appearance><Material diffuseColor='0 0.5 1'/></Appearance>
+        <IndexedFaceSet coordIndex='0 1 2 3 -1'>
+          <Coordinate point='0 0 0, 1 0 0, 1 1 0, 0 1 0'/>
+        </IndexedFaceSet>
+      </Shape>
+    </Transform>
+    <Transform translation='2 0 0'><Shape USE='S'/></Transform>
+    <TimeSensor DEF='Clock' cycleInterval='2' loop='true'/>
+    <PositionInterpolator DEF='Path' key='0 1' keyValue='0 1 0, 0 2 0'/>
+    <ROUTE fromNode='Clock' fromField='fraction_changed' toNode='Path' toField='set_fraction'/>
+    <ROUTE fromNode='Path' fromField='value_changed' toNode='T' toField='set_translation'/>
+  </Scene>
+</X3D>
+";
+
+#[test]
+fn x3d_xml_and_x3dz_convert_info_and_check() {
+    let dir = scratch("x3d-xml");
+    let x3d = write(&dir, "world.x3d", X3D_WORLD);
+    let glb = dir.join("world.glb");
+    let o = facekit(&["convert", &s(&x3d), &s(&glb)]);
+    ok(&o);
+    assert!(
+        stdout(&o).contains("1 meshes placed 2 times, 4 triangles drawn")
+            && stdout(&o).contains("1 animations"),
+        "{}",
+        stdout(&o)
+    );
+    validate(&glb);
+    // Gzipped (.x3dz): the same GLB.
+    let x3dz = dir.join("world.x3dz");
+    std::fs::write(&x3dz, gzip(X3D_WORLD.as_bytes())).unwrap();
+    let glb2 = dir.join("world2.glb");
+    ok(&facekit(&["convert", &s(&x3dz), &s(&glb2)]));
+    assert_eq!(std::fs::read(&glb).unwrap(), std::fs::read(&glb2).unwrap());
+    let o = facekit(&["info", &s(&x3d)]);
+    ok(&o);
+    assert!(stdout(&o).contains("meshes: 2"), "{}", stdout(&o));
+    // check: a bad value is reported at the XML's line and column, quoting the XML line.
+    let bad = write(
+        &dir,
+        "bad.x3d",
+        &X3D_WORLD.replace("translation='2 0 0'", "translation='2 0'"),
+    );
+    let o = facekit(&["check", "--strict", &s(&bad)]);
+    assert_ne!(o.status.code(), Some(0));
+    let out = stdout(&o);
+    assert!(out.contains("bad.x3d:12:29: error"), "{out}");
+    assert!(out.contains("<Transform translation='2 0'>"), "{out}");
+    // Leniently the same place is a warning, and the file loads.
+    let o = facekit(&["check", &s(&bad)]);
+    ok(&o);
+    assert!(
+        stdout(&o).contains("bad.x3d:12:29: warning"),
+        "{}",
+        stdout(&o)
+    );
+}
+
+/// gzip through the system's `gzip` (the test crate has no compressor).
+fn gzip(data: &[u8]) -> Vec<u8> {
+    use std::io::Write;
+    let mut child = Command::new("gzip")
+        .arg("-c")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .expect("gzip runs");
+    child.stdin.take().unwrap().write_all(data).unwrap();
+    child.wait_with_output().unwrap().stdout
+}

@@ -418,8 +418,10 @@ mod corpus {
         let Some(root) = support::corpus::root(test) else {
             return;
         };
-        let files =
-            support::corpus::files(&root.join("vrml"), &[".wrl", ".wrl.gz", ".x3dv", ".WRL"]);
+        let files = support::corpus::files(
+            &root.join("vrml"),
+            &[".wrl", ".wrl.gz", ".x3dv", ".WRL", ".x3d"],
+        );
         let dir = out_dir("corpus");
         let (mut parsed, mut converted, mut failed) = (0, 0, Vec::new());
         let mut pairs = Vec::new();
@@ -522,5 +524,34 @@ mod corpus {
             agree * 100 >= compared * 90,
             "{agree} of {compared} agree with three.js: {disagree:#?}"
         );
+    }
+}
+
+mod x3d_xml {
+    use super::*;
+
+    /// The X3D XML encoding converts like the classic one: the same scene
+    /// (`world.x3dv` is `world.x3d` in the classic encoding) gives the same
+    /// GLB, which the validator passes.
+    #[test]
+    fn xml_and_classic_encodings_convert_alike() {
+        let xml = export_file(&data("world.x3d")).unwrap();
+        let classic = export_file(&data("world.x3dv")).unwrap();
+        assert_eq!(xml.bytes, classic.bytes);
+        let s = &xml.summary;
+        // Box + IndexedFaceSet under Mover, the Box again (USE), the Switch's
+        // Cylinder, two Ball instances' Spheres; one camera, one animation.
+        assert_eq!(
+            (s.placed_meshes, s.cameras, s.animations),
+            (5, 1, 1),
+            "{s:?}"
+        );
+        let dir = out_dir("x3d-xml");
+        let glb = dir.join("world.glb");
+        std::fs::write(&glb, &xml.bytes).unwrap();
+        let Some(reports) = check("x3d_xml", &[(glb, None)]) else {
+            return;
+        };
+        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
     }
 }
