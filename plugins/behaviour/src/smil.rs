@@ -1349,6 +1349,44 @@ impl FapSource for SmilSource {
     }
 }
 
+fn default_fps() -> f64 {
+    25.0
+}
+
+/// How `facekit play --source smil --config` names a script.
+#[derive(Clone, Debug, PartialEq, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SmilConfig {
+    /// The script (absent when the script is the `--source` itself).
+    #[serde(default)]
+    pub path: Option<std::path::PathBuf>,
+    /// Frames a second.
+    #[serde(default = "default_fps")]
+    pub fps: f64,
+    /// The voice every speech is spoken in, over the script's
+    /// `system-language`.
+    #[serde(default)]
+    pub voice: Option<String>,
+    /// Words a minute, for the speaker.
+    #[serde(default)]
+    pub rate: Option<u32>,
+}
+
+impl SmilConfig {
+    /// Parses a configuration (`{}` gives the defaults).
+    pub fn parse(json: &str) -> Result<SmilConfig, SourceError> {
+        let c: SmilConfig =
+            serde_json::from_str(json).map_err(|e| SourceError::InvalidConfig(e.to_string()))?;
+        if !(c.fps.is_finite() && c.fps > 0.0 && c.fps <= 1000.0) {
+            return Err(SourceError::InvalidConfig(format!(
+                "`fps` {} is not in (0, 1000]",
+                c.fps
+            )));
+        }
+        Ok(c)
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
