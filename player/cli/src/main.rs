@@ -21,6 +21,7 @@ mod check;
 mod clone;
 mod commands;
 mod compose;
+mod convert_stream;
 mod fail;
 mod load;
 mod mix;
@@ -97,6 +98,9 @@ pub enum Command {
         #[arg(long, default_value = "mpeg4", value_parser = morphs::CHOICES)]
         morphs: String,
     },
+    /// Write a FAP stream (.fap, .fba) as ARKit blendshape weights: a Live Link Face CSV take
+    /// (OUT.csv) or ARKit-named JSON (OUT.json), for ARKit rigs in Unreal, Unity, three.js.
+    ConvertStream(convert_stream::ConvertStreamArgs),
     /// Import a face made elsewhere into a facekit face model file.
     Import(ImportArgs),
     /// Copy every FAT of a SOURCE face onto a TARGET face (Facial Motion Cloning), or make
