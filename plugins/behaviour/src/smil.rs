@@ -1404,6 +1404,18 @@ mod tests {
     }
 
     #[test]
+    fn configurations_are_checked() {
+        let c = SmilConfig::parse(r#"{"path": "a.smil", "voice": "it"}"#).unwrap();
+        assert_eq!((c.fps, c.voice.as_deref()), (25.0, Some("it")));
+        for bad in [r#"{"fps": 0}"#, r#"{"fps": 5000}"#, r#"{"colour": 1}"#, "{"] {
+            assert!(
+                matches!(SmilConfig::parse(bad), Err(SourceError::InvalidConfig(_))),
+                "{bad}"
+            );
+        }
+    }
+
+    #[test]
     fn affects_are_expressions() {
         assert_eq!(affect_expression("SmileOpen"), Some(1));
         assert_eq!(affect_expression("sorry-for"), Some(2));
