@@ -135,7 +135,12 @@ pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
         };
         let keys = floats(from, "key");
         let field = bare(&r.to_field);
-        match (interp, to.type_name.as_str(), field) {
+        // H-Anim joints (and the humanoid, sites) are placed like Transforms.
+        let target = match to.type_name.as_str() {
+            "HAnimHumanoid" | "HAnimJoint" | "HAnimSite" => "Transform",
+            other => other,
+        };
+        match (interp, target, field) {
             ("PositionInterpolator", "Transform", "translation" | "scale") => {
                 let values = vec3s(from, "keyValue");
                 let n = keys.len().min(values.len());

@@ -354,6 +354,11 @@ impl Exporter<'_> {
         let mut v = json!({});
         if let Some(d) = &n.def {
             v["name"] = json!(d);
+        } else if n.type_name.starts_with("HAnim") {
+            // H-Anim names joints, segments and sites by their `name` field (`l_knee`).
+            if let Some(name) = string(n, "name").filter(|s| !s.is_empty()) {
+                v["name"] = json!(name);
+            }
         }
         if let Some(p) = &n.proto {
             v["extras"] = json!({"proto": p});
@@ -398,8 +403,15 @@ impl Exporter<'_> {
         let scene = self.scene;
         let n = scene.node(id);
         match n.type_name.as_str() {
-            "Transform" => self.transform(id, depth, world).map(Some),
-            "Group" | "Anchor" | "Collision" | "Billboard" | "StaticGroup" => {
+            // H-Anim (ISO/IEC 19774, X3D's native nodes): the humanoid, its joints and
+            // sites transform like a Transform (same fields), so the joint hierarchy
+            // becomes glTF nodes; segments group their geometry. (The skin as a glTF skin
+            // and HAnimDisplacers as morph targets are not converted yet: the skin is
+            // placed in its bind pose.)
+            "Transform" | "HAnimHumanoid" | "HAnimJoint" | "HAnimSite" => {
+                self.transform(id, depth, world).map(Some)
+            }
+            "Group" | "Anchor" | "Collision" | "Billboard" | "StaticGroup" | "HAnimSegment" => {
                 let mut v = self.named(id);
                 if n.type_name == "Billboard" {
                     let axis = vec3_or(n, "axisOfRotation", Vec3::Y);
@@ -560,7 +572,17 @@ impl Exporter<'_> {
             scale: scale_node,
             center: c,
         });
-        let kids = self.children(nodes(n, "children"), depth, world * local)?;
+        let ids: Vec<NodeId> = if n.type_name == "HAnimHumanoid" {
+            // The skeleton's joints, then the skin's Shapes (in the bind pose).
+            nodes(n, "skeleton")
+                .iter()
+                .chain(nodes(n, "skin"))
+                .copied()
+                .collect()
+        } else {
+            nodes(n, "children").to_vec()
+        };
+        let kids = self.children(&ids, depth, world * local)?;
         self.add_children(inner, kids);
         Ok(outer)
     }

@@ -539,17 +539,62 @@ mod x3d_xml {
         let classic = export_file(&data("world.x3dv")).unwrap();
         assert_eq!(xml.bytes, classic.bytes);
         let s = &xml.summary;
-        // Box + IndexedFaceSet under Mover, the Box again (USE), the Switch's
-        // Cylinder, two Ball instances' Spheres; one camera, one animation.
+        // Box + IndexedFaceSet under Mover, the Box again (USE: one mesh
+        // placed twice), the Switch's Cylinder, two Ball instances' Spheres;
+        // one camera, one animation.
         assert_eq!(
-            (s.placed_meshes, s.cameras, s.animations),
-            (5, 1, 1),
+            (s.meshes, s.placed_meshes, s.cameras, s.animations),
+            (5, 6, 1, 1),
             "{s:?}"
         );
         let dir = out_dir("x3d-xml");
         let glb = dir.join("world.glb");
         std::fs::write(&glb, &xml.bytes).unwrap();
         let Some(reports) = check("x3d_xml", &[(glb, None)]) else {
+            return;
+        };
+        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
+    }
+}
+
+mod hanim {
+    use super::*;
+
+    /// An X3D humanoid: its joints become glTF nodes named after the
+    /// joints, the segments' geometry hangs from them, and a joint's
+    /// OrientationInterpolator is a rotation channel; the validator passes.
+    #[test]
+    fn joints_become_nodes_and_their_animation_channels() {
+        let done = export_file(&data("humanoid.x3d")).unwrap();
+        let s = &done.summary;
+        assert_eq!((s.placed_meshes, s.animations), (2, 1), "{s:?}");
+        let len = u32::from_le_bytes(done.bytes[12..16].try_into().unwrap()) as usize;
+        let json: Value = serde_json::from_slice(&done.bytes[20..20 + len]).unwrap();
+        let nodes = json["nodes"].as_array().unwrap();
+        let names: Vec<&str> = nodes.iter().filter_map(|n| n["name"].as_str()).collect();
+        for n in [
+            "Hu",
+            "hu_humanoid_root",
+            "hu_skullbase",
+            "pelvis",
+            "skull",
+            "nose_tip",
+        ] {
+            assert!(names.contains(&n), "{n} in {names:?}");
+        }
+        let skull = nodes
+            .iter()
+            .position(|n| n["name"] == "hu_skullbase")
+            .unwrap();
+        let channel = &json["animations"][0]["channels"][0]["target"];
+        assert_eq!(channel["path"], "rotation");
+        assert_eq!(channel["node"], skull);
+        // The joints listed in `joints` (USEs) are not placed a second time.
+        assert_eq!(names.iter().filter(|n| **n == "hu_skullbase").count(), 1);
+        let dir = out_dir("hanim");
+        let glb = dir.join("humanoid.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        let Some(reports) = check("hanim", &[(glb, None)]) else {
             return;
         };
         assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
