@@ -40,6 +40,10 @@
 //! - `fps`: the rate of files without times (default 30); for OpenFace it
 //!   replaces the `timestamp` column.
 //!
+//! The `plugin` feature (default) exports the plugin's entry symbol; a
+//! crate that builds its own plugin on this library (fap-livelink) uses it
+//! with `default-features = false`.
+//!
 //! When it starts, the plugin logs a summary of the file
 //! ([`cleanup::ChannelSummary`]): frames, duration and rate, values
 //! clamped, frames not tracked, and the channels the file never moves or
@@ -313,4 +317,7 @@ impl FapSource for TrackingPlugin {
     }
 }
 
+// The entry symbol only with the `plugin` feature (on by default): another
+// plugin library that uses this crate would otherwise export two.
+#[cfg(feature = "plugin")]
 fap_plugin::export_fap_source!(TrackingPlugin);
