@@ -93,6 +93,11 @@ function makeAccessors(json, bin, name) {
     const scale = a.normalized && max ? 1 / max : 1;
     const fill = (target, viewIndex, offset, count) => {
       const { start, stride } = view(viewIndex, offset, count, size * comps);
+      // Tightly packed aligned floats (what facekit writes): one copy.
+      if (a.componentType === 5126 && stride === 4 * comps && (bin.byteOffset + start) % 4 === 0) {
+        target.set(new Float32Array(bin.buffer, bin.byteOffset + start, count * comps));
+        return;
+      }
       for (let k = 0; k < count; k++) {
         for (let c = 0; c < comps; c++) {
           const v = get(start + k * stride + c * size) * scale;

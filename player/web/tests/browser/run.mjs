@@ -243,12 +243,18 @@ try {
     const clockOn = p.audioClock;
     const t1 = p.time;
     await p.audioContext.suspend();
-    const frames0 = p.stats.frames;
-    await sleep(150);
+    // Frames drawn while suspended: wait for a few (a loaded machine may
+    // draw one every few hundred ms), then the time must not have moved.
+    const framesDrawn = async (k) => {
+      const f0 = p.stats.frames;
+      for (let i = 0; i < 400 && p.stats.frames < f0 + k; i++) await sleep(50);
+      return p.stats.frames - f0;
+    };
+    await framesDrawn(1);
     const t2 = p.time;
-    await sleep(400);
+    const framesWhileSuspended = await framesDrawn(3);
+    await sleep(300);
     const t3 = p.time;
-    const framesWhileSuspended = p.stats.frames - frames0;
     await p.audioContext.resume();
     await sleep(500);
     const t4 = p.time;

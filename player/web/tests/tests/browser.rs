@@ -256,12 +256,12 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     let t = |k: &str| a[k].as_f64().unwrap();
     assert!(t("t1") > 0.1, "the time advanced with the sound: {a}");
     // (A suspended context may report one late render quantum's time; the
-    // page waited 400 ms between t2 and t3.)
+    // page drew at least 3 frames and waited 300 ms more between t2 and t3.)
     assert!(
         t("t3") - t("t2") < 0.2,
         "a suspended sound stops the time: {a}"
     );
-    assert!(a["framesWhileSuspended"].as_u64().unwrap() > 0, "{a}");
+    assert!(a["framesWhileSuspended"].as_u64().unwrap() >= 3, "{a}");
     assert!(t("t4") > t("t3"), "the time goes on with the sound: {a}");
     assert_eq!(a["marks"], serde_json::json!(["hello"]), "{a}");
 
