@@ -280,6 +280,9 @@ pub(crate) struct Exporter<'a> {
     pub mesh_morphs: Vec<(usize, NodeId, usize)>,
     /// Coordinate node -> the CoordinateInterpolator that drives it.
     pub coord_interps: HashMap<NodeId, NodeId>,
+    /// The HAnimDisplacers that move each Coordinate node (a segment's `coord`, or the
+    /// humanoid's `skinCoord` for the displacers of its joints).
+    pub coord_displacers: HashMap<NodeId, Vec<NodeId>>,
     vertices: usize,
     world_info: Option<NodeId>,
     reported: std::collections::HashSet<String>,
@@ -310,6 +313,7 @@ pub fn export_glb(
         mesh_nodes: HashMap::new(),
         mesh_morphs: Vec::new(),
         coord_interps: animation::coordinate_interpolators(scene),
+        coord_displacers: displacers(scene),
         vertices: 0,
         world_info: None,
         reported: Default::default(),
@@ -405,9 +409,9 @@ impl Exporter<'_> {
         match n.type_name.as_str() {
             // H-Anim (ISO/IEC 19774, X3D's native nodes): the humanoid, its joints and
             // sites transform like a Transform (same fields), so the joint hierarchy
-            // becomes glTF nodes; segments group their geometry. (The skin as a glTF skin
-            // and HAnimDisplacers as morph targets are not converted yet: the skin is
-            // placed in its bind pose.)
+            // becomes glTF nodes; segments group their geometry; HAnimDisplacers are
+            // morph targets of the meshes on the points they move (`displacer_targets`).
+            // The skin is placed in its bind pose (no glTF skin yet).
             "Transform" | "HAnimHumanoid" | "HAnimJoint" | "HAnimSite" => {
                 self.transform(id, depth, world).map(Some)
             }
@@ -850,7 +854,7 @@ impl Exporter<'_> {
             return Ok(());
         };
         let Some(&interp) = self.coord_interps.get(&coord) else {
-            return Ok(());
+            return self.displacer_targets(coord, prim, w);
         };
         let i = scene.node(interp);
         let keys = floats(i, "key");
@@ -890,6 +894,57 @@ impl Exporter<'_> {
             w.target_names.push(target.name);
         }
         w.morph = Some(interp);
+        Ok(())
+    }
+
+    /// One morph target per HAnimDisplacer of the geometry's points (ISO/IEC 19774: the
+    /// displacements of the points `coordIndex` names), named after the displacer (for
+    /// faces the feature names, `l_eyebrow_raiser`...); weight 0 in the bind pose.
+    fn displacer_targets(
+        &mut self,
+        coord: NodeId,
+        prim: &Prim,
+        w: &mut Written,
+    ) -> Result<(), ExportError> {
+        let scene = self.scene;
+        let Some(list) = self.coord_displacers.get(&coord).cloned() else {
+            return Ok(());
+        };
+        let points = vec3s(scene.node(coord), "point");
+        self.count_vertices(list.len() * prim.positions.len(), coord)?;
+        for d in list {
+            let n = scene.node(d);
+            let index = ints(n, "coordIndex");
+            let moves = vec3s(n, "displacements");
+            let mut frame: Vec<Vec3> = points.iter().map(|&p| Vec3::from(p)).collect();
+            for (&i, &m) in index.iter().zip(moves) {
+                if let Some(p) = usize::try_from(i).ok().and_then(|i| frame.get_mut(i)) {
+                    *p += Vec3::from(m);
+                }
+            }
+            if index.len() != moves.len() {
+                self.warn_once(format!(
+                    "{}: {} coordIndex entries but {} displacements; the extra ones are left out",
+                    label(scene, d),
+                    index.len(),
+                    moves.len()
+                ));
+            }
+            let name = string(n, "name")
+                .filter(|s| !s.is_empty())
+                .or_else(|| n.def.clone())
+                .unwrap_or_else(|| format!("displacer{}", w.targets.len()));
+            let target = morph::MorphTarget {
+                name,
+                deltas: morph::deltas(&prim.positions, &frame, &prim.source_point),
+            };
+            w.targets.push(morph::write_target(
+                &mut self.doc,
+                prim.positions.len(),
+                &target,
+            )?);
+            w.target_names.push(target.name);
+        }
         Ok(())
     }
 
@@ -960,4 +1015,31 @@ impl Exporter<'_> {
             warnings: self.warnings,
         })
     }
+}
+
+/// The HAnimDisplacers of a scene by the Coordinate node they move: a segment's
+/// displacers move its `coord`; a joint's move the `skinCoord` of the humanoid.
+fn displacers(scene: &Scene) -> HashMap<NodeId, Vec<NodeId>> {
+    let mut map: HashMap<NodeId, Vec<NodeId>> = HashMap::new();
+    for n in &scene.nodes {
+        let target = match n.type_name.as_str() {
+            "HAnimSegment" => node(n, "coord"),
+            "HAnimHumanoid" => node(n, "skinCoord"),
+            _ => None,
+        };
+        let Some(coord) = target else { continue };
+        let mut found = nodes(n, "displacers").to_vec();
+        if n.type_name == "HAnimHumanoid" {
+            for &j in nodes(n, "joints") {
+                found.extend(nodes(scene.node(j), "displacers"));
+            }
+        }
+        let entry = map.entry(coord).or_default();
+        for d in found {
+            if scene.node(d).type_name == "HAnimDisplacer" && !entry.contains(&d) {
+                entry.push(d);
+            }
+        }
+    }
+    map
 }

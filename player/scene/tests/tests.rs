@@ -562,7 +562,8 @@ mod hanim {
 
     /// An X3D humanoid: its joints become glTF nodes named after the
     /// joints, the segments' geometry hangs from them, and a joint's
-    /// OrientationInterpolator is a rotation channel; the validator passes.
+    /// OrientationInterpolator is a rotation channel, a segment's displacer a
+    /// morph target; the validator passes.
     #[test]
     fn joints_become_nodes_and_their_animation_channels() {
         let done = export_file(&data("humanoid.x3d")).unwrap();
@@ -589,6 +590,25 @@ mod hanim {
         let channel = &json["animations"][0]["channels"][0]["target"];
         assert_eq!(channel["path"], "rotation");
         assert_eq!(channel["node"], skull);
+        // The segment's HAnimDisplacer is a morph target named after it.
+        let mesh = json["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|m| m["extras"]["targetNames"].is_array())
+            .expect("a mesh with targets");
+        assert_eq!(
+            mesh["extras"]["targetNames"],
+            serde_json::json!(["raise_corner"])
+        );
+        assert_eq!(s.morph_targets, 1);
+        // It moves the one corner by its displacement, (0, 0.5, 0).
+        let target = mesh["primitives"][0]["targets"][0]["POSITION"]
+            .as_u64()
+            .unwrap() as usize;
+        let acc = &json["accessors"][target];
+        assert_eq!(acc["max"], serde_json::json!([0.0, 0.5, 0.0]), "{acc}");
+        assert_eq!(acc["min"], serde_json::json!([0.0, 0.0, 0.0]), "{acc}");
         // The joints listed in `joints` (USEs) are not placed a second time.
         assert_eq!(names.iter().filter(|n| **n == "hu_skullbase").count(), 1);
         let dir = out_dir("hanim");
