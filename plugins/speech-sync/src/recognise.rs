@@ -1,7 +1,8 @@
 //! The recognise mode: PocketSphinx (through `fap-pocketsphinx`) finds
 //! ARPAbet phones in the recording, by phone forced alignment when the
 //! transcript is known and by phone recognition (allphone) when it is not;
-//! they play through `fap-lipsync`'s ARPAbet table.
+//! they play through `fap-lipsync`'s ARPAbet table. Phone recognition
+//! uses context-independent phone models ([`AllphoneOptions::fast`]).
 //!
 //! One [`Recogniser`] per set of models is kept for the process: its
 //! decoders (the acoustic model) and the pronouncing dictionary load once,
@@ -11,7 +12,7 @@
 use std::sync::Mutex;
 
 use fap_lipsync::{Alphabet, TimedPhoneme};
-use fap_pocketsphinx::{Models, Recogniser, TimedPhone};
+use fap_pocketsphinx::{AllphoneOptions, Models, Recogniser, TimedPhone};
 
 use crate::{Config, Speech, SpeechSyncError, Timing};
 
@@ -51,7 +52,12 @@ pub fn phonemes(
     let mut cached = RECOGNISER.lock().unwrap_or_else(|e| e.into_inner());
     if cached.as_ref().is_none_or(|r| *r.models() != models) {
         *cached = None;
-        *cached = Some(Recogniser::new(models).map_err(recogniser_error)?);
+        // Context-independent phone recognition: over 10x faster than real
+        // time on one core, where the triphone search is slower than real
+        // time, for onsets as close (bench/src/bin/recogniser.rs, and
+        // docs/speech-sync.md's recogniser table).
+        let options = AllphoneOptions::fast();
+        *cached = Some(Recogniser::with_options(models, options).map_err(recogniser_error)?);
     }
     let recogniser = cached.as_mut().expect("made above");
     let phones = match transcript {
