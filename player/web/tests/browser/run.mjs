@@ -238,25 +238,28 @@ try {
     await p.attachAudio(wav.buffer);
     p.setMarks([{ time: 0.2, name: 'hello' }, { time: 5.9, name: 'late' }]);
     const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
-    p.playDemo();
-    await sleep(900);
-    const clockOn = p.audioClock;
-    const t1 = p.time;
-    await p.audioContext.suspend();
-    // Frames drawn while suspended: wait for a few (a loaded machine may
-    // draw one every few hundred ms), then the time must not have moved.
+    // Frames drawn: wait for a few (a loaded machine may draw one every few
+    // hundred ms), at most 20 s.
     const framesDrawn = async (k) => {
       const f0 = p.stats.frames;
       for (let i = 0; i < 400 && p.stats.frames < f0 + k; i++) await sleep(50);
       return p.stats.frames - f0;
     };
+    p.playDemo();
+    await sleep(900);
+    await framesDrawn(2);
+    const clockOn = p.audioClock;
+    const t1 = p.time;
+    await p.audioContext.suspend();
+    // While suspended the time must not move, however many frames are drawn.
     await framesDrawn(1);
     const t2 = p.time;
     const framesWhileSuspended = await framesDrawn(3);
     await sleep(300);
     const t3 = p.time;
     await p.audioContext.resume();
-    await sleep(500);
+    // Resumed, the time moves on (at most 20 s of waiting for it).
+    for (let i = 0; i < 400 && p.time <= t3; i++) await sleep(50);
     const t4 = p.time;
     p.pause();
     await p.attachAudio(null);
