@@ -126,6 +126,9 @@ pub struct AllphoneOptions {
     pub phone_beam: f64,
     /// `-lw`: the weight of the phonetic language model.
     pub language_weight: f32,
+    /// `-allphone_ci`: context-independent phone models only (one model a
+    /// phone instead of every triphone): many times faster, less accurate.
+    pub context_independent: bool,
 }
 
 impl Default for AllphoneOptions {
@@ -134,6 +137,20 @@ impl Default for AllphoneOptions {
             beam: 1e-20,
             phone_beam: 1e-20,
             language_weight: 2.0,
+            context_independent: false,
+        }
+    }
+}
+
+impl AllphoneOptions {
+    /// The default settings with context-independent phone models: on one
+    /// core of the machine it was measured on, over ten times faster than
+    /// real time, where the triphone search of the defaults is slower than
+    /// real time (`bench/src/bin/recogniser.rs` gives both).
+    pub fn fast() -> AllphoneOptions {
+        AllphoneOptions {
+            context_independent: true,
+            ..AllphoneOptions::default()
         }
     }
 }
@@ -246,6 +263,10 @@ pub struct Recogniser {
     allphone_options: AllphoneOptions,
     allphone: Option<Decoder>,
     aligner: Option<Decoder>,
+    /// The aligner with far wider beams, tried when the first finds no path
+    /// (espeak-ng's synthetic voice, for one, falls out of the default
+    /// beams before the grammar's end).
+    wide_aligner: Option<Decoder>,
     dictionary: Option<Pronunciations>,
 }
 
@@ -268,6 +289,7 @@ impl Recogniser {
             allphone_options: allphone,
             allphone: None,
             aligner: None,
+            wide_aligner: None,
             dictionary: None,
         })
     }
@@ -297,6 +319,8 @@ impl Recogniser {
             args.push(("-beam", format!("{:e}", o.beam)));
             args.push(("-pbeam", format!("{:e}", o.phone_beam)));
             args.push(("-lw", format!("{}", o.language_weight)));
+            let ci = if o.context_independent { "yes" } else { "no" };
+            args.push(("-allphone_ci", ci.to_owned()));
             let mut d = Decoder::new(&args)?;
             d.set_allphone("allphone", &self.models.phone_lm.display().to_string())?;
             self.allphone = Some(d);
@@ -331,20 +355,37 @@ impl Recogniser {
             phones = words.iter().map(|w| w.pronunciations[0].len()).sum();
         }
         check_audio(pcm)?;
-        if self.aligner.is_none() {
-            let mut d = Decoder::new(&self.base_args())?;
-            for (i, p) in ARPABET.iter().enumerate() {
-                d.add_word(&phone_word(p), p, i + 1 == ARPABET.len())?;
+        // PocketSphinx's default beams first: with them the alignment is
+        // `pocketsphinx_continuous`'s (the corpus reference); wide beams
+        // only when those lose every path to the grammar's end.
+        let base = self.base_args();
+        for wide in [false, true] {
+            let slot = if wide {
+                &mut self.wide_aligner
+            } else {
+                &mut self.aligner
+            };
+            if slot.is_none() {
+                let mut args = base.clone();
+                if wide {
+                    args.push(("-beam", "1e-80".to_owned()));
+                    args.push(("-pbeam", "1e-80".to_owned()));
+                    args.push(("-wbeam", "1e-60".to_owned()));
+                }
+                let mut d = Decoder::new(&args)?;
+                for (i, p) in ARPABET.iter().enumerate() {
+                    d.add_word(&phone_word(p), p, i + 1 == ARPABET.len())?;
+                }
+                *slot = Some(d);
             }
-            self.aligner = Some(d);
+            let d = slot.as_mut().expect("made above");
+            d.set_jsgf("align", &grammar)?;
+            let segments = d.decode(pcm)?;
+            if segments.iter().any(|s| s.word.ends_with('_')) {
+                return Ok(to_phones(segments));
+            }
         }
-        let d = self.aligner.as_mut().expect("made above");
-        d.set_jsgf("align", &grammar)?;
-        let segments = d.decode(pcm)?;
-        if !segments.iter().any(|s| s.word.ends_with('_')) {
-            return Err(RecogniserError::NoAlignment { phones });
-        }
-        Ok(to_phones(segments))
+        Err(RecogniserError::NoAlignment { phones })
     }
 }
 
