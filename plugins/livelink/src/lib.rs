@@ -41,8 +41,7 @@
 //!
 //! In process, without a network:
 //! ```
-//! use livelink::{Config, Sender};
-//! use fap_plugin::{FapSource, Pull};
+//! use livelink::{Config, FapSource, Pull, Sender};
 //!
 //! let config: Config = serde_json::from_str(r#"{"port": 0}"#).unwrap();
 //! let mut source = config.open().unwrap();
@@ -67,7 +66,7 @@
 use std::net::{IpAddr, SocketAddr};
 use std::path::PathBuf;
 
-use fap_plugin::{FapSource, Pull, SourceError, StreamInfo};
+use fap_plugin::{SourceError, StreamInfo};
 use fap_tracking::arkit::ArkitMapping;
 use fap_tracking::mapping::MappingError;
 
@@ -81,6 +80,8 @@ pub use packet::{FrameTime, Packet, PacketError};
 pub use receiver::{Received, Receiver, ReceiverError, ReceiverOptions, Stats};
 pub use sender::{SendError, Sender};
 pub use source::{Angles, LiveLinkSource};
+// The source's trait and its answers, so users need not name fap-plugin.
+pub use fap_plugin::{FapFrame, FapSource, Pull};
 
 /// The port Live Link Face sends to unless told otherwise.
 pub const DEFAULT_PORT: u16 = 11111;
