@@ -214,7 +214,7 @@ fn read_reference(text: &str) -> Vec<TimedPhone> {
 
 /// espeak-ng's en-us audio of `text` at 16 kHz and its phoneme onsets (IPA;
 /// pauses, which have no name, left out).
-fn synthesise(text: &str) -> Result<(Vec<i16>, Vec<(u32, String)>)> {
+fn synthesise(text: &str) -> Result<(Vec<i16>, Vec<Onset<String>>)> {
     let options = SynthOptions {
         names: PhonemeNames::Ipa,
         ..SynthOptions::default()
@@ -251,8 +251,8 @@ fn onset_errors<K: PartialEq>(reference: &[Onset<K>], hyp: &[Onset<K>]) -> (usiz
     for (i, row) in d.iter_mut().enumerate() {
         row[0] = i as u32;
     }
-    for j in 0..=m {
-        d[0][j] = j as u32;
+    for (j, cell) in d[0].iter_mut().enumerate() {
+        *cell = j as u32;
     }
     for i in 1..=n {
         for j in 1..=m {
