@@ -184,6 +184,7 @@ fn send_stream(
     wav: Option<Vec<u8>>,
     format: Format,
     shared: &Shared,
+    slot: Slot<'_>,
 ) -> Result<(), RequestError> {
     if format == Format::Wav && wav.is_none() {
         return Err(RequestError::NotFound("this stream has no sound".into()));
@@ -206,6 +207,9 @@ fn send_stream(
         // closed without its last chunk, so a client sees it was cut.
         Err(_) => Ok(()),
         Ok(_) => {
+            // The stream's place is free before the client reads the end,
+            // so a client that asks again at once is not refused.
+            drop(slot);
             let _ = out.finish();
             Ok(())
         }
@@ -240,8 +244,8 @@ fn file_stream(
     let wav_name = format!("{}.wav", &rel[..rel.len() - 4]);
     let wav = shared.folder.read(&wav_name).ok();
     let mut source = FileFrames::new(bytes, is_fba, rel)?;
-    let _slot = stream_slot(shared)?;
-    send_stream(stream, &mut source, wav, format, shared)
+    let slot = stream_slot(shared)?;
+    send_stream(stream, &mut source, wav, format, shared, slot)
 }
 
 /// The frames of a .fap or .fba file held in memory, as a source (the
@@ -448,11 +452,11 @@ pub(crate) fn wav_of(source: &mut dyn FapSource, folder: &crate::files::Folder) 
 /// `POST /say`: the text through the espeak plugin, streamed back.
 fn say(stream: &mut TcpStream, req: &Request, shared: &Shared) -> Result<(), RequestError> {
     let asked = parse_say(req, shared)?;
-    let _slot = stream_slot(shared)?;
+    let slot = stream_slot(shared)?;
     let mut source =
         fap_plugin_host::load(SAY_PLUGIN, &asked.config.to_string()).map_err(host_error)?;
     let wav = wav_of(&mut source, &shared.folder);
-    send_stream(stream, &mut source, wav, asked.format, shared)?;
+    send_stream(stream, &mut source, wav, asked.format, shared, slot)?;
     let _ = stream.flush();
     Ok(())
 }
