@@ -52,6 +52,7 @@ pub fn run(command: Command) -> Result<()> {
         Command::Info { model } => info(&model),
         Command::Play(args) => play(&args),
         Command::Say(args) => crate::say::run(&args),
+        Command::Sync(args) => crate::sync::run(&args),
         Command::Serve(args) => crate::serve::run(&args),
         Command::Render(args) => render(&args),
         Command::Convert {

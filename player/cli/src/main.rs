@@ -28,6 +28,7 @@ mod mix;
 mod morphs;
 mod output;
 mod say;
+mod sync;
 mod serve;
 mod scene;
 
@@ -76,6 +77,9 @@ pub enum Command {
     /// Say a text with a face: espeak-ng speech (the fap-espeak plugin, loaded at run time)
     /// and the visemes, expressions, blinks and head motion that go with it.
     Say(say::SayArgs),
+    /// Make a face follow a recorded voice (the fap-speech-sync plugin, loaded at run time):
+    /// MP4 with the recording's sound, GLB, frames, or a cue TSV.
+    Sync(sync::SyncArgs),
     /// Serve the web player, a folder's face models and FAP/FBA streams, `POST /say` and a
     /// `/live` WebSocket over HTTP (loopback unless --bind).
     Serve(serve::ServeArgs),

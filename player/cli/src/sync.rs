@@ -1,0 +1,167 @@
+//! `facekit sync`: a face that follows a recorded voice, through the
+//! `fap-speech-sync` plugin (loaded at run time, never linked: it links
+//! libespeak-ng, GPL-3.0-or-later).
+//!
+//! A video, a GLB or frames are `play --source fap-speech-sync` with a
+//! configuration made from the arguments, as `say` is; a cue list
+//! (`--out cues.tsv`) is written by the plugin itself (its `cues_tsv` key:
+//! a temporary file renamed over the output, so whole or not at all),
+//! because only the plugin knows the phonemes behind the frames.
+
+use std::path::{Path, PathBuf};
+
+use crate::fail::{self, Result};
+
+/// The plugin `sync` loads (`libfap_speech_sync.so` on the plugin path).
+pub const SPEECH_SYNC_PLUGIN: &str = "fap-speech-sync";
+
+/// `facekit sync`.
+#[derive(clap::Args, Debug)]
+pub struct SyncArgs {
+    /// The recording (WAV, any rate and channel count).
+    pub wav: PathBuf,
+    /// What is said (for the align and recognise modes).
+    #[arg(long, conflicts_with = "text_file")]
+    pub text: Option<String>,
+    /// A UTF-8 file holding what is said.
+    #[arg(long)]
+    pub text_file: Option<PathBuf>,
+    /// recognise (PocketSphinx), align (espeak-ng + DTW, needs the text) or energy (no text,
+    /// real time). Default: align with a text, else energy.
+    #[arg(long, value_parser = ["recognise", "align", "energy"])]
+    pub mode: Option<String>,
+    /// The face (a face model file or `demo`); not needed for --out cues.tsv.
+    #[arg(long)]
+    pub model: Option<String>,
+    /// Where to write: talk.mp4 (with the recording's sound), talk.glb (and talk.wav beside
+    /// it), frames/, or cues.tsv (start, end, phoneme, viseme, Rhubarb shape).
+    #[arg(long)]
+    pub out: String,
+    /// The espeak-ng voice the align mode says the text with.
+    #[arg(long, default_value = "en-us")]
+    pub voice: String,
+    /// The energy mode's lookahead in milliseconds.
+    #[arg(long, default_value_t = 20)]
+    pub lookahead_ms: u32,
+    /// Frames a second.
+    #[arg(long, default_value_t = 25.0)]
+    pub fps: f64,
+    /// Frame width and height in pixels (WIDTH or WIDTHxHEIGHT).
+    #[arg(long, default_value = "384")]
+    pub size: String,
+    /// Samples per pixel along each axis (1 = no anti-aliasing).
+    #[arg(long, default_value_t = 2)]
+    pub supersampling: u32,
+}
+
+/// The plugin configuration of `args`, with `cues_tsv` if given.
+fn config(args: &SyncArgs, cues_tsv: Option<&Path>) -> Result<String> {
+    let absolute = |p: &Path| {
+        std::path::absolute(p)
+            .map(|p| json_string(&p.to_string_lossy()))
+            .map_err(|e| fail::usage(format!("{}: {e}", p.display())))
+    };
+    let mut config = format!(
+        "{{\"wav\": {}, \"voice\": {}, \"fps\": {}, \"lookahead_ms\": {}",
+        absolute(&args.wav)?,
+        json_string(&args.voice),
+        args.fps,
+        args.lookahead_ms
+    );
+    if let Some(mode) = &args.mode {
+        config += &format!(", \"mode\": {}", json_string(mode));
+    }
+    if let Some(text) = &args.text {
+        config += &format!(", \"transcript\": {}", json_string(text));
+    }
+    if let Some(file) = &args.text_file {
+        config += &format!(", \"transcript_file\": {}", absolute(file)?);
+    }
+    if let Some(path) = cues_tsv {
+        config += &format!(", \"cues_tsv\": {}", absolute(path)?);
+    }
+    config.push('}');
+    Ok(config)
+}
+
+/// `s` as a JSON string literal.
+fn json_string(s: &str) -> String {
+    let mut out = String::with_capacity(s.len() + 2);
+    out.push('"');
+    for c in s.chars() {
+        match c {
+            '"' => out.push_str("\\\""),
+            '\\' => out.push_str("\\\\"),
+            c if (c as u32) < 0x20 => out.push_str(&format!("\\u{:04x}", c as u32)),
+            c => out.push(c),
+        }
+    }
+    out.push('"');
+    out
+}
+
+fn is_tsv(out: &str) -> bool {
+    facekit_io::extension(Path::new(out)).as_deref() == Some("tsv")
+}
+
+/// Runs `sync`.
+pub fn run(args: &SyncArgs) -> Result<()> {
+    if is_tsv(&args.out) {
+        return write_cues(args);
+    }
+    let Some(model) = &args.model else {
+        return Err(fail::usage(format!(
+            "sync --out {}: --model is needed for a video, a GLB or frames (or write cues.tsv)",
+            args.out
+        )));
+    };
+    let config = config(args, None)?;
+    let fps = args.fps.to_string();
+    let supersampling = args.supersampling.to_string();
+    let argv = [
+        "facekit",
+        "play",
+        model,
+        "--source",
+        SPEECH_SYNC_PLUGIN,
+        "--config",
+        &config,
+        "--fps",
+        &fps,
+        "--out",
+        &args.out,
+        "--size",
+        &args.size,
+        "--supersampling",
+        &supersampling,
+    ];
+    // Parsed like the user's own `play` line, so every default of `play`
+    // holds for `sync` too.
+    let cli = <crate::Cli as clap::Parser>::try_parse_from(argv)
+        .map_err(|e| fail::usage(format!("sync: {e}")))?;
+    crate::commands::run(cli.command)
+}
+
+/// `--out cues.tsv`: the plugin writes the cues as it is made.
+fn write_cues(args: &SyncArgs) -> Result<()> {
+    let out = PathBuf::from(&args.out);
+    let inputs = [args.wav.as_path()];
+    facekit_io::refuse_input_as_output(&out, &inputs).map_err(crate::load::io_failure)?;
+    if crate::commands::options().parents {
+        facekit_io::create_parents(&out).map_err(crate::load::io_failure)?;
+    }
+    let out =
+        std::path::absolute(&out).map_err(|e| fail::usage(format!("{}: {e}", out.display())))?;
+    let config = config(args, Some(&out))?;
+    let opened = crate::load::source(SPEECH_SYNC_PLUGIN, Some(&config))?;
+    let lines = fail::read_file(&out)?
+        .iter()
+        .filter(|&&b| b == b'\n')
+        .count();
+    say!(
+        "wrote {} ({lines} cues from {})",
+        out.display(),
+        opened.label
+    );
+    Ok(())
+}
