@@ -1,0 +1,261 @@
+//! `facekit serve` under load on loopback: N concurrent `POST /say`
+//! streams held at once, for a few rounds; the latency to the first frame
+//! a player can show (the first decodable group of FBA frames) and to the
+//! end, nothing dropped (every stream complete, its FBA decoding to the
+//! frames its end record counts, its WAV whole), and the bitrates on the
+//! wire next to the paper's Table 1 (audio about 13 kbit/s GSM 6.10; FAPs
+//! 0.3 kbit/s viseme-only, 2-6 kbit/s low-level).
+//!
+//! The server runs in this process (facekit-server); the espeak plugin is
+//! loaded as `facekit` loads it, so build it first:
+//!
+//! ```text
+//! cargo build --release -p fap-espeak --lib
+//! cargo run --release -p facekit-bench --bin serve_load -- [STREAMS] [ROUNDS]
+//! ```
+
+use std::io::{Read, Write};
+use std::net::{SocketAddr, TcpStream};
+use std::time::{Duration, Instant};
+
+use anyhow::{Context, Result, bail};
+use facekit_server::stream::{
+    TAG_AUDIO, TAG_END, TAG_ERROR, TAG_FBA, TAG_META, decodable_prefix, split_records,
+};
+
+const TEXTS: &[&str] = &[
+    "He was not an ill disposed young man, unless to be rather cold hearted.",
+    "The birch canoe slid on the smooth planks. Glue the sheet to the dark blue background.",
+    "It is easy to tell the depth of a well. These days a chicken leg is a rare dish.",
+    "Rice is often served in round bowls. The juice of lemons makes fine punch.",
+];
+
+/// What one stream measured.
+struct Measured {
+    first_frame: Duration,
+    end: Duration,
+    wire_bytes: u64,
+    fba_bytes: u64,
+    audio_bytes: u64,
+    frames: u64,
+    duration_s: f64,
+}
+
+fn say(addr: SocketAddr, body: &str) -> Result<Measured> {
+    let started = Instant::now();
+    let mut s = TcpStream::connect(addr)?;
+    s.set_read_timeout(Some(Duration::from_secs(120)))?;
+    write!(
+        s,
+        "POST /say HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+        body.len()
+    )?;
+    let mut raw = Vec::new();
+    let mut chunk = [0u8; 16 * 1024];
+    let mut head_end = None;
+    // Chunked-transfer parsing as the bytes come.
+    let mut at = 0;
+    let mut payload = Vec::new();
+    let mut records_at = 0;
+    let (mut fba, mut audio) = (Vec::new(), Vec::new());
+    let mut first_frame = None;
+    let mut end = None;
+    let mut done = false;
+    while !done {
+        let n = s.read(&mut chunk)?;
+        if n == 0 {
+            break;
+        }
+        raw.extend_from_slice(&chunk[..n]);
+        if head_end.is_none() {
+            if let Some(p) = raw.windows(4).position(|w| w == b"\r\n\r\n") {
+                let head = String::from_utf8_lossy(&raw[..p]).to_string();
+                if !head.starts_with("HTTP/1.1 200") {
+                    bail!("{}", head.lines().next().unwrap_or(""));
+                }
+                head_end = Some(p + 4);
+                at = p + 4;
+            } else {
+                continue;
+            }
+        }
+        while let Some(le) = raw[at..].windows(2).position(|w| w == b"\r\n") {
+            let len = usize::from_str_radix(std::str::from_utf8(&raw[at..at + le])?, 16)?;
+            if len == 0 {
+                done = true;
+                break;
+            }
+            if raw.len() < at + le + 2 + len + 2 {
+                break;
+            }
+            payload.extend_from_slice(&raw[at + le + 2..at + le + 2 + len]);
+            at += le + 2 + len + 2;
+        }
+        let (records, rest) = split_records(&payload[records_at..]);
+        let used = payload.len() - records_at - rest.len();
+        for (tag, p) in records {
+            match tag {
+                TAG_META => {}
+                TAG_AUDIO => audio.extend_from_slice(p),
+                TAG_FBA => {
+                    fba.extend_from_slice(p);
+                    if first_frame.is_none() && decodable_prefix(&fba).is_some() {
+                        first_frame = Some(started.elapsed());
+                    }
+                }
+                TAG_END => end = Some(serde_json::from_slice::<serde_json::Value>(p)?),
+                TAG_ERROR => bail!("the stream failed: {}", String::from_utf8_lossy(p)),
+                t => bail!("unknown record {t}"),
+            }
+        }
+        records_at += used;
+    }
+    let elapsed = started.elapsed();
+    let end = end.context("the stream has no end record (dropped)")?;
+    let frames = fap_codec::fba::decode(&fba).context("the FBA does not decode")?;
+    let want = end["frames"].as_u64().unwrap_or(0);
+    if frames.len() as u64 != want {
+        bail!("{} frames decoded, {want} sent", frames.len());
+    }
+    if audio.len() < 44 || &audio[0..4] != b"RIFF" {
+        bail!("no WAV");
+    }
+    let declared = u32::from_le_bytes(audio[40..44].try_into()?) as usize;
+    if audio.len() != 44 + declared {
+        bail!(
+            "the WAV is {} bytes, its header says {}",
+            audio.len(),
+            44 + declared
+        );
+    }
+    Ok(Measured {
+        // A stream shorter than two groups is decodable only at its end.
+        first_frame: first_frame.unwrap_or(elapsed),
+        end: elapsed,
+        wire_bytes: raw.len() as u64,
+        fba_bytes: fba.len() as u64,
+        audio_bytes: audio.len() as u64,
+        frames: want,
+        duration_s: end["duration_s"].as_f64().unwrap_or(0.0),
+    })
+}
+
+fn percentile(sorted: &[f64], p: f64) -> f64 {
+    let i = ((sorted.len() as f64 - 1.0) * p).round() as usize;
+    sorted[i.min(sorted.len() - 1)]
+}
+
+fn run_round(addr: SocketAddr, n: usize, round: usize, still: bool) -> Vec<Result<Measured>> {
+    let handles: Vec<_> = (0..n)
+        .map(|i| {
+            let text = TEXTS[(i + round) % TEXTS.len()];
+            let body = serde_json::json!({
+                "text": text, "seed": (round * n + i) as u64,
+                "blinks": !still, "head_motion": !still,
+            })
+            .to_string();
+            std::thread::spawn(move || say(addr, &body))
+        })
+        .collect();
+    handles
+        .into_iter()
+        .map(|h| {
+            h.join()
+                .unwrap_or_else(|_| Err(anyhow::anyhow!("panicked")))
+        })
+        .collect()
+}
+
+fn report(label: &str, results: &[Measured]) {
+    let mut first: Vec<f64> = results
+        .iter()
+        .map(|m| m.first_frame.as_secs_f64() * 1e3)
+        .collect();
+    let mut end: Vec<f64> = results.iter().map(|m| m.end.as_secs_f64() * 1e3).collect();
+    first.sort_by(f64::total_cmp);
+    end.sort_by(f64::total_cmp);
+    let seconds: f64 = results.iter().map(|m| m.duration_s).sum();
+    let kbit = |bytes: u64| bytes as f64 * 8.0 / seconds / 1000.0;
+    let fba: u64 = results.iter().map(|m| m.fba_bytes).sum();
+    let audio: u64 = results.iter().map(|m| m.audio_bytes).sum();
+    let wire: u64 = results.iter().map(|m| m.wire_bytes).sum();
+    let frames: u64 = results.iter().map(|m| m.frames).sum();
+    println!(
+        "{label}: {} streams, {frames} frames, {seconds:.1} s of speech; first frame median {:.0} ms, p95 {:.0} ms; whole stream median {:.0} ms, p95 {:.0} ms",
+        results.len(),
+        percentile(&first, 0.5),
+        percentile(&first, 0.95),
+        percentile(&end, 0.5),
+        percentile(&end, 0.95),
+    );
+    println!(
+        "{label}: on the wire FAPs (FBA) {:.2} kbit/s, audio (16-bit PCM WAV) {:.1} kbit/s, all bytes (HTTP, records) {:.1} kbit/s; the paper's Table 1: FAPs 0.3 (visemes) / 2-6 (low-level) kbit/s, audio 13 kbit/s (GSM 6.10)",
+        kbit(fba),
+        kbit(audio),
+        kbit(wire),
+    );
+}
+
+fn main() -> Result<()> {
+    let mut args = std::env::args().skip(1);
+    let n: usize = args.next().map(|a| a.parse()).transpose()?.unwrap_or(8);
+    let rounds: usize = args.next().map(|a| a.parse()).transpose()?.unwrap_or(3);
+    if n == 0 || n > 64 || rounds == 0 || rounds > 20 {
+        bail!("give 1..=64 streams and 1..=20 rounds");
+    }
+    let dir = std::env::temp_dir().join(format!("facekit-serve-load-{}", std::process::id()));
+    std::fs::create_dir_all(&dir)?;
+    let mut config = facekit_server::Config::new(dir.clone());
+    config.addr = "127.0.0.1:0".parse()?;
+    config.limits.max_streams = n;
+    let server = facekit_server::Server::bind(config)?;
+    let addr = server.local_addr();
+    let stop = server.stop_handle();
+    let thread = std::thread::spawn(move || server.run());
+    println!("serve_load: {n} concurrent POST /say streams x {rounds} rounds on {addr}");
+    let deadline = Instant::now() + Duration::from_secs(600);
+    for (label, still) in [("say", false), ("say, mouth only", true)] {
+        let mut ok = Vec::new();
+        let mut failed = Vec::new();
+        for round in 0..rounds {
+            if Instant::now() > deadline {
+                println!("{label}: stopped at the time bound after {round} rounds");
+                break;
+            }
+            for r in run_round(addr, n, round, still) {
+                match r {
+                    Ok(m) => ok.push(m),
+                    Err(e) => failed.push(e.to_string()),
+                }
+            }
+        }
+        report(label, &ok);
+        println!("{label}: dropped or failed: {} {failed:?}", failed.len());
+    }
+    // One stream past the limit while N are held is refused with 503.
+    let held: Vec<_> = (0..n)
+        .map(|i| {
+            let body = serde_json::json!({ "text": TEXTS[i % TEXTS.len()].repeat(3) }).to_string();
+            std::thread::spawn(move || say(addr, &body))
+        })
+        .collect();
+    std::thread::sleep(Duration::from_millis(50));
+    let extra = say(addr, r#"{"text": "one more"}"#);
+    let held_ok = held
+        .into_iter()
+        .map(|h| h.join().map(|r| r.is_ok()).unwrap_or(false))
+        .filter(|ok| *ok)
+        .count();
+    println!(
+        "limit: stream {} while {n} were held: {}; the held ones completed: {held_ok}/{n}",
+        n + 1,
+        match &extra {
+            Err(e) => format!("refused ({e})"),
+            Ok(_) => "served (the others had ended already)".into(),
+        }
+    );
+    stop.stop();
+    let _ = thread.join();
+    let _ = std::fs::remove_dir_all(&dir);
+    Ok(())
+}
