@@ -187,6 +187,12 @@ fn normalise(ceps: &mut [[f32; CEPS]]) {
     }
 }
 
+thread_local! {
+    /// The FFT of the LPC envelope, planned once per thread.
+    static ENVELOPE_FFT: Arc<dyn RealToComplex<f32>> =
+        RealFftPlanner::<f32>::new().plan_fft_forward(NFFT);
+}
+
 /// LPC order for formants at 16 kHz.
 pub const LPC_ORDER: usize = 14;
 
@@ -244,18 +250,19 @@ pub fn formants(window: &[f32]) -> Option<(f32, f32)> {
         })
         .collect();
     let a = lpc(&x, LPC_ORDER)?;
-    // The envelope 1/|A(e^jw)| at 20 Hz steps up to 4 kHz.
-    let step = 20.0f64;
-    let env: Vec<f64> = (0..=200)
-        .map(|k| {
-            let w = 2.0 * std::f64::consts::PI * step * k as f64 / 16_000.0;
-            let (mut re, mut im) = (0.0, 0.0);
-            for (n, c) in a.iter().enumerate() {
-                re += c * (w * n as f64).cos();
-                im -= c * (w * n as f64).sin();
-            }
-            1.0 / (re * re + im * im).max(1e-12)
-        })
+    // The envelope 1/|A(e^jw)|^2 from one 512-point FFT of the
+    // coefficients (31.25 Hz bins), up to 4 kHz.
+    let mut input: Vec<f32> = vec![0.0; NFFT];
+    for (i, c) in a.iter().enumerate() {
+        input[i] = *c as f32;
+    }
+    let fft = ENVELOPE_FFT.with(|f| f.clone());
+    let mut spectrum = fft.make_output_vec();
+    fft.process(&mut input, &mut spectrum).ok()?;
+    let step = 16_000.0 / NFFT as f64;
+    let env: Vec<f64> = spectrum[..=NFFT / 4]
+        .iter()
+        .map(|c| 1.0 / f64::from(c.norm_sqr()).max(1e-12))
         .collect();
     let mut peaks = (1..env.len() - 1)
         .filter(|&k| env[k] > env[k - 1] && env[k] >= env[k + 1] && step * k as f64 >= 200.0)
