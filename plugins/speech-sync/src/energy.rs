@@ -3,9 +3,10 @@
 //! (LPC), and a dip in energy inside speech closes the lips.
 //!
 //! Latency: frame `k` (at `k / fps`) is sent as soon as the audio up to
-//! `k / fps + lookahead` has been pushed, so a frame is late by at most the
-//! block it waited for plus the lookahead; it never waits for more audio
-//! than that. Without a whole frame's audio, [`EnergySource::pull`] answers
+//! `k / fps + lookahead` and the rest of the 25 ms analysis window centred
+//! there (at most 12.5 ms more) has been pushed, so a frame is late by at
+//! most the block it waited for plus the lookahead plus half a window; it
+//! never waits for more audio than that. Without a whole frame's audio, [`EnergySource::pull`] answers
 //! [`Pull::Pending`].
 
 use std::collections::VecDeque;
@@ -282,8 +283,14 @@ impl FapSource for EnergySource {
                 self.ended = true;
                 return Ok(Pull::End);
             }
-        } else if heard_us < t + self.lookahead_us() {
-            return Ok(Pull::Pending);
+        } else {
+            // The analysis window centred at t + lookahead must be whole, so
+            // that a frame never depends on how the audio was cut in blocks.
+            let last = Self::analysis_at(t + self.lookahead_us());
+            let needed = last * HOP as u64 + WINDOW as u64;
+            if heard_us < t + self.lookahead_us() || self.pushed < needed {
+                return Ok(Pull::Pending);
+            }
         }
         let target = self.weights_at(t);
         // One-pole smoothing (time constant of about 30 ms): the mouth
