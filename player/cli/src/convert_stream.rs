@@ -65,6 +65,9 @@ impl From<std::io::Error> for ConvertError {
 }
 
 /// The output being written, of either kind.
+// One writer per run, on the stack: boxing the CSV writer's column order
+// would buy nothing.
+#[allow(clippy::large_enum_variant)]
 enum Writer<'a> {
     Csv(LiveLinkCsvWriter<&'a mut dyn std::io::Write>),
     Json(ArkitJsonWriter<&'a mut dyn std::io::Write>),
