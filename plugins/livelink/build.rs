@@ -1,12 +1,12 @@
-//! fap-tracking (whose ARKit mapping this crate uses) calls
-//! `export_fap_source!` unconditionally, so every artifact linking it holds
-//! its `fap_plugin_entry_v1`, and this crate's own entry (feature
-//! `plugin`) is a second definition of the same symbol (plugins/ABI.md §9
-//! asks such a crate to put the macro behind a feature; until fap-tracking
-//! does, `default-features = false` on it changes nothing). With GNU ld and
-//! lld the first definition wins, and the first is this crate's own (its
-//! objects come before its dependencies' archives): the plugin test checks
-//! that the library loads as org.facekit.fap-livelink.
+//! fap-tracking (whose ARKit mapping this crate uses) exports its own
+//! `fap_plugin_entry_v1` under its default feature `plugin`. This crate
+//! turns that off, but a build that also selects a package wanting
+//! fap-tracking's defaults (the `facekit` command: any `--workspace` build)
+//! unifies the features, and this crate's own entry (feature `plugin`) is
+//! then a second definition of the symbol. With GNU ld and lld the first
+//! definition wins, and the first is this crate's own (its objects come
+//! before its dependencies' archives): the plugin test checks that the
+//! library loads as org.facekit.fap-livelink.
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
