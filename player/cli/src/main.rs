@@ -28,9 +28,9 @@ mod mix;
 mod morphs;
 mod output;
 mod say;
-mod sync;
-mod serve;
 mod scene;
+mod serve;
+mod sync;
 
 use std::process::ExitCode;
 
