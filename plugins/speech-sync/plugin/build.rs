@@ -4,6 +4,9 @@
 //! the second definition keeps this plugin's entry; the test
 //! `plugin_is_speech_sync` of fap-speech-sync loads the library and checks
 //! its ID.
+///
+/// Every target gets the flag, not only the cdylib: `cargo test
+/// --all-targets` links a test harness of this crate too.
 fn main() {
-    println!("cargo:rustc-cdylib-link-arg=-Wl,--allow-multiple-definition");
+    println!("cargo:rustc-link-arg=-Wl,--allow-multiple-definition");
 }
