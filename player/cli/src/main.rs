@@ -31,6 +31,7 @@ mod say;
 mod scene;
 mod serve;
 mod sync;
+mod sync_plot;
 
 use std::process::ExitCode;
 

@@ -16,7 +16,7 @@ use crate::fail::{self, Result};
 pub const SPEECH_SYNC_PLUGIN: &str = "fap-speech-sync";
 
 /// `facekit sync`.
-#[derive(clap::Args, Debug)]
+#[derive(clap::Args, Clone, Debug)]
 pub struct SyncArgs {
     /// The recording (WAV, any rate and channel count).
     pub wav: PathBuf,
@@ -52,10 +52,18 @@ pub struct SyncArgs {
     /// Samples per pixel along each axis (1 = no anti-aliasing).
     #[arg(long, default_value_t = 2)]
     pub supersampling: u32,
+    /// Also draw a timeline PNG: the waveform, the --reference phones, and the visemes each
+    /// mode finds (align and recognise with a text, energy always).
+    #[arg(long)]
+    pub plot: Option<PathBuf>,
+    /// Reference phones for the timeline: PocketSphinx `-time` output (e.g. a phone forced
+    /// alignment).
+    #[arg(long, requires = "plot")]
+    pub reference: Option<PathBuf>,
 }
 
 /// The plugin configuration of `args`, with `cues_tsv` if given.
-fn config(args: &SyncArgs, cues_tsv: Option<&Path>) -> Result<String> {
+pub(crate) fn config(args: &SyncArgs, cues_tsv: Option<&Path>) -> Result<String> {
     let absolute = |p: &Path| {
         std::path::absolute(p)
             .map(|p| json_string(&p.to_string_lossy()))
@@ -106,6 +114,23 @@ fn is_tsv(out: &str) -> bool {
 
 /// Runs `sync`.
 pub fn run(args: &SyncArgs) -> Result<()> {
+    let plot = match &args.plot {
+        Some(p) => {
+            let mut inputs = vec![args.wav.as_path()];
+            inputs.extend(args.reference.as_deref());
+            Some(crate::sync_plot::check_out(p, &inputs)?)
+        }
+        None => None,
+    };
+    run_output(args)?;
+    if let Some(p) = plot {
+        crate::sync_plot::write(args, &p, args.reference.as_deref())?;
+    }
+    Ok(())
+}
+
+/// The main output of `sync`.
+fn run_output(args: &SyncArgs) -> Result<()> {
     if is_tsv(&args.out) {
         return write_cues(args);
     }

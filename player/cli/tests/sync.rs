@@ -276,3 +276,67 @@ fn sync_aligns_the_librivox_clip() {
     assert!(rows.last().unwrap()[1].parse::<f64>().unwrap() <= 3.0);
     std::fs::remove_dir_all(&dir).ok();
 }
+
+#[test]
+fn sync_plots_a_timeline_of_the_reference_and_every_mode() {
+    let test = "sync_plots_a_timeline_of_the_reference_and_every_mode";
+    let Some(root) = facekit_test_support::corpus::root(test) else {
+        return;
+    };
+    let wav = facekit_test_support::corpus::path(&root, "speech/pocketsphinx/librivox_0880.wav");
+    let reference = facekit_test_support::corpus::path(
+        &root,
+        "speech/pocketsphinx/librivox_0880.phones_forced.txt",
+    );
+    let dir = temp_dir("plot");
+    let (tsv, png) = (dir.join("cues.tsv"), dir.join("timeline.png"));
+    let text = ok(&facekit(&[
+        "sync",
+        wav.to_str().unwrap(),
+        "--text",
+        "he was not an ill disposed young man",
+        "--out",
+        tsv.to_str().unwrap(),
+        "--plot",
+        png.to_str().unwrap(),
+        "--reference",
+        reference.to_str().unwrap(),
+    ]));
+    assert!(
+        text.contains("4 rows: reference, align, recognise, energy"),
+        "{text}"
+    );
+    let bytes = std::fs::read(&png).unwrap();
+    assert_eq!(&bytes[1..4], b"PNG");
+    let be = |o: usize| u32::from_be_bytes(bytes[o..o + 4].try_into().unwrap());
+    // IHDR: 1800 wide; the height grows with the rows (4 here).
+    assert_eq!(be(16), 1800);
+    assert_eq!(be(20), 60 + 120 + 30 + 46 * 4 + 30 + 56 + 20);
+    only(&dir, &["cues.tsv", "timeline.png"]);
+
+    // Without a text: recognise and energy only.
+    let png2 = dir.join("no-text.png");
+    let text = ok(&facekit(&[
+        "sync",
+        wav.to_str().unwrap(),
+        "--out",
+        tsv.to_str().unwrap(),
+        "--plot",
+        png2.to_str().unwrap(),
+    ]));
+    assert!(text.contains("2 rows: recognise, energy"), "{text}");
+
+    // A plot that is not a PNG is refused before anything is written.
+    let bad = dir.join("timeline.jpg");
+    let o = facekit(&[
+        "sync",
+        wav.to_str().unwrap(),
+        "--out",
+        dir.join("x.tsv").to_str().unwrap(),
+        "--plot",
+        bad.to_str().unwrap(),
+    ]);
+    assert_eq!(o.status.code(), Some(2), "{o:?}");
+    assert!(!bad.exists() && !dir.join("x.tsv").exists());
+    std::fs::remove_dir_all(&dir).ok();
+}
