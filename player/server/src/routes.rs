@@ -28,6 +28,7 @@ pub(crate) fn connection(mut stream: TcpStream, shared: &Shared) {
                 limit: limits.max_connections,
             },
         );
+        lingering_close(stream);
         return;
     };
     let request = match http::read_request(&mut stream, limits) {
@@ -35,11 +36,36 @@ pub(crate) fn connection(mut stream: TcpStream, shared: &Shared) {
         Ok(None) => return,
         Err(e) => {
             let _ = http::respond_error(&mut stream, &e);
+            lingering_close(stream);
             return;
         }
     };
     if let Err(e) = route(&mut stream, request, shared) {
         let _ = http::respond_error(&mut stream, &e);
+    }
+}
+
+/// Closes a connection whose request was not read to its end, after an
+/// error answer: closing a socket with unread bytes makes the kernel send a
+/// reset, which may reach the client before it has read the answer and
+/// discard it (a 503 arrived as "connection reset" under load). So the
+/// sending side is shut first and what the client still sends is read and
+/// dropped, for at most half a second and 64 KiB.
+fn lingering_close(mut stream: TcpStream) {
+    use std::io::Read;
+    let _ = stream.shutdown(std::net::Shutdown::Write);
+    let deadline = std::time::Instant::now() + Duration::from_millis(500);
+    let mut sink = [0u8; 4096];
+    let mut drained = 0usize;
+    while drained < 64 * 1024 {
+        let left = deadline.saturating_duration_since(std::time::Instant::now());
+        if left.is_zero() || stream.set_read_timeout(Some(left)).is_err() {
+            break;
+        }
+        match stream.read(&mut sink) {
+            Ok(0) | Err(_) => break,
+            Ok(n) => drained += n,
+        }
     }
 }
 
