@@ -122,38 +122,6 @@ pub trait Plugin: FapSource + Sized + 'static {
     fn new(config_json: &str) -> Result<Self, SourceError>;
 }
 
-/// Opens a file a plugin's configuration names, by the rule every plugin
-/// keeps: a regular file (never a device, a pipe or a folder, which could be
-/// read without end) of at most `max_bytes`, errors naming the path and
-/// `what` the file is ("a phoneme file"). Read it through
-/// `.take(max_bytes)`, so that a file growing after the check stays bounded.
-pub fn open_config_file(
-    path: &std::path::Path,
-    max_bytes: u64,
-    what: &str,
-) -> Result<std::fs::File, SourceError> {
-    let fail = |e: std::io::Error| {
-        SourceError::Io(std::io::Error::new(
-            e.kind(),
-            format!("{}: {e}", path.display()),
-        ))
-    };
-    let meta = std::fs::metadata(path).map_err(fail)?;
-    if !meta.is_file() {
-        return Err(fail(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file",
-        )));
-    }
-    if meta.len() > max_bytes {
-        return Err(fail(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("larger than the {max_bytes} bytes {what} may have"),
-        )));
-    }
-    std::fs::File::open(path).map_err(fail)
-}
-
 /// Reads a configuration with serde. Errors (syntax, unknown fields with
 /// `#[serde(deny_unknown_fields)]`, wrong types, missing fields) become
 /// [`SourceError::InvalidConfig`] with serde's message, which names the line

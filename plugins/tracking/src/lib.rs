@@ -147,14 +147,30 @@ fn io_error(path: &Path, e: std::io::Error) -> SourceError {
     ))
 }
 
-/// Opens `path` as the configuration's rules say
-/// ([`fap_plugin::open_config_file`], at most [`MAX_INPUT_BYTES`]); the
-/// reader stops at that many bytes even if the file grows.
+/// Opens `path` as the configuration's rules say: a regular file (not a
+/// device or a pipe, which could be read without end) of at most
+/// [`MAX_INPUT_BYTES`]; the reader stops at that many bytes even if the
+/// file grows.
 fn open_bounded(path: &Path) -> Result<std::io::Take<File>, SourceError> {
-    Ok(
-        fap_plugin::open_config_file(path, MAX_INPUT_BYTES, "a tracking file")?
-            .take(MAX_INPUT_BYTES),
-    )
+    let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
+    if !meta.is_file() {
+        return Err(io_error(
+            path,
+            std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"),
+        ));
+    }
+    if meta.len() > MAX_INPUT_BYTES {
+        return Err(io_error(
+            path,
+            std::io::Error::new(
+                std::io::ErrorKind::InvalidData,
+                format!("larger than the {MAX_INPUT_BYTES} bytes a tracking file may have"),
+            ),
+        ));
+    }
+    Ok(File::open(path)
+        .map_err(|e| io_error(path, e))?
+        .take(MAX_INPUT_BYTES))
 }
 
 fn mapping_error(e: mapping::MappingError) -> SourceError {
