@@ -312,19 +312,28 @@ fn connections_beyond_the_limit_get_503() {
     };
     let s = start(limits);
     // Two connections held open with half a request each.
-    let mut held = Vec::new();
-    for _ in 0..2 {
+    let hold = || {
         let mut c = TcpStream::connect(s.addr).unwrap();
         c.write_all(b"GET /faces HTTP/1.1\r\n").unwrap();
-        held.push(c);
-    }
-    // The server counts a connection once its thread runs; wait for both.
+        c
+    };
+    let mut held = vec![hold(), hold()];
+    // The server counts a connection once its thread runs, and threads run
+    // in any order: a probe may take a place before a held connection does,
+    // which is then the one answered 503. Such a held connection is replaced
+    // until a probe finds both places taken.
     let started = Instant::now();
     loop {
         let (status, body) = get(s.addr, "/faces");
         if status == 503 {
             assert!(error_of(&body).contains("connections"));
             break;
+        }
+        assert_eq!(status, 200, "{}", String::from_utf8_lossy(&body));
+        for c in held.iter_mut() {
+            if !still_open(c) {
+                *c = hold();
+            }
         }
         assert!(started.elapsed() < Duration::from_secs(60), "never busy");
         std::thread::sleep(Duration::from_millis(20));
@@ -336,6 +345,17 @@ fn connections_beyond_the_limit_get_503() {
         assert_eq!(parse_answer(&all).0, 200);
     }
     assert_eq!(get(s.addr, "/faces").0, 200);
+}
+
+/// Whether the server has neither answered nor closed `c`.
+fn still_open(c: &TcpStream) -> bool {
+    c.set_nonblocking(true).unwrap();
+    let open = matches!(
+        c.peek(&mut [0u8; 1]),
+        Err(e) if e.kind() == std::io::ErrorKind::WouldBlock
+    );
+    c.set_nonblocking(false).unwrap();
+    open
 }
 
 /// The FBA bytes and the audio bytes of a records stream, checked in order.
