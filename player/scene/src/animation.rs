@@ -22,20 +22,64 @@ fn bare(field: &str) -> &str {
     f.strip_suffix("_changed").unwrap_or(f)
 }
 
-/// Coordinate node -> the CoordinateInterpolator whose value reaches its
-/// `point` (the first, if several do).
-pub(crate) fn coordinate_interpolators(scene: &Scene) -> HashMap<NodeId, NodeId> {
+/// Target node -> the interpolator of type `interp` whose value reaches its
+/// `field` (the first, if several do): Coordinate `point` from a
+/// CoordinateInterpolator, Normal `vector` from a NormalInterpolator, Color
+/// `color` from a ColorInterpolator.
+pub(crate) fn interpolators_into(
+    scene: &Scene,
+    interp: &str,
+    target: &str,
+    field: &str,
+) -> HashMap<NodeId, NodeId> {
     let mut out = HashMap::new();
     for r in &scene.routes {
-        if scene.node(r.from).type_name == "CoordinateInterpolator"
+        if scene.node(r.from).type_name == interp
             && bare(&r.from_field) == "value"
-            && scene.node(r.to).type_name == "Coordinate"
-            && bare(&r.to_field) == "point"
+            && scene.node(r.to).type_name == target
+            && bare(&r.to_field) == field
         {
             out.entry(r.to).or_insert(r.from);
         }
     }
     out
+}
+
+/// Interpolator -> the TimeSensor whose fraction drives it (the first ROUTE).
+pub(crate) fn clocks(scene: &Scene) -> HashMap<NodeId, NodeId> {
+    let mut clock: HashMap<NodeId, NodeId> = HashMap::new();
+    for r in &scene.routes {
+        if scene.node(r.from).type_name == "TimeSensor"
+            && bare(&r.from_field) == "fraction"
+            && bare(&r.to_field) == "fraction"
+        {
+            clock.entry(r.to).or_insert(r.from);
+        }
+    }
+    clock
+}
+
+/// The value of a VEC3 interpolator (`count` values per key) at fraction
+/// `at`, as VRML interpolates: linearly between the keys around it, the
+/// first or last key's values outside them.
+pub(crate) fn sample(keys: &[f32], values: &[[f32; 3]], count: usize, at: f32) -> Vec<Vec3> {
+    let frame = |k: usize| &values[k * count..(k + 1) * count];
+    let n = keys.len();
+    let upper = keys.partition_point(|&k| k <= at);
+    let (a, b, t) = if upper == 0 {
+        (0, 0, 0.0)
+    } else if upper >= n {
+        (n - 1, n - 1, 0.0)
+    } else {
+        let (k0, k1) = (keys[upper - 1], keys[upper]);
+        let t = if k1 > k0 { (at - k0) / (k1 - k0) } else { 0.0 };
+        (upper - 1, upper, t)
+    };
+    frame(a)
+        .iter()
+        .zip(frame(b))
+        .map(|(&p, &q)| Vec3::from(p).lerp(Vec3::from(q), t))
+        .collect()
 }
 
 /// The animation times of `keys` over `cycle` seconds: clamped to 0..1,
@@ -60,16 +104,7 @@ fn times(keys: &[f32], cycle: f32) -> Vec<f32> {
 
 pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
     let scene = ex.scene;
-    // Interpolator -> the TimeSensor whose fraction drives it.
-    let mut clock: HashMap<NodeId, NodeId> = HashMap::new();
-    for r in &scene.routes {
-        if scene.node(r.from).type_name == "TimeSensor"
-            && bare(&r.from_field) == "fraction"
-            && bare(&r.to_field) == "fraction"
-        {
-            clock.entry(r.to).or_insert(r.from);
-        }
-    }
+    let clock = clocks(scene);
     // TimeSensor -> its channels, in ROUTE order.
     let mut per_sensor: Vec<(NodeId, Vec<serde_json::Value>, Vec<serde_json::Value>)> = Vec::new();
     let mut sensor_slot: HashMap<NodeId, usize> = HashMap::new();
@@ -79,19 +114,20 @@ pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
                    output: Vec<f32>,
                    width: usize,
                    kind: &str,
-                   node: usize,
-                   path: &str|
+                   target: serde_json::Value|
      -> Result<(), ExportError> {
-        // glTF allows one channel per node and path in an animation: the
-        // first ROUTE wins, as the first event of a timestamp does in VRML.
+        // glTF allows one channel per node and path (or pointer) in an
+        // animation: the first ROUTE wins, as the first event of a
+        // timestamp does in VRML.
         if let Some(&slot) = sensor_slot.get(&sensor)
-            && per_sensor[slot]
-                .2
-                .iter()
-                .any(|c| c["target"]["node"] == node && c["target"]["path"] == path)
+            && per_sensor[slot].2.iter().any(|c| c["target"] == target)
         {
+            let what = match target["extensions"]["KHR_animation_pointer"]["pointer"].as_str() {
+                Some(p) => p.to_string(),
+                None => format!("node {} {}", target["node"], target["path"]),
+            };
             ex.warn_once(format!(
-                "{}: a second interpolator drives node {node} {path}; left out",
+                "{}: a second interpolator drives {what}; left out",
                 label(ex.scene, sensor)
             ));
             return Ok(());
@@ -104,8 +140,7 @@ pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
         });
         let (_, samplers, channels) = &mut per_sensor[slot];
         samplers.push(json!({"input": i, "output": o, "interpolation": "LINEAR"}));
-        channels
-            .push(json!({"sampler": samplers.len() - 1, "target": {"node": node, "path": path}}));
+        channels.push(json!({"sampler": samplers.len() - 1, "target": target}));
         Ok(())
     };
     for r in &scene.routes {
@@ -158,7 +193,7 @@ pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
                         .iter()
                         .flat_map(|&v| (Vec3::from(v) + offset).to_array())
                         .collect();
-                    add(ex, sensor, input.clone(), output, 3, "VEC3", node, field)?;
+                    add(ex, sensor, input.clone(), output, 3, "VEC3", json!({"node": node, "path": field}))?;
                 }
             }
             ("OrientationInterpolator", "Transform", "rotation") => {
@@ -179,10 +214,16 @@ pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
                     output.extend(q.to_array());
                 }
                 for p in ex.transforms.get(&r.to).cloned().unwrap_or_default() {
-                    add(ex, sensor, input.clone(), output.clone(), 4, "VEC4", p.outer, "rotation")?;
+                    add(ex, sensor, input.clone(), output.clone(), 4, "VEC4", json!({"node": p.outer, "path": "rotation"}))?;
                 }
             }
-            ("CoordinateInterpolator", "Coordinate", "point") => {
+            // A mesh's morph targets come from the first of its
+            // Coordinate-, Normal- and ColorInterpolators (the others share
+            // its targets, `Exporter::morph_targets`), so only that one's
+            // ROUTE finds the mesh here.
+            ("CoordinateInterpolator", "Coordinate", "point")
+            | ("NormalInterpolator", "Normal", "vector")
+            | ("ColorInterpolator", "Color", "color") => {
                 let morphs: Vec<(usize, usize)> = ex
                     .mesh_morphs
                     .iter()
@@ -199,12 +240,70 @@ pub(crate) fn export(ex: &mut Exporter<'_>) -> Result<(), ExportError> {
                         output[i * k + i] = 1.0;
                     }
                     for &node in ex.mesh_nodes.get(&mesh).cloned().unwrap_or_default().iter() {
-                        add(ex, sensor, input.clone(), output.clone(), 1, "SCALAR", node, "weights")?;
+                        add(ex, sensor, input.clone(), output.clone(), 1, "SCALAR", json!({"node": node, "path": "weights"}))?;
                     }
                 }
             }
+            ("ColorInterpolator", "Material", "diffuseColor" | "emissiveColor") => {
+                let values = vec3s(from, "keyValue");
+                let n = keys.len().min(values.len());
+                if n == 0 {
+                    continue;
+                }
+                let input = times(&keys[..n], cycle);
+                let targets: Vec<(usize, f32, bool, bool)> = ex
+                    .material_sources
+                    .iter()
+                    .filter(|m| m.material == r.to)
+                    .map(|m| (m.index, m.alpha, m.diffuse_shown, m.lit))
+                    .collect();
+                if targets.is_empty() {
+                    ex.warn_once(format!(
+                        "{} drives {}.{}: no exported surface uses that Material",
+                        label(scene, r.from),
+                        label(scene, r.to),
+                        r.to_field
+                    ));
+                }
+                for (index, alpha, diffuse_shown, lit) in targets {
+                    let color = |v: &[f32; 3]| Vec3::from(*v).clamp(Vec3::ZERO, Vec3::ONE);
+                    let (pointer, output, width, kind) = if field == "diffuseColor" {
+                        if !diffuse_shown {
+                            // A Color node or an RGB texture replaces the
+                            // diffuse colour (VRML's lighting rules): the
+                            // animation would not show, as in VRML.
+                            continue;
+                        }
+                        let out: Vec<f32> = values[..n]
+                            .iter()
+                            .flat_map(|v| {
+                                let c = color(v);
+                                [c.x, c.y, c.z, alpha]
+                            })
+                            .collect();
+                        (format!("/materials/{index}/pbrMetallicRoughness/baseColorFactor"), out, 4, "VEC4")
+                    } else if lit {
+                        let out: Vec<f32> = values[..n].iter().flat_map(|v| color(v).to_array()).collect();
+                        (format!("/materials/{index}/emissiveFactor"), out, 3, "VEC3")
+                    } else {
+                        // Lines and points are drawn unlit in the emissive
+                        // colour (`material`), which is their base colour.
+                        let out: Vec<f32> = values[..n]
+                            .iter()
+                            .flat_map(|v| {
+                                let c = color(v);
+                                [c.x, c.y, c.z, alpha]
+                            })
+                            .collect();
+                        (format!("/materials/{index}/pbrMetallicRoughness/baseColorFactor"), out, 4, "VEC4")
+                    };
+                    ex.doc.extensions_used.insert("KHR_animation_pointer");
+                    let target = json!({"path": "pointer", "extensions": {"KHR_animation_pointer": {"pointer": pointer}}});
+                    add(ex, sensor, input.clone(), output, width, kind, target)?;
+                }
+            }
             _ => ex.warn_once(format!(
-                "{} drives {}.{}: not exported (glTF animates node translation, rotation, scale and morph weights)",
+                "{} drives {}.{}: not exported (glTF animates node translation, rotation, scale, morph weights and, through KHR_animation_pointer, material colours)",
                 label(scene, r.from),
                 label(scene, r.to),
                 r.to_field

@@ -20,6 +20,9 @@ pub(crate) struct GeometryCtx<'a> {
     pub segments: u32,
     /// Most vertices one node may make.
     pub max_vertices: usize,
+    /// Keep the polygons beside the triangles (an interpolator animates the
+    /// node's points, normals or colours).
+    pub keep_mesh: bool,
 }
 
 impl GeometryCtx<'_> {
@@ -198,7 +201,11 @@ fn indexed_face_set(cx: &GeometryCtx<'_>, id: NodeId, n: &SceneNode) -> Result<P
     if let Some(a) = uvs_attr {
         mesh.uvs = a;
     }
-    Ok(triangles(&mesh))
+    let mut prim = triangles(&mesh);
+    if cx.keep_mesh {
+        prim.poly = Some(Box::new(mesh));
+    }
+    Ok(prim)
 }
 
 fn indexed_line_set(cx: &GeometryCtx<'_>, n: &SceneNode) -> Prim {
@@ -764,6 +771,7 @@ mod tests {
             textured,
             segments: 16,
             max_vertices: 1 << 20,
+            keep_mesh: false,
         };
         let mut w = Vec::new();
         let g = node(scene.node(scene.roots[0]), "geometry").unwrap();
@@ -818,6 +826,7 @@ mod tests {
                 textured: true,
                 segments: 16,
                 max_vertices: 1 << 20,
+                keep_mesh: false,
             },
             &SceneNode {
                 type_name: "Sphere".into(),

@@ -48,7 +48,17 @@
 //!   `loop` in its `extras`); a CoordinateInterpolator that drives the
 //!   points of a mesh becomes one morph target per key and a weights
 //!   channel that blends neighbouring keys exactly as VRML interpolates.
-//!   What a Script or a ScalarInterpolator drives is reported, not run.
+//!   Each target also carries the NORMAL deltas of its key frame (the
+//!   creaseAngle normals of the moved points, so the lighting follows the
+//!   surface); a NormalInterpolator on the mesh's `Normal` adds its normals
+//!   to the same targets (sampled at the CoordinateInterpolator's keys
+//!   where its own differ, with a warning), or makes NORMAL-only targets. A
+//!   ColorInterpolator on a Material's `diffuseColor` or `emissiveColor`
+//!   animates the glTF material's `baseColorFactor` (its alpha kept) or
+//!   `emissiveFactor` through `KHR_animation_pointer`; VRML cannot route
+//!   one to a `Color` node (SFColor to MFColor), so per-vertex colours
+//!   never move. What a Script or a ScalarInterpolator drives is reported,
+//!   not run.
 //!
 //! # Example
 //! ```
@@ -280,6 +290,12 @@ pub(crate) struct Exporter<'a> {
     pub mesh_morphs: Vec<(usize, NodeId, usize)>,
     /// Coordinate node -> the CoordinateInterpolator that drives it.
     pub coord_interps: HashMap<NodeId, NodeId>,
+    /// Normal node -> the NormalInterpolator that drives it.
+    pub normal_interps: HashMap<NodeId, NodeId>,
+    /// Interpolator -> the TimeSensor that drives it.
+    pub clocks: HashMap<NodeId, NodeId>,
+    /// The glTF materials made from VRML Materials.
+    pub material_sources: Vec<material::MaterialSource>,
     /// The HAnimDisplacers that move each Coordinate node (a segment's `coord`, or the
     /// humanoid's `skinCoord` for the displacers of its joints).
     pub coord_displacers: HashMap<NodeId, Vec<NodeId>>,
@@ -312,7 +328,20 @@ pub fn export_glb(
         transforms: HashMap::new(),
         mesh_nodes: HashMap::new(),
         mesh_morphs: Vec::new(),
-        coord_interps: animation::coordinate_interpolators(scene),
+        coord_interps: animation::interpolators_into(
+            scene,
+            "CoordinateInterpolator",
+            "Coordinate",
+            "point",
+        ),
+        normal_interps: animation::interpolators_into(
+            scene,
+            "NormalInterpolator",
+            "Normal",
+            "vector",
+        ),
+        clocks: animation::clocks(scene),
+        material_sources: Vec::new(),
         coord_displacers: displacers(scene),
         vertices: 0,
         world_info: None,
@@ -763,11 +792,15 @@ impl Exporter<'_> {
             .budgets
             .max_vertices
             .saturating_sub(self.vertices);
+        let gn = self.scene.node(g);
+        let animated = node(gn, "coord").is_some_and(|c| self.coord_interps.contains_key(&c))
+            || node(gn, "normal").is_some_and(|c| self.normal_interps.contains_key(&c));
         let cx = geometry::GeometryCtx {
             scene: self.scene,
             textured,
             segments: self.options.segments,
             max_vertices: left,
+            keep_mesh: animated,
         };
         let mut warnings = Vec::new();
         let built = geometry::build(&cx, g, &mut warnings);
@@ -841,8 +874,15 @@ impl Exporter<'_> {
         Ok(())
     }
 
-    /// One morph target per key of the CoordinateInterpolator that drives
-    /// the geometry's points, if one does.
+    /// One morph target per key of the interpolators that animate the
+    /// geometry: a CoordinateInterpolator's points (POSITION deltas, and the
+    /// NORMAL deltas of the normals each key frame has by the creaseAngle
+    /// rule) and a NormalInterpolator's normals (NORMAL deltas). The first
+    /// of them leads: its keys and TimeSensor are the targets'; the other,
+    /// on a different TimeSensor, is left out with a warning, or, with other
+    /// keys, sampled at the lead's keys. (A ColorInterpolator's SFColor
+    /// cannot reach a Color node's MFColor, so per-vertex colours never
+    /// move in VRML; a Material's colours do, `animation`.)
     fn morph_targets(
         &mut self,
         g: NodeId,
@@ -850,50 +890,130 @@ impl Exporter<'_> {
         w: &mut Written,
     ) -> Result<(), ExportError> {
         let scene = self.scene;
-        let Some(coord) = node(scene.node(g), "coord") else {
-            return Ok(());
+        let gn = scene.node(g);
+        let coord = node(gn, "coord");
+        let mut coord_i = coord.and_then(|c| self.coord_interps.get(&c).copied());
+        let normal_node = node(gn, "normal");
+        let mut normal_i = normal_node.and_then(|c| self.normal_interps.get(&c).copied());
+        let Some(lead) = coord_i.or(normal_i) else {
+            return match coord {
+                Some(c) => self.displacer_targets(c, prim, w),
+                None => Ok(()),
+            };
         };
-        let Some(&interp) = self.coord_interps.get(&coord) else {
-            return self.displacer_targets(coord, prim, w);
-        };
-        let i = scene.node(interp);
-        let keys = floats(i, "key");
-        let values = vec3s(i, "keyValue");
-        let points = vec3s(scene.node(coord), "point").len();
-        if keys.is_empty() || points == 0 || values.len() < keys.len() * points {
-            self.warn_once(format!(
-                "{}: {} keys need {} keyValues for {} points, it has {}; not animated",
-                label(scene, interp),
-                keys.len(),
-                keys.len() * points,
-                points,
-                values.len()
-            ));
-            return Ok(());
+        // What each interpolator animates, how many values a key holds.
+        let counts = [
+            coord.map_or(0, |c| vec3s(scene.node(c), "point").len()),
+            normal_node.map_or(0, |c| vec3s(scene.node(c), "vector").len()),
+        ];
+        let lead_keys = floats(scene.node(lead), "key").to_vec();
+        let lead_clock = self.clocks.get(&lead).copied();
+        let poly = prim.poly.is_some();
+        for (slot, which) in [&mut coord_i, &mut normal_i].into_iter().enumerate() {
+            let Some(interp) = *which else { continue };
+            let i = scene.node(interp);
+            let keys = floats(i, "key");
+            let values = vec3s(i, "keyValue");
+            let why =
+                if keys.is_empty() || counts[slot] == 0 || values.len() < keys.len() * counts[slot]
+                {
+                    Some(format!(
+                        "{} keys need {} keyValues for {} values, it has {}",
+                        keys.len(),
+                        keys.len() * counts[slot],
+                        counts[slot],
+                        values.len()
+                    ))
+                } else if interp != lead && self.clocks.get(&interp).copied() != lead_clock {
+                    Some(format!(
+                        "another TimeSensor than {}'s drives it",
+                        label(scene, lead)
+                    ))
+                } else if slot > 0 && !poly {
+                    Some(format!(
+                        "{}: normals are animated on IndexedFaceSets only",
+                        label(scene, g)
+                    ))
+                } else {
+                    None
+                };
+            if let Some(why) = why {
+                self.warn_once(format!("{}: not animated: {why}", label(scene, interp)));
+                *which = None;
+                continue;
+            }
+            if interp != lead && keys != lead_keys.as_slice() {
+                self.warn_once(format!(
+                    "{}: its keys differ from {}'s; sampled at those keys",
+                    label(scene, interp),
+                    label(scene, lead)
+                ));
+            }
         }
-        self.count_vertices(keys.len() * prim.positions.len(), interp)?;
+        let Some(lead) = coord_i.or(normal_i) else {
+            return Ok(());
+        };
+        let keys = floats(scene.node(lead), "key").to_vec();
+        let frame_of = |interp: Option<NodeId>, slot: usize, k: usize| -> Option<Vec<Vec3>> {
+            let i = scene.node(interp?);
+            let own = floats(i, "key");
+            let values = vec3s(i, "keyValue");
+            let count = counts[slot];
+            if own == keys.as_slice() {
+                Some(
+                    values[k * count..(k + 1) * count]
+                        .iter()
+                        .map(|&p| Vec3::from(p))
+                        .collect(),
+                )
+            } else {
+                Some(animation::sample(own, values, count, keys[k]))
+            }
+        };
+        self.count_vertices(keys.len() * prim.positions.len(), lead)?;
         let name = scene
-            .node(interp)
+            .node(lead)
             .def
             .clone()
-            .unwrap_or_else(|| "CoordinateInterpolator".into());
+            .unwrap_or_else(|| scene.node(lead).type_name.clone());
+        let mut targets = Vec::with_capacity(keys.len());
         for k in 0..keys.len() {
-            let frame: Vec<Vec3> = values[k * points..(k + 1) * points]
-                .iter()
-                .map(|&p| Vec3::from(p))
-                .collect();
-            let target = morph::MorphTarget {
-                name: format!("{name}@{k}"),
-                deltas: morph::deltas(&prim.positions, &frame, &prim.source_point),
+            let points = frame_of(coord_i, 0, k);
+            let normal_values = frame_of(normal_i, 1, k);
+            let deltas = match &points {
+                Some(frame) => morph::deltas(&prim.positions, frame, &prim.source_point),
+                None => Vec::new(),
             };
+            let normal_deltas = if prim.mode == Mode::Triangles {
+                mesh::frame_normals(prim, points.as_deref(), normal_values.as_deref())
+                    .map(|normals| morph::vertex_deltas(&prim.normals, &normals))
+                    .unwrap_or_default()
+            } else {
+                Vec::new()
+            };
+            targets.push(morph::MorphTarget {
+                name: format!("{name}@{k}"),
+                deltas,
+                normal_deltas,
+            });
+        }
+        let which = morph::TargetAttributes {
+            position: coord_i.is_some(),
+            normal: targets.iter().any(|t| !t.normal_deltas.is_empty()),
+        };
+        if !(which.position || which.normal) {
+            return Ok(());
+        }
+        for target in targets {
             w.targets.push(morph::write_target(
                 &mut self.doc,
                 prim.positions.len(),
                 &target,
+                which,
             )?);
             w.target_names.push(target.name);
         }
-        w.morph = Some(interp);
+        w.morph = Some(lead);
         Ok(())
     }
 
@@ -937,11 +1057,17 @@ impl Exporter<'_> {
             let target = morph::MorphTarget {
                 name,
                 deltas: morph::deltas(&prim.positions, &frame, &prim.source_point),
+                normal_deltas: Vec::new(),
+            };
+            let which = morph::TargetAttributes {
+                position: true,
+                normal: false,
             };
             w.targets.push(morph::write_target(
                 &mut self.doc,
                 prim.positions.len(),
                 &target,
+                which,
             )?);
             w.target_names.push(target.name);
         }

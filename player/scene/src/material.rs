@@ -33,6 +33,23 @@ pub(crate) struct Variant {
     pub double_sided: bool,
 }
 
+/// A glTF material made from a VRML `Material`: what a ColorInterpolator
+/// on that Material animates (through `KHR_animation_pointer`).
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct MaterialSource {
+    /// The glTF material.
+    pub index: usize,
+    /// The VRML Material node.
+    pub material: NodeId,
+    /// Its alpha (`1 - transparency`), kept while the colour moves.
+    pub alpha: f32,
+    /// `diffuseColor` is the base colour (no Color node, no RGB texture
+    /// replaces it).
+    pub diffuse_shown: bool,
+    /// Lit triangles (otherwise unlit lines or points in the emissive colour).
+    pub lit: bool,
+}
+
 impl Exporter<'_> {
     /// The glTF material for an appearance (`None`: the Shape has none) on
     /// a primitive of `variant`, written once per pair.
@@ -64,13 +81,16 @@ impl Exporter<'_> {
         } else {
             emissive.max(if mat.is_some() { Vec3::ZERO } else { Vec3::ONE })
         };
+        let mut diffuse_shown = lit;
         if variant.colors {
             base = Vec3::ONE;
+            diffuse_shown = false;
         }
         if let Some((_, channels)) = texture
             && channels >= 3
         {
             base = Vec3::ONE;
+            diffuse_shown = false;
         }
         let base = base.clamp(Vec3::ZERO, Vec3::ONE);
         let mut pbr = json!({
@@ -124,6 +144,15 @@ impl Exporter<'_> {
         self.doc.materials.push(m);
         let index = self.doc.materials.len() - 1;
         self.materials.insert((appearance, variant), index);
+        if let Some(material) = app.and_then(|a| node(a, "material")) {
+            self.material_sources.push(MaterialSource {
+                index,
+                material,
+                alpha,
+                diffuse_shown,
+                lit,
+            });
+        }
         Ok(index)
     }
 

@@ -39,6 +39,13 @@ pub struct Prim {
     pub source_point: Vec<u32>,
     /// Faces left out (an index out of range, fewer than three corners).
     pub skipped_faces: usize,
+    /// For each vertex, the polygon corner it was made from (empty for
+    /// lines and points): how a frame of an animated mesh finds the normal
+    /// each vertex takes.
+    pub(crate) vertex_corner: Vec<u32>,
+    /// The polygons the triangles were cut from, kept where the geometry is
+    /// animated (the normals of every key frame are made from it).
+    pub(crate) poly: Option<Box<PolyMesh>>,
 }
 
 impl Prim {
@@ -53,6 +60,8 @@ impl Prim {
             double_sided: false,
             source_point: Vec::new(),
             skipped_faces: 0,
+            vertex_corner: Vec::new(),
+            poly: None,
         }
     }
 
@@ -68,7 +77,7 @@ impl Prim {
 
 /// A per-corner attribute: `values`, and for every corner of every face
 /// the value it takes (`index[c]`, `u32::MAX` for none).
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct Attr<T> {
     pub values: Vec<T>,
     pub index: Vec<u32>,
@@ -81,7 +90,7 @@ impl<T> Attr<T> {
 }
 
 /// Polygons over shared points, as VRML writes them.
-#[derive(Clone, Debug, Default)]
+#[derive(Clone, Debug, Default, PartialEq)]
 pub struct PolyMesh {
     pub points: Vec<Vec3>,
     /// The corners of every face, face after face (point indices, checked
@@ -281,29 +290,7 @@ pub fn triangles(mesh: &PolyMesh) -> Prim {
     let mut prim = Prim::empty(Mode::Triangles);
     prim.double_sided = !mesh.solid;
     prim.skipped_faces = mesh.skipped_faces;
-    let face_normals: Vec<Vec3> = (0..nf)
-        .map(|f| {
-            let n = newell(
-                mesh.corners[mesh.face_range(f)]
-                    .iter()
-                    .map(|&p| mesh.points[p as usize]),
-            );
-            if mesh.ccw { n } else { -n }
-        })
-        .collect();
-    let normals: Vec<Vec3> = if mesh.normals.is_some() {
-        mesh.normals
-            .index
-            .iter()
-            .enumerate()
-            .map(|(c, &i)| match mesh.normals.values.get(i as usize) {
-                Some(&n) => unit_or(n, Vec3::Y),
-                None => unit_or_up(face_normals[face_of(mesh, c)]),
-            })
-            .collect()
-    } else {
-        crease_normals(mesh, &face_normals)
-    };
+    let normals = corner_normals(mesh);
     let has_colors = mesh.colors.is_some();
     let has_uvs = mesh.uvs.is_some();
     let mut seen: HashMap<(u32, [u32; 3], u32, u32), u32> = HashMap::new();
@@ -323,6 +310,7 @@ pub fn triangles(mesh: &PolyMesh) -> Prim {
             prim.positions.push(mesh.points[p as usize]);
             prim.normals.push(n);
             prim.source_point.push(p);
+            prim.vertex_corner.push(c as u32);
             if has_colors {
                 let c = mesh
                     .colors
@@ -363,6 +351,65 @@ pub fn triangles(mesh: &PolyMesh) -> Prim {
         }
     }
     prim
+}
+
+/// The normal of every corner: the mesh's own `normal` values where it has
+/// them, otherwise VRML's creaseAngle rule over the faces as the points
+/// place them (so a key frame of a morph gets the normals it would have).
+pub(crate) fn corner_normals(mesh: &PolyMesh) -> Vec<Vec3> {
+    let nf = mesh.faces();
+    let face_normals: Vec<Vec3> = (0..nf)
+        .map(|f| {
+            let n = newell(
+                mesh.corners[mesh.face_range(f)]
+                    .iter()
+                    .map(|&p| mesh.points[p as usize]),
+            );
+            if mesh.ccw { n } else { -n }
+        })
+        .collect();
+    if mesh.normals.is_some() {
+        mesh.normals
+            .index
+            .iter()
+            .enumerate()
+            .map(|(c, &i)| match mesh.normals.values.get(i as usize) {
+                Some(&n) => unit_or(n, Vec3::Y),
+                None => unit_or_up(face_normals[face_of(mesh, c)]),
+            })
+            .collect()
+    } else {
+        crease_normals(mesh, &face_normals)
+    }
+}
+
+/// The normal each vertex of `prim` has in one key frame of an animated
+/// mesh: from the frame's points by the mesh's normal rule, or from the
+/// frame's normal values. `None` for a primitive without its polygons.
+pub(crate) fn frame_normals(
+    prim: &Prim,
+    points: Option<&[Vec3]>,
+    normal_values: Option<&[Vec3]>,
+) -> Option<Vec<Vec3>> {
+    let poly = prim.poly.as_deref()?;
+    let mut mesh = poly.clone();
+    if let Some(p) = points {
+        let n = mesh.points.len();
+        if p.len() < n {
+            return None;
+        }
+        mesh.points.copy_from_slice(&p[..n]);
+    }
+    if let Some(n) = normal_values {
+        mesh.normals.values = n.to_vec();
+    }
+    let normals = corner_normals(&mesh);
+    Some(
+        prim.vertex_corner
+            .iter()
+            .map(|&c| normals[c as usize])
+            .collect(),
+    )
 }
 
 fn face_of(mesh: &PolyMesh, corner: usize) -> usize {

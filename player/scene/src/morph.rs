@@ -1,6 +1,9 @@
 //! Morph targets: the one way facekit writes them (position deltas from the
 //! base mesh, sparse where few vertices move, names in
 //! `mesh.extras.targetNames`, which three.js, Babylon.js and Blender read).
+//! An animated mesh's targets also carry `NORMAL` deltas (the normals of
+//! the key frame, so the lighting follows the moving surface); every
+//! target of a primitive has the same attributes, as three.js needs.
 //!
 //! The face GLB writer (`facekit-gltf`) lays its FAT targets out the same
 //! way (sparse VEC3 deltas over the primitive's vertices); this module is
@@ -20,6 +23,15 @@ pub struct MorphTarget {
     pub name: String,
     /// (vertex, position delta), vertices increasing, zero deltas left out.
     pub deltas: Vec<(u32, Vec3)>,
+    /// (vertex, normal delta), the same way; empty where normals do not change.
+    pub normal_deltas: Vec<(u32, Vec3)>,
+}
+
+/// Which attributes every target of one primitive carries.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub(crate) struct TargetAttributes {
+    pub position: bool,
+    pub normal: bool,
 }
 
 /// The deltas that move `base` onto `frame` (vertex by vertex; `map[v]` is
@@ -34,29 +46,46 @@ pub fn deltas(base: &[Vec3], frame: &[Vec3], map: &[u32]) -> Vec<(u32, Vec3)> {
         .collect()
 }
 
-/// Writes one target's POSITION accessor over `count` vertices: sparse when
-/// at most half the vertices move (indices and values only), dense
-/// otherwise. Returns the primitive's `targets[i]` object.
+/// Writes one target over `count` vertices: each attribute of `which` as
+/// its own accessor, sparse when at most half the vertices change (indices
+/// and values only), dense otherwise. Returns the primitive's `targets[i]`
+/// object.
 pub(crate) fn write_target(
     doc: &mut Doc,
     count: usize,
     target: &MorphTarget,
+    which: TargetAttributes,
 ) -> Result<Value, ExportError> {
+    let mut out = json!({});
+    if which.position {
+        // POSITION targets need min/max, exactly those of the data.
+        out["POSITION"] = json!(write_deltas(doc, count, &target.deltas, true)?);
+    }
+    if which.normal {
+        out["NORMAL"] = json!(write_deltas(doc, count, &target.normal_deltas, false)?);
+    }
+    Ok(out)
+}
+
+fn write_deltas(
+    doc: &mut Doc,
+    count: usize,
+    deltas: &[(u32, Vec3)],
+    bounds: bool,
+) -> Result<usize, ExportError> {
     let (mut lo, mut hi) = (Vec3::ZERO, Vec3::ZERO);
-    for (_, d) in &target.deltas {
+    for (_, d) in deltas {
         lo = lo.min(*d);
         hi = hi.max(*d);
     }
-    if target.deltas.len() * 2 > count {
+    if deltas.len() * 2 > count {
         let mut dense = vec![Vec3::ZERO; count];
-        for &(v, d) in &target.deltas {
+        for &(v, d) in deltas {
             dense[v as usize] = d;
         }
-        // POSITION targets need min/max, exactly those of the data.
-        let a = doc.vec3(&dense, Some(crate::glb::ARRAY_BUFFER), true)?;
-        return Ok(json!({"POSITION": a}));
+        return doc.vec3(&dense, Some(crate::glb::ARRAY_BUFFER), bounds);
     }
-    let mut entries = target.deltas.clone();
+    let mut entries = deltas.to_vec();
     if entries.is_empty() {
         // A sparse accessor needs one entry; a zero delta is harmless.
         entries.push((0, Vec3::ZERO));
@@ -69,16 +98,33 @@ pub(crate) fn write_target(
         .collect();
     let iv = doc.view(&idx, None)?;
     let vv = doc.view(&vals, None)?;
-    doc.accessors.push(json!({
+    let mut a = json!({
         "componentType": 5126, "count": count, "type": "VEC3",
-        "min": lo.to_array(), "max": hi.to_array(),
         "sparse": {
             "count": entries.len(),
             "indices": {"bufferView": iv, "componentType": 5125},
             "values": {"bufferView": vv},
         },
-    }));
-    Ok(json!({"POSITION": doc.accessors.len() - 1}))
+    });
+    if bounds {
+        a["min"] = json!(lo.to_array());
+        a["max"] = json!(hi.to_array());
+    }
+    doc.accessors.push(a);
+    Ok(doc.accessors.len() - 1)
+}
+
+/// The deltas from `base` to `frame`, vertex by vertex (same length), zero
+/// deltas left out.
+pub(crate) fn vertex_deltas(base: &[Vec3], frame: &[Vec3]) -> Vec<(u32, Vec3)> {
+    base.iter()
+        .zip(frame)
+        .enumerate()
+        .filter_map(|(v, (&b, &f))| {
+            let d = f - b;
+            (d.abs().max_element() > 1e-7 && d.is_finite()).then_some((v as u32, d))
+        })
+        .collect()
 }
 
 #[cfg(test)]

@@ -620,3 +620,167 @@ mod hanim {
         assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
     }
 }
+
+/// The binary chunk of a GLB.
+fn glb_bin(bytes: &[u8]) -> &[u8] {
+    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
+    let at = 20 + len;
+    let bin_len = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
+    &bytes[at + 8..at + 8 + bin_len]
+}
+
+/// A float accessor's values (dense or sparse over zeros), `width` floats each.
+fn read_floats(json: &Value, bin: &[u8], accessor: usize, width: usize) -> Vec<Vec<f32>> {
+    let a = &json["accessors"][accessor];
+    let count = a["count"].as_u64().unwrap() as usize;
+    let view = |v: &Value| {
+        let view = &json["bufferViews"][v.as_u64().unwrap() as usize];
+        let off = view["byteOffset"].as_u64().unwrap_or(0) as usize;
+        let len = view["byteLength"].as_u64().unwrap() as usize;
+        &bin[off..off + len]
+    };
+    let floats = |b: &[u8]| -> Vec<f32> {
+        b.chunks(4)
+            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
+            .collect()
+    };
+    if let Some(sparse) = a.get("sparse") {
+        let mut out = vec![vec![0.0; width]; count];
+        let idx = view(&sparse["indices"]["bufferView"]);
+        let vals = floats(view(&sparse["values"]["bufferView"]));
+        for (k, i) in idx.chunks(4).enumerate() {
+            let i = u32::from_le_bytes(i.try_into().unwrap()) as usize;
+            out[i] = vals[k * width..(k + 1) * width].to_vec();
+        }
+        out
+    } else {
+        floats(view(&a["bufferView"]))
+            .chunks(width)
+            .take(count)
+            .map(<[f32]>::to_vec)
+            .collect()
+    }
+}
+
+mod animated_attributes {
+    use super::*;
+
+    fn close(a: &[f32], b: &[f32]) -> bool {
+        a.len() == b.len() && a.iter().zip(b).all(|(x, y)| (x - y).abs() < 1e-5)
+    }
+
+    /// A folding square's targets carry the NORMAL deltas of its key
+    /// frames; a NormalInterpolator and a ColorInterpolator on one
+    /// IndexedFaceSet share targets (NORMAL and COLOR_0, the second sampled
+    /// at the first's keys); a ColorInterpolator on a Material animates its
+    /// baseColorFactor through KHR_animation_pointer; the validator passes.
+    #[test]
+    fn normals_and_colours_animate_with_the_morphs() {
+        let done = export_file(&data("animated.wrl")).unwrap();
+        let json = glb_json(&done.bytes);
+        let bin = glb_bin(&done.bytes);
+        assert_eq!(done.summary.animations, 1, "{:?}", done.warnings);
+        let meshes = json["meshes"].as_array().unwrap();
+        assert_eq!(meshes.len(), 2);
+        // The fold: two keys, POSITION and NORMAL in each target.
+        let fold = &meshes[0]["primitives"][0];
+        let targets = fold["targets"].as_array().unwrap();
+        assert_eq!(targets.len(), 2);
+        assert!(
+            targets
+                .iter()
+                .all(|t| t["POSITION"].is_u64() && t["NORMAL"].is_u64())
+        );
+        assert!(targets.iter().all(|t| t.get("COLOR_0").is_none()));
+        let base = read_floats(
+            &json,
+            bin,
+            fold["attributes"]["NORMAL"].as_u64().unwrap() as usize,
+            3,
+        );
+        let delta = read_floats(
+            &json,
+            bin,
+            targets[1]["NORMAL"].as_u64().unwrap() as usize,
+            3,
+        );
+        let h = std::f32::consts::FRAC_1_SQRT_2;
+        for (b, d) in base.iter().zip(&delta) {
+            let n: Vec<f32> = b.iter().zip(d).map(|(b, d)| b + d).collect();
+            assert!(
+                close(&n, &[h, 0.0, h]),
+                "key 1's normal is the tilted face's: {n:?}"
+            );
+        }
+        // The triangle: the CoordinateInterpolator leads (2 keys), the
+        // NormalInterpolator (3 keys) is sampled at them.
+        let tri = &meshes[1]["primitives"][0];
+        let targets = tri["targets"].as_array().unwrap();
+        assert_eq!(targets.len(), 2);
+        assert!(
+            targets
+                .iter()
+                .all(|t| t["POSITION"].is_u64() && t["NORMAL"].is_u64())
+        );
+        let p1 = read_floats(
+            &json,
+            bin,
+            targets[1]["POSITION"].as_u64().unwrap() as usize,
+            3,
+        );
+        assert_eq!(p1, [vec![0.0; 3], vec![0.0; 3], vec![0.0, 1.0, 0.0]]);
+        let n1 = read_floats(
+            &json,
+            bin,
+            targets[1]["NORMAL"].as_u64().unwrap() as usize,
+            3,
+        );
+        assert!(n1.iter().all(|d| close(d, &[1.0, 0.0, -1.0])), "{n1:?}");
+        assert!(
+            done.warnings
+                .iter()
+                .any(|w| w.contains("TURN") && w.contains("keys differ")),
+            "{:?}",
+            done.warnings
+        );
+        // The Material's pulse: a pointer channel on its baseColorFactor,
+        // alpha kept at 1 - transparency.
+        let anim = &json["animations"][0];
+        let pointer = anim["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["target"]["path"] == "pointer")
+            .expect("a KHR_animation_pointer channel");
+        let material = fold["material"].as_u64().unwrap();
+        assert_eq!(
+            pointer["target"]["extensions"]["KHR_animation_pointer"]["pointer"],
+            format!("/materials/{material}/pbrMetallicRoughness/baseColorFactor")
+        );
+        let sampler = &anim["samplers"][pointer["sampler"].as_u64().unwrap() as usize];
+        let out = read_floats(&json, bin, sampler["output"].as_u64().unwrap() as usize, 4);
+        assert_eq!(out, [vec![1.0, 0.0, 0.0, 0.75], vec![0.0, 1.0, 0.0, 0.75]]);
+        assert!(
+            json["extensionsUsed"]
+                .as_array()
+                .unwrap()
+                .contains(&Value::from("KHR_animation_pointer"))
+        );
+        // Both morphing meshes have a weights channel.
+        let weights = anim["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter(|c| c["target"]["path"] == "weights")
+            .count();
+        assert_eq!(weights, 2);
+        let dir = out_dir("animated_attributes");
+        let glb = dir.join("animated.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        let Some(reports) = check("animated_attributes", &[(glb, None)]) else {
+            return;
+        };
+        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
+        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+    }
+}
