@@ -38,7 +38,8 @@
 //! - Scene: every `Transform` a glTF node (two or three where `center` or
 //!   `scaleOrientation` need them: glTF has no pivot), `Group`, `Anchor`,
 //!   `Collision`, `Billboard` (its axis in `extras`) as nodes; `Switch` its
-//!   `whichChoice`; `LOD` its finest level. A Shape placed many times by
+//!   `whichChoice`; `LOD` its finest level, or every level as `MSFT_lod`
+//!   ([`LodLevels::All`]). A Shape placed many times by
 //!   DEF/USE is one glTF mesh used by many nodes. `Viewpoint`s become
 //!   cameras, lights `KHR_lights_punctual` lights, DEF names node names,
 //!   `WorldInfo` the scene's name and `extras`.
@@ -117,6 +118,19 @@ impl Default for Budgets {
     }
 }
 
+/// Which levels of a `LOD` node are exported.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum LodLevels {
+    /// The first (finest) level only: what every glTF viewer shows.
+    #[default]
+    Finest,
+    /// Every level: the first as the LOD node's child, the others as the
+    /// lower levels of `MSFT_lod` (nodes outside the scene tree, listed in
+    /// the extension's `ids`; VRML's `range` in the node's `extras`).
+    /// Viewers without `MSFT_lod` show the first level.
+    All,
+}
+
 /// How to export.
 #[derive(Clone, Debug, PartialEq, Eq)]
 pub struct ExportOptions {
@@ -124,6 +138,13 @@ pub struct ExportOptions {
     pub segments: u32,
     /// The bounds.
     pub budgets: Budgets,
+    /// Which LOD levels.
+    pub lod: LodLevels,
+    /// `Some(prefix)`: images are not embedded but named `prefix0.png`,
+    /// `prefix1.jpg`, ... (the prefix made a safe file name,
+    /// [`material::safe_file_prefix`]) and handed back in
+    /// [`Export::images`] for the caller to write beside the GLB.
+    pub external_images: Option<String>,
 }
 
 impl Default for ExportOptions {
@@ -131,8 +152,20 @@ impl Default for ExportOptions {
         ExportOptions {
             segments: 16,
             budgets: Budgets::default(),
+            lod: LodLevels::Finest,
+            external_images: None,
         }
     }
+}
+
+/// An image for a file beside the GLB ([`ExportOptions::external_images`]).
+#[derive(Clone, Debug, PartialEq, Eq)]
+pub struct ExternalImage {
+    /// Its file name, as the GLB's `images[i].uri` names it: a plain file
+    /// name (no folder), letters, digits, `.`, `_` and `-` only.
+    pub name: String,
+    /// Its bytes (PNG or JPEG).
+    pub bytes: Vec<u8>,
 }
 
 /// Why a scene could not be exported.
@@ -232,6 +265,9 @@ pub struct Export {
     pub summary: Summary,
     /// What was left out or approximated, one line each.
     pub warnings: Vec<String>,
+    /// The images to write beside the GLB (empty unless
+    /// [`ExportOptions::external_images`] asks for them).
+    pub images: Vec<ExternalImage>,
 }
 
 /// How messages name a scene node: its type and DEF name.
@@ -299,6 +335,9 @@ pub(crate) struct Exporter<'a> {
     /// The HAnimDisplacers that move each Coordinate node (a segment's `coord`, or the
     /// humanoid's `skinCoord` for the displacers of its joints).
     pub coord_displacers: HashMap<NodeId, Vec<NodeId>>,
+    /// Images for files beside the GLB, and their bytes.
+    pub images: Vec<ExternalImage>,
+    pub external_bytes: usize,
     vertices: usize,
     world_info: Option<NodeId>,
     reported: std::collections::HashSet<String>,
@@ -342,6 +381,8 @@ pub fn export_glb(
         ),
         clocks: animation::clocks(scene),
         material_sources: Vec::new(),
+        images: Vec::new(),
+        external_bytes: 0,
         coord_displacers: displacers(scene),
         vertices: 0,
         world_info: None,
@@ -479,11 +520,33 @@ impl Exporter<'_> {
                 } else {
                     nodes(n, "children")
                 };
-                let v = self.named(id);
+                let mut v = self.named(id);
+                let range = floats(n, "range");
+                if !range.is_empty() {
+                    v["extras"]["lodRange"] = json!(range);
+                }
                 let at = self.push_node(v, id)?;
                 if let Some(&first) = levels.first() {
                     let kids = self.children(&[first], depth, world)?;
                     self.add_children(at, kids);
+                }
+                if self.options.lod == LodLevels::All && levels.len() > 1 {
+                    // MSFT_lod: each lower level is a node of its own,
+                    // outside the scene tree, that stands in for the LOD
+                    // node (and so its first level) when the viewer picks it.
+                    let mut ids = Vec::new();
+                    for (k, &level) in levels.iter().enumerate().skip(1) {
+                        let mut lv = json!({});
+                        if let Some(d) = &n.def {
+                            lv["name"] = json!(format!("{d}_level{k}"));
+                        }
+                        let alt = self.push_node(lv, id)?;
+                        let kids = self.children(&[level], depth, world)?;
+                        self.add_children(alt, kids);
+                        ids.push(alt);
+                    }
+                    self.doc.nodes[at]["extensions"] = json!({"MSFT_lod": {"ids": ids}});
+                    self.doc.extensions_used.insert("MSFT_lod");
                 }
                 Ok(Some(at))
             }
@@ -1139,6 +1202,7 @@ impl Exporter<'_> {
             bytes,
             summary: self.summary,
             warnings: self.warnings,
+            images: self.images,
         })
     }
 }

@@ -11,7 +11,7 @@
 //! | `ambientIntensity` | not kept (glTF has no ambient term) |
 //! | no `Material` (or no `Appearance`) | `KHR_materials_unlit`, white: VRML draws such surfaces unlit |
 //! | `IndexedLineSet`, `PointSet` | unlit, in the material's `emissiveColor` (VRML lights neither) |
-//! | `ImageTexture` | `baseColorTexture`; PNG and JPEG embedded as they are, BMP and GIF re-encoded as PNG |
+//! | `ImageTexture` | `baseColorTexture`; PNG and JPEG embedded as they are, BMP and GIF re-encoded as PNG; with [`ExportOptions::external_images`](crate::ExportOptions::external_images) written as files beside the GLB instead (`Export::images`, names made by the exporter) |
 //! | `PixelTexture` | `baseColorTexture`, its image encoded as PNG |
 //! | `repeatS`, `repeatT` | sampler `wrapS`, `wrapT`: `REPEAT` or `CLAMP_TO_EDGE` |
 //! | `TextureTransform` | `KHR_texture_transform` on the texture: VRML's `-C S R C T` on (s, t), flipped into glTF's (u, 1 - t) and split into offset, rotation, scale |
@@ -190,10 +190,30 @@ impl Exporter<'_> {
                 return Ok(None);
             }
         };
-        let view = self.doc.view(&bytes, None)?;
-        self.doc
-            .images
-            .push(json!({"bufferView": view, "mimeType": mime}));
+        match &self.options.external_images {
+            Some(prefix) => {
+                // A file beside the GLB, named by the exporter (never after
+                // the VRML url): the prefix made safe, a number, the type.
+                let ext = if mime == "image/jpeg" { "jpg" } else { "png" };
+                let name = format!("{}{}.{ext}", safe_file_prefix(prefix), self.images.len());
+                self.external_bytes += bytes.len();
+                if self.doc.bin.len() + self.external_bytes > self.options.budgets.max_bytes {
+                    return Err(ExportError::Budget {
+                        what: "bytes of binary data and images",
+                        limit: self.options.budgets.max_bytes,
+                        at: label(scene, id),
+                    });
+                }
+                self.doc.images.push(json!({"uri": name, "mimeType": mime}));
+                self.images.push(crate::ExternalImage { name, bytes });
+            }
+            None => {
+                let view = self.doc.view(&bytes, None)?;
+                self.doc
+                    .images
+                    .push(json!({"bufferView": view, "mimeType": mime}));
+            }
+        }
         let image = self.doc.images.len() - 1;
         let key = (bool_or(n, "repeatS", true), bool_or(n, "repeatT", true));
         let sampler = match self.samplers.get(&key) {
@@ -275,6 +295,26 @@ pub fn khr_texture_transform(c: Vec2, r: f32, s: Vec2, t: Vec2) -> (Vec2, f32, V
     let exact = col0.dot(col1).abs() <= 1e-5 * (sx * sy.abs()).max(1e-12);
     let rotation = if rotation.abs() < 1e-7 { 0.0 } else { rotation };
     (offset, rotation, Vec2::new(sx, sy), exact)
+}
+
+/// A file name prefix of letters, digits, `.`, `_` and `-` only (others
+/// become `_`; no leading `.`), so that an image's name is a plain file
+/// name in the GLB's folder and a valid relative URI as it is.
+pub fn safe_file_prefix(prefix: &str) -> String {
+    let mut out: String = prefix
+        .chars()
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-') {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    if out.starts_with('.') {
+        out.replace_range(0..1, "_");
+    }
+    out
 }
 
 /// PNG and JPEG as they are, any other image `image` reads as PNG; with

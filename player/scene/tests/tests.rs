@@ -784,3 +784,147 @@ mod animated_attributes {
         assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
     }
 }
+
+mod options {
+    use super::*;
+    use vrml_gltf::LodLevels;
+
+    fn scene_of(path: &Path) -> vrml_parser::Scene {
+        let doc = fat::import::vrml::parse(&std::fs::read(path).unwrap(), "scene.wrl").unwrap();
+        doc.scene().unwrap()
+    }
+
+    /// `LodLevels::All`: the LOD node keeps its first level as its child
+    /// and lists a node per lower level in MSFT_lod, outside the scene
+    /// tree; the validator passes.
+    #[test]
+    fn lod_all_lists_the_lower_levels_in_msft_lod() {
+        let scene = scene_of(&data("scene.wrl"));
+        let options = ExportOptions {
+            lod: LodLevels::All,
+            ..ExportOptions::default()
+        };
+        let done = export_glb(&scene, &options, &mut NoTextures).unwrap();
+        let finest = export_glb(&scene, &ExportOptions::default(), &mut NoTextures).unwrap();
+        let json = glb_json(&done.bytes);
+        let nodes = json["nodes"].as_array().unwrap();
+        let lod = nodes
+            .iter()
+            .find(|n| n["extensions"]["MSFT_lod"].is_object())
+            .expect("a node with MSFT_lod");
+        assert_eq!(lod["extras"]["lodRange"], serde_json::json!([10.0]));
+        let ids = lod["extensions"]["MSFT_lod"]["ids"].as_array().unwrap();
+        assert_eq!(ids.len(), 1);
+        let alt = ids[0].as_u64().unwrap() as usize;
+        // The lower level holds the second level's Sphere (radius 1).
+        let shape = nodes[alt]["children"][0].as_u64().unwrap() as usize;
+        let mesh = nodes[shape]["mesh"].as_u64().unwrap() as usize;
+        let position = json["meshes"][mesh]["primitives"][0]["attributes"]["POSITION"]
+            .as_u64()
+            .unwrap() as usize;
+        let (lo, hi) = (
+            &json["accessors"][position]["min"],
+            &json["accessors"][position]["max"],
+        );
+        assert_eq!(lo[1], -1.0, "a unit Sphere: {lo} {hi}");
+        assert_eq!(hi[1], 1.0, "a unit Sphere: {lo} {hi}");
+        // Outside the scene tree: no node lists it as a child, no scene as a root.
+        assert!(nodes.iter().all(|n| {
+            n["children"]
+                .as_array()
+                .is_none_or(|c| !c.contains(&ids[0]))
+        }));
+        assert!(
+            !json["scenes"][0]["nodes"]
+                .as_array()
+                .unwrap()
+                .contains(&ids[0])
+        );
+        assert!(
+            json["extensionsUsed"]
+                .as_array()
+                .unwrap()
+                .contains(&Value::from("MSFT_lod"))
+        );
+        // Without the option, the Sphere is not there at all.
+        assert_eq!(
+            glb_json(&finest.bytes)["meshes"].as_array().unwrap().len() + 1,
+            json["meshes"].as_array().unwrap().len()
+        );
+        let dir = out_dir("lod_all");
+        let glb = dir.join("scene.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        let Some(reports) = check("lod_all", &[(glb, None)]) else {
+            return;
+        };
+        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
+        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+    }
+
+    /// `external_images`: each image once, as a file name the exporter made
+    /// (the prefix's unsafe characters replaced), the GLB naming it by
+    /// `uri` with no bufferView; the validator reads the files and passes.
+    #[test]
+    fn external_images_are_named_safely_and_validate() {
+        let text = "#VRML V2.0 utf8\n\
+            DEF A Shape { appearance Appearance { texture DEF T ImageTexture { url \"../skin.png\" } } geometry Box { } }\n\
+            Transform { translation 3 0 0 children Shape { appearance Appearance { texture USE T } geometry Sphere { } } }\n\
+            Transform { translation 6 0 0 children Shape { appearance Appearance { texture ImageTexture { url \"photo.jpg\" } } geometry Cone { } } }\n";
+        let scene = vrml_parser::parse(text, "t.wrl").unwrap().scene().unwrap();
+        let image = image::DynamicImage::ImageRgb8(image::RgbImage::from_fn(4, 4, |x, y| {
+            image::Rgb([x as u8 * 60, y as u8 * 60, 128])
+        }));
+        let mut png = Vec::new();
+        image
+            .write_to(&mut std::io::Cursor::new(&mut png), image::ImageFormat::Png)
+            .unwrap();
+        let mut jpeg = Vec::new();
+        image
+            .write_to(
+                &mut std::io::Cursor::new(&mut jpeg),
+                image::ImageFormat::Jpeg,
+            )
+            .unwrap();
+        let mut loader = |url: &str| match url {
+            "../skin.png" => Ok(png.clone()),
+            "photo.jpg" => Ok(jpeg.clone()),
+            _ => Err("not there".to_string()),
+        };
+        let options = ExportOptions {
+            external_images: Some("../my world/".into()),
+            ..ExportOptions::default()
+        };
+        let done = export_glb(&scene, &options, &mut loader).unwrap();
+        let names: Vec<&str> = done.images.iter().map(|i| i.name.as_str()).collect();
+        assert_eq!(names, ["_._my_world_0.png", "_._my_world_1.jpg"]);
+        assert_eq!(done.images[0].bytes, png);
+        let json = glb_json(&done.bytes);
+        let images = json["images"].as_array().unwrap();
+        assert_eq!(images.len(), 2);
+        assert_eq!(images[0]["uri"], "_._my_world_0.png");
+        assert_eq!(images[1]["mimeType"], "image/jpeg");
+        assert!(images.iter().all(|i| i.get("bufferView").is_none()));
+        let embedded = export_glb(&scene, &ExportOptions::default(), &mut loader).unwrap();
+        assert!(embedded.images.is_empty());
+        assert!(done.bytes.len() + png.len() <= embedded.bytes.len());
+        let dir = out_dir("external_images");
+        let glb = dir.join("world.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        for i in &done.images {
+            std::fs::write(dir.join(&i.name), &i.bytes).unwrap();
+        }
+        let Some(reports) = check("external_images", &[(glb, None)]) else {
+            return;
+        };
+        let r = &reports[0];
+        assert_eq!(
+            (r["errors"].as_u64(), r["warnings"].as_u64()),
+            (Some(0), Some(0)),
+            "{r}"
+        );
+        // The validator read both files and saw the images in them.
+        let resources = r["resources"].as_array().unwrap();
+        assert_eq!(resources.len(), 2, "{r}");
+        assert!(resources.iter().all(|x| x["image"]["width"] == 4), "{r}");
+    }
+}

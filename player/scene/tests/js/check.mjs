@@ -47,7 +47,19 @@ for (const line of lines) {
   const out = { glb };
   try {
     const data = new Uint8Array(fs.readFileSync(glb));
-    const report = await validator.validateBytes(data, { uri: path.basename(glb), maxIssues: 20 });
+    // Files the GLB names (external images) are read from its folder, so
+    // the validator checks them too.
+    const externalResourceFunction = (uri) =>
+      new Promise((resolve, reject) => {
+        fs.readFile(path.join(path.dirname(glb), decodeURIComponent(uri)), (err, bytes) =>
+          err ? reject(err.toString()) : resolve(new Uint8Array(bytes)));
+      });
+    const report = await validator.validateBytes(data, { uri: path.basename(glb), maxIssues: 20, externalResourceFunction });
+    out.infos = report.issues.numInfos;
+    out.codes = [...new Set(report.issues.messages.map((m) => m.code))];
+    if (report.info && report.info.resources) {
+      out.resources = report.info.resources.filter((r) => r.storage === 'external').map((r) => ({ uri: r.uri, mimeType: r.mimeType ?? null, image: r.image ?? null }));
+    }
     out.errors = report.issues.numErrors;
     out.warnings = report.issues.numWarnings;
     out.messages = report.issues.messages.filter((m) => m.severity <= 1).slice(0, 5).map((m) => `${m.code} ${m.pointer ?? ''}: ${m.message}`);
