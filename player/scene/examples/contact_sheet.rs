@@ -8,6 +8,9 @@
 //! cargo run --release -p vrml-gltf --example contact_sheet -- docs/scene-contact-sheet.png FILE.wrl...
 //! ```
 //!
+//! With `CONTACT_SHEET_FONT=/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf`
+//! in the environment, `Text` nodes are drawn with that font.
+//!
 //! What the software renderer cannot show is approximated: per-vertex
 //! colours become the mesh's mean colour, lines and points are left out,
 //! and every surface is lit (unlit materials too).
@@ -55,7 +58,16 @@ fn render(path: &Path, options: &RenderOptions) -> Result<Image, Box<dyn std::er
     let dir = path.parent().unwrap_or(Path::new(".")).to_owned();
     // An example may read beside the file; facekit reads through its confined reader.
     let mut loader = |url: &str| std::fs::read(dir.join(url)).map_err(|e| e.to_string());
-    let export = vrml_gltf::export_glb(&scene, &vrml_gltf::ExportOptions::default(), &mut loader)?;
+    // Text is drawn with the font CONTACT_SHEET_FONT names, if any.
+    let font = match std::env::var_os("CONTACT_SHEET_FONT") {
+        Some(path) => Some(std::fs::read(path)?.into()),
+        None => None,
+    };
+    let export_options = vrml_gltf::ExportOptions {
+        font,
+        ..vrml_gltf::ExportOptions::default()
+    };
+    let export = vrml_gltf::export_glb(&scene, &export_options, &mut loader)?;
     let (model, textures) = model_of_glb(&export.bytes)?;
     if model.meshes.is_empty() {
         return Err("no triangle meshes".into());

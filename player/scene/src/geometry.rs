@@ -21,12 +21,14 @@ pub(crate) struct GeometryCtx<'a> {
     /// Most vertices one node may make.
     pub max_vertices: usize,
     /// Keep the polygons beside the triangles (an interpolator animates the
-    /// node's points, normals or colours).
+    /// node's points or normals).
     pub keep_mesh: bool,
+    /// The font Text is drawn with, if one was given.
+    pub font: Option<&'a [u8]>,
 }
 
 impl GeometryCtx<'_> {
-    fn budget(&self, id: NodeId, wanted: u128) -> Result<(), ExportError> {
+    pub(crate) fn budget(&self, id: NodeId, wanted: u128) -> Result<(), ExportError> {
         if wanted > self.max_vertices as u128 {
             return Err(ExportError::Budget {
                 what: "vertices",
@@ -56,13 +58,19 @@ pub(crate) fn build(
         "Sphere" => sphere(cx, n),
         "Cylinder" => cylinder(cx, n),
         "Cone" => cone(cx, n),
-        "Text" => {
-            warnings.push(format!(
-                "{}: Text is left out (no font to draw it with)",
-                label(cx.scene, id)
-            ));
-            return Ok(None);
-        }
+        "Text" => match cx.font {
+            Some(font) => match crate::text::text(cx, id, n, font, warnings)? {
+                Some(p) => p,
+                None => return Ok(None),
+            },
+            None => {
+                warnings.push(format!(
+                    "{}: Text is left out (no font given to draw it with: ExportOptions::font, facekit convert --font)",
+                    label(cx.scene, id)
+                ));
+                return Ok(None);
+            }
+        },
         other => {
             warnings.push(format!(
                 "{}: the geometry node {other} is not converted",
@@ -772,6 +780,7 @@ mod tests {
             segments: 16,
             max_vertices: 1 << 20,
             keep_mesh: false,
+            font: None,
         };
         let mut w = Vec::new();
         let g = node(scene.node(scene.roots[0]), "geometry").unwrap();
@@ -827,6 +836,7 @@ mod tests {
                 segments: 16,
                 max_vertices: 1 << 20,
                 keep_mesh: false,
+                font: None,
             },
             &SceneNode {
                 type_name: "Sphere".into(),

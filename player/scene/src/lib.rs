@@ -25,7 +25,10 @@
 //!   counter-clockwise seen from above on the round ones), `ElevationGrid`,
 //!   `Extrusion` (spine-aligned cross-section planes, `scale`, `orientation`,
 //!   caps), `IndexedLineSet` (glTF lines) and `PointSet` (glTF points).
-//!   `Text` is a warning (no font).
+//!   `Text` drawn with the font [`ExportOptions::font`] gives (glyph
+//!   outlines triangulated, `FontStyle` size, spacing and justification,
+//!   `length` and `maxExtent`; the `text` module says what is
+//!   approximated), a warning without one.
 //! - Appearance ([`material`] documents the mapping): `Material` as
 //!   metallic-roughness: `diffuseColor` the base colour, `transparency` its
 //!   alpha (blended), `emissiveColor` emissive, `shininess` roughness
@@ -82,6 +85,7 @@ mod glb;
 pub mod material;
 mod mesh;
 pub mod morph;
+mod text;
 
 use std::collections::HashMap;
 
@@ -145,6 +149,10 @@ pub struct ExportOptions {
     /// [`material::safe_file_prefix`]) and handed back in
     /// [`Export::images`] for the caller to write beside the GLB.
     pub external_images: Option<String>,
+    /// A TrueType or OpenType font's bytes to draw `Text` with (every
+    /// `family` and `style` alike); without one, Text is left out with a
+    /// warning.
+    pub font: Option<std::sync::Arc<[u8]>>,
 }
 
 impl Default for ExportOptions {
@@ -154,6 +162,7 @@ impl Default for ExportOptions {
             budgets: Budgets::default(),
             lod: LodLevels::Finest,
             external_images: None,
+            font: None,
         }
     }
 }
@@ -864,6 +873,7 @@ impl Exporter<'_> {
             segments: self.options.segments,
             max_vertices: left,
             keep_mesh: animated,
+            font: self.options.font.as_deref(),
         };
         let mut warnings = Vec::new();
         let built = geometry::build(&cx, g, &mut warnings);

@@ -928,3 +928,92 @@ mod options {
         assert!(resources.iter().all(|x| x["image"]["width"] == 4), "{r}");
     }
 }
+
+mod text {
+    use super::*;
+
+    /// DejaVu Sans from Debian's fonts-dejavu-core (scripts/install-test-deps).
+    fn dejavu(test: &str) -> Option<std::sync::Arc<[u8]>> {
+        let path = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+        match std::fs::read(path) {
+            Ok(b) => Some(b.into()),
+            Err(e) => {
+                support::skip_or_fail(
+                    test,
+                    &format!("{path}: {e} (run scripts/install-test-deps)"),
+                    support::in_ci(),
+                );
+                None
+            }
+        }
+    }
+
+    /// Text drawn with a real font: triangles, laid out by FontStyle (size,
+    /// spacing, justify MIDDLE MIDDLE: centred on the origin), textured by
+    /// the standard's rule, and the validator passes.
+    #[test]
+    fn text_is_drawn_with_the_font_given() {
+        let Some(font) = dejavu("text_is_drawn_with_the_font_given") else {
+            return;
+        };
+        let text = "#VRML V2.0 utf8\n\
+            Shape { appearance Appearance { material Material { } texture PixelTexture { image 1 1 3 0xFF0000 } }\n\
+              geometry Text { string [ \"Hello\" \"VRML 97\" ] fontStyle FontStyle { size 2 spacing 1.5 justify [ \"MIDDLE\" \"MIDDLE\" ] } } }\n\
+            Transform { translation 0 -5 0 children Shape { geometry Text { string \"wide\" maxExtent 1 } } }\n";
+        let scene = vrml_parser::parse(text, "text.wrl")
+            .unwrap()
+            .scene()
+            .unwrap();
+        let options = ExportOptions {
+            font: Some(font),
+            ..ExportOptions::default()
+        };
+        let done = export_glb(&scene, &options, &mut NoTextures).unwrap();
+        assert!(
+            !done.warnings.iter().any(|w| w.contains("Text")),
+            "{:?}",
+            done.warnings
+        );
+        assert_eq!(done.summary.meshes, 2);
+        assert!(done.summary.triangles > 200, "{:?}", done.summary);
+        let json = glb_json(&done.bytes);
+        let bounds = |mesh: usize| {
+            let p = json["meshes"][mesh]["primitives"][0]["attributes"]["POSITION"]
+                .as_u64()
+                .unwrap() as usize;
+            let a = &json["accessors"][p];
+            let v = |k: &str, i: usize| a[k][i].as_f64().unwrap();
+            (
+                [v("min", 0), v("min", 1), v("min", 2)],
+                [v("max", 0), v("max", 1), v("max", 2)],
+            )
+        };
+        let (lo, hi) = bounds(0);
+        // Centred: in x by the lines' advance widths (side bearings in, so
+        // the ink is off by less than a bearing); in y by the line boxes
+        // (ascent to descent, 2 high at size 2): the block is 3 + 2 high,
+        // so the second line's baseline is at -2.5, where "VRML 97" (no
+        // descenders) stands. Flat at z = 0.
+        assert!((lo[0] + hi[0]).abs() < 0.2, "{lo:?} {hi:?}");
+        assert!((lo[1] + 2.5).abs() < 0.05, "{lo:?} {hi:?}");
+        assert!(hi[1] > 1.5 && hi[1] < 2.1, "{lo:?} {hi:?}");
+        assert_eq!((lo[2], hi[2]), (0.0, 0.0));
+        // "VRML 97" at size 2 is wider than 6.
+        assert!(hi[0] - lo[0] > 6.0, "{lo:?} {hi:?}");
+        assert!(json["meshes"][0]["primitives"][0]["attributes"]["TEXCOORD_0"].is_u64());
+        // maxExtent 1 squeezes "wide" (about 2.3 wide at size 1) to 1.
+        let (lo, hi) = bounds(1);
+        assert!(
+            hi[0] - lo[0] <= 1.0 + 1e-4 && hi[0] - lo[0] > 0.9,
+            "{lo:?} {hi:?}"
+        );
+        let dir = out_dir("text");
+        let glb = dir.join("text.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        let Some(reports) = check("text", &[(glb, None)]) else {
+            return;
+        };
+        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
+        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+    }
+}
