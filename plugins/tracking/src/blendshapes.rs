@@ -11,6 +11,9 @@
 //! file never names (MediaPipe has no `tongueOut`) is a channel that is not
 //! [present](Channel::present). Weights outside [0, 1] are clamped and
 //! counted ([`TrackReader::clamped`]): ARKit overshoots slightly (1.003).
+//! MediaPipe's head pose, a 4x4 `facialTransformationMatrixes` entry per
+//! face, becomes the head angles ([`pose`]) in Live Link Face's sign
+//! convention, so one mapping turns both into FAPs 48-50.
 //!
 //! ```
 //! use fap_tracking::blendshapes::{CsvFlavour, BlendshapeCsvReader};
@@ -30,6 +33,8 @@
 //! ```
 
 use std::io::BufRead;
+
+pub mod pose;
 
 use crate::arkit::{ARKIT_BLENDSHAPES, ROTATION_KEYS, index_of};
 use crate::read::{Channel, ChannelKind, CsvLines, ReadError, Sample, TrackReader, number, quote};
@@ -82,7 +87,11 @@ pub enum CsvFlavour {
     /// Any other CSV with a header of blendshape names (ARKit, MediaPipe):
     /// the time from a `time`/`timestamp` column (seconds),
     /// `timestamp_ms`/`timestampMs` (milliseconds), `Timecode`, or the
-    /// frame's index at the given frame rate.
+    /// frame's index at the given frame rate. The head pose comes from
+    /// angle columns (`head_yaw` ...) or from a transformation matrix's
+    /// cells `m00` ... `m22` (`m{row}{column}`; MediaPipe's
+    /// `facialTransformationMatrixes` written out, [`pose`]; `m03` ...
+    /// `m33`, the translation and bottom row, are read past).
     Generic,
 }
 
@@ -143,6 +152,18 @@ pub struct BlendshapeCsvReader<R> {
     last_time_us: i64,
     index: u64,
     clamped: usize,
+    /// The columns `m00` ... `m22` of a head pose matrix, when the header
+    /// has them (`cells[row][column]`).
+    matrix: Option<[[usize; 3]; 3]>,
+}
+
+/// `m{row}{column}` (rows and columns 0..=3): a cell of a head pose matrix.
+fn matrix_cell(lower: &str) -> Option<(usize, usize)> {
+    let rest = lower.strip_prefix('m')?.as_bytes();
+    match rest {
+        [r @ b'0'..=b'3', c @ b'0'..=b'3'] => Some((usize::from(r - b'0'), usize::from(c - b'0'))),
+        _ => None,
+    }
 }
 
 impl<R: BufRead> BlendshapeCsvReader<R> {
@@ -156,6 +177,8 @@ impl<R: BufRead> BlendshapeCsvReader<R> {
         let mut channels = arkit_channels();
         let mut columns = vec![None; channels.len()];
         let mut time = None;
+        let mut cells = [[None; 3]; 3];
+        let mut any_cell = None;
         let width;
         {
             let fields = lines.fields();
@@ -177,6 +200,20 @@ impl<R: BufRead> BlendshapeCsvReader<R> {
                     continue;
                 }
                 if IGNORED.contains(&lower.as_str()) {
+                    continue;
+                }
+                if let Some((r, c)) = matrix_cell(&lower) {
+                    any_cell.get_or_insert(f.column);
+                    // The translation column and the bottom row move no
+                    // FAP: read past.
+                    if r < 3 && c < 3 {
+                        if cells[r][c].is_some() {
+                            return Err(
+                                lines.error(f.column, format!("a second {} column", quote(f.text)))
+                            );
+                        }
+                        cells[r][c] = Some(i);
+                    }
                     continue;
                 }
                 match channel_of(f.text) {
@@ -207,8 +244,39 @@ impl<R: BufRead> BlendshapeCsvReader<R> {
                 "no blendshape column (eyeBlinkLeft ... tongueOut) in the header",
             ));
         }
-        for (c, col) in channels.iter_mut().zip(&columns) {
-            c.present = col.is_some();
+        let matrix = match any_cell {
+            None => None,
+            Some(column) => {
+                if let Some(head) = columns[52..55].iter().flatten().next() {
+                    let name = lines.fields()[*head].text.to_string();
+                    let at = lines.fields()[*head].column;
+                    return Err(lines.error(
+                        at,
+                        format!(
+                            "{} beside a head pose matrix (m00 ... m22): give the head pose once",
+                            quote(&name)
+                        ),
+                    ));
+                }
+                let mut m = [[0; 3]; 3];
+                for (r, row) in cells.iter().enumerate() {
+                    for (c, cell) in row.iter().enumerate() {
+                        m[r][c] = cell.ok_or_else(|| {
+                            lines.error(
+                                column,
+                                format!(
+                                    "a head pose matrix without its m{r}{c} column: expected m00 ... m22 (m{{row}}{{column}})"
+                                ),
+                            )
+                        })?;
+                    }
+                }
+                Some(m)
+            }
+        };
+        for ((k, c), col) in channels.iter_mut().enumerate().zip(&columns) {
+            // The head angles are there when the matrix is.
+            c.present = col.is_some() || (matrix.is_some() && (52..55).contains(&k));
         }
         Ok(BlendshapeCsvReader {
             lines,
@@ -221,6 +289,7 @@ impl<R: BufRead> BlendshapeCsvReader<R> {
             last_time_us: i64::MIN,
             index: 0,
             clamped: 0,
+            matrix,
         })
     }
 }
@@ -301,6 +370,21 @@ impl<R: BufRead + Send> TrackReader for BlendshapeCsvReader<R> {
                 v
             });
         }
+        if let Some(cells) = &self.matrix {
+            let mut m = [[0.0; 4]; 4];
+            for (r, row) in cells.iter().enumerate() {
+                for (c, &i) in row.iter().enumerate() {
+                    m[r][c] = number(lines, &fields[i], "a matrix cell")?;
+                }
+            }
+            let angles = pose::head_angles(&m).map_err(|e| {
+                lines.error(
+                    fields[cells[0][0]].column,
+                    format!("the head pose matrix: {e}"),
+                )
+            })?;
+            values[52..55].copy_from_slice(&angles);
+        }
         self.clamped += clamped;
         self.last_time_us = time_us;
         self.index += 1;
@@ -331,7 +415,15 @@ impl<R: BufRead + Send> TrackReader for BlendshapeCsvReader<R> {
 ///   of faces (the tracker lost the face) is not [good](Sample::good);
 /// - optionally `head`: `{"yaw", "pitch", "roll"}` or `[yaw, pitch, roll]`
 ///   and `eyes`: `{"leftYaw", "leftPitch", "rightYaw", "rightPitch"}`,
-///   radians.
+///   radians;
+/// - or, instead of `head`, MediaPipe's `facialTransformationMatrixes`
+///   (JavaScript) or `facial_transformation_matrixes` (Python), a list of
+///   4x4 matrices, one per face, of which the first is read: a `Matrix`
+///   object `{"rows": 4, "columns": 4, "data": [16 numbers]}` (column-major,
+///   as MediaPipe packs it, unless `"layout": "ROW_MAJOR"`), 4 rows of 4
+///   numbers (`ndarray.tolist()`), or the 16 numbers alone (column-major).
+///   It becomes the head angles ([`pose`]); an empty list (no face found)
+///   makes the frame not good.
 pub struct BlendshapeJsonReader {
     channels: Vec<Channel>,
     samples: std::vec::IntoIter<Sample>,
@@ -562,6 +654,43 @@ impl BlendshapeJsonReader {
                     }
                 }
             }
+            let matrices = [
+                "facialTransformationMatrixes",
+                "facial_transformation_matrixes",
+            ]
+            .iter()
+            .find_map(|key| obj.get(*key).map(|v| (*key, v)));
+            if let Some((key, v)) = matrices {
+                if obj.contains_key("head") {
+                    return Err(json_error(
+                        file,
+                        text,
+                        key,
+                        format!("frame {k}: both \"head\" and {key}: give the head pose once"),
+                    ));
+                }
+                match first_face_matrix(v) {
+                    Ok(Some(m)) => {
+                        let angles = pose::head_angles(&m).map_err(|e| {
+                            json_error(file, text, key, format!("frame {k}: {key}: {e}"))
+                        })?;
+                        for (name, a) in ["head_yaw", "head_pitch", "head_roll"].iter().zip(angles)
+                        {
+                            put(name, &Value::from(f64::from(a)), &mut values, &mut channels)?;
+                        }
+                    }
+                    // MediaPipe found no face in this frame.
+                    Ok(None) => good = false,
+                    Err(message) => {
+                        return Err(json_error(
+                            file,
+                            text,
+                            key,
+                            format!("frame {k}: {key}: {message}"),
+                        ));
+                    }
+                }
+            }
             if let Some(eyes) = obj.get("eyes") {
                 let Value::Object(o) = eyes else {
                     return Err(json_error(
@@ -597,6 +726,67 @@ impl BlendshapeJsonReader {
             clamped,
         })
     }
+}
+
+/// The first face's matrix of a frame's `facialTransformationMatrixes`
+/// (`None`: an empty list, no face found). A face is MediaPipe's
+/// JavaScript `Matrix` (`{"rows": 4, "columns": 4, "data": [16 numbers]}`,
+/// the data column-major as `MatrixData` packs it unless a `"layout":
+/// "ROW_MAJOR"` says otherwise), 4 rows of 4 numbers (Python's
+/// `ndarray.tolist()`), or 16 numbers column-major (the data alone).
+fn first_face_matrix(v: &serde_json::Value) -> Result<Option<pose::Matrix4>, String> {
+    use serde_json::Value;
+    let Value::Array(faces) = v else {
+        return Err("expected a list of matrices, one per face".into());
+    };
+    let Some(face) = faces.first() else {
+        return Ok(None);
+    };
+    let numbers = |list: &[Value]| -> Result<Vec<f64>, String> {
+        list.iter()
+            .map(|x| x.as_f64().ok_or_else(|| "expected numbers".to_string()))
+            .collect()
+    };
+    let m = match face {
+        Value::Object(o) => {
+            for key in ["rows", "columns"] {
+                if let Some(n) = o.get(key)
+                    && n.as_u64() != Some(4)
+                {
+                    return Err(format!("{key}: {n}; expected 4 (a 4x4 matrix)"));
+                }
+            }
+            let layout = match o.get("layout").map(|l| l.as_str()) {
+                None | Some(Some("COLUMN_MAJOR")) => pose::Layout::ColumnMajor,
+                Some(Some("ROW_MAJOR")) => pose::Layout::RowMajor,
+                Some(_) => return Err("layout: expected \"COLUMN_MAJOR\" or \"ROW_MAJOR\"".into()),
+            };
+            let Some(Value::Array(data)) = o.get("data").or_else(|| o.get("packedData")) else {
+                return Err("expected a \"data\" list of 16 numbers".into());
+            };
+            pose::matrix_from_flat(&numbers(data)?, layout)
+        }
+        Value::Array(rows) if rows.first().is_some_and(Value::is_array) => {
+            let mut flat = Vec::with_capacity(16);
+            for row in rows {
+                let Value::Array(row) = row else {
+                    return Err("expected 4 rows of 4 numbers".into());
+                };
+                if row.len() != 4 || rows.len() != 4 {
+                    return Err(format!(
+                        "expected 4 rows of 4 numbers, found {} rows (one of {})",
+                        rows.len(),
+                        row.len()
+                    ));
+                }
+                flat.extend(numbers(row)?);
+            }
+            pose::matrix_from_flat(&flat, pose::Layout::RowMajor)
+        }
+        Value::Array(data) => pose::matrix_from_flat(&numbers(data)?, pose::Layout::ColumnMajor),
+        _ => return Err("expected a matrix per face".into()),
+    };
+    m.map(Some).map_err(|e| e.to_string())
 }
 
 impl TrackReader for BlendshapeJsonReader {

@@ -3,5 +3,6 @@
 mod arkit;
 mod cli;
 mod common;
+mod pose;
 mod readers;
 mod source;
