@@ -10,7 +10,7 @@
 //! loaded as `facekit` loads it, so build it first:
 //!
 //! ```text
-//! cargo build --release -p fap-espeak --lib
+//! cargo build --release -p fap-espeak-plugin
 //! cargo run --release -p facekit-bench --bin serve_load -- [STREAMS] [ROUNDS]
 //! ```
 

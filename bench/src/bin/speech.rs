@@ -15,7 +15,7 @@
 //!    than real time). On every core here (the renderer uses rayon and
 //!    ffmpeg its own threads); `--one-core` pins this too.
 //!
-//! Run: `cargo build --release -p fap-espeak && cargo run --release -p facekit-bench --bin speech`
+//! Run: `cargo build --release -p fap-espeak-plugin && cargo run --release -p facekit-bench --bin speech`
 //! (`-- --quick` for fewer runs). Times are medians over the runs.
 
 use std::path::{Path, PathBuf};
@@ -208,11 +208,11 @@ fn median(v: &mut [Duration]) -> Duration {
 }
 
 /// `libfap_espeak.so` beside this program (where `cargo build --release
-/// -p fap-espeak` puts it), or on `FACEKIT_PLUGIN_PATH`.
+/// -p fap-espeak-plugin` puts it), or on `FACEKIT_PLUGIN_PATH`.
 fn plugin_library() -> Result<PathBuf> {
     fap_plugin_host::SearchPath::from_env()
         .find("fap-espeak")
-        .context("build the plugin first: cargo build --release -p fap-espeak")
+        .context("build the plugin first: cargo build --release -p fap-espeak-plugin")
 }
 
 fn pin_to_cpu0() -> Result<()> {

@@ -18,7 +18,8 @@ fn plugin() {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
         use facekit_test_support::build;
-        build::cargo_build_library(
+        build::cargo_build_plugin(
+            "fap-espeak-plugin",
             "fap-espeak",
             &["--lib"],
             &build::profile_dir(),

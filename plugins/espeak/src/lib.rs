@@ -210,8 +210,6 @@ impl FapSource for EspeakPlugin {
     }
 }
 
-fap_plugin::export_fap_source!(EspeakPlugin);
-
 /// A [`Phonemiser`] over espeak-ng (`espeak_TextToPhonemes`): each word
 /// becomes the IPA phonemes the voice would say, stress marks left out.
 #[derive(Clone, Debug, PartialEq, Eq)]

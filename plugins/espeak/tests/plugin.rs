@@ -17,7 +17,8 @@ fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
         use facekit_test_support::build;
-        let lib = build::cargo_build_library(
+        let lib = build::cargo_build_plugin(
+            "fap-espeak-plugin",
             "fap-espeak",
             &["--lib"],
             &build::profile_dir(),

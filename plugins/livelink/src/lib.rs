@@ -273,7 +273,3 @@ impl FapSource for LiveLinkPlugin {
     }
 }
 
-// Behind a feature (on by default) so that a binary linking this crate
-// beside another plugin crate can leave the entry symbol out (ABI.md §9).
-#[cfg(feature = "plugin")]
-fap_plugin::export_fap_source!(LiveLinkPlugin);

@@ -54,8 +54,9 @@ pub fn poll_until(r: &mut Receiver, datagrams: u64) -> Vec<Received> {
     }
 }
 
-/// Builds the plugin's `cdylib` (`liblivelink.so`: the library is named
-/// `livelink` so that `--source livelink` finds it) with the cargo running
+/// Builds the plugin's `cdylib` (`liblivelink.so`, package
+/// `fap-livelink-plugin`: named `livelink` so that `--source livelink`
+/// finds it) with the cargo running
 /// these tests, into the same target directory, once.
 pub fn plugin_library() -> &'static std::path::Path {
     use std::path::PathBuf;
@@ -63,7 +64,7 @@ pub fn plugin_library() -> &'static std::path::Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
         let profile_dir = facekit_test_support::build::profile_dir();
-        build(&["-p", "fap-livelink", "--lib"], &profile_dir);
+        build(&["-p", "fap-livelink-plugin"], &profile_dir);
         let lib = profile_dir.join(fap_plugin_host::library_file_name("livelink"));
         assert!(lib.is_file(), "{} was not built", lib.display());
         lib

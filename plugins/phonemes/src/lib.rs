@@ -105,28 +105,14 @@ fn io_error(path: &Path, e: std::io::Error) -> SourceError {
     ))
 }
 
-/// Opens `path` as the configuration's rules say: a regular file (not a
-/// device or a pipe, which could be read without end) of at most
-/// [`MAX_INPUT_BYTES`]; the reader stops at that many bytes even if the
-/// file grows. Returns the reader at the start and the file's first bytes.
+/// Opens `path` as the configuration's rules say
+/// ([`fap_plugin::open_config_file`]: a regular file of at most
+/// [`MAX_INPUT_BYTES`], read no further even if it grows). Returns the
+/// reader at the start and the file's first bytes.
 fn open_bounded(path: &Path) -> Result<(impl Read + Seek + Send + 'static, String), SourceError> {
-    let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
-    if !meta.is_file() {
-        return Err(io_error(
-            path,
-            std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"),
-        ));
-    }
-    if meta.len() > MAX_INPUT_BYTES {
-        return Err(io_error(
-            path,
-            std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!("larger than the {MAX_INPUT_BYTES} bytes a phoneme file may have"),
-            ),
-        ));
-    }
-    let mut file = File::open(path).map_err(|e| io_error(path, e))?;
+    let mut file = fap_plugin::open_config_file(path, MAX_INPUT_BYTES, "a phoneme file")
+        .map_err(|e| io_error(path, e))?
+        .into_inner();
     let mut head = Vec::new();
     (&mut file)
         .take(HEAD_BYTES)

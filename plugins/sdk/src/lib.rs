@@ -122,6 +122,51 @@ pub trait Plugin: FapSource + Sized + 'static {
     fn new(config_json: &str) -> Result<Self, SourceError>;
 }
 
+/// Opens a file a plugin's configuration names, by the rule every facekit
+/// plugin keeps: a regular file (never a device, a pipe or a folder, which
+/// could be read without end) of at most `max_bytes`; the reader stops at
+/// `max_bytes` even if the file grows after the check. Errors say what was
+/// wrong with `what` the file is ("a phoneme file") but not the path: the
+/// caller names it in its own error type.
+///
+/// ```
+/// let dir = std::env::temp_dir();
+/// let err = fap_plugin::open_config_file(&dir, 1 << 20, "a phoneme file").unwrap_err();
+/// assert_eq!(err.to_string(), "not a regular file: a phoneme file was expected");
+/// ```
+pub fn open_config_file(
+    path: &std::path::Path,
+    max_bytes: u64,
+    what: &str,
+) -> std::io::Result<std::io::Take<std::fs::File>> {
+    use std::io::{Error, ErrorKind, Read};
+    let check = |meta: std::fs::Metadata| {
+        if !meta.is_file() {
+            return Err(Error::new(
+                ErrorKind::InvalidInput,
+                format!("not a regular file: {what} was expected"),
+            ));
+        }
+        if meta.len() > max_bytes {
+            return Err(Error::new(
+                ErrorKind::InvalidData,
+                format!(
+                    "{} bytes, larger than the {max_bytes} bytes {what} may have",
+                    meta.len()
+                ),
+            ));
+        }
+        Ok(())
+    };
+    // Checked before opening, because opening a pipe blocks until someone
+    // writes to it; and again on the opened file, which may not be the
+    // one checked if the path was swapped in between.
+    check(std::fs::metadata(path)?)?;
+    let file = std::fs::File::open(path)?;
+    check(file.metadata()?)?;
+    Ok(file.take(max_bytes))
+}
+
 /// Reads a configuration with serde. Errors (syntax, unknown fields with
 /// `#[serde(deny_unknown_fields)]`, wrong types, missing fields) become
 /// [`SourceError::InvalidConfig`] with serde's message, which names the line
@@ -696,6 +741,43 @@ mod shims {
 mod tests {
     use super::*;
     use std::sync::Mutex;
+
+    #[test]
+    fn config_files_are_regular_and_bounded() {
+        use std::io::Read;
+        let dir = std::env::temp_dir().join(format!("fap-plugin-config-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let small = dir.join("small.txt");
+        std::fs::write(&small, "0123456789").unwrap();
+        let mut text = String::new();
+        open_config_file(&small, 10, "a note")
+            .unwrap()
+            .read_to_string(&mut text)
+            .unwrap();
+        assert_eq!(text, "0123456789");
+        let e = open_config_file(&small, 9, "a note").unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::InvalidData);
+        assert_eq!(
+            e.to_string(),
+            "10 bytes, larger than the 9 bytes a note may have"
+        );
+        // A folder and a device (which could be read without end) are refused
+        // before anything is read; a missing file keeps its own error.
+        for p in [dir.clone(), std::path::PathBuf::from("/dev/zero")] {
+            if p.exists() {
+                let e = open_config_file(&p, 1 << 20, "a note").unwrap_err();
+                assert_eq!(
+                    e.kind(),
+                    std::io::ErrorKind::InvalidInput,
+                    "{}",
+                    p.display()
+                );
+            }
+        }
+        let e = open_config_file(&dir.join("missing"), 10, "a note").unwrap_err();
+        assert_eq!(e.kind(), std::io::ErrorKind::NotFound);
+        std::fs::remove_dir_all(&dir).unwrap();
+    }
 
     /// A host as the tests see it: remembers errors and log lines.
     #[derive(Default)]

@@ -280,14 +280,13 @@ impl Config {
 }
 
 fn read_transcript(path: &Path) -> Result<String, SpeechSyncError> {
-    let meta = std::fs::metadata(path).map_err(|e| SpeechSyncError::Io(path.into(), e))?;
-    if !meta.is_file() || meta.len() > MAX_TRANSCRIPT_BYTES as u64 {
-        return Err(SpeechSyncError::Config(format!(
-            "{}: a regular text file of at most {MAX_TRANSCRIPT_BYTES} bytes was expected",
-            path.display()
-        )));
-    }
-    let bytes = std::fs::read(path).map_err(|e| SpeechSyncError::Io(path.into(), e))?;
+    let mut bytes = Vec::new();
+    std::io::Read::read_to_end(
+        &mut fap_plugin::open_config_file(path, MAX_TRANSCRIPT_BYTES as u64, "a transcript")
+            .map_err(|e| SpeechSyncError::Io(path.into(), e))?,
+        &mut bytes,
+    )
+    .map_err(|e| SpeechSyncError::Io(path.into(), e))?;
     String::from_utf8(bytes).map_err(|e| {
         SpeechSyncError::Config(format!(
             "{}: byte {}: UTF-8 text was expected",

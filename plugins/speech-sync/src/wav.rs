@@ -72,17 +72,8 @@ impl Speech {
             path: path.into(),
             what,
         };
-        let meta = std::fs::metadata(path).map_err(|e| file_error(e.to_string()))?;
-        if !meta.is_file() {
-            return Err(file_error("a regular WAV file was expected".into()));
-        }
-        if meta.len() > MAX_WAV_BYTES {
-            return Err(file_error(format!(
-                "{} bytes: at most {MAX_WAV_BYTES} were expected",
-                meta.len()
-            )));
-        }
-        let file = std::fs::File::open(path).map_err(|e| file_error(e.to_string()))?;
+        let file = fap_plugin::open_config_file(path, MAX_WAV_BYTES, "a WAV file")
+            .map_err(|e| file_error(e.to_string()))?;
         Speech::from_reader(std::io::BufReader::new(file), path)
     }
 

@@ -7,7 +7,6 @@
 //! one copy only.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 use std::sync::OnceLock;
 
 use fap_plugin::{Audio, FapSource, Pull};
@@ -17,19 +16,13 @@ use fap_plugin::{Audio, FapSource, Pull};
 fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        let profile = facekit_test_support::build::profile_dir();
-        let mut cmd = Command::new(env!("CARGO"));
-        cmd.args(["build", "--quiet", "-p", "fap-speech-sync-plugin"])
-            .env("CARGO_TARGET_DIR", profile.parent().expect("target dir"))
-            .current_dir(env!("CARGO_MANIFEST_DIR"));
-        let name = profile.file_name().and_then(|p| p.to_str()).unwrap();
-        if name != "debug" {
-            cmd.args(["--profile", name]);
-        }
-        assert!(cmd.status().expect("cargo runs").success());
-        let lib = profile.join(fap_plugin_host::library_file_name("fap-speech-sync"));
-        assert!(lib.is_file(), "{} was not built", lib.display());
-        lib
+        facekit_test_support::build::cargo_build_plugin(
+            "fap-speech-sync-plugin",
+            "fap-speech-sync",
+            &[],
+            &facekit_test_support::build::profile_dir(),
+            Path::new(env!("CARGO_MANIFEST_DIR")),
+        )
     })
 }
 

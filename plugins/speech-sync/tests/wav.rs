@@ -67,7 +67,11 @@ fn bad_wavs_are_typed_errors_saying_what_was_expected() {
         Err(WavError::Format { .. })
     ));
     match Speech::read(&dir) {
-        Err(e @ WavError::File { .. }) => assert!(e.to_string().contains("regular WAV file")),
+        Err(e @ WavError::File { .. }) => assert!(
+            e.to_string()
+                .contains("not a regular file: a WAV file was expected"),
+            "{e}"
+        ),
         other => panic!("{other:?}"),
     }
     assert!(matches!(

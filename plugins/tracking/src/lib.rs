@@ -40,9 +40,9 @@
 //! - `fps`: the rate of files without times (default 30); for OpenFace it
 //!   replaces the `timestamp` column.
 //!
-//! The `plugin` feature (default) exports the plugin's entry symbol; a
-//! crate that builds its own plugin on this library (fap-livelink) uses it
-//! with `default-features = false`.
+//! The plugin library (`libfap_tracking.so`, [`TrackingPlugin`] behind the
+//! plugin ABI) is built by the package `fap-tracking-plugin`; this crate has
+//! no entry symbol, so other plugins and programs link it freely.
 //!
 //! When it starts, the plugin logs a summary of the file
 //! ([`cleanup::ChannelSummary`]): frames, duration and rate, values
@@ -147,30 +147,12 @@ fn io_error(path: &Path, e: std::io::Error) -> SourceError {
     ))
 }
 
-/// Opens `path` as the configuration's rules say: a regular file (not a
-/// device or a pipe, which could be read without end) of at most
-/// [`MAX_INPUT_BYTES`]; the reader stops at that many bytes even if the
-/// file grows.
+/// Opens `path` as the configuration's rules say
+/// ([`fap_plugin::open_config_file`]: a regular file of at most
+/// [`MAX_INPUT_BYTES`], read no further even if it grows).
 fn open_bounded(path: &Path) -> Result<std::io::Take<File>, SourceError> {
-    let meta = std::fs::metadata(path).map_err(|e| io_error(path, e))?;
-    if !meta.is_file() {
-        return Err(io_error(
-            path,
-            std::io::Error::new(std::io::ErrorKind::InvalidInput, "not a regular file"),
-        ));
-    }
-    if meta.len() > MAX_INPUT_BYTES {
-        return Err(io_error(
-            path,
-            std::io::Error::new(
-                std::io::ErrorKind::InvalidData,
-                format!("larger than the {MAX_INPUT_BYTES} bytes a tracking file may have"),
-            ),
-        ));
-    }
-    Ok(File::open(path)
-        .map_err(|e| io_error(path, e))?
-        .take(MAX_INPUT_BYTES))
+    fap_plugin::open_config_file(path, MAX_INPUT_BYTES, "a tracking file")
+        .map_err(|e| io_error(path, e))
 }
 
 fn mapping_error(e: mapping::MappingError) -> SourceError {
@@ -316,8 +298,3 @@ impl FapSource for TrackingPlugin {
         self.source.seek(time_us)
     }
 }
-
-// The entry symbol only with the `plugin` feature (on by default): another
-// plugin library that uses this crate would otherwise export two.
-#[cfg(feature = "plugin")]
-fap_plugin::export_fap_source!(TrackingPlugin);

@@ -87,20 +87,13 @@ pub(crate) fn read_mapping(path: &Path) -> Result<String, MappingError> {
         file: path.display().to_string(),
         source,
     };
-    let meta = std::fs::metadata(path).map_err(io)?;
-    if !meta.is_file() {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::InvalidInput,
-            "not a regular file",
-        )));
-    }
-    if meta.len() > MAX_MAPPING_BYTES {
-        return Err(io(std::io::Error::new(
-            std::io::ErrorKind::InvalidData,
-            format!("larger than the {MAX_MAPPING_BYTES} bytes a mapping may have"),
-        )));
-    }
-    std::fs::read_to_string(path).map_err(io)
+    let mut text = String::new();
+    std::io::Read::read_to_string(
+        &mut fap_plugin::open_config_file(path, MAX_MAPPING_BYTES, "a mapping file").map_err(io)?,
+        &mut text,
+    )
+    .map_err(io)?;
+    Ok(text)
 }
 
 /// A FAP number a mapping may drive: a low-level FAP, 3..=68.

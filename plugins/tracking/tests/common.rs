@@ -52,7 +52,8 @@ pub fn plugin_library() -> &'static Path {
     static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
     BUILT.get_or_init(|| {
         use facekit_test_support::build;
-        let lib = build::cargo_build_library(
+        let lib = build::cargo_build_plugin(
+            "fap-tracking-plugin",
             "fap-tracking",
             &["--lib"],
             &build::profile_dir(),

@@ -42,6 +42,20 @@ pub fn cargo_build_library(
     profile_dir: &Path,
     manifest_dir: &Path,
 ) -> PathBuf {
+    cargo_build_plugin(package, package, extra, profile_dir, manifest_dir)
+}
+
+/// [`cargo_build_library`] for a plugin whose library is built by a package
+/// of another name (`fap-espeak-plugin` builds `libfap_espeak.so`): runs
+/// `cargo build --quiet -p <package> <extra>` and returns
+/// `profile_dir/<library_file_name(library)>`, which must then exist.
+pub fn cargo_build_plugin(
+    package: &str,
+    library: &str,
+    extra: &[&str],
+    profile_dir: &Path,
+    manifest_dir: &Path,
+) -> PathBuf {
     let mut cmd = Command::new(env!("CARGO"));
     cmd.args(["build", "--quiet", "-p", package])
         .args(extra)
@@ -62,7 +76,7 @@ pub fn cargo_build_library(
         status.success(),
         "cargo build -p {package} failed: {status}"
     );
-    let lib = profile_dir.join(library_file_name(package));
+    let lib = profile_dir.join(library_file_name(library));
     assert!(lib.is_file(), "{} was not built", lib.display());
     lib
 }
