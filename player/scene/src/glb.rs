@@ -26,6 +26,7 @@ pub(crate) struct Doc {
     pub cameras: Vec<Value>,
     pub lights: Vec<Value>,
     pub animations: Vec<Value>,
+    pub skins: Vec<Value>,
     pub extensions_used: std::collections::BTreeSet<&'static str>,
 }
 

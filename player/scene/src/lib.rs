@@ -63,6 +63,11 @@
 //!   one to a `Color` node (SFColor to MFColor), so per-vertex colours
 //!   never move. What a Script or a ScalarInterpolator drives is reported,
 //!   not run.
+//! - H-Anim (X3D's HAnim nodes): the humanoid, joints and sites as nodes
+//!   (their interpolators as channels), segments as groups, displacers as
+//!   morph targets named after them, and a humanoid whose joints weigh its
+//!   `skinCoord` (`skinCoordIndex`/`skinCoordWeight`) as a glTF skin
+//!   (the `skin` module says how the bind pose is kept).
 //!
 //! # Example
 //! ```
@@ -85,6 +90,7 @@ mod glb;
 pub mod material;
 mod mesh;
 pub mod morph;
+mod skin;
 mod text;
 
 use std::collections::HashMap;
@@ -114,7 +120,11 @@ pub struct Budgets {
 impl Default for Budgets {
     fn default() -> Budgets {
         Budgets {
-            max_nodes: 1 << 22,
+            // 2^18, as many Shapes as the face importer places: each glTF
+            // node is built as a JSON value (over a kilobyte while the
+            // document is made), so 2^22 let a 1.3 KB USE doubling chain
+            // take 3.6 GB and a minute before the budget spoke.
+            max_nodes: 1 << 18,
             max_vertices: 1 << 25,
             max_bytes: 2 << 30,
             max_depth: 512,
@@ -298,6 +308,10 @@ pub(crate) struct Placed {
     pub outer: usize,
     pub scale: usize,
     pub center: Vec3,
+    /// The innermost node (its children's parent) and its world matrix
+    /// as the file places it: a joint of a glTF skin.
+    pub inner: usize,
+    pub world: Mat4,
 }
 
 /// The accessors of one geometry node, written once however many Shapes use it.
@@ -314,6 +328,8 @@ struct Written {
     targets: Vec<Value>,
     target_names: Vec<String>,
     morph: Option<NodeId>,
+    /// The skinned Coordinate (a humanoid's `skinCoord`) its points are.
+    skin: Option<NodeId>,
 }
 
 pub(crate) struct Exporter<'a> {
@@ -344,6 +360,12 @@ pub(crate) struct Exporter<'a> {
     /// The HAnimDisplacers that move each Coordinate node (a segment's `coord`, or the
     /// humanoid's `skinCoord` for the displacers of its joints).
     pub coord_displacers: HashMap<NodeId, Vec<NodeId>>,
+    /// Skinned Coordinate node -> its joints and weights.
+    pub(crate) skins: HashMap<NodeId, skin::SkinSource>,
+    /// Skinned Coordinate node -> its glTF skin.
+    pub skin_index: HashMap<NodeId, usize>,
+    /// Nodes placed at the scene's root whatever their VRML parent (skinned meshes).
+    pub extra_roots: Vec<usize>,
     /// Images for files beside the GLB, and their bytes.
     pub images: Vec<ExternalImage>,
     pub external_bytes: usize,
@@ -390,6 +412,9 @@ pub fn export_glb(
         ),
         clocks: animation::clocks(scene),
         material_sources: Vec::new(),
+        skins: HashMap::new(),
+        skin_index: HashMap::new(),
+        extra_roots: Vec::new(),
         images: Vec::new(),
         external_bytes: 0,
         coord_displacers: displacers(scene),
@@ -397,12 +422,18 @@ pub fn export_glb(
         world_info: None,
         reported: Default::default(),
     };
+    let mut skin_warnings = Vec::new();
+    ex.skins = skin::sources(scene, &mut skin_warnings);
+    for w in skin_warnings {
+        ex.warn_once(w);
+    }
     let mut roots = Vec::new();
     for &r in &scene.roots {
         if let Some(n) = ex.node(r, 0, Mat4::IDENTITY)? {
             roots.push(n);
         }
     }
+    roots.append(&mut ex.extra_roots);
     animation::export(&mut ex)?;
     ex.finish(roots)
 }
@@ -490,7 +521,7 @@ impl Exporter<'_> {
             // sites transform like a Transform (same fields), so the joint hierarchy
             // becomes glTF nodes; segments group their geometry; HAnimDisplacers are
             // morph targets of the meshes on the points they move (`displacer_targets`).
-            // The skin is placed in its bind pose (no glTF skin yet).
+            // A skin weighed by its joints is a glTF skin (`skin`), at the scene's root.
             "Transform" | "HAnimHumanoid" | "HAnimJoint" | "HAnimSite" => {
                 self.transform(id, depth, world).map(Some)
             }
@@ -676,6 +707,8 @@ impl Exporter<'_> {
             outer,
             scale: scale_node,
             center: c,
+            inner,
+            world: world * local,
         });
         let ids: Vec<NodeId> = if n.type_name == "HAnimHumanoid" {
             // The skeleton's joints, then the skin's Shapes (in the bind pose).
@@ -759,12 +792,22 @@ impl Exporter<'_> {
         let Some((mesh, written_key)) = mesh else {
             return Ok(None);
         };
+        let geometry = node(self.scene.node(id), "geometry");
+        let skinned = geometry
+            .and_then(|g| self.written.get(&(g, written_key == 1)).cloned().flatten())
+            .and_then(|w| w.skin);
+        let skin = match skinned {
+            Some(coord) => self.skin_of(coord)?,
+            None => None,
+        };
         let mut v = self.named(id);
         v["mesh"] = json!(mesh);
+        if let Some(s) = skin {
+            v["skin"] = json!(s);
+        }
         let at = self.push_node(v, id)?;
         self.mesh_nodes.entry(mesh).or_default().push(at);
         self.summary.placed_meshes += 1;
-        let geometry = node(self.scene.node(id), "geometry");
         if let Some(w) =
             geometry.and_then(|g| self.written.get(&(g, written_key == 1)).cloned().flatten())
         {
@@ -793,6 +836,12 @@ impl Exporter<'_> {
                 }
                 self.summary.bounds = b.map(|(l, h)| (l.to_array(), h.to_array()));
             }
+        }
+        if skin.is_some() {
+            // A skinned mesh's node is a root: glTF ignores its parents'
+            // transforms (the inverse bind matrices hold the humanoid's).
+            self.extra_roots.push(at);
+            return Ok(None);
         }
         Ok(Some(at))
     }
@@ -912,6 +961,12 @@ impl Exporter<'_> {
             attributes["TEXCOORD_0"] = json!(d.vec2(&prim.uvs, Some(glb::ARRAY_BUFFER))?);
         }
         let indices = d.indices(&prim.indices)?;
+        let skinned = match node(self.scene.node(g), "coord") {
+            Some(c) if prim.mode == Mode::Triangles => self
+                .skin_attributes(c, &prim.source_point, &mut attributes)?
+                .then_some(c),
+            _ => None,
+        };
         let (lo, hi) = glb::bounds3(&prim.positions);
         let mut w = Written {
             attributes,
@@ -929,6 +984,7 @@ impl Exporter<'_> {
             targets: Vec::new(),
             target_names: Vec::new(),
             morph: None,
+            skin: skinned,
         };
         self.morph_targets(g, &prim, &mut w)?;
         Ok(Some(w))
@@ -1170,7 +1226,7 @@ impl Exporter<'_> {
         } else {
             json!({"asset": asset, "scene": 0, "scenes": [scene]})
         };
-        let arrays: [(&str, &mut Vec<Value>); 11] = [
+        let arrays: [(&str, &mut Vec<Value>); 12] = [
             ("nodes", &mut d.nodes),
             ("meshes", &mut d.meshes),
             ("materials", &mut d.materials),
@@ -1179,6 +1235,7 @@ impl Exporter<'_> {
             ("samplers", &mut d.samplers),
             ("cameras", &mut d.cameras),
             ("animations", &mut d.animations),
+            ("skins", &mut d.skins),
             ("accessors", &mut d.accessors),
             ("bufferViews", &mut d.buffer_views),
             ("lights", &mut d.lights),

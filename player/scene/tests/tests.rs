@@ -6,6 +6,7 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use facekit_test_support as support;
+use glam::{Mat4, Vec3};
 use serde_json::Value;
 use vrml_gltf::{Budgets, ExportError, ExportOptions, NoTextures, export_glb};
 
@@ -269,6 +270,39 @@ mod fixtures {
             .find(|m| m["extras"]["targetNames"].is_array())
             .unwrap()["extras"]["targetNames"];
         assert_eq!(names[1], "MORPH@1");
+    }
+
+    /// Issue 15's rule "expansion bounded by a budget checked as it grows,
+    /// within a few hundred MB": a 1.3 KB USE doubling chain (2^19 Shapes)
+    /// meets the default node budget, which once let it make 2^22 nodes.
+    #[test]
+    fn the_default_node_budget_stops_a_use_doubling_chain() {
+        let mut text = String::from(
+            "#VRML V2.0 utf8\nDEF L0 Shape { geometry IndexedFaceSet { coord Coordinate { point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2 -1] } }\n",
+        );
+        for i in 1..=19 {
+            text += &format!(
+                "DEF L{i} Group {{ children [ USE L{} USE L{} ] }}\n",
+                i - 1,
+                i - 1
+            );
+        }
+        let scene = vrml_parser::parse(&text, "chain.wrl")
+            .unwrap()
+            .scene()
+            .unwrap();
+        let err = export_glb(&scene, &ExportOptions::default(), &mut NoTextures).unwrap_err();
+        assert!(
+            matches!(
+                err,
+                ExportError::Budget {
+                    what: "glTF nodes",
+                    limit: 262_144,
+                    ..
+                }
+            ),
+            "{err}"
+        );
     }
 
     #[test]
@@ -1011,6 +1045,109 @@ mod text {
         let glb = dir.join("text.glb");
         std::fs::write(&glb, &done.bytes).unwrap();
         let Some(reports) = check("text", &[(glb, None)]) else {
+            return;
+        };
+        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
+        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+    }
+}
+
+mod skinning {
+    use super::*;
+
+    /// A humanoid with skinned coordinates becomes a glTF skin: the
+    /// humanoid and its joints as joints, JOINTS_0/WEIGHTS_0 from the
+    /// joints' skinCoordIndex/skinCoordWeight (each vertex's weights sum to
+    /// 1), inverse bind matrices that put the bind pose where the humanoid
+    /// places it, the skinned node at the scene root; the validator passes.
+    #[test]
+    fn humanoid_skin_becomes_a_gltf_skin() {
+        let done = export_file(&data("skinned.x3d")).unwrap();
+        let json = glb_json(&done.bytes);
+        let bin = glb_bin(&done.bytes);
+        let skins = json["skins"].as_array().expect("a skin");
+        assert_eq!(skins.len(), 1);
+        let skin = &skins[0];
+        let joints: Vec<usize> = skin["joints"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|j| j.as_u64().unwrap() as usize)
+            .collect();
+        assert_eq!(joints.len(), 3, "the humanoid, the shoulder, the elbow");
+        let nodes = json["nodes"].as_array().unwrap();
+        let skinned = nodes
+            .iter()
+            .position(|n| n["skin"] == 0)
+            .expect("a node with the skin");
+        assert!(
+            json["scenes"][0]["nodes"]
+                .as_array()
+                .unwrap()
+                .contains(&Value::from(skinned)),
+            "the skinned node is a root"
+        );
+        let prim =
+            &json["meshes"][nodes[skinned]["mesh"].as_u64().unwrap() as usize]["primitives"][0];
+        let positions = read_floats(
+            &json,
+            bin,
+            prim["attributes"]["POSITION"].as_u64().unwrap() as usize,
+            3,
+        );
+        let weights = read_floats(
+            &json,
+            bin,
+            prim["attributes"]["WEIGHTS_0"].as_u64().unwrap() as usize,
+            4,
+        );
+        let acc = &json["accessors"][prim["attributes"]["JOINTS_0"].as_u64().unwrap() as usize];
+        assert_eq!(acc["componentType"], 5123);
+        let view = &json["bufferViews"][acc["bufferView"].as_u64().unwrap() as usize];
+        let off = view["byteOffset"].as_u64().unwrap() as usize;
+        let slots: Vec<u16> = bin[off..off + 8 * positions.len()]
+            .chunks(2)
+            .map(|c| u16::from_le_bytes([c[0], c[1]]))
+            .collect();
+        for (v, p) in positions.iter().enumerate() {
+            let w = &weights[v];
+            assert!((w.iter().sum::<f32>() - 1.0).abs() < 1e-6, "{w:?}");
+            let s = &slots[v * 4..v * 4 + 4];
+            // Row y = 0: the shoulder (slot 1) alone; y = 1: half each; y = 2: the elbow (slot 2).
+            match p[1] as i32 {
+                0 => assert_eq!((s[0], w[0]), (1, 1.0)),
+                1 => {
+                    assert_eq!((w[0], w[1]), (0.5, 0.5));
+                    assert_eq!([s[0].min(s[1]), s[0].max(s[1])], [1, 2]);
+                }
+                _ => assert_eq!((s[0], w[0]), (2, 1.0)),
+            }
+        }
+        // The elbow sits at the humanoid's translation plus its own: its
+        // inverse bind matrix takes it back to the humanoid's space.
+        let ibm = read_floats(
+            &json,
+            bin,
+            skin["inverseBindMatrices"].as_u64().unwrap() as usize,
+            16,
+        );
+        assert_eq!(ibm[0], Mat4::IDENTITY.to_cols_array().to_vec());
+        assert_eq!(ibm[1], Mat4::IDENTITY.to_cols_array().to_vec());
+        assert_eq!(
+            ibm[2],
+            Mat4::from_translation(Vec3::new(0.0, 0.0, -1.0))
+                .to_cols_array()
+                .to_vec()
+        );
+        // The elbow's rotation channel drives the joint node's ancestor.
+        let channel = &json["animations"][0]["channels"][0]["target"];
+        assert_eq!(channel["path"], "rotation");
+        let elbow = nodes.iter().position(|n| n["name"] == "arm_elbow").unwrap();
+        assert_eq!(channel["node"], elbow);
+        let dir = out_dir("skinning");
+        let glb = dir.join("skinned.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        let Some(reports) = check("skinning", &[(glb, None)]) else {
             return;
         };
         assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
