@@ -59,11 +59,21 @@ pub fn run(command: Command) -> Result<()> {
             model,
             out,
             batch: true,
+            compact,
             ..
-        } => crate::scene::batch(&model, &out),
+        } => match compact.compaction() {
+            Some(_) => Err(crate::fail::usage(
+                "--quantize, --meshopt and --compact are for one GLB, not --batch",
+            )),
+            None => crate::scene::batch(&model, &out),
+        },
         Command::Convert {
-            model, out, morphs, ..
-        } => convert(&model, &out, &morphs),
+            model,
+            out,
+            morphs,
+            compact,
+            ..
+        } => convert(&model, &out, &morphs, compact.compaction()),
         Command::Import(args) => import(args.kind),
         Command::ConvertStream(args) => crate::convert_stream::run(&args),
         Command::Clone(args) => crate::clone::run(&args),
@@ -741,9 +751,19 @@ fn render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
-fn convert(model: &str, out: &str, morphs: &str) -> Result<()> {
+fn convert(
+    model: &str,
+    out: &str,
+    morphs: &str,
+    compaction: Option<facekit_gltf::compact::Compaction>,
+) -> Result<()> {
+    if compaction.is_some() && facekit_io::extension(Path::new(out)).as_deref() != Some("glb") {
+        return Err(crate::fail::usage(format!(
+            "--quantize, --meshopt and --compact write a .glb, not {out}"
+        )));
+    }
     // A plain scene to GLB goes through the scene exporter; face models stay here.
-    if let Some(done) = crate::scene::convert(model, out) {
+    if let Some(done) = crate::scene::convert(model, out, compaction) {
         return done;
     }
     let loaded = load::model(model)?;
@@ -751,8 +771,8 @@ fn convert(model: &str, out: &str, morphs: &str) -> Result<()> {
     if crate::morphs::is_vrm(out) {
         return crate::morphs::write_vrm(&loaded, Path::new(out), morphs);
     }
-    if morphs != "mpeg4" {
-        return crate::morphs::write_glb(&loaded, Path::new(out), morphs);
+    if morphs != "mpeg4" || compaction.is_some() {
+        return crate::morphs::write_glb(&loaded, Path::new(out), morphs, compaction);
     }
     let note = facekit_io::write_model(&loaded.model, &loaded.images, Path::new(out))
         .map_err(load::io_failure)?;

@@ -20,6 +20,7 @@ macro_rules! say {
 mod check;
 mod clone;
 mod commands;
+mod compact;
 mod compose;
 mod convert_stream;
 mod fail;
@@ -102,6 +103,8 @@ pub enum Command {
         /// --out x.glb) drives only the mpeg4 targets, and none is written with arkit/oculus.
         #[arg(long, default_value = "mpeg4", value_parser = morphs::CHOICES)]
         morphs: String,
+        #[command(flatten)]
+        compact: compact::CompactArgs,
     },
     /// Write a FAP stream (.fap, .fba) as ARKit blendshape weights: a Live Link Face CSV take
     /// (OUT.csv) or ARKit-named JSON (OUT.json), for ARKit rigs in Unreal, Unity, three.js.

@@ -113,7 +113,12 @@ pub fn write_vrm(loaded: &LoadedModel, out: &Path, morphs: &str) -> Result<()> {
 
 /// Writes `loaded` to `out` (a `.glb` whose folder is ready) with the
 /// morph targets `morphs` names.
-pub fn write_glb(loaded: &LoadedModel, out: &Path, morphs: &str) -> Result<()> {
+pub fn write_glb(
+    loaded: &LoadedModel,
+    out: &Path,
+    morphs: &str,
+    compaction: Option<facekit_gltf::compact::Compaction>,
+) -> Result<()> {
     if !out
         .extension()
         .is_some_and(|e| e.eq_ignore_ascii_case("glb"))
@@ -159,7 +164,8 @@ pub fn write_glb(loaded: &LoadedModel, out: &Path, morphs: &str) -> Result<()> {
         &options,
     )
     .map_err(|e| fail::runtime(format!("{}: {e}", loaded.label)))?;
-    facekit_io::write_atomically(out, &glb.bytes).map_err(load::io_failure)?;
+    let bytes = crate::compact::apply(&glb.bytes, compaction, &loaded.label)?;
+    facekit_io::write_atomically(out, &bytes).map_err(load::io_failure)?;
     let s = &glb.summary;
     say!(
         "wrote {} ({} meshes, {} vertices, {} morph targets: {morphs})",

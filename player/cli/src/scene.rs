@@ -24,7 +24,11 @@ fn is_vrml(path: &Path) -> bool {
 /// `convert MODEL OUT` for a plain scene: `Some(result)` when OUT is a .glb
 /// and MODEL a VRML file that is not a face model; `None` leaves the file to
 /// the face-model path (face models, and every other input or output).
-pub fn convert(model: &str, out: &str) -> Option<Result<()>> {
+pub fn convert(
+    model: &str,
+    out: &str,
+    compaction: Option<facekit_gltf::compact::Compaction>,
+) -> Option<Result<()>> {
     let (input, output) = (Path::new(model), Path::new(out));
     if !is_vrml(input) || facekit_io::extension(output).as_deref() != Some("glb") {
         return None;
@@ -49,7 +53,10 @@ pub fn convert(model: &str, out: &str) -> Option<Result<()>> {
         for w in done.warnings.iter().filter(|_| !quiet) {
             eprintln!("warning: {model}: {w}");
         }
-        write(output, &done.bytes)?;
+        write(
+            output,
+            &crate::compact::apply(&done.bytes, compaction, model)?,
+        )?;
         say!("{}", note(&done.summary));
         Ok(())
     }))

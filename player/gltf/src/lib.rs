@@ -65,6 +65,7 @@ use serde_json::json;
 
 use player::{Engine, Recording};
 
+pub mod compact;
 pub mod vrm;
 
 /// Why a GLB could not be written.

@@ -3,6 +3,8 @@
 import fs from 'node:fs';
 import { Texture } from 'three';
 import { GLTFLoader } from 'three/examples/jsm/loaders/GLTFLoader.js';
+// Compact GLBs (facekit convert --compact) need it; others load as before.
+import { MeshoptDecoder } from 'three/examples/jsm/libs/meshopt_decoder.module.js';
 
 const file = process.argv[2];
 const bytes = fs.readFileSync(file);
@@ -10,7 +12,7 @@ const buffer = bytes.buffer.slice(bytes.byteOffset, bytes.byteOffset + bytes.byt
 // Node has no image decoder: a loader plugin stands in a blank texture for
 // each glTF texture (the validator checks the image data itself).
 let textures = 0;
-const loader = new GLTFLoader().register(() => ({
+const loader = new GLTFLoader().setMeshoptDecoder(MeshoptDecoder).register(() => ({
   name: 'facekit_blank_textures',
   loadTexture: () => {
     textures += 1;
