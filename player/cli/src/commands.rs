@@ -60,20 +60,22 @@ pub fn run(command: Command) -> Result<()> {
             out,
             batch: true,
             compact,
+            scene,
             ..
         } => match compact.compaction() {
             Some(_) => Err(crate::fail::usage(
                 "--quantize, --meshopt and --compact are for one GLB, not --batch",
             )),
-            None => crate::scene::batch(&model, &out),
+            None => crate::scene::batch(&model, &out, &scene),
         },
         Command::Convert {
             model,
             out,
             morphs,
             compact,
+            scene,
             ..
-        } => convert(&model, &out, &morphs, compact.compaction()),
+        } => convert(&model, &out, &morphs, compact.compaction(), &scene),
         Command::Import(args) => import(args.kind),
         Command::ConvertStream(args) => crate::convert_stream::run(&args),
         Command::Clone(args) => crate::clone::run(&args),
@@ -756,6 +758,7 @@ fn convert(
     out: &str,
     morphs: &str,
     compaction: Option<facekit_gltf::compact::Compaction>,
+    scene: &crate::scene::SceneArgs,
 ) -> Result<()> {
     if compaction.is_some() && facekit_io::extension(Path::new(out)).as_deref() != Some("glb") {
         return Err(crate::fail::usage(format!(
@@ -763,7 +766,7 @@ fn convert(
         )));
     }
     // A plain scene to GLB goes through the scene exporter; face models stay here.
-    if let Some(done) = crate::scene::convert(model, out, compaction) {
+    if let Some(done) = crate::scene::convert(model, out, compaction, scene) {
         return done;
     }
     let loaded = load::model(model)?;

@@ -105,6 +105,8 @@ pub enum Command {
         morphs: String,
         #[command(flatten)]
         compact: compact::CompactArgs,
+        #[command(flatten)]
+        scene: scene::SceneArgs,
     },
     /// Write a FAP stream (.fap, .fba) as ARKit blendshape weights: a Live Link Face CSV take
     /// (OUT.csv) or ARKit-named JSON (OUT.json), for ARKit rigs in Unreal, Unity, three.js.

@@ -13,6 +13,51 @@ use rayon::prelude::*;
 use crate::fail::{self, Kind, Result};
 use crate::load;
 
+/// `facekit convert`'s options for plain scenes.
+#[derive(clap::Args, Clone, Debug, Default)]
+pub struct SceneArgs {
+    /// A plain scene's LOD nodes: finest (the first level) or all (every level, the lower
+    /// ones as MSFT_lod alternatives, which viewers without MSFT_lod do not show).
+    #[arg(long, default_value = "finest", value_parser = ["finest", "all"])]
+    pub lod: String,
+    /// Write a plain scene's textures as image files beside the GLB (OUT_0.png,
+    /// OUT_1.jpg, ...; the GLB names them by relative uri) instead of embedding them.
+    #[arg(long)]
+    pub external_textures: bool,
+    /// A TrueType/OpenType font to draw a plain scene's Text nodes with (every family and
+    /// style), e.g. /usr/share/fonts/truetype/dejavu/DejaVuSans.ttf; without one, Text is
+    /// left out with a warning.
+    #[arg(long, value_name = "FONT.ttf")]
+    pub font: Option<PathBuf>,
+}
+
+impl SceneArgs {
+    /// The exporter's options for the GLB at `out` (its images are named after it).
+    fn options(&self, out: &Path) -> Result<vrml_gltf::ExportOptions> {
+        let font = match &self.font {
+            Some(path) => Some(fail::read_file(path)?.into()),
+            None => None,
+        };
+        let external_images = self.external_textures.then(|| {
+            let stem = out
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default();
+            format!("{stem}_")
+        });
+        Ok(vrml_gltf::ExportOptions {
+            lod: if self.lod == "all" {
+                vrml_gltf::LodLevels::All
+            } else {
+                vrml_gltf::LodLevels::Finest
+            },
+            external_images,
+            font,
+            ..vrml_gltf::ExportOptions::default()
+        })
+    }
+}
+
 /// VRML inputs the scene exporter reads.
 fn is_vrml(path: &Path) -> bool {
     matches!(
@@ -28,6 +73,7 @@ pub fn convert(
     model: &str,
     out: &str,
     compaction: Option<facekit_gltf::compact::Compaction>,
+    scene_args: &SceneArgs,
 ) -> Option<Result<()>> {
     let (input, output) = (Path::new(model), Path::new(out));
     if !is_vrml(input) || facekit_io::extension(output).as_deref() != Some("glb") {
@@ -45,13 +91,21 @@ pub fn convert(
     if fat::import::vrml::is_face_model(&doc) {
         return None;
     }
-    Some(export_one(&doc, input, model).and_then(|done| {
+    let options = match scene_args.options(output) {
+        Ok(o) => o,
+        Err(e) => return Some(Err(e)),
+    };
+    Some(export_one(&doc, input, model, &options).and_then(|done| {
         let quiet = crate::check::quiet();
         for w in doc.warnings().iter().filter(|_| !quiet) {
             eprintln!("warning: {w}");
         }
         for w in done.warnings.iter().filter(|_| !quiet) {
             eprintln!("warning: {model}: {w}");
+        }
+        // The images first, so that a GLB never names a file not written.
+        for image in &done.images {
+            write(&beside(output, &image.name), &image.bytes)?;
         }
         write(
             output,
@@ -91,11 +145,16 @@ fn load_scene(
 
 /// The scene of a parsed file as GLB, its textures read from the file's
 /// folder tree (and `--allow-path` folders) by facekit-io's confined reader.
-fn export_one(doc: &vrml_parser::Document, input: &Path, label: &str) -> Result<vrml_gltf::Export> {
+fn export_one(
+    doc: &vrml_parser::Document,
+    input: &Path,
+    label: &str,
+    options: &vrml_gltf::ExportOptions,
+) -> Result<vrml_gltf::Export> {
     let scene = doc.scene().map_err(fail::invalid)?;
     let policy = policy_for(input);
     let mut loader = |url: &str| policy.read(url).map_err(|e| chain(&e));
-    vrml_gltf::export_glb(&scene, &vrml_gltf::ExportOptions::default(), &mut loader)
+    vrml_gltf::export_glb(&scene, options, &mut loader)
         .map_err(|e| fail::invalid(anyhow::anyhow!("{label}: {e}")))
 }
 
@@ -108,6 +167,15 @@ fn chain(e: &dyn std::error::Error) -> String {
         cause = c.source();
     }
     text
+}
+
+/// A file beside `glb` (in its folder) named `name`: the exporter's image
+/// names are plain file names, so they stay in that folder.
+fn beside(glb: &Path, name: &str) -> PathBuf {
+    match glb.parent() {
+        Some(p) => p.join(name),
+        None => PathBuf::from(name),
+    }
 }
 
 fn write(path: &Path, bytes: &[u8]) -> Result<()> {
@@ -150,7 +218,7 @@ enum Outcome {
 /// `convert --batch IN_DIR OUT_DIR`: every VRML file under IN_DIR to a GLB
 /// at the same place under OUT_DIR, in parallel; a file that fails is
 /// listed and the others go on.
-pub fn batch(in_dir: &str, out_dir: &str) -> Result<()> {
+pub fn batch(in_dir: &str, out_dir: &str, scene_args: &SceneArgs) -> Result<()> {
     let root = Path::new(in_dir);
     if !root.is_dir() {
         return Err(fail::Failure::new(
@@ -178,7 +246,7 @@ pub fn batch(in_dir: &str, out_dir: &str) -> Result<()> {
         .map(|file| {
             let rel = file.strip_prefix(root).unwrap_or(file);
             let out = out_root.join(glb_name(rel));
-            let outcome = match one_of_batch(file, &out) {
+            let outcome = match one_of_batch(file, &out, scene_args) {
                 Ok(w) => {
                     if w > 0 {
                         warned.fetch_add(1, Ordering::Relaxed);
@@ -266,7 +334,11 @@ fn walk(dir: &Path, out: &mut Vec<PathBuf>, depth: usize) {
 }
 
 /// Converts one file of a batch; the number of warnings, or why it failed.
-fn one_of_batch(file: &Path, out: &Path) -> std::result::Result<usize, String> {
+fn one_of_batch(
+    file: &Path,
+    out: &Path,
+    scene_args: &SceneArgs,
+) -> std::result::Result<usize, String> {
     let label = file.display().to_string();
     let bytes = facekit_io::read_file(file).map_err(|e| chain(&e))?;
     let doc = load_scene(&bytes, file, &label).map_err(|e| e.to_string())?;
@@ -278,7 +350,12 @@ fn one_of_batch(file: &Path, out: &Path) -> std::result::Result<usize, String> {
         facekit_io::write_model(&opened.model, &opened.images, out).map_err(|e| chain(&e))?;
         return Ok(opened.warnings.len());
     }
-    let done = export_one(&doc, file, &label).map_err(|f| f.error.to_string())?;
+    let options = scene_args.options(out).map_err(|f| f.error.to_string())?;
+    let done = export_one(&doc, file, &label, &options).map_err(|f| f.error.to_string())?;
+    for image in &done.images {
+        facekit_io::write_atomically(&beside(out, &image.name), &image.bytes)
+            .map_err(|e| chain(&e))?;
+    }
     facekit_io::write_atomically(out, &done.bytes).map_err(|e| chain(&e))?;
     Ok(doc.warnings().len() + done.warnings.len())
 }

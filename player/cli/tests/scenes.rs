@@ -238,3 +238,64 @@ fn gzip(data: &[u8]) -> Vec<u8> {
     child.stdin.take().unwrap().write_all(data).unwrap();
     child.wait_with_output().unwrap().stdout
 }
+
+/// `convert --lod all --external-textures --font`: the LOD's lower level
+/// as MSFT_lod, the PixelTexture as a PNG file beside the GLB (named after
+/// the GLB, the space made safe), the Text drawn; without `--font` the Text
+/// is a warning. The validator passes.
+#[test]
+fn convert_options_for_lod_textures_and_text() {
+    let font = "/usr/share/fonts/truetype/dejavu/DejaVuSans.ttf";
+    if !Path::new(font).exists() {
+        facekit_test_support::skip_or_fail(
+            "convert_options_for_lod_textures_and_text",
+            &format!("{font} is missing (run scripts/install-test-deps)"),
+            facekit_test_support::in_ci(),
+        );
+        return;
+    }
+    let dir = scratch("options");
+    let world = write(
+        &dir,
+        "world.wrl",
+        "#VRML V2.0 utf8\n\
+         LOD { range [ 5 ] level [ Shape { geometry Box { } } Shape { geometry Sphere { } } ] }\n\
+         Transform { translation 3 0 0 children Shape { appearance Appearance { texture PixelTexture { image 2 1 3 0xFF0000 0x00FF00 } } geometry Box { } } }\n\
+         Transform { translation 0 3 0 children Shape { geometry Text { string \"Hi\" } } }\n",
+    );
+    let out = dir.join("out/my world.glb");
+    let o = facekit(&[
+        "convert",
+        &s(&world),
+        &s(&out),
+        "--parents",
+        "--lod",
+        "all",
+        "--external-textures",
+        "--font",
+        font,
+    ]);
+    ok(&o);
+    assert!(!stderr(&o).contains("Text is left out"), "{}", stderr(&o));
+    let json = glb_json(&out);
+    assert!(
+        json["nodes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .any(|n| n["extensions"]["MSFT_lod"]["ids"].is_array())
+    );
+    assert_eq!(json["images"][0]["uri"], "my_world_0.png");
+    let png = std::fs::read(dir.join("out/my_world_0.png")).expect("the image beside the GLB");
+    assert_eq!(&png[1..4], b"PNG");
+    // Box, Sphere (the lower level), textured Box, Text.
+    assert_eq!(json["meshes"].as_array().unwrap().len(), 4);
+    validate(&out);
+    let plain = dir.join("plain.glb");
+    let o = facekit(&["convert", &s(&world), &s(&plain)]);
+    ok(&o);
+    assert!(stderr(&o).contains("Text is left out"), "{}", stderr(&o));
+    let json = glb_json(&plain);
+    assert!(json["images"][0]["bufferView"].is_u64());
+    assert_eq!(json["meshes"].as_array().unwrap().len(), 2);
+}
