@@ -210,10 +210,16 @@ export class FaceStream extends EventTarget {
     this._chain = this._chain.then(async () => {
       if (generation !== this._generation) return;
       const p = this.player;
+      // The face's clock runs on while the bytes load (a live stream loads
+      // every few frames): it resumes where it is by then, and keeps
+      // running, since play() would restart it and lose a tick each load.
+      const ran = this.started && p.playing;
+      const before = performance.now();
       const t = this.started ? p.time : 0;
       await p.loadFap(bytes);
-      p.seek(t);
-      if (t < p.duration) p.play();
+      const at = ran ? t + (performance.now() - before) / 1000 : t;
+      p.seek(at);
+      if (at < p.duration && !p.playing) p.play();
       if (!this.started) {
         this.started = true;
         const latencyMs = performance.now() - this.startedAt;
