@@ -49,12 +49,24 @@ pub struct Scene {
     pub roots: Vec<NodeId>,
     /// All ROUTEs, those of PROTO bodies once per instance.
     pub routes: Vec<SceneRoute>,
+    /// For the node an expanded PROTO instance became (its body's first node), the
+    /// instance's interface values in declaration order: written, or the declared
+    /// default. What the body binds through IS is in the body's nodes too; what it does
+    /// not bind (data a PROTO only carries, as the VRML97 H-Anim `Displacer` carries its
+    /// `displacements`) is only here.
+    pub interfaces: HashMap<NodeId, Vec<(String, FieldValue)>>,
 }
 
 impl Scene {
     /// A node by id.
     pub fn node(&self, id: NodeId) -> &SceneNode {
         &self.nodes[id.0 as usize]
+    }
+
+    /// The PROTO interface values of the node an instance became (see
+    /// [`Scene::interfaces`]); empty for any other node.
+    pub fn interface(&self, id: NodeId) -> &[(String, FieldValue)] {
+        self.interfaces.get(&id).map_or(&[], Vec::as_slice)
     }
 }
 
@@ -475,6 +487,21 @@ impl<'d> Expander<'d> {
         r?;
         let root = root.flatten();
         memo.insert(n, root);
+        if let Some(root) = root
+            && !self.scene.interfaces.contains_key(&root)
+        {
+            let mut values = Vec::new();
+            for f in &proto.interface {
+                if let Some(v) = bindings.get(&f.name) {
+                    self.charge(
+                        value_bytes(v) + f.name.len() + std::mem::size_of::<(String, FieldValue)>(),
+                        d.span.start,
+                    )?;
+                    values.push((f.name.clone(), v.clone()));
+                }
+            }
+            self.scene.interfaces.insert(root, values);
+        }
         if let Some(root) = root {
             let node = &mut self.scene.nodes[root.0 as usize];
             if node.proto.is_none() {

@@ -142,3 +142,32 @@ fn routes_in_proto_bodies_are_instantiated_per_instance() {
     let pretty = parse(&doc.to_pretty(), "p.wrl").unwrap();
     assert!(pretty.same_meaning(&doc), "{}", doc.to_pretty());
 }
+
+/// An expanded PROTO instance keeps its interface values (written, else
+/// the declared default) beside its body's node, so data the body does not
+/// bind through IS (a VRML97 H-Anim Displacer's displacements) is not lost.
+#[test]
+fn proto_instances_keep_their_interface_values() {
+    let text = "#VRML V2.0 utf8\n\
+        PROTO Displacer [ exposedField SFString name \"\" exposedField MFInt32 coordIndex [ ] exposedField MFVec3f displacements [ 0 1 0 ] ] { WorldInfo { } }\n\
+        DEF D Displacer { name \"smile\" coordIndex [ 3 4 ] }\n\
+        Transform { }\n";
+    let scene = parse(text, "d.wrl").unwrap().scene().unwrap();
+    let d = scene.roots[0];
+    assert_eq!(scene.node(d).type_name, "WorldInfo");
+    assert_eq!(
+        scene.interface(d),
+        [
+            ("name".to_string(), FieldValue::SFString("smile".into())),
+            ("coordIndex".to_string(), FieldValue::MFInt32(vec![3, 4])),
+            (
+                "displacements".to_string(),
+                FieldValue::MFVec3f(vec![[0.0, 1.0, 0.0]])
+            ),
+        ]
+    );
+    assert!(
+        scene.interface(scene.roots[1]).is_empty(),
+        "not an instance"
+    );
+}

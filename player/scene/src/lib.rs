@@ -468,9 +468,11 @@ impl Exporter<'_> {
         let mut v = json!({});
         if let Some(d) = &n.def {
             v["name"] = json!(d);
-        } else if n.type_name.starts_with("HAnim") {
+        } else if hanim(self.scene, id).is_some() {
             // H-Anim names joints, segments and sites by their `name` field (`l_knee`).
-            if let Some(name) = string(n, "name").filter(|s| !s.is_empty()) {
+            if let Some(name) =
+                string(&hanim_node(self.scene, id), "name").filter(|s| !s.is_empty())
+            {
                 v["name"] = json!(name);
             }
         }
@@ -1162,7 +1164,8 @@ impl Exporter<'_> {
         let points = vec3s(scene.node(coord), "point");
         self.count_vertices(list.len() * prim.positions.len(), coord)?;
         for d in list {
-            let n = scene.node(d);
+            let n = hanim_node(scene, d);
+            let n = n.as_ref();
             let index = ints(n, "coordIndex");
             let moves = vec3s(n, "displacements");
             let mut frame: Vec<Vec3> = points.iter().map(|&p| Vec3::from(p)).collect();
@@ -1274,26 +1277,63 @@ impl Exporter<'_> {
     }
 }
 
+/// The H-Anim role of a node (`"Humanoid"`, `"Joint"`, `"Segment"`, `"Site"`,
+/// `"Displacer"`): X3D's HAnim node types, or an expanded instance of the VRML97-era
+/// H-Anim PROTO of that name (H-Anim 1.1 / 2001, whose bodies are Transforms, Groups and
+/// empty nodes carrying the data in their interface).
+pub(crate) fn hanim(scene: &Scene, id: NodeId) -> Option<&'static str> {
+    const ROLES: [&str; 5] = ["Humanoid", "Joint", "Segment", "Site", "Displacer"];
+    let n = scene.node(id);
+    let role = n.type_name.strip_prefix("HAnim").or(n.proto.as_deref())?;
+    ROLES.into_iter().find(|r| *r == role)
+}
+
+/// An H-Anim node with its fields: for a PROTO instance, the body's node with the
+/// instance's interface values it does not have itself (`Scene::interface`).
+pub(crate) fn hanim_node(
+    scene: &Scene,
+    id: NodeId,
+) -> std::borrow::Cow<'_, vrml_parser::SceneNode> {
+    let n = scene.node(id);
+    let extra = scene.interface(id);
+    if extra.is_empty() {
+        return std::borrow::Cow::Borrowed(n);
+    }
+    let mut m = n.clone();
+    for (name, v) in extra {
+        if m.field(name).is_none() {
+            m.fields.push((name.clone(), v.clone()));
+        }
+    }
+    std::borrow::Cow::Owned(m)
+}
+
 /// The HAnimDisplacers of a scene by the Coordinate node they move: a segment's
 /// displacers move its `coord`; a joint's move the `skinCoord` of the humanoid.
 fn displacers(scene: &Scene) -> HashMap<NodeId, Vec<NodeId>> {
     let mut map: HashMap<NodeId, Vec<NodeId>> = HashMap::new();
-    for n in &scene.nodes {
-        let target = match n.type_name.as_str() {
-            "HAnimSegment" => node(n, "coord"),
-            "HAnimHumanoid" => node(n, "skinCoord"),
-            _ => None,
+    for i in 0..scene.nodes.len() {
+        let id = NodeId(i as u32);
+        let role = hanim(scene, id);
+        if !matches!(role, Some("Segment" | "Humanoid")) {
+            continue;
+        }
+        let n = hanim_node(scene, id);
+        let target = if role == Some("Segment") {
+            node(&n, "coord")
+        } else {
+            node(&n, "skinCoord")
         };
         let Some(coord) = target else { continue };
-        let mut found = nodes(n, "displacers").to_vec();
-        if n.type_name == "HAnimHumanoid" {
-            for &j in nodes(n, "joints") {
-                found.extend(nodes(scene.node(j), "displacers"));
+        let mut found = nodes(&n, "displacers").to_vec();
+        if role == Some("Humanoid") {
+            for &j in nodes(&n, "joints") {
+                found.extend(nodes(&hanim_node(scene, j), "displacers"));
             }
         }
         let entry = map.entry(coord).or_default();
         for d in found {
-            if scene.node(d).type_name == "HAnimDisplacer" && !entry.contains(&d) {
+            if hanim(scene, d) == Some("Displacer") && !entry.contains(&d) {
                 entry.push(d);
             }
         }

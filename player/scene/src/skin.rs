@@ -37,20 +37,21 @@ pub(crate) struct SkinSource {
 /// whose joints weigh some of its points.
 pub(crate) fn sources(scene: &Scene, warnings: &mut Vec<String>) -> HashMap<NodeId, SkinSource> {
     let mut out = HashMap::new();
-    for (i, n) in scene.nodes.iter().enumerate() {
-        if n.type_name != "HAnimHumanoid" {
+    for i in 0..scene.nodes.len() {
+        let humanoid = NodeId(i as u32);
+        if crate::hanim(scene, humanoid) != Some("Humanoid") {
             continue;
         }
-        let humanoid = NodeId(i as u32);
-        let Some(coord) = node(n, "skinCoord") else {
+        let n = crate::hanim_node(scene, humanoid);
+        let Some(coord) = node(&n, "skinCoord") else {
             continue;
         };
         let points = vec3s(scene.node(coord), "point").len();
         let mut joints = Vec::new();
-        for &j in nodes(n, "joints") {
-            let jn = scene.node(j);
-            if jn.type_name == "HAnimJoint"
-                && !ints(jn, "skinCoordIndex").is_empty()
+        for &j in nodes(&n, "joints") {
+            let jn = crate::hanim_node(scene, j);
+            if crate::hanim(scene, j) == Some("Joint")
+                && !ints(&jn, "skinCoordIndex").is_empty()
                 && !joints.contains(&j)
                 && joints.len() < usize::from(u16::MAX) - 1
             {
@@ -63,9 +64,9 @@ pub(crate) fn sources(scene: &Scene, warnings: &mut Vec<String>) -> HashMap<Node
         let mut per_point: Vec<Vec<(u16, f32)>> = vec![Vec::new(); points];
         let mut out_of_range = 0usize;
         for (k, &j) in joints.iter().enumerate() {
-            let jn = scene.node(j);
-            let index = ints(jn, "skinCoordIndex");
-            let weight = floats(jn, "skinCoordWeight");
+            let jn = crate::hanim_node(scene, j);
+            let index = ints(&jn, "skinCoordIndex");
+            let weight = floats(&jn, "skinCoordWeight");
             for (m, &p) in index.iter().enumerate() {
                 // A missing weight is a full one (the joint alone moves the point).
                 let w = weight.get(m).copied().unwrap_or(1.0);

@@ -1154,3 +1154,50 @@ mod skinning {
         assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
     }
 }
+
+mod hanim_protos {
+    use super::*;
+
+    /// A VRML97 H-Anim file (the Humanoid/Joint/Segment/Displacer PROTOs):
+    /// its displacers are morph targets named after them (a segment's on
+    /// its coord, a joint's on the skin), its joints' skinCoordIndex a glTF
+    /// skin, a segment named by its `name`; the validator passes.
+    #[test]
+    fn vrml97_hanim_protos_convert_like_x3d_hanim() {
+        let done = export_file(&data("hanim97.wrl")).unwrap();
+        let json = glb_json(&done.bytes);
+        let mut names: Vec<Value> = json["meshes"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .filter_map(|m| m["extras"]["targetNames"].as_array().cloned())
+            .flatten()
+            .collect();
+        names.sort_by_key(|n| n.to_string());
+        assert_eq!(
+            names,
+            [Value::from("raise_brow"), Value::from("smile")],
+            "{:?}",
+            done.warnings
+        );
+        assert_eq!(done.summary.morph_targets, 2);
+        let skin = &json["skins"][0];
+        assert_eq!(skin["joints"].as_array().unwrap().len(), 3, "{json}");
+        let nodes = json["nodes"].as_array().unwrap();
+        assert!(nodes.iter().any(|n| n["name"] == "skull"));
+        assert!(
+            nodes
+                .iter()
+                .any(|n| n["name"] == "neck" && n["extras"]["proto"] == "Joint")
+        );
+        assert_eq!(done.summary.animations, 1);
+        let dir = out_dir("hanim_protos");
+        let glb = dir.join("hanim97.glb");
+        std::fs::write(&glb, &done.bytes).unwrap();
+        let Some(reports) = check("hanim_protos", &[(glb, None)]) else {
+            return;
+        };
+        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
+        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+    }
+}
