@@ -548,12 +548,15 @@ impl Renderer {
     ) -> Result<Image, RenderError> {
         let (frame, stats) = self.rasterise(face, camera, options);
         if !stats.complete {
+            frame.recycle();
             return Err(RenderError::WorkBudget {
                 max_work: options.max_work,
                 work: stats.work,
             });
         }
-        Ok(self.shade(&frame, options))
+        let image = self.shade(&frame, options);
+        frame.recycle();
+        Ok(image)
     }
 
     /// Renders `face` as [`Renderer::render`] does, and says what it cost
@@ -565,7 +568,9 @@ impl Renderer {
         options: &RenderOptions,
     ) -> (Image, RenderStats) {
         let (frame, stats) = self.rasterise(face, camera, options);
-        (self.shade(&frame, options), stats)
+        let image = self.shade(&frame, options);
+        frame.recycle();
+        (image, stats)
     }
 
     /// Finds the nearest triangle at every sample, trying the asked
@@ -592,11 +597,19 @@ impl Renderer {
                 ss -= 1;
                 continue;
             }
+            // The buffers of this thread's last render, refilled: a fresh
+            // 4.7 MB pair a frame (768 x 768 samples) cost page faults
+            // and zeroing in every frame of a video.
+            let (mut depth, mut id) = SCRATCH.take();
+            depth.clear();
+            depth.resize((w * h) as usize, 0.0);
+            id.clear();
+            id.resize((w * h) as usize, NO_TRIANGLE);
             let mut target = Target {
                 width: w,
                 height: h,
-                depth: vec![0.0; (w * h) as usize],
-                id: vec![NO_TRIANGLE; (w * h) as usize],
+                depth,
+                id,
                 work: 0,
                 max_work: options.max_work,
                 rasterised: 0,
@@ -613,10 +626,12 @@ impl Renderer {
                 let frame = Frame {
                     ss,
                     id: target.id,
+                    depth: target.depth,
                     meshes,
                 };
                 return (frame, stats);
             }
+            keep(target.depth, target.id);
             ss -= 1;
         }
     }
@@ -688,8 +703,27 @@ impl Renderer {
         let background = Vec3::from(options.background.map(f32::from)) / 255.0;
         let mut rgb = Vec::with_capacity((w * h * 3) as usize);
         let n = (ss * ss) as f32;
+        let to_rgb = |sum: Vec3| (sum / n).to_array().map(|v| (v * 255.0 + 0.5) as u8);
+        // A pixel no triangle covers, summed as any other pixel is, so its
+        // bytes are those of the general case.
+        let mut empty = Vec3::ZERO;
+        for _ in 0..ss * ss {
+            empty += background.clamp(Vec3::ZERO, Vec3::ONE);
+        }
+        let empty = to_rgb(empty);
+        // The triangle shaded last: neighbouring samples mostly share one.
+        let mut last: Option<(u32, Setup<'_, '_>)> = None;
         for y in 0..h {
             for x in 0..w {
+                let row = |sy: u32| ((y * ss + sy) * width + x * ss) as usize;
+                if (0..ss).all(|sy| {
+                    frame.id[row(sy)..row(sy) + ss as usize]
+                        .iter()
+                        .all(|&id| id == NO_TRIANGLE)
+                }) {
+                    rgb.extend(empty);
+                    continue;
+                }
                 let mut sum = Vec3::ZERO;
                 for sy in 0..ss {
                     for sx in 0..ss {
@@ -698,13 +732,16 @@ impl Renderer {
                         let colour = if id == NO_TRIANGLE {
                             background
                         } else {
-                            frame.colour(id, px, py, key)
+                            let s = match &last {
+                                Some((l, s)) if *l == id => s,
+                                _ => &last.insert((id, frame.setup(id))).1,
+                            };
+                            Frame::colour_with(s, px, py, key)
                         };
                         sum += colour.clamp(Vec3::ZERO, Vec3::ONE);
                     }
                 }
-                let c = sum / n;
-                rgb.extend(c.to_array().map(|v| (v * 255.0 + 0.5) as u8));
+                rgb.extend(to_rgb(sum));
             }
         }
         Image {
@@ -771,36 +808,88 @@ struct Projected<'r> {
 struct Frame<'r> {
     ss: u32,
     id: Vec<u32>,
+    /// The depth buffer, kept only to hand back to [`SCRATCH`].
+    depth: Vec<f32>,
     meshes: Vec<Projected<'r>>,
 }
 
-impl Frame<'_> {
-    /// The colour of triangle `id` at sample (`x`, `y`). The interpolation
-    /// repeats the rasteriser's arithmetic step for step, so a sample is
-    /// shaded exactly as it was when every passing sample was shaded
-    /// during rasterisation.
-    fn colour(&self, id: u32, x: u32, y: u32, key: Vec3) -> Vec3 {
+std::thread_local! {
+    /// Each thread's sample buffers (depth, triangle id), reused from one
+    /// render to the next; a render takes them and puts them back if they
+    /// hold at most [`KEEP_SAMPLES`] samples (4.7 MB for a 384 x 384 video
+    /// frame at supersampling 2).
+    static SCRATCH: std::cell::Cell<(Vec<f32>, Vec<u32>)> =
+        const { std::cell::Cell::new((Vec::new(), Vec::new())) };
+}
+
+impl<'r> Frame<'r> {
+    /// Hands the sample buffers back to this thread's [`SCRATCH`].
+    fn recycle(self) {
+        keep(self.depth, self.id);
+    }
+
+    /// Where triangle `id` is drawn from: its mesh and the triangle's
+    /// screen-space setup, which every sample of it shares.
+    fn setup(&self, id: u32) -> Setup<'_, 'r> {
         let m = &self.meshes[self.meshes.partition_point(|m| m.first <= id) - 1];
         let ti = (id - m.first) as usize;
         let tri = m.look.triangles[ti];
         let v = tri.map(|i| &m.verts[i as usize]);
         let [a, b, c] = [v[0].screen, v[1].screen, v[2].screen];
-        let area = edge(a, b, c);
-        let iw = Vec3::new(v[0].inv_w, v[1].inv_w, v[2].inv_w);
-        let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
-        let mut l = Vec3::new(edge(b, c, p), edge(c, a, p), edge(a, b, p)) / area;
-        let inv_w = l.dot(iw);
-        l = l * iw / inv_w;
         let look = m.look;
         let uv = match (m.texture, look.tex_triangles.get(ti)) {
             (Some(_), Some(t)) if t[0] != u32::MAX => t.map(|i| look.tex_coords[i as usize]),
             _ => [Vec2::ZERO; 3],
         };
+        Setup {
+            m,
+            v,
+            area: edge(a, b, c),
+            iw: Vec3::new(v[0].inv_w, v[1].inv_w, v[2].inv_w),
+            uv,
+        }
+    }
+
+    /// The colour of the triangle of `s` at sample (`x`, `y`). The
+    /// interpolation repeats the rasteriser's arithmetic step for step, so a
+    /// sample is shaded exactly as it was when every passing sample was
+    /// shaded during rasterisation (the reference renderer of the tests).
+    fn colour_with(s: &Setup<'_, '_>, x: u32, y: u32, key: Vec3) -> Vec3 {
+        let v = s.v;
+        let [a, b, c] = [v[0].screen, v[1].screen, v[2].screen];
+        let p = Vec2::new(x as f32 + 0.5, y as f32 + 0.5);
+        let mut l = Vec3::new(edge(b, c, p), edge(c, a, p), edge(a, b, p)) / s.area;
+        let inv_w = l.dot(s.iw);
+        l = l * s.iw / inv_w;
+        let uv = s.uv;
         let n = v[0].normal * l.x + v[1].normal * l.y + v[2].normal * l.z;
         let pos = v[0].view * l.x + v[1].view * l.y + v[2].view * l.z;
         let t = uv[0] * l.x + uv[1] * l.y + uv[2] * l.z;
-        shade(look, m.texture, key, n, pos, t)
+        shade(s.m.look, s.m.texture, key, n, pos, t)
     }
+}
+
+/// The largest sample buffers a thread keeps between renders: 2^22
+/// samples (32 MiB of depth and ids, a 1024 x 1024 image at supersampling
+/// 2), so that one huge render does not leave every thread of a pool holding
+/// its buffers.
+const KEEP_SAMPLES: usize = 1 << 22;
+
+/// Puts sample buffers back in this thread's [`SCRATCH`], unless they are
+/// larger than [`KEEP_SAMPLES`].
+fn keep(depth: Vec<f32>, id: Vec<u32>) {
+    if depth.capacity().max(id.capacity()) <= KEEP_SAMPLES {
+        SCRATCH.set((depth, id));
+    }
+}
+
+/// What the samples of one triangle share when shaded.
+struct Setup<'f, 'r> {
+    m: &'f Projected<'r>,
+    v: [&'f ScreenVertex; 3],
+    area: f32,
+    iw: Vec3,
+    uv: [Vec2; 3],
 }
 
 /// Phong shading of one sample: normal `n` and position `pos` in camera
