@@ -181,7 +181,18 @@ impl Exporter<'_> {
             match self.transforms.get(&j).and_then(|p| p.first()).copied() {
                 Some(p) if !nodes.contains(&p.inner) => {
                     nodes.push(p.inner);
-                    matrices.extend((p.world.inverse() * body.world).to_cols_array());
+                    let ibm = p.world.inverse() * body.world;
+                    if ibm.is_finite() {
+                        matrices.extend(ibm.to_cols_array());
+                    } else {
+                        // A joint scaled to nothing has no inverse: its
+                        // points are drawn where the joint puts them.
+                        self.warn_once(format!(
+                            "{}: its placement has no inverse (a zero scale?); its skin points are not kept in the bind pose",
+                            label(self.scene, j)
+                        ));
+                        matrices.extend(Mat4::IDENTITY.to_cols_array());
+                    }
                 }
                 _ => {
                     // A joint outside the skeleton (or listed twice) holds its

@@ -1201,3 +1201,33 @@ mod hanim_protos {
         assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
     }
 }
+
+mod skinning_hostile {
+    use super::*;
+
+    /// A joint scaled to nothing has no inverse bind matrix: the skin keeps
+    /// finite matrices (identity for it) and says so.
+    #[test]
+    fn a_joint_without_an_inverse_keeps_the_skin_finite() {
+        let text = std::fs::read_to_string(data("skinned.x3d"))
+            .unwrap()
+            .replace("translation='0 0 1'", "translation='0 0 1' scale='0 0 0'");
+        let doc = fat::import::vrml::parse(text.as_bytes(), "zero.x3d").unwrap();
+        let scene = doc.scene().unwrap();
+        let done = export_glb(&scene, &ExportOptions::default(), &mut NoTextures).unwrap();
+        let json = glb_json(&done.bytes);
+        let bin = glb_bin(&done.bytes);
+        let ibm = read_floats(
+            &json,
+            bin,
+            json["skins"][0]["inverseBindMatrices"].as_u64().unwrap() as usize,
+            16,
+        );
+        assert!(ibm.iter().flatten().all(|v| v.is_finite()), "{ibm:?}");
+        assert!(
+            done.warnings.iter().any(|w| w.contains("has no inverse")),
+            "{:?}",
+            done.warnings
+        );
+    }
+}
