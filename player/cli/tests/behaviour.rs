@@ -4,20 +4,9 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 
 fn plugin() {
-    static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        use facekit_test_support::build;
-        build::cargo_build_plugin(
-            "fap-espeak-plugin",
-            "fap-espeak",
-            &["--lib"],
-            &build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        )
-    });
+    facekit_test_support::build::plugin("fap-espeak-plugin", "fap-espeak");
 }
 
 fn facekit(args: &[&str]) -> Output {

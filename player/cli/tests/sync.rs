@@ -4,21 +4,11 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::OnceLock;
 
 /// Builds the plugin library (package `fap-speech-sync-plugin`, file
 /// `libfap_speech_sync.so`) into this test's target folder, once.
 fn plugin() {
-    static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        facekit_test_support::build::cargo_build_plugin(
-            "fap-speech-sync-plugin",
-            "fap-speech-sync",
-            &[],
-            &facekit_test_support::build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        )
-    });
+    facekit_test_support::build::plugin("fap-speech-sync-plugin", "fap-speech-sync");
 }
 
 fn facekit(args: &[&str]) -> Output {

@@ -180,15 +180,7 @@ fn gaze_fixates_and_jumps_within_its_range() {
 /// Builds the `fap-idle` cdylib once; its path.
 fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        use facekit_test_support::build;
-        build::cargo_build_library(
-            "fap-idle",
-            &["--lib"],
-            &build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        )
-    })
+    BUILT.get_or_init(|| facekit_test_support::build::plugin("fap-idle", "fap-idle"))
 }
 
 #[test]

@@ -16,14 +16,7 @@ const CORPUS_SENTENCE: &str = "He was not an ill disposed young man.";
 fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        use facekit_test_support::build;
-        let lib = build::cargo_build_plugin(
-            "fap-espeak-plugin",
-            "fap-espeak",
-            &["--lib"],
-            &build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        );
+        let lib = facekit_test_support::build::plugin("fap-espeak-plugin", "fap-espeak");
         assert_eq!(
             lib.file_name().unwrap().to_string_lossy(),
             fap_plugin_host::library_file_name("fap-espeak"),

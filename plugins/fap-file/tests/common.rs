@@ -19,13 +19,7 @@ pub fn scratch() -> PathBuf {
 pub fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        use facekit_test_support::build;
-        let lib = build::cargo_build_library(
-            "fap-file",
-            &["--lib"],
-            &build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        );
+        let lib = facekit_test_support::build::plugin("fap-file", "fap-file");
         assert_eq!(
             lib.file_name().unwrap().to_string_lossy(),
             fap_plugin_host::library_file_name("fap-file"),

@@ -8,19 +8,13 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, OnceLock};
 use std::time::Duration;
 
-use crate::common::{PATIENCE, build, free_port, plugin_library, stream_to};
+use crate::common::{PATIENCE, free_port, plugin_library, stream_to};
 
 /// The facekit binary, built by the cargo running these tests into the same
 /// target directory, once.
 fn facekit_binary() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        let profile_dir = facekit_test_support::build::profile_dir();
-        build(&["-p", "facekit", "--bin", "facekit"], &profile_dir);
-        let exe = profile_dir.join(format!("facekit{}", std::env::consts::EXE_SUFFIX));
-        assert!(exe.is_file(), "{}", exe.display());
-        exe
-    })
+    BUILT.get_or_init(facekit_test_support::build::facekit_binary)
 }
 
 fn text(b: &[u8]) -> String {

@@ -62,32 +62,7 @@ pub fn plugin_library() -> &'static std::path::Path {
     use std::path::PathBuf;
     use std::sync::OnceLock;
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        let profile_dir = facekit_test_support::build::profile_dir();
-        build(&["-p", "fap-livelink-plugin"], &profile_dir);
-        let lib = profile_dir.join(fap_plugin_host::library_file_name("livelink"));
-        assert!(lib.is_file(), "{} was not built", lib.display());
-        lib
-    })
-}
-
-/// `cargo build --quiet ARGS` into this test's target directory and profile.
-pub fn build(args: &[&str], profile_dir: &std::path::Path) {
-    let mut cargo = std::process::Command::new(env!("CARGO"));
-    cargo
-        .arg("build")
-        .arg("--quiet")
-        .args(args)
-        .env("CARGO_TARGET_DIR", profile_dir.parent().unwrap())
-        .current_dir(env!("CARGO_MANIFEST_DIR"));
-    let profile = profile_dir.file_name().and_then(|p| p.to_str()).unwrap();
-    if profile != "debug" {
-        cargo.args(["--profile", profile]);
-    }
-    assert!(
-        cargo.status().unwrap().success(),
-        "cargo build {args:?} failed"
-    );
+    BUILT.get_or_init(|| facekit_test_support::build::plugin("fap-livelink-plugin", "livelink"))
 }
 
 /// A UDP port that was free a moment ago (for a receiver in another

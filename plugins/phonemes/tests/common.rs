@@ -45,13 +45,7 @@ pub fn drain(source: &mut dyn FapSource) -> Result<Vec<FapFrame>, SourceError> {
 pub fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        use facekit_test_support::build;
-        let lib = build::cargo_build_library(
-            "fap-phonemes",
-            &["--lib"],
-            &build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        );
+        let lib = facekit_test_support::build::plugin("fap-phonemes", "fap-phonemes");
         assert_eq!(
             lib.file_name().unwrap().to_string_lossy(),
             fap_plugin_host::library_file_name("fap-phonemes"),

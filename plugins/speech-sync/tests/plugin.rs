@@ -16,13 +16,7 @@ use fap_plugin::{Audio, FapSource, Pull};
 fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        facekit_test_support::build::cargo_build_plugin(
-            "fap-speech-sync-plugin",
-            "fap-speech-sync",
-            &[],
-            &facekit_test_support::build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        )
+        facekit_test_support::build::plugin("fap-speech-sync-plugin", "fap-speech-sync")
     })
 }
 

@@ -10,25 +10,7 @@ use crate::common::{fixture, plugin_library, scratch};
 /// target directory, once.
 fn facekit_binary() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        let profile_dir = facekit_test_support::build::profile_dir();
-        let mut cargo = Command::new(env!("CARGO"));
-        cargo
-            .args(["build", "--quiet", "-p", "facekit", "--bin", "facekit"])
-            .env("CARGO_TARGET_DIR", profile_dir.parent().unwrap())
-            .current_dir(env!("CARGO_MANIFEST_DIR"));
-        let profile = profile_dir.file_name().and_then(|p| p.to_str()).unwrap();
-        if profile != "debug" {
-            cargo.args(["--profile", profile]);
-        }
-        assert!(
-            cargo.status().unwrap().success(),
-            "cargo build -p facekit failed"
-        );
-        let exe = profile_dir.join(format!("facekit{}", std::env::consts::EXE_SUFFIX));
-        assert!(exe.is_file(), "{}", exe.display());
-        exe
-    })
+    BUILT.get_or_init(facekit_test_support::build::facekit_binary)
 }
 
 fn facekit(args: &[&str]) -> std::process::Output {

@@ -1,6 +1,7 @@
 //! Fixtures, the corpus, draining a source.
 
 use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
 
 use fap_plugin::{FapFrame, FapSource, Pull, SourceError};
 
@@ -49,16 +50,9 @@ pub fn config(format: &str, path: &Path, more: serde_json::Value) -> String {
 /// Builds the `fap-tracking` cdylib with the cargo running these tests,
 /// into the same target directory, once; returns the library's path.
 pub fn plugin_library() -> &'static Path {
-    static BUILT: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        use facekit_test_support::build;
-        let lib = build::cargo_build_plugin(
-            "fap-tracking-plugin",
-            "fap-tracking",
-            &["--lib"],
-            &build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        );
+        let lib = facekit_test_support::build::plugin("fap-tracking-plugin", "fap-tracking");
         assert_eq!(
             lib.file_name().unwrap().to_string_lossy(),
             fap_plugin_host::library_file_name("fap-tracking"),
