@@ -39,28 +39,11 @@ fn web_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../web")
 }
 
-/// `cargo build` of the livelink plugin into the facekit binary's folder
-/// (where the plugin search path looks).
+/// The livelink plugin built into the facekit binary's folder (where the
+/// plugin search path looks).
 fn plugin() {
-    static BUILT: std::sync::OnceLock<()> = std::sync::OnceLock::new();
-    BUILT.get_or_init(|| {
-        let profile_dir = facekit_test_support::build::profile_dir();
-        let mut cargo = Command::new(env!("CARGO"));
-        cargo
-            .args(["build", "--quiet", "-p", PLUGIN_PACKAGE, "--lib"])
-            .env("CARGO_TARGET_DIR", profile_dir.parent().unwrap())
-            .current_dir(env!("CARGO_MANIFEST_DIR"));
-        let profile = profile_dir.file_name().and_then(|p| p.to_str()).unwrap();
-        if profile != "debug" {
-            cargo.args(["--profile", profile]);
-        }
-        assert!(
-            cargo.status().unwrap().success(),
-            "cargo build -p {PLUGIN_PACKAGE}"
-        );
-        let lib = profile_dir.join(fap_plugin_host::library_file_name("livelink"));
-        assert!(lib.is_file(), "{} was not built", lib.display());
-    });
+    let lib = facekit_test_support::build::plugin(PLUGIN_PACKAGE, "livelink");
+    assert!(lib.is_file(), "{} was not built", lib.display());
 }
 
 /// The page's package (player/web/pkg), built by its build.sh in a target
