@@ -9,6 +9,8 @@
 use std::net::TcpStream;
 use std::time::{Duration, Instant};
 
+use fap_source::{Audio, FapSource, Pull, SourceError, StreamInfo};
+
 use tungstenite::protocol::{Role, WebSocketConfig};
 use tungstenite::{Message, WebSocket};
 
@@ -110,6 +112,7 @@ fn run(
         Err(e) => return fail(ws, &crate::routes::host_error(e).to_string()),
     };
     let wav = crate::routes::wav_of(&mut source, &shared.folder);
+    let mut source = OnePerPeriod::new(&mut source);
     let options = StreamOptions {
         intra_period: LIVE_INTRA_PERIOD,
         paced: true,
@@ -145,5 +148,105 @@ fn run(
         Err(stream::StreamError::Send(_)) => Ok(()),
         // pump sent the X record itself.
         Err(_) => Ok(()),
+    }
+}
+
+/// A live source's frames, at most one on each frame of its stream's grid
+/// (the nearest frame number at its fps, as the FBA encoder counts them): a
+/// phone sending faster than the configured fps would otherwise put two
+/// frames on one frame of the bitstream, which the encoder refuses, ending
+/// the stream. The first frame on each grid frame is kept and the others
+/// dropped, because waiting to see whether a newer one arrives would add a
+/// frame of lag to a live stream.
+struct OnePerPeriod<'a> {
+    source: &'a mut dyn FapSource,
+    fps: f64,
+    last: Option<i64>,
+}
+
+impl<'a> OnePerPeriod<'a> {
+    fn new(source: &'a mut dyn FapSource) -> OnePerPeriod<'a> {
+        let fps = source.info().fps();
+        OnePerPeriod {
+            source,
+            fps,
+            last: None,
+        }
+    }
+}
+
+impl FapSource for OnePerPeriod<'_> {
+    fn info(&self) -> StreamInfo {
+        self.source.info()
+    }
+
+    fn pull(&mut self) -> Result<Pull, SourceError> {
+        loop {
+            match self.source.pull()? {
+                Pull::Frame(f) => {
+                    let number = (f.time_us as f64 * self.fps / 1e6).round() as i64;
+                    if self.last.is_some_and(|last| number <= last) {
+                        continue;
+                    }
+                    self.last = Some(number);
+                    return Ok(Pull::Frame(f));
+                }
+                other => return Ok(other),
+            }
+        }
+    }
+
+    fn audio(&mut self) -> Result<Option<Audio>, SourceError> {
+        self.source.audio()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use mpeg4_fap::FapFrame;
+
+    /// Frames at `times` (µs) from a 60 fps source, then the end.
+    struct Times(Vec<i64>);
+
+    impl FapSource for Times {
+        fn info(&self) -> StreamInfo {
+            StreamInfo {
+                fps_num: 60,
+                fps_den: 1,
+                duration_us: None,
+            }
+        }
+        fn pull(&mut self) -> Result<Pull, SourceError> {
+            if self.0.is_empty() {
+                return Ok(Pull::End);
+            }
+            Ok(Pull::Frame(FapFrame {
+                time_us: self.0.remove(0),
+                ..FapFrame::default()
+            }))
+        }
+    }
+
+    #[test]
+    fn a_source_faster_than_its_fps_gives_one_frame_per_grid_frame() {
+        // A phone at 120 fps into a 60 fps stream: every second packet is
+        // on a grid frame already taken; a late (earlier) one is dropped too.
+        let times: Vec<i64> = (0..12)
+            .map(|k| k * 1_000_000 / 120)
+            .chain([10_000])
+            .collect();
+        let mut inner = Times(times);
+        let mut source = OnePerPeriod::new(&mut inner);
+        let mut kept = Vec::new();
+        while let Pull::Frame(f) = source.pull().unwrap() {
+            kept.push(f.time_us);
+        }
+        let numbers: Vec<i64> = kept
+            .iter()
+            .map(|&t| (t as f64 * 60.0 / 1e6).round() as i64)
+            .collect();
+        assert!(numbers.windows(2).all(|w| w[0] < w[1]), "{kept:?}");
+        assert_eq!(numbers, vec![0, 1, 2, 3, 4, 5], "{kept:?}");
     }
 }
