@@ -552,6 +552,15 @@ impl Engine {
         }
     }
 
+    /// Only the world matrices of [`Engine::evaluate_with`] (`transforms`,
+    /// `mesh_world`, `head`); positions and normals are left as they were.
+    /// For a renderer that deforms the meshes itself (the web player's GPU
+    /// morphing applies the mesh tables in its vertex shader).
+    pub fn update_transforms(&self, state: &FapState, out: &mut DeformedFace) {
+        self.ensure_shape(out);
+        self.transforms_into(state, out);
+    }
+
     /// Recomputes `out`'s normals from its positions: unit, area-weighted
     /// sums of the normals of the triangles around each vertex.
     pub fn update_normals(&self, out: &mut DeformedFace, threads: Threads) {

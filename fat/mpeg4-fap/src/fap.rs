@@ -358,7 +358,7 @@ use FapuKind::{AU, ENS, ES, IRISD, MNS, MW};
 
 /// The 68 FAPs; `FAPS[n - 1]` is FAP `n`.
 #[rustfmt::skip]
-pub const FAPS: [FapInfo; 68] = [
+pub static FAPS: [FapInfo; 68] = [
     FapInfo {
         number: 1,
         name: "viseme",

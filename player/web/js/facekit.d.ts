@@ -21,7 +21,12 @@ export interface FacePlayerOptions {
   margin?: number;
   /** Direction toward the key light in camera space. */
   light?: [number, number, number];
+  /** 'gpu': the FAT mesh tables applied in the vertex shader as morph targets; 'cpu': the engine deforms and the page uploads vertices each frame; 'auto' (default): 'cpu' on a software rasteriser (SwiftShader, llvmpipe), where it measured faster, else 'gpu'. */
+  renderer?: Renderer;
 }
+
+/** Where the face is deformed: see FacePlayerOptions.renderer. */
+export type Renderer = 'auto' | 'gpu' | 'cpu';
 
 /** A face: 'demo', or the bytes or URL of a GLB that facekit writes (morph targets named by FAP, viseme or expression), a facekit face model file (.wrl, read by the lazily loaded facekit-vrml.wasm) or a compact face ("FKF1"). */
 export type FaceSource = 'demo' | Uint8Array | ArrayBuffer | string | URL;
@@ -57,7 +62,15 @@ export class FacePlayer extends EventTarget {
   readonly duration: number;
   /** The sequence's frame rate. */
   readonly fps: number;
-  /** Frames drawn and the milliseconds spent evaluating, uploading and issuing draws. */
+  /** The renderer asked for. */
+  readonly renderer: Renderer;
+  /** Whether the WebGL implementation is a software rasteriser (by WEBGL_debug_renderer_info). */
+  readonly softwareGl: boolean;
+  /** Whether the GPU path draws (it needs the morph entries to fit one texture). */
+  readonly gpu: boolean;
+  /** Draws with the GPU path or the CPU one from now on. */
+  setRenderer(kind: Renderer): void;
+  /** Frames drawn and the milliseconds spent evaluating (GPU path: weights and matrices), uploading and issuing draws. */
   readonly stats: { frames: number; evaluateMs: number; uploadMs: number; drawMs: number };
   /** The neutral face's bounding box, which the camera frames. */
   readonly bounds: { min: [number, number, number]; max: [number, number, number] };

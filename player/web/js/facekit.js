@@ -87,9 +87,51 @@ function putInput(x, bytes) {
   new Uint8Array(x.memory.buffer, ptr, bytes.length).set(bytes);
 }
 
+// The GPU path keeps the neutral mesh on the GPU and applies the FAT mesh
+// tables in a vertex shader run once per vertex (points, rasteriser off),
+// whose outputs transform feedback writes into the buffers the draw reads:
+// each vertex reads its own morph entries (aMorph: first entry, count; two
+// RGBA32F texels each in uEntries: position delta and target, normal
+// delta) and the frame's weight of each entry's target (uWeights, one R32F
+// texel a target). Run in the draw's vertex shader instead, a vertex would
+// be morphed again for every triangle the vertex cache misses it in.
+const MORPH = `#version 300 es
+uniform highp sampler2D uEntries;
+uniform highp sampler2D uWeights;
+in vec3 aPos;
+in vec3 aNormal;
+in uvec2 aMorph;
+out vec3 oPos;
+out vec3 oNormal;
+void main() {
+  vec3 p = aPos;
+  vec3 n = aNormal;
+  int w = textureSize(uEntries, 0).x;
+  int ww = textureSize(uWeights, 0).x;
+  for (uint i = 0u; i < aMorph.y; i++) {
+    int e = int(aMorph.x + i) * 2;
+    ivec2 at = ivec2(e % w, e / w);
+    vec4 d = texelFetch(uEntries, at, 0);
+    int t = int(d.w);
+    float k = texelFetch(uWeights, ivec2(t % ww, t / ww), 0).r;
+    if (k != 0.0) {
+      p += d.xyz * k;
+      n += texelFetch(uEntries, at + ivec2(1, 0), 0).xyz * k;
+    }
+  }
+  oPos = p;
+  oNormal = n;
+  gl_Position = vec4(0.0);
+}`;
+
+// The draw: positions and normals in a mesh's own coordinates (the GPU
+// path's, morphed above) or in world space (the CPU path's, uploaded each
+// frame, with identity matrices).
 const VERTEX = `#version 300 es
 uniform vec3 uEye;
 uniform vec4 uProj; // x scale, y scale, depth a, depth b
+uniform mat4 uModel;
+uniform mat3 uNormalMatrix;
 in vec3 aPos;
 in vec3 aNormal;
 out vec3 vPos;
@@ -97,11 +139,18 @@ out vec3 vNormal;
 void main() {
   // The camera looks down -z from uEye with +y up (facekit-render's framing):
   // the view is a translation, so normals are the same in camera space.
-  vec3 v = aPos - uEye;
+  vec3 v = (uModel * vec4(aPos, 1.0)).xyz - uEye;
   vPos = v;
-  vNormal = aNormal;
+  vec3 m = uNormalMatrix * aNormal;
+  vNormal = dot(m, m) > 0.0 ? normalize(m) : m;
   gl_Position = vec4(v.x * uProj.x, v.y * uProj.y, uProj.z * v.z + uProj.w, -v.z);
 }`;
+
+// Morph entries in a texture this wide (texels; even, so an entry's two
+// texels share a row): WebGL2 guarantees at least 2048.
+const TEX_WIDTH = 2048;
+// The CPU path's matrices: its positions and normals are in world space.
+const IDENTITY = new Float32Array([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 0, 1]);
 
 // facekit-render's shading (player/render: fn shade), in linear colour.
 const FRAGMENT = `#version 300 es
@@ -172,22 +221,47 @@ export class FacePlayer extends EventTarget {
     const gl = canvas.getContext('webgl2', { antialias: true, preserveDrawingBuffer: true });
     if (!gl) throw new Error('WebGL2 is not available');
     this.gl = gl;
-    const prog = gl.createProgram();
-    gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, VERTEX));
-    gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, FRAGMENT));
-    gl.bindAttribLocation(prog, 0, 'aPos');
-    gl.bindAttribLocation(prog, 1, 'aNormal');
-    gl.linkProgram(prog);
-    if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(prog));
+    const link = (vs, fs, feedback) => {
+      const prog = gl.createProgram();
+      gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, vs));
+      gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, fs));
+      gl.bindAttribLocation(prog, 0, 'aPos');
+      gl.bindAttribLocation(prog, 1, 'aNormal');
+      gl.bindAttribLocation(prog, 2, 'aMorph');
+      if (feedback) gl.transformFeedbackVaryings(prog, feedback, gl.SEPARATE_ATTRIBS);
+      gl.linkProgram(prog);
+      if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(prog));
+      return prog;
+    };
+    const prog = link(VERTEX, FRAGMENT);
+    this.morphProg = link(MORPH, '#version 300 es\nvoid main() {}', ['oPos', 'oNormal']);
     this.prog = prog;
     this.u = {};
-    for (const n of ['uEye', 'uProj', 'uKey', 'uDiffuse', 'uSpecular', 'uEmissive', 'uAmbient', 'uShininess']) {
+    for (const n of ['uEye', 'uProj', 'uKey', 'uDiffuse', 'uSpecular', 'uEmissive', 'uAmbient', 'uShininess', 'uModel', 'uNormalMatrix']) {
       this.u[n] = gl.getUniformLocation(prog, n);
     }
+    gl.useProgram(this.morphProg);
+    gl.uniform1i(gl.getUniformLocation(this.morphProg, 'uEntries'), 0);
+    gl.uniform1i(gl.getUniformLocation(this.morphProg, 'uWeights'), 1);
     this.vao = gl.createVertexArray();
+    this.morphVao = gl.createVertexArray();
+    this.feedback = gl.createTransformFeedback();
+    this.neutralBuf = gl.createBuffer();
+    this.neutralNorBuf = gl.createBuffer();
     this.posBuf = gl.createBuffer();
     this.norBuf = gl.createBuffer();
+    this.morphBuf = gl.createBuffer();
     this.idxBuf = gl.createBuffer();
+    this.entryTex = gl.createTexture();
+    this.weightTex = gl.createTexture();
+    // 'gpu': FAT mesh tables applied in the vertex shader; 'cpu': the
+    // engine deforms, positions and normals uploaded each frame; 'auto'
+    // (default): the CPU path on a software rasteriser (SwiftShader,
+    // llvmpipe), where the vertex shader runs on the same CPU and measured
+    // slower than the wasm's sparse deformation (README), else the GPU path.
+    this.renderer = options.renderer ?? 'auto';
+    const info = gl.getExtension('WEBGL_debug_renderer_info');
+    this.softwareGl = /swiftshader|llvmpipe|software/i.test(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : '');
     this._tick = this._tick.bind(this);
     this._raf = requestAnimationFrame(this._tick);
   }
@@ -383,14 +457,47 @@ export class FacePlayer extends EventTarget {
   renderNow() {
     const x = this.x;
     const gl = this.gl;
+    const h = this.handle;
     const t0 = performance.now();
-    const frame = this._check(x.fk_evaluate(this.handle, this.time));
-    const t1 = performance.now();
-    const n = this.vertexCount * 3;
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.posBuf);
-    gl.bufferSubData(gl.ARRAY_BUFFER, 0, new Float32Array(x.memory.buffer, x.fk_positions(this.handle), n));
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.norBuf);
-    gl.bufferSubData(gl.ARRAY_BUFFER, 0, new Float32Array(x.memory.buffer, x.fk_normals(this.handle), n));
+    let frame;
+    let t1;
+    if (this.gpu) {
+      frame = this._check(x.fk_evaluate_weights(h, this.time));
+      t1 = performance.now();
+      const w = this.weights;
+      w.set(new Float32Array(x.memory.buffer, x.fk_morph_weights(h), this.targetCount));
+      gl.activeTexture(gl.TEXTURE1);
+      gl.bindTexture(gl.TEXTURE_2D, this.weightTex);
+      gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, w.width, w.length / w.width, gl.RED, gl.FLOAT, w);
+      this.matrices = new Float32Array(x.memory.buffer, x.fk_mesh_matrices(h), this.draws.length * 25).slice();
+      // The morph pass: one point a vertex, nothing rasterised, the
+      // morphed positions and normals captured into the draw's buffers.
+      gl.activeTexture(gl.TEXTURE0);
+      gl.bindTexture(gl.TEXTURE_2D, this.entryTex);
+      gl.useProgram(this.morphProg);
+      gl.bindVertexArray(this.morphVao);
+      gl.enable(gl.RASTERIZER_DISCARD);
+      gl.bindTransformFeedback(gl.TRANSFORM_FEEDBACK, this.feedback);
+      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, this.posBuf);
+      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 1, this.norBuf);
+      gl.beginTransformFeedback(gl.POINTS);
+      gl.drawArrays(gl.POINTS, 0, this.vertexCount);
+      gl.endTransformFeedback();
+      // A buffer bound for feedback cannot be read by a draw.
+      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, null);
+      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 1, null);
+      gl.bindTransformFeedback(gl.TRANSFORM_FEEDBACK, null);
+      gl.disable(gl.RASTERIZER_DISCARD);
+      gl.bindVertexArray(null);
+    } else {
+      frame = this._check(x.fk_evaluate(h, this.time));
+      t1 = performance.now();
+      const n = this.vertexCount * 3;
+      gl.bindBuffer(gl.ARRAY_BUFFER, this.posBuf);
+      gl.bufferSubData(gl.ARRAY_BUFFER, 0, new Float32Array(x.memory.buffer, x.fk_positions(h), n));
+      gl.bindBuffer(gl.ARRAY_BUFFER, this.norBuf);
+      gl.bufferSubData(gl.ARRAY_BUFFER, 0, new Float32Array(x.memory.buffer, x.fk_normals(h), n));
+    }
     const t2 = performance.now();
     this._draw();
     const t3 = performance.now();
@@ -417,17 +524,43 @@ export class FacePlayer extends EventTarget {
     const x = this.x;
     const gl = this.gl;
     const h = this.handle;
-    this.vertexCount = x.fk_vertex_count(h);
-    const bytes = this.vertexCount * 12;
+    const n = (this.vertexCount = x.fk_vertex_count(h));
+    const entries = x.fk_morph_entry_count(h);
+    const rows = Math.max(1, Math.ceil((entries * 2) / TEX_WIDTH));
+    this.targetCount = x.fk_morph_target_count(h);
+    // The GPU path as this.renderer says, if the entries fit one texture.
+    const max = gl.getParameter(gl.MAX_TEXTURE_SIZE);
+    this.gpu = (this.renderer === 'gpu' || (this.renderer !== 'cpu' && !this.softwareGl)) &&
+      rows <= max && this.targetCount <= TEX_WIDTH * max;
+    const f32 = (ptr, len) => new Float32Array(x.memory.buffer, ptr, len);
+    const attrib = (i, buf, data, usage) => {
+      gl.bindBuffer(gl.ARRAY_BUFFER, buf);
+      gl.bufferData(gl.ARRAY_BUFFER, data, usage);
+      gl.enableVertexAttribArray(i);
+      gl.vertexAttribPointer(i, 3, gl.FLOAT, false, 0, 0);
+    };
+    // What the draw reads: the CPU path uploads into these each frame, the
+    // GPU path's transform feedback writes them.
     gl.bindVertexArray(this.vao);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.posBuf);
-    gl.bufferData(gl.ARRAY_BUFFER, bytes, gl.DYNAMIC_DRAW);
-    gl.enableVertexAttribArray(0);
-    gl.vertexAttribPointer(0, 3, gl.FLOAT, false, 0, 0);
-    gl.bindBuffer(gl.ARRAY_BUFFER, this.norBuf);
-    gl.bufferData(gl.ARRAY_BUFFER, bytes, gl.DYNAMIC_DRAW);
-    gl.enableVertexAttribArray(1);
-    gl.vertexAttribPointer(1, 3, gl.FLOAT, false, 0, 0);
+    attrib(0, this.posBuf, n * 12, this.gpu ? gl.DYNAMIC_COPY : gl.DYNAMIC_DRAW);
+    attrib(1, this.norBuf, n * 12, this.gpu ? gl.DYNAMIC_COPY : gl.DYNAMIC_DRAW);
+    if (this.gpu) {
+      gl.bindVertexArray(this.morphVao);
+      attrib(0, this.neutralBuf, f32(x.fk_morph_neutral(h), n * 3), gl.STATIC_DRAW);
+      attrib(1, this.neutralNorBuf, f32(x.fk_morph_normals(h), n * 3), gl.STATIC_DRAW);
+      gl.bindBuffer(gl.ARRAY_BUFFER, this.morphBuf);
+      gl.bufferData(gl.ARRAY_BUFFER, new Uint32Array(x.memory.buffer, x.fk_morph_ranges(h), n * 2), gl.STATIC_DRAW);
+      gl.enableVertexAttribArray(2);
+      gl.vertexAttribIPointer(2, 2, gl.UNSIGNED_INT, 0, 0);
+      const data = new Float32Array(rows * TEX_WIDTH * 4);
+      data.set(f32(x.fk_morph_entries(h), entries * 8));
+      this._texture(0, this.entryTex, gl.RGBA32F, gl.RGBA, rows, data);
+      const w = new Float32Array(Math.max(1, Math.ceil(this.targetCount / TEX_WIDTH)) * TEX_WIDTH);
+      w.width = TEX_WIDTH;
+      this.weights = w;
+      this._texture(1, this.weightTex, gl.R32F, gl.RED, w.length / TEX_WIDTH, w);
+      gl.bindVertexArray(this.vao);
+    }
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.idxBuf);
     const ni = x.fk_index_count(h);
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(x.memory.buffer, x.fk_indices(h), ni).slice(), gl.STATIC_DRAW);
@@ -445,6 +578,25 @@ export class FacePlayer extends EventTarget {
     }
     if (!bounds) bounds = new Float32Array(x.memory.buffer, x.fk_draw(h, 0), 19).slice(13, 19);
     this.bounds = { min: [bounds[0], bounds[1], bounds[2]], max: [bounds[3], bounds[4], bounds[5]] };
+  }
+
+  /** Fills float texture `tex` on unit `unit`: TEX_WIDTH x `rows` texels, read with texelFetch. */
+  _texture(unit, tex, internal, format, rows, data) {
+    const gl = this.gl;
+    gl.activeTexture(gl.TEXTURE0 + unit);
+    gl.bindTexture(gl.TEXTURE_2D, tex);
+    // Float textures filter only with an extension, and a texture that
+    // asks for mipmaps it lacks reads as zero: nearest, one level.
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
+    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
+    gl.texImage2D(gl.TEXTURE_2D, 0, internal, data ? TEX_WIDTH : 1, rows, 0, format, gl.FLOAT, data);
+  }
+
+  /** Draws with the GPU path ('gpu'), the CPU one ('cpu') or as 'auto' chooses from now on. */
+  setRenderer(kind) {
+    this.renderer = kind;
+    if (this.handle >= 0) this._setupMesh();
+    this.dirty = true;
   }
 
   /** The camera of facekit-render's `Camera::framing_box` over the neutral face. */
@@ -479,8 +631,11 @@ export class FacePlayer extends EventTarget {
     const kl = Math.hypot(k[0], k[1], k[2]) || 1;
     gl.uniform3f(this.u.uKey, k[0] / kl, k[1] / kl, k[2] / kl);
     gl.bindVertexArray(this.vao);
-    for (const d of this.draws) {
+    for (const [i, d] of this.draws.entries()) {
       if (d.count === 0) continue;
+      const m = this.gpu ? this.matrices.subarray(i * 25, i * 25 + 25) : IDENTITY;
+      gl.uniformMatrix4fv(this.u.uModel, false, m.subarray(0, 16));
+      gl.uniformMatrix3fv(this.u.uNormalMatrix, false, m.subarray(16, 25));
       gl.uniform3fv(this.u.uDiffuse, d.diffuse);
       gl.uniform3fv(this.u.uSpecular, d.specular);
       gl.uniform3fv(this.u.uEmissive, d.emissive);

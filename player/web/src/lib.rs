@@ -8,7 +8,10 @@
 //! - [`Player`]: one face and one FAP sequence. It evaluates the face at a
 //!   time of the sequence, with the FAPs, viseme and expression the page
 //!   pushed on top, into flat world-space position and normal arrays that
-//!   the page uploads to WebGL each frame.
+//!   the page uploads to WebGL each frame (the CPU path), or into the
+//!   weights of the FAT mesh tables' morph targets and the meshes'
+//!   matrices, which the page's vertex shader applies (the GPU path,
+//!   [`morph`]).
 //! - [`WebError`]: why a face or a FAP file could not be loaded.
 //!
 //! The ABI itself (`fk_*` exports, wasm32 only) is in the `abi` module; it
@@ -45,6 +48,7 @@ pub mod compact;
     any(feature = "vrml-module", feature = "demo-module")
 ))]
 mod face_module;
+pub mod morph;
 
 use fap_source::{FapSource, Pull, SourceError, StreamInfo};
 use fat::{FaceModel, FapFrame};
@@ -130,7 +134,16 @@ pub struct Player {
     draws: Vec<MeshDraw>,
     /// The neutral face's world bounding box, which the camera frames.
     bounds: (Vec3, Vec3),
+    /// The mesh tables as morph targets, for the page's GPU path.
+    morph: morph::MorphSet,
+    /// Per mesh, [`MESH_MATRIX_FLOATS`]: what [`Player::evaluate_weights`]
+    /// last wrote.
+    mesh_matrices: Vec<f32>,
 }
+
+/// Floats per mesh in [`Player::mesh_matrices`]: the world matrix (16,
+/// column-major) and the normal matrix (9, column-major).
+pub const MESH_MATRIX_FLOATS: usize = 25;
 
 impl Player {
     /// The built-in demo face playing the built-in demo sequence.
@@ -183,7 +196,10 @@ impl Player {
             });
             total += m.positions.len();
         }
+        let morph = morph::MorphSet::new(model, &engine, &vertex_offsets);
         let mut p = Player {
+            morph,
+            mesh_matrices: vec![0.0; model.meshes.len() * MESH_MATRIX_FLOATS],
             engine,
             face,
             times: Vec::new(),
@@ -350,6 +366,41 @@ impl Player {
         (time_s.max(0.0) * self.fps + 1e-6).floor() as u32
     }
 
+    /// The GPU path's [`Player::evaluate`]: the state at `time_s`, each
+    /// morph target's weight ([`Player::morph`]) and each mesh's matrices
+    /// ([`Player::mesh_matrices`]), without deforming anything on the CPU;
+    /// returns the number of the sequence frame shown. [`Player::positions`]
+    /// and [`Player::normals`] are left as they were.
+    pub fn evaluate_weights(&mut self, time_s: f64) -> u32 {
+        self.state = self.state_at(time_s);
+        let inputs: Vec<player::TableInput> = self.engine.table_inputs(&self.state).collect();
+        self.morph.set_weights(&inputs);
+        self.engine.update_transforms(&self.state, &mut self.face);
+        for (world, out) in self
+            .face
+            .mesh_world
+            .iter()
+            .zip(self.mesh_matrices.chunks_exact_mut(MESH_MATRIX_FLOATS))
+        {
+            out[..16].copy_from_slice(&world.to_cols_array());
+            let n = glam::Mat3::from_mat4(normal_matrix(*world));
+            out[16..].copy_from_slice(&n.to_cols_array());
+        }
+        (time_s.max(0.0) * self.fps + 1e-6).floor() as u32
+    }
+
+    /// The mesh tables as morph targets, with the weights
+    /// [`Player::evaluate_weights`] last set.
+    pub fn morph(&self) -> &morph::MorphSet {
+        &self.morph
+    }
+
+    /// Per mesh, [`MESH_MATRIX_FLOATS`] floats: the world and normal
+    /// matrices [`Player::evaluate_weights`] last wrote.
+    pub fn mesh_matrices(&self) -> &[f32] {
+        &self.mesh_matrices
+    }
+
     /// The face as [`Player::evaluate`] last left it (for a software render
     /// of the same frame).
     pub fn deformed(&self) -> &DeformedFace {
@@ -432,6 +483,20 @@ impl Player {
     /// How many vertices all meshes hold together.
     pub fn vertex_count(&self) -> usize {
         self.positions.len() / 3
+    }
+
+    /// How many vertices mesh `mesh` holds (0 for no such mesh); mesh `m`'s
+    /// come after those of meshes `0..m` in the flat arrays.
+    pub fn mesh_vertex_count(&self, mesh: usize) -> usize {
+        let Some(&start) = self.vertex_offsets.get(mesh) else {
+            return 0;
+        };
+        let end = self
+            .vertex_offsets
+            .get(mesh + 1)
+            .copied()
+            .unwrap_or(self.vertex_count());
+        end.saturating_sub(start).min(self.vertex_count())
     }
 
     /// World-space positions, `x, y, z` per vertex, all meshes one after

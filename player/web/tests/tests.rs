@@ -9,3 +9,5 @@ mod compact;
 mod player;
 #[path = "tests/server.rs"]
 mod server;
+#[path = "tests/morph.rs"]
+mod morph;

@@ -275,7 +275,24 @@ try {
     p.seek(t);
     p.renderNow();
   }, opt.frameTime ?? 2.6);
+  // Drawn by the GPU path (the FAT mesh tables in the vertex shader; on
+  // SwiftShader 'auto' would choose the CPU path), then by the CPU path
+  // (the engine deforms, vertices uploaded).
+  result.gpuPath = await page.evaluate(() => {
+    const p = window.facekitPlayer;
+    p.setRenderer('gpu');
+    p.renderNow();
+    return p.gpu;
+  });
   await canvas.screenshot({ path: join(outDir, 'frame.png') });
+  result.cpuPath = await page.evaluate(() => {
+    const p = window.facekitPlayer;
+    p.setRenderer('cpu');
+    p.renderNow();
+    return !p.gpu;
+  });
+  await canvas.screenshot({ path: join(outDir, 'frame-cpu.png') });
+  result.softwareGl = await page.evaluate(() => { const p = window.facekitPlayer; p.setRenderer('auto'); p.renderNow(); return p.softwareGl; });
 
   if (opt.measure) {
     // Frame rate while playing (looping), against a bare requestAnimationFrame

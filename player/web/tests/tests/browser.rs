@@ -63,6 +63,53 @@ fn decode_png(path: &Path) -> (u32, u32, Vec<u8>) {
     (info.width, info.height, rgb)
 }
 
+/// Compares the page's screenshot `shot` (drawn by the `path` renderer)
+/// with facekit-render's `soft` within the stated tolerance; the number of
+/// face pixels in `soft`.
+fn compare_with_software(
+    shot: &Path,
+    soft: &facekit_render::Image,
+    path: &str,
+    out_dir: &Path,
+) -> usize {
+    let (w, h, page) = decode_png(shot);
+    assert_eq!((w, h), (SIZE, SIZE), "the canvas screenshot's size");
+    let diffs: Vec<u8> = page
+        .chunks_exact(3)
+        .zip(soft.rgb.chunks_exact(3))
+        .map(|(a, b)| (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap())
+        .collect();
+    let matching =
+        diffs.iter().filter(|&&d| d <= CHANNEL_TOLERANCE).count() as f64 / diffs.len() as f64;
+    let mean = page
+        .iter()
+        .zip(&soft.rgb)
+        .map(|(a, b)| f64::from(a.abs_diff(*b)))
+        .sum::<f64>()
+        / page.len() as f64;
+    let face_pixels = soft
+        .rgb
+        .chunks_exact(3)
+        .filter(|p| p != &[40, 44, 52])
+        .count();
+    facekit_test_support::note(&format!(
+        "page ({path} path) vs facekit-render at {FRAME_TIME} s: {:.2}% of pixels within {CHANNEL_TOLERANCE}, mean |diff| {mean:.2}, face covers {face_pixels} px",
+        matching * 100.0
+    ));
+    if matching < MIN_MATCHING || mean > MAX_MEAN_DIFFERENCE {
+        let keep = out_dir.join("software.png");
+        std::fs::write(&keep, soft.to_png().unwrap()).unwrap();
+        panic!(
+            "the page's frame ({path} path) differs from facekit-render's: {:.2}% within {CHANNEL_TOLERANCE} (need {}), mean {mean:.2} (max {MAX_MEAN_DIFFERENCE}); see {} and {}",
+            matching * 100.0,
+            MIN_MATCHING * 100.0,
+            shot.display(),
+            keep.display()
+        );
+    }
+    face_pixels
+}
+
 /// facekit-render's picture of the demo face at `time_s`, with the page's
 /// camera (the neutral face framed, 30 degrees, margin 0.08).
 fn software_frame(time_s: f64) -> facekit_render::Image {
@@ -265,42 +312,19 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     assert!(t("t4") > t("t3"), "the time goes on with the sound: {a}");
     assert_eq!(a["marks"], serde_json::json!(["hello"]), "{a}");
 
-    // The chosen frame matches facekit-render's.
-    let (w, h, page) = decode_png(&out_dir.join("frame.png"));
-    assert_eq!((w, h), (SIZE, SIZE), "the canvas screenshot's size");
+    // The chosen frame matches facekit-render's, drawn by the GPU path (the
+    // page's default: FAT mesh tables as morph targets in the vertex
+    // shader) and by the CPU path (the engine deforms, vertices uploaded).
+    assert_eq!(r["gpuPath"], true, "the page draws with the GPU path");
+    assert_eq!(r["cpuPath"], true, "the page switches to the CPU path");
+    assert_eq!(
+        r["softwareGl"], true,
+        "SwiftShader is known as a software rasteriser ('auto' draws with the CPU path there)"
+    );
     let soft = software_frame(FRAME_TIME);
-    let diffs: Vec<u8> = page
-        .chunks_exact(3)
-        .zip(soft.rgb.chunks_exact(3))
-        .map(|(a, b)| (0..3).map(|c| a[c].abs_diff(b[c])).max().unwrap())
-        .collect();
-    let matching =
-        diffs.iter().filter(|&&d| d <= CHANNEL_TOLERANCE).count() as f64 / diffs.len() as f64;
-    let mean = page
-        .iter()
-        .zip(&soft.rgb)
-        .map(|(a, b)| f64::from(a.abs_diff(*b)))
-        .sum::<f64>()
-        / page.len() as f64;
-    let face_pixels = soft
-        .rgb
-        .chunks_exact(3)
-        .filter(|p| p != &[40, 44, 52])
-        .count();
-    facekit_test_support::note(&format!(
-        "page vs facekit-render at {FRAME_TIME} s: {:.2}% of pixels within {CHANNEL_TOLERANCE}, mean |diff| {mean:.2}, face covers {face_pixels} px",
-        matching * 100.0
-    ));
-    if matching < MIN_MATCHING || mean > MAX_MEAN_DIFFERENCE {
-        let keep = out_dir.join("software.png");
-        std::fs::write(&keep, soft.to_png().unwrap()).unwrap();
-        panic!(
-            "the page's frame differs from facekit-render's: {:.2}% within {CHANNEL_TOLERANCE} (need {}), mean {mean:.2} (max {MAX_MEAN_DIFFERENCE}); see {} and {}",
-            matching * 100.0,
-            MIN_MATCHING * 100.0,
-            out_dir.join("frame.png").display(),
-            keep.display()
-        );
+    let mut face_pixels = 0;
+    for (shot, path) in [("frame.png", "GPU"), ("frame-cpu.png", "CPU")] {
+        face_pixels = compare_with_software(&out_dir.join(shot), &soft, path, &out_dir);
     }
     assert!(
         face_pixels > (SIZE * SIZE / 4) as usize,
