@@ -6,7 +6,8 @@
 //!   three.js GLTFLoader reading both files);
 //! - `convert --compact` (KHR_mesh_quantization + EXT_meshopt_compression)
 //!   makes the demo face at most 1 MB gzipped, passes the Khronos
-//!   glTF-Validator and loads in three.js with every target named.
+//!   glTF-Validator, loads in three.js with every target named, and in the
+//!   web player's reader (`player/web/js/glb.js`, `tests/js/web-glb.mjs`).
 //!
 //! The npm packages are installed by `scripts/install-test-deps` into
 //! `player/gltf/tests/js`; missing, the tests fail under `CI`.
@@ -271,6 +272,25 @@ fn convert_compact_makes_the_demo_face_at_most_a_megabyte_over_the_wire() {
     assert_eq!(r["absentVertices"], 0, "{r}");
     assert_eq!(r["wrongVertices"], 0, "{r}");
     assert_eq!(r["gainedVertices"], 0, "{r}");
+    // The web player reads it too: glb.js's meshopt decoders give every
+    // view's bytes as meshoptimizer's own decoder does, and the face it hands
+    // the engine is the quantised GLB's.
+    let out = Command::new("node")
+        .arg(dir.join("web-glb.mjs"))
+        .arg(&compact)
+        .arg(&quantized)
+        .output()
+        .expect("run node");
+    assert!(
+        out.status.success(),
+        "web-glb.mjs: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let web: Value = serde_json::from_slice(&out.stdout).expect("one JSON line");
+    assert!(web["views"].as_u64().unwrap_or(0) > 436, "{web}");
+    assert_eq!(web["triangles"], 25, "one index view a mesh: {web}");
+    assert_eq!(web["mismatched"], 0, "{web}");
+    assert_eq!(web["faceBytes"], web["quantisedFaceBytes"], "{web}");
     let _ = std::fs::remove_dir_all(&work);
 }
 

@@ -257,17 +257,25 @@ fn read_view(
     }
     let size = component_size(component);
     let stride = get_usize(v, "byteStride").unwrap_or(size * width);
-    let start = get_usize(v, "byteOffset").unwrap_or(0) + offset;
     let length = get_usize(v, "byteLength").unwrap_or(0);
-    let need = if n == 0 {
-        0
-    } else {
-        (n - 1) * stride + size * width
+    // Checked: the numbers come from the file, and nothing is allocated
+    // until they are known to fit in the BIN chunk.
+    let short = || unsupported(format!("buffer view {view} is shorter than its accessor"));
+    let start = get_usize(v, "byteOffset")
+        .unwrap_or(0)
+        .checked_add(offset)
+        .ok_or_else(short)?;
+    let need = match n.checked_sub(1) {
+        None => 0,
+        Some(last) => last
+            .checked_mul(stride)
+            .and_then(|x| x.checked_add(size * width))
+            .ok_or_else(short)?,
     };
-    if offset + need > length || start + need > bin.len() {
-        return Err(unsupported(format!(
-            "buffer view {view} is shorter than its accessor"
-        )));
+    if offset.checked_add(need).is_none_or(|end| end > length)
+        || start.checked_add(need).is_none_or(|end| end > bin.len())
+    {
+        return Err(short());
     }
     let mut out = Vec::with_capacity(n * width);
     for i in 0..n {

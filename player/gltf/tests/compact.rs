@@ -217,6 +217,34 @@ fn what_cannot_be_compacted_is_an_error() {
     }
     let truncated = &glb.bytes[..glb.bytes.len() / 2];
     assert!(compact(truncated, Compaction::ALL).is_err());
+    // Counts and offsets past the BIN chunk, however large, are errors
+    // before anything is allocated for them.
+    for (field, value) in [
+        ("count", serde_json::json!(1u64 << 40)),
+        ("byteOffset", serde_json::json!(u64::MAX - 3)),
+    ] {
+        let mut json = json_of(&glb.bytes);
+        json["accessors"][0][field] = value;
+        let bad = glb_with_json(&glb.bytes, &json);
+        match compact(&bad, Compaction::ALL) {
+            Err(CompactError::Unsupported(why)) => assert!(why.contains("shorter"), "{why}"),
+            other => panic!("{field}: {:?}", other.map(|c| c.summary)),
+        }
+    }
+}
+
+/// `glb` with its JSON chunk replaced by `json`.
+fn glb_with_json(glb: &[u8], json: &Value) -> Vec<u8> {
+    let parsed = gltf::binary::Glb::from_slice(glb).expect("a GLB");
+    let mut text = serde_json::to_vec(json).expect("JSON");
+    text.resize(text.len().div_ceil(4) * 4, b' ');
+    gltf::binary::Glb {
+        header: parsed.header,
+        json: std::borrow::Cow::Owned(text),
+        bin: parsed.bin,
+    }
+    .to_vec()
+    .expect("GLB")
 }
 
 #[test]

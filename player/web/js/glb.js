@@ -174,8 +174,186 @@ function axisAngle(q) {
  * transform, every triangle primitive a mesh under its node, its named
  * morph targets Facial Animation Tables. `name` is what errors call it.
  */
+// EXT_meshopt_compression (facekit convert --meshopt / --compact): views encoded with
+// meshoptimizer's vertex codec (version 0) or index codec (versions 0, 1), ported from its
+// decoder (vendor/src/vertexcodec.cpp, indexcodec.cpp) so that reading stays synchronous and
+// the page needs no extra module. Filters are not written by facekit and not read.
+function decodeVertices(out, count, stride, src, name) {
+  const bad = (what) => fail(name, `meshopt vertex data: ${what}`);
+  if (src.length < 1 + stride || (src[0] & 0xf0) !== 0xa0) bad('no version 0 header');
+  if ((src[0] & 0x0f) !== 0) bad(`version ${src[0] & 0x0f} (facekit writes 0)`);
+  const last = src.slice(src.length - stride);
+  const blockMax = Math.min((8192 / stride) & ~15, 256);
+  const buffer = new Uint8Array(256);
+  let at = 1;
+  for (let first = 0; first < count; first += blockMax) {
+    const n = Math.min(blockMax, count - first);
+    const aligned = (n + 15) & ~15;
+    for (let k = 0; k < stride; k++) {
+      const header = at;
+      at += ((aligned >> 4) + 3) >> 2;
+      for (let g = 0; g < aligned >> 4; g++) {
+        const bits = (src[header + (g >> 2)] >> ((g & 3) * 2)) & 3;
+        const into = g * 16;
+        if (bits === 0) buffer.fill(0, into, into + 16);
+        else if (bits === 3) {
+          if (at + 16 > src.length) bad('truncated');
+          buffer.set(src.subarray(at, at + 16), into);
+          at += 16;
+        } else {
+          const width = bits === 1 ? 2 : 4;
+          const sentinel = (1 << width) - 1;
+          let extra = at + width * 2; // the packed bits, then the values that did not fit
+          for (let i = 0; i < 16; i++) {
+            const byte = src[at + ((i * width) >> 3)];
+            const v = (byte >> (8 - width - ((i * width) & 7))) & sentinel;
+            buffer[into + i] = v === sentinel ? src[extra++] : v;
+          }
+          at = extra;
+          if (at > src.length) bad('truncated');
+        }
+      }
+      let p = last[k];
+      for (let i = 0; i < n; i++) {
+        const z = buffer[i];
+        p = (p + ((z >> 1) ^ -(z & 1))) & 255;
+        out[(first + i) * stride + k] = p;
+      }
+      last[k] = p;
+    }
+  }
+  if (src.length - at !== Math.max(stride, 32)) bad('the data does not end where its tail begins');
+}
+
+function decodeIndices(out, count, size, src, name) {
+  const bad = (what) => fail(name, `meshopt index data: ${what}`);
+  if (count % 3 !== 0 || src.length < 1 + count / 3 + 16) bad('too short');
+  if ((src[0] & 0xf0) !== 0xe0 || (src[0] & 0x0f) > 1) bad('no version 0 or 1 header');
+  const view = size === 2 ? new Uint16Array(count) : new Uint32Array(count);
+  const edges = new Array(32).fill(0xffffffff);
+  const verts = new Array(16).fill(0xffffffff);
+  let eo = 0, vo = 0, next = 0, last = 0;
+  const fecmax = (src[0] & 0x0f) >= 1 ? 13 : 15;
+  let code = 1;
+  const codeEnd = 1 + count / 3;
+  let data = codeEnd;
+  const safeEnd = src.length - 16;
+  const pushEdge = (a, b) => { edges[eo * 2] = a; edges[eo * 2 + 1] = b; eo = (eo + 1) & 15; };
+  const pushVert = (v, cond = true) => { verts[vo] = v; vo = (vo + (cond ? 1 : 0)) & 15; };
+  const index = () => {
+    let v = 0, shift = 0;
+    for (let i = 0; i < 5; i++) {
+      const g = src[data++];
+      v |= (g & 127) << shift;
+      shift += 7;
+      if (g < 128) break;
+    }
+    v >>>= 0;
+    last = (last + ((v >>> 1) ^ -(v & 1))) >>> 0;
+    return last;
+  };
+  let t = 0;
+  const write = (a, b, c) => { view[t++] = a; view[t++] = b; view[t++] = c; };
+  while (code < codeEnd) {
+    const tri = src[code++];
+    if (tri < 0xf0) {
+      const e = (eo - 1 - (tri >> 4)) & 15;
+      const a = edges[e * 2], b = edges[e * 2 + 1];
+      const fec = tri & 15;
+      let c;
+      if (fec < fecmax) {
+        c = fec === 0 ? next : verts[(vo - 1 - fec) & 15];
+        if (fec === 0) next++;
+        pushVert(c, fec === 0);
+      } else {
+        if (data > safeEnd) bad('truncated');
+        c = fec !== 15 ? (last = (last + fec * 2 - 27) >>> 0) : index();
+        pushVert(c);
+      }
+      pushEdge(c, b);
+      pushEdge(a, c);
+      write(a, b, c);
+    } else if (tri < 0xfe) {
+      const aux = src[safeEnd + (tri & 15)];
+      const feb = aux >> 4, fec = aux & 15;
+      const a = next++;
+      const b = feb === 0 ? next : verts[(vo - feb) & 15];
+      if (feb === 0) next++;
+      const c = fec === 0 ? next : verts[(vo - fec) & 15];
+      if (fec === 0) next++;
+      write(a, b, c);
+      pushVert(a); pushVert(b, feb === 0); pushVert(c, fec === 0);
+      pushEdge(b, a); pushEdge(c, b); pushEdge(a, c);
+    } else {
+      if (data > safeEnd) bad('truncated');
+      const aux = src[data++];
+      const fea = tri === 0xfe ? 0 : 15, feb = aux >> 4, fec = aux & 15;
+      if (aux === 0) next = 0;
+      let a = fea === 0 ? next++ : 0;
+      let b = feb === 0 ? next++ : verts[(vo - feb) & 15];
+      let c = fec === 0 ? next++ : verts[(vo - fec) & 15];
+      if (fea === 15) a = index();
+      if (feb === 15) b = index();
+      if (fec === 15) c = index();
+      write(a, b, c);
+      pushVert(a); pushVert(b, feb === 0 || feb === 15); pushVert(c, fec === 0 || fec === 15);
+      pushEdge(b, a); pushEdge(c, b); pushEdge(a, c);
+    }
+  }
+  if (data !== safeEnd) bad('the data does not end where its table begins');
+  out.set(new Uint8Array(view.buffer));
+}
+
+// The GLB's meshopt views decoded into one new buffer 0 (the views re-pointed at it), so
+// the accessor reader sees a plain GLB.
+export function unpackMeshopt(json, bin, name) {
+  const views = json.bufferViews ?? [];
+  if (!views.some((v) => v.extensions?.EXT_meshopt_compression)) return bin;
+  let total = bin.length;
+  const placed = views.map((v) => {
+    const at = (total + 3) & ~3;
+    total = at + (v.byteLength ?? 0);
+    return at;
+  });
+  if (total > 1 << 30) fail(name, `the decoded buffers would be ${total} bytes`);
+  const out = new Uint8Array(total);
+  out.set(bin);
+  views.forEach((v, i) => {
+    const m = v.extensions?.EXT_meshopt_compression;
+    const len = v.byteLength ?? 0;
+    if (m) {
+      if ((m.buffer ?? 0) !== 0) fail(name, `bufferView ${i}: meshopt data outside the GLB's own buffer`);
+      const start = m.byteOffset ?? 0;
+      if (start + m.byteLength > bin.length) fail(name, `bufferView ${i}: meshopt data runs past the BIN chunk`);
+      if (m.count * m.byteStride > len) fail(name, `bufferView ${i}: ${m.count} x ${m.byteStride} bytes do not fit its ${len}`);
+      if (m.filter && m.filter !== 'NONE') fail(name, `bufferView ${i}: meshopt filter ${m.filter} is not read`);
+      const src = bin.subarray(start, start + m.byteLength);
+      const dst = out.subarray(placed[i], placed[i] + m.count * m.byteStride);
+      if (m.mode === 'ATTRIBUTES') decodeVertices(dst, m.count, m.byteStride, src, name);
+      else if (m.mode === 'TRIANGLES') decodeIndices(dst, m.count, m.byteStride, src, name);
+      else fail(name, `bufferView ${i}: meshopt mode ${m.mode} is not read`);
+    } else {
+      if ((v.buffer ?? 0) !== 0) fail(name, `bufferView ${i}: only the GLB's own buffer 0 is read`);
+      const start = v.byteOffset ?? 0;
+      if (start + len > bin.length) fail(name, `bufferView ${i} runs past the BIN chunk`);
+      out.set(bin.subarray(start, start + len), placed[i]);
+    }
+    v.buffer = 0;
+    v.byteOffset = placed[i];
+    delete v.extensions;
+  });
+  return out;
+}
+
 export function glbToCompact(bytes, name = 'face.glb') {
-  const { json, bin } = container(bytes, name);
+  const glb = container(bytes, name);
+  const json = glb.json;
+  for (const ext of json.extensionsRequired ?? []) {
+    if (ext !== 'KHR_mesh_quantization' && ext !== 'EXT_meshopt_compression') {
+      fail(name, `the GLB requires ${ext}, which the page does not read`);
+    }
+  }
+  const bin = unpackMeshopt(json, glb.bin, name);
   const read = makeAccessors(json, bin, name);
   const nodes = json.nodes ?? [];
   const scene = (json.scenes ?? [])[json.scene ?? 0];
