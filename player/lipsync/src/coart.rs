@@ -57,7 +57,11 @@ const fn dom(alpha: f32, anticipation: f32, carryover: f32) -> Dominance {
 /// "α high for /p b m f v/ lip closure, low for /h/ and /k/"; Löfqvist's
 /// gestures: lip rounding anticipates over several consonants, so the
 /// rounded classes have the slowest anticipatory rates):
-/// - silence: α 0.5, θ 12/12: pauses take the mouth to neutral gently;
+/// - silence: α 0.5, θ← 20, θ→ 12: pauses take the mouth to neutral
+///   gently after speech; the anticipation is faster (it was 12) so that a
+///   weak consonant before a pause still shows on time (the final /n/ of
+///   the corpus sentence became dominant 59 ms after its onset with 12,
+///   27 ms with 20: `tests/onsets.rs`);
 /// - PP, FF (bilabial, labiodental closure): α 1.0 / 0.95, θ 40/40 and
 ///   35/35: strong and narrow, so the lips close even between open vowels;
 /// - TH, SS: α 0.7 / 0.6, θ 30/30: the teeth are visible, moderately strong;
@@ -69,7 +73,7 @@ const fn dom(alpha: f32, anticipation: f32, carryover: f32) -> Dominance {
 /// - O, U (rounded vowels): α 0.8 / 0.9, θ← 15 / 12, θ→ 20: rounding
 ///   starts early.
 pub const DEFAULT_DOMINANCE: [Dominance; 15] = [
-    dom(0.5, 12.0, 12.0),
+    dom(0.5, 20.0, 12.0),
     dom(1.0, 40.0, 40.0),
     dom(0.95, 35.0, 35.0),
     dom(0.7, 30.0, 30.0),
