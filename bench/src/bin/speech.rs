@@ -82,20 +82,30 @@ fn main() -> Result<()> {
     );
     let video_runs = if quick { 1 } else { 3 };
     let mut times = Vec::new();
+    let mut cpus = Vec::new();
     let mut spoken = 0.0;
     let mut frames = 0;
     for _ in 0..video_runs {
-        let (t, s, n) = video(&lib, TEN_SECONDS)?;
+        let (t, cpu, s, n) = video(&lib, TEN_SECONDS)?;
         times.push(t);
+        cpus.push(cpu);
         spoken = s;
         frames = n;
     }
     let t = median(&mut times);
+    let cpu = median(&mut cpus);
     println!(
         "{frames} frames for {spoken:.2} s of speech in {:.2} s: {:.2}x real time ({:.1} frames/s), median of {video_runs}",
         t.as_secs_f64(),
         spoken / t.as_secs_f64(),
         frames as f64 / t.as_secs_f64()
+    );
+    // What one core would need if it had nothing else to do: on a loaded
+    // machine the wall clock counts other programs' time as well.
+    println!(
+        "CPU time (this process and ffmpeg, user + system): {:.2} s: {:.2}x real time on one core",
+        cpu.as_secs_f64(),
+        spoken / cpu.as_secs_f64()
     );
     Ok(())
 }
@@ -144,9 +154,10 @@ fn speak(lib: &Path, text: &str) -> Result<Spoken> {
     })
 }
 
-/// The MP4 of `text` on the demo face: seconds to render and encode it,
-/// the speech's length, the frames.
-fn video(lib: &Path, text: &str) -> Result<(Duration, f64, u64)> {
+/// The MP4 of `text` on the demo face: seconds to render and encode it
+/// (wall clock, and CPU time of this process and of ffmpeg), the speech's
+/// length, the frames.
+fn video(lib: &Path, text: &str) -> Result<(Duration, Duration, f64, u64)> {
     use facekit_io::video::{Mp4Writer, PcmAudio, VideoAudio, VideoSpec};
     use facekit_render::{Camera, RenderOptions, Renderer, Textures};
     use player::{Engine, RecordLimits, Timeline};
@@ -187,6 +198,7 @@ fn video(lib: &Path, text: &str) -> Result<(Duration, f64, u64)> {
         fps_den: 1,
     };
     let start = Instant::now();
+    let cpu_start = cpu_time();
     let audio = PcmAudio {
         sample_rate: rate,
         channels: 1,
@@ -198,8 +210,28 @@ fn video(lib: &Path, text: &str) -> Result<(Duration, f64, u64)> {
     })?;
     let summary = mp4.finish()?;
     let t = start.elapsed();
+    let cpu = cpu_time().saturating_sub(cpu_start);
     std::fs::remove_file(&out)?;
-    Ok((t, spoken, summary.frames))
+    Ok((t, cpu, spoken, summary.frames))
+}
+
+/// User and system time of this process (every thread) and of its
+/// children that have ended (ffmpeg, once `finish` has waited for it).
+#[allow(unsafe_code)]
+fn cpu_time() -> Duration {
+    let of = |who: libc::c_int| {
+        // SAFETY: a zeroed rusage is a valid value; getrusage writes it.
+        let mut u: libc::rusage = unsafe { std::mem::zeroed() };
+        // SAFETY: `u` is a valid, writable rusage.
+        if unsafe { libc::getrusage(who, &mut u) } != 0 {
+            return Duration::ZERO;
+        }
+        let tv = |t: libc::timeval| {
+            Duration::from_secs(t.tv_sec as u64) + Duration::from_micros(t.tv_usec as u64)
+        };
+        tv(u.ru_utime) + tv(u.ru_stime)
+    };
+    of(libc::RUSAGE_SELF) + of(libc::RUSAGE_CHILDREN)
 }
 
 fn median(v: &mut [Duration]) -> Duration {
