@@ -83,6 +83,7 @@ for f in facekit.wasm "$out"/*.js; do
     f="$(basename "$f")"; n=$(gz "$out/$f")
     case "$f" in
         glb.js) lazy="$lazy $f $n (a GLB face),";;
+        opus.js) lazy="$lazy $f $n (an Opus stream),";;
         *) core=$((core + n)); list="$list $f $n,";;
     esac
 done

@@ -2,7 +2,8 @@
 //! streams held at once, for a few rounds; the latency to the first frame
 //! a player can show (the first decodable group of FBA frames) and to the
 //! end, nothing dropped (every stream complete, its FBA decoding to the
-//! frames its end record counts, its WAV whole), and the bitrates on the
+//! frames its end record counts, its sound whole: the WAV as long as its
+//! header says, or every Opus packet the metadata counts), and the bitrates on the
 //! wire next to the paper's Table 1 (audio about 13 kbit/s GSM 6.10; FAPs
 //! 0.3 kbit/s viseme-only, 2-6 kbit/s low-level).
 //!
@@ -11,7 +12,7 @@
 //!
 //! ```text
 //! cargo build --release -p fap-espeak-plugin
-//! cargo run --release -p facekit-bench --bin serve_load -- [STREAMS] [ROUNDS]
+//! cargo run --release -p facekit-bench --bin serve_load -- [STREAMS] [ROUNDS] [opus|wav]
 //! ```
 
 use std::io::{Read, Write};
@@ -20,7 +21,7 @@ use std::time::{Duration, Instant};
 
 use anyhow::{Context, Result, bail};
 use facekit_server::stream::{
-    TAG_AUDIO, TAG_END, TAG_ERROR, TAG_FBA, TAG_META, decodable_prefix, split_records,
+    TAG_AUDIO, TAG_END, TAG_ERROR, TAG_FBA, TAG_META, TAG_OPUS, decodable_prefix, split_records,
 };
 
 const TEXTS: &[&str] = &[
@@ -60,6 +61,8 @@ fn say(addr: SocketAddr, body: &str) -> Result<Measured> {
     let (mut fba, mut audio) = (Vec::new(), Vec::new());
     let mut first_frame = None;
     let mut end = None;
+    let mut meta = serde_json::Value::Null;
+    let mut opus_packets = 0u64;
     let mut done = false;
     while !done {
         let n = s.read(&mut chunk)?;
@@ -95,8 +98,17 @@ fn say(addr: SocketAddr, body: &str) -> Result<Measured> {
         let used = payload.len() - records_at - rest.len();
         for (tag, p) in records {
             match tag {
-                TAG_META => {}
+                TAG_META => meta = serde_json::from_slice(p)?,
                 TAG_AUDIO => audio.extend_from_slice(p),
+                TAG_OPUS => {
+                    let (first, packets) = facekit_server::audio::opus_packets(p)
+                        .context("a malformed Opus record")?;
+                    if u64::from(first) != opus_packets {
+                        bail!("Opus packet {first} after {opus_packets}");
+                    }
+                    opus_packets += packets.len() as u64;
+                    audio.extend_from_slice(p);
+                }
                 TAG_FBA => {
                     fba.extend_from_slice(p);
                     if first_frame.is_none() && decodable_prefix(&fba).is_some() {
@@ -117,11 +129,14 @@ fn say(addr: SocketAddr, body: &str) -> Result<Measured> {
     if frames.len() as u64 != want {
         bail!("{} frames decoded, {want} sent", frames.len());
     }
-    if audio.len() < 44 || &audio[0..4] != b"RIFF" {
+    if meta["audio"] == "opus" {
+        if Some(opus_packets) != meta["packets"].as_u64() {
+            bail!("{opus_packets} Opus packets came of {}", meta["packets"]);
+        }
+    } else if audio.len() < 44 || &audio[0..4] != b"RIFF" {
         bail!("no WAV");
-    }
-    let declared = u32::from_le_bytes(audio[40..44].try_into()?) as usize;
-    if audio.len() != 44 + declared {
+    } else if audio.len() != 44 + u32::from_le_bytes(audio[40..44].try_into()?) as usize {
+        let declared = u32::from_le_bytes(audio[40..44].try_into()?) as usize;
         bail!(
             "the WAV is {} bytes, its header says {}",
             audio.len(),
@@ -145,13 +160,19 @@ fn percentile(sorted: &[f64], p: f64) -> f64 {
     sorted[i.min(sorted.len() - 1)]
 }
 
-fn run_round(addr: SocketAddr, n: usize, round: usize, still: bool) -> Vec<Result<Measured>> {
+fn run_round(
+    addr: SocketAddr,
+    n: usize,
+    round: usize,
+    still: bool,
+    audio: &'static str,
+) -> Vec<Result<Measured>> {
     let handles: Vec<_> = (0..n)
         .map(|i| {
             let text = TEXTS[(i + round) % TEXTS.len()];
             let body = serde_json::json!({
                 "text": text, "seed": (round * n + i) as u64,
-                "blinks": !still, "head_motion": !still,
+                "blinks": !still, "head_motion": !still, "audio": audio,
             })
             .to_string();
             std::thread::spawn(move || say(addr, &body))
@@ -166,7 +187,7 @@ fn run_round(addr: SocketAddr, n: usize, round: usize, still: bool) -> Vec<Resul
         .collect()
 }
 
-fn report(label: &str, results: &[Measured]) {
+fn report(label: &str, results: &[Measured], audio_kind: &str) {
     let mut first: Vec<f64> = results
         .iter()
         .map(|m| m.first_frame.as_secs_f64() * 1e3)
@@ -189,7 +210,7 @@ fn report(label: &str, results: &[Measured]) {
         percentile(&end, 0.95),
     );
     println!(
-        "{label}: on the wire FAPs (FBA) {:.2} kbit/s, audio (16-bit PCM WAV) {:.1} kbit/s, all bytes (HTTP, records) {:.1} kbit/s; the paper's Table 1: FAPs 0.3 (visemes) / 2-6 (low-level) kbit/s, audio 13 kbit/s (GSM 6.10)",
+        "{label}: on the wire FAPs (FBA) {:.2} kbit/s, audio ({audio_kind}) {:.1} kbit/s, all bytes (HTTP, records) {:.1} kbit/s; the paper's Table 1: FAPs 0.3 (visemes) / 2-6 (low-level) kbit/s, audio 13 kbit/s (GSM 6.10)",
         kbit(fba),
         kbit(audio),
         kbit(wire),
@@ -200,6 +221,11 @@ fn main() -> Result<()> {
     let mut args = std::env::args().skip(1);
     let n: usize = args.next().map(|a| a.parse()).transpose()?.unwrap_or(8);
     let rounds: usize = args.next().map(|a| a.parse()).transpose()?.unwrap_or(3);
+    let audio: &'static str = match args.next().as_deref() {
+        None | Some("opus") => "opus",
+        Some("wav") => "wav",
+        Some(other) => bail!("audio {other}: give opus or wav"),
+    };
     if n == 0 || n > 64 || rounds == 0 || rounds > 20 {
         bail!("give 1..=64 streams and 1..=20 rounds");
     }
@@ -222,14 +248,19 @@ fn main() -> Result<()> {
                 println!("{label}: stopped at the time bound after {round} rounds");
                 break;
             }
-            for r in run_round(addr, n, round, still) {
+            for r in run_round(addr, n, round, still, audio) {
                 match r {
                     Ok(m) => ok.push(m),
                     Err(e) => failed.push(e.to_string()),
                 }
             }
         }
-        report(label, &ok);
+        let kind = if audio == "opus" {
+            "Opus records, 16 kHz mono, 12 kbit/s asked"
+        } else {
+            "16-bit PCM WAV"
+        };
+        report(label, &ok, kind);
         println!("{label}: dropped or failed: {} {failed:?}", failed.len());
     }
     // One stream past the limit while N are held is refused with 503.

@@ -14,7 +14,8 @@
 //! - `POST /say` (JSON `{"text" or "ssml", "voice", "format", "rate",
 //!   "pitch", "seed"}` or a plain-text body): the text spoken by the
 //!   `fap-espeak` plugin (loaded at run time, never linked), its frames as
-//!   FBA and its sound as WAV, streamed back.
+//!   FBA and its sound as Opus packets (or WAV: `?audio=wav`), streamed
+//!   back ([`audio`]).
 //! - `GET /live?source=PLUGIN` (WebSocket): a plugin the server allows,
 //!   configured by the client's first text message (JSON), its frames sent
 //!   in real time as binary messages, each one record.
@@ -37,6 +38,7 @@
 #![warn(missing_docs)]
 #![forbid(unsafe_code)]
 
+pub mod audio;
 mod error;
 mod files;
 mod http;

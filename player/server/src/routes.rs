@@ -11,7 +11,7 @@ use mpeg4_fap::FapFrame;
 use crate::error::{RequestError, quote};
 use crate::files::{self, STREAM_EXTENSIONS};
 use crate::http::{self, Chunked, Request};
-use crate::stream::{self, Format, StreamOptions};
+use crate::stream::{self, AudioCoding, Format, StreamOptions};
 use crate::{SAY_PLUGIN, Shared, Slot};
 
 /// Serves one connection and closes it.
@@ -203,12 +203,33 @@ fn format_of(name: Option<&str>) -> Result<Format, RequestError> {
     }
 }
 
+/// The `audio` parameter: `opus` or `wav`; without it Opus when libopus
+/// is here (the page asks `wav` when it has no WebCodecs decoder).
+fn audio_of(name: Option<&str>) -> Result<AudioCoding, RequestError> {
+    let opus_here = || facekit_opus::available().is_ok();
+    match name {
+        None if opus_here() => Ok(AudioCoding::Opus),
+        None => Ok(AudioCoding::Wav),
+        Some(n) => match AudioCoding::parse(n) {
+            Some(AudioCoding::Opus) if !opus_here() => Err(RequestError::Unavailable(
+                "Opus is not available on this server (libopus0 is not installed): ask audio=wav"
+                    .into(),
+            )),
+            Some(a) => Ok(a),
+            None => Err(RequestError::BadInput(format!(
+                "audio {}: give opus or wav",
+                quote(n)
+            ))),
+        },
+    }
+}
+
 /// Streams `source` as `format` on a chunked answer.
 fn send_stream(
     stream: &mut TcpStream,
     source: &mut dyn FapSource,
     wav: Option<Vec<u8>>,
-    format: Format,
+    (format, audio): (Format, AudioCoding),
     shared: &Shared,
     slot: Slot<'_>,
 ) -> Result<(), RequestError> {
@@ -218,6 +239,7 @@ fn send_stream(
     let options = StreamOptions {
         intra_period: shared.config.intra_period,
         max_frames: shared.config.limits.max_stream_frames,
+        audio,
         ..StreamOptions::default()
     };
     let mut out = match Chunked::start(stream, format.content_type(), &[]) {
@@ -258,6 +280,7 @@ fn file_stream(
     shared: &Shared,
 ) -> Result<(), RequestError> {
     let format = format_of(req.query("format"))?;
+    let audio = audio_of(req.query("audio"))?;
     let lower = rel.to_ascii_lowercase();
     let is_fba = lower.ends_with(".fba");
     if !is_fba && !lower.ends_with(".fap") {
@@ -271,7 +294,7 @@ fn file_stream(
     let wav = shared.folder.read(&wav_name).ok();
     let mut source = FileFrames::new(bytes, is_fba, rel)?;
     let slot = stream_slot(shared)?;
-    send_stream(stream, &mut source, wav, format, shared, slot)
+    send_stream(stream, &mut source, wav, (format, audio), shared, slot)
 }
 
 /// The frames of a .fap or .fba file held in memory, as a source (the
@@ -335,6 +358,7 @@ impl FapSource for FileFrames {
 struct SayRequest {
     config: serde_json::Value,
     format: Format,
+    audio: AudioCoding,
 }
 
 fn parse_say(req: &Request, shared: &Shared) -> Result<SayRequest, RequestError> {
@@ -345,6 +369,7 @@ fn parse_say(req: &Request, shared: &Shared) -> Result<SayRequest, RequestError>
         .header("content-type")
         .is_some_and(|t| t.starts_with("application/json"));
     let mut format = format_of(req.query("format"))?;
+    let mut audio_name = req.query("audio").map(str::to_owned);
     let mut config = serde_json::Map::new();
     let text_key;
     if is_json {
@@ -408,9 +433,12 @@ fn parse_say(req: &Request, shared: &Shared) -> Result<SayRequest, RequestError>
                 "format" => {
                     format = format_of(v.as_str().or(Some("?")))?;
                 }
+                "audio" => {
+                    audio_name = Some(v.as_str().unwrap_or("?").to_owned());
+                }
                 other => {
                     return Err(RequestError::BadInput(format!(
-                        "unknown key {}: give text or ssml, voice, rate, pitch, seed, coarticulation, blinks, head_motion, format",
+                        "unknown key {}: give text or ssml, voice, rate, pitch, seed, coarticulation, blinks, head_motion, format, audio",
                         quote(other)
                     )));
                 }
@@ -436,6 +464,7 @@ fn parse_say(req: &Request, shared: &Shared) -> Result<SayRequest, RequestError>
     Ok(SayRequest {
         config: serde_json::Value::Object(config),
         format,
+        audio: audio_of(audio_name.as_deref())?,
     })
 }
 
@@ -482,7 +511,14 @@ fn say(stream: &mut TcpStream, req: &Request, shared: &Shared) -> Result<(), Req
     let mut source =
         fap_plugin_host::load(SAY_PLUGIN, &asked.config.to_string()).map_err(host_error)?;
     let wav = wav_of(&mut source, &shared.folder);
-    send_stream(stream, &mut source, wav, asked.format, shared, slot)?;
+    send_stream(
+        stream,
+        &mut source,
+        wav,
+        (asked.format, asked.audio),
+        shared,
+        slot,
+    )?;
     let _ = stream.flush();
     Ok(())
 }

@@ -1,7 +1,8 @@
 //! Streams of FAP frames on the wire: a [`FapSource`] pulled frame by frame,
 //! coded as an MPEG-4 FBA bitstream ([`fap_codec::fba::StreamEncoder`]) and
-//! sent a group of frames at a time, with its audio (WAV) interleaved by
-//! time, so that a player starts moving before the stream ends.
+//! sent a group of frames at a time, with its audio (WAV, or Opus packets:
+//! [`crate::audio`]) interleaved by time, so that a player starts moving
+//! before the stream ends.
 //!
 //! # The record format (`application/x-facekit-stream`)
 //! A stream is a sequence of records, each `tag` (one byte), `length`
@@ -9,8 +10,9 @@
 //!
 //! | tag | payload |
 //! |---|---|
-//! | `M` | JSON: `{"fps", "audio": "wav" or null, "sample_rate", "channels"}`, first |
+//! | `M` | JSON: `{"fps", "audio": "wav", "opus" or null, "sample_rate", "channels"}` (Opus: also `packet_us`, `pre_skip`, `packets`, `samples`, `bitrate`), first |
 //! | `A` | the next bytes of the WAV file (the first record holds its header) |
+//! | `O` | Opus packets: `u32` LE the first one's number, then each as a length byte and its bytes ([`crate::audio`]) |
 //! | `F` | the next bytes of the FBA bitstream |
 //! | `E` | JSON: frames, bytes of each kind, duration; last |
 //! | `X` | JSON `{"error": "..."}`: the stream failed after it started; last |
@@ -30,10 +32,15 @@ use std::time::{Duration, Instant};
 use fap_codec::fba::{Encoder, EncoderConfig};
 use fap_source::{FapSource, Pull};
 
+pub use crate::audio::AudioCoding;
+use crate::audio::{AudioError, AudioOut};
+
 /// The first record: what the stream holds.
 pub const TAG_META: u8 = b'M';
 /// A piece of the WAV file.
 pub const TAG_AUDIO: u8 = b'A';
+/// Opus packets.
+pub const TAG_OPUS: u8 = b'O';
 /// A piece of the FBA bitstream.
 pub const TAG_FBA: u8 = b'F';
 /// The last record of a stream that ended well.
@@ -41,8 +48,6 @@ pub const TAG_END: u8 = b'E';
 /// The last record of a stream that failed after it started.
 pub const TAG_ERROR: u8 = b'X';
 
-/// The largest audio record: the audio goes out in pieces alongside the frames.
-const AUDIO_RECORD_BYTES: usize = 32 * 1024;
 /// Audio is sent this far ahead of the frames, so that a player has the
 /// sound of a frame before it shows it.
 const AUDIO_LEAD_US: i64 = 500_000;
@@ -119,6 +124,9 @@ pub struct StreamOptions {
     pub max_frames: u64,
     /// How long a source may answer `Pending` in a row.
     pub pending_timeout: Duration,
+    /// How the sound goes out in the records format (`format=wav` sends
+    /// the WAV file whatever this says).
+    pub audio: AudioCoding,
 }
 
 impl Default for StreamOptions {
@@ -129,6 +137,7 @@ impl Default for StreamOptions {
             paced: false,
             max_frames: 25 * 600,
             pending_timeout: Duration::from_secs(10),
+            audio: AudioCoding::Wav,
         }
     }
 }
@@ -140,7 +149,8 @@ pub struct Tally {
     pub frames: u64,
     /// FBA bytes sent.
     pub fba_bytes: u64,
-    /// Audio bytes sent (the whole WAV file, header included).
+    /// Audio bytes sent: the payloads of the audio records (the whole WAV
+    /// file, header included; or the Opus records).
     pub audio_bytes: u64,
     /// The stream's length: the last frame's time plus one frame period.
     pub duration_s: f64,
@@ -159,6 +169,9 @@ pub enum StreamError {
     /// The source kept answering `Pending`.
     #[error("the source sent nothing for {} s", .0.as_secs_f64())]
     Stalled(Duration),
+    /// The sound could not be coded.
+    #[error("cannot code the sound: {0}")]
+    Audio(String),
     /// The stream is longer than the limit.
     #[error("the stream is over the limit of {0} frames")]
     TooLong(u64),
@@ -188,63 +201,13 @@ impl Taken {
     }
 }
 
-/// Audio to send alongside: a whole WAV file, sent up to a time.
-struct AudioOut {
-    wav: Vec<u8>,
-    /// Bytes of sound a second (all channels).
-    bytes_per_s: u64,
-    block: u64,
-    sent: usize,
-}
-
-impl AudioOut {
-    fn new(wav: Vec<u8>) -> AudioOut {
-        let (rate, channels) = wav_format(&wav).unwrap_or((22_050, 1));
-        AudioOut {
-            wav,
-            bytes_per_s: u64::from(rate) * u64::from(channels) * 2,
-            block: u64::from(channels) * 2,
-            sent: 0,
+impl From<AudioError> for StreamError {
+    fn from(e: AudioError) -> Self {
+        match e {
+            AudioError::Send(e) => StreamError::Send(e),
+            AudioError::Opus(e) => StreamError::Audio(e.to_string()),
         }
     }
-
-    /// The byte offset in the file of time `t_us` (whole sample frames).
-    fn offset_of(&self, t_us: i64) -> usize {
-        let t = t_us.max(0) as u64;
-        let data = t.saturating_mul(self.bytes_per_s) / 1_000_000;
-        let data = data - data % self.block.max(1);
-        (44 + data as usize).min(self.wav.len())
-    }
-
-    fn send_until(
-        &mut self,
-        t_us: Option<i64>,
-        send: &mut dyn FnMut(u8, &[u8]) -> std::io::Result<()>,
-    ) -> std::io::Result<u64> {
-        let end = match t_us {
-            Some(t) => self.offset_of(t),
-            None => self.wav.len(),
-        };
-        let mut n = 0;
-        while self.sent < end {
-            let to = end.min(self.sent + AUDIO_RECORD_BYTES);
-            send(TAG_AUDIO, &self.wav[self.sent..to])?;
-            n += (to - self.sent) as u64;
-            self.sent = to;
-        }
-        Ok(n)
-    }
-}
-
-/// Sample rate and channels of a canonical 44-byte-header PCM WAV (what
-/// `facekit_io::video::wav_bytes` writes).
-fn wav_format(wav: &[u8]) -> Option<(u32, u16)> {
-    if wav.len() < 44 || &wav[0..4] != b"RIFF" || &wav[8..12] != b"WAVE" {
-        return None;
-    }
-    let channels = u16::from_le_bytes([wav[22], wav[23]]);
-    let rate = u32::from_le_bytes(wav[24..28].try_into().ok()?);
-    (channels > 0 && rate > 0).then_some((rate, channels))
 }
 
 /// Plays `source` into `send` (one call per record, or per piece of the
@@ -260,28 +223,29 @@ pub fn pump(
     let mut tally = Tally::default();
     if format == Format::Wav {
         if let Some(wav) = wav {
-            tally.audio_bytes = AudioOut::new(wav).send_until(None, send)?;
+            tally.audio_bytes = AudioOut::new(wav, AudioCoding::Wav).send_until(None, send)?;
         }
         return Ok(tally);
     }
     let info = source.info();
     let fps = info.fps();
-    let meta = match wav.as_deref().and_then(wav_format) {
-        Some((rate, channels)) => serde_json::json!({
-            "fps": fps, "audio": "wav", "sample_rate": rate, "channels": channels,
-            "intra_period": options.intra_period,
-        }),
-        None => {
-            serde_json::json!({ "fps": fps, "audio": null, "intra_period": options.intra_period })
-        }
-    };
-    if format == Format::Records {
-        send(TAG_META, meta.to_string().as_bytes())?;
-    }
     let mut audio = match format {
-        Format::Records => wav.map(AudioOut::new),
+        Format::Records => wav.map(|w| AudioOut::new(w, options.audio)),
         _ => None,
     };
+    let mut meta = serde_json::Map::new();
+    meta.insert("fps".into(), fps.into());
+    meta.insert("audio".into(), serde_json::Value::Null);
+    meta.insert("intra_period".into(), options.intra_period.into());
+    if let Some(a) = &audio {
+        a.meta(&mut meta);
+    }
+    if format == Format::Records {
+        send(
+            TAG_META,
+            serde_json::Value::Object(meta).to_string().as_bytes(),
+        )?;
+    }
     let result = frames(source, fps, options, &mut audio, &mut tally, send);
     if let Err(e) = &result {
         if format == Format::Records && !matches!(e, StreamError::Send(_)) {
@@ -410,24 +374,5 @@ mod tests {
         let (records, rest) = split_records(&bytes);
         assert_eq!(records, vec![(b'M', &b"{}"[..]), (b'F', &[1u8, 2, 3][..])]);
         assert_eq!(rest.len(), 7);
-    }
-
-    #[test]
-    fn audio_goes_out_by_time() {
-        let wav = facekit_io::video::wav_bytes(1000, 1, &[0i16; 1000]);
-        let mut a = AudioOut::new(wav);
-        let mut got = Vec::new();
-        a.send_until(Some(500_000), &mut |_, b| {
-            got.extend_from_slice(b);
-            Ok(())
-        })
-        .unwrap();
-        assert_eq!(got.len(), 44 + 1000);
-        a.send_until(None, &mut |_, b| {
-            got.extend_from_slice(b);
-            Ok(())
-        })
-        .unwrap();
-        assert_eq!(got.len(), 44 + 2000);
     }
 }

@@ -14,6 +14,9 @@ use facekit_server::stream::{
 use facekit_server::{Config, Limits, Server, StopHandle};
 use mpeg4_fap::{FapFrame, Viseme};
 
+/// Opus on the wire (tests/opus.rs).
+mod opus;
+
 /// A running server of a temporary folder, stopped when dropped.
 struct Running {
     addr: SocketAddr,
@@ -66,7 +69,17 @@ fn start(limits: Limits) -> Running {
         .encode(&frames())
         .unwrap();
     std::fs::write(root.join("talk.fba"), fba).unwrap();
-    let pcm: Vec<i16> = (0..16_000 * 2).map(|i| ((i % 80) * 300) as i16).collect();
+    // A 200 Hz buzz in bursts of uneven length (an envelope to line up).
+    let pcm: Vec<i16> = (0..16_000 * 2)
+        .map(|i| {
+            let on = (i / 800) % 3 != 1 && (i / 2_400) % 2 == 0 || i % 7_000 < 1_500;
+            if on {
+                ((i % 80) * 300 - 12_000) as i16
+            } else {
+                0
+            }
+        })
+        .collect();
     std::fs::write(
         root.join("talk.wav"),
         facekit_io::video::wav_bytes(16_000, 1, &pcm),
@@ -397,7 +410,7 @@ fn records(
 #[test]
 fn a_file_stream_arrives_in_groups_that_decode_as_they_come() {
     let s = start(Limits::default());
-    let (status, body) = get(s.addr, "/streams/talk.fba");
+    let (status, body) = get(s.addr, "/streams/talk.fba?audio=wav");
     assert_eq!(status, 200);
     let (meta, fba, audio, end, fba_records) = records(&body);
     assert_eq!(meta["audio"], "wav");
@@ -449,7 +462,7 @@ fn say_streams_visemes_and_sound() {
     let s = start(Limits::default());
     let (status, body) = post(
         s.addr,
-        "/say",
+        "/say?audio=wav",
         "application/json",
         r#"{"text": "Hello there, how are you today?", "voice": "en-us", "seed": 3}"#,
     );

@@ -9,13 +9,28 @@ export interface StreamSummary {
   duration_s: number;
 }
 
+/** A sound scheduled on the AudioContext: its media time and context time (s). */
+export interface ScheduledSound {
+  media: number;
+  at: number;
+  duration: number;
+}
+
 /** The `M` record: what a stream holds. */
 export interface StreamMeta {
   fps: number;
-  audio: 'wav' | null;
+  audio: 'wav' | 'opus' | null;
   sample_rate?: number;
   channels?: number;
   intra_period: number;
+  /** Opus: microseconds a packet holds (20,000). */
+  packet_us?: number;
+  /** Opus: the encoder's delay, samples at 48 kHz. */
+  pre_skip?: number;
+  /** Opus: packets and samples (at sample_rate) of the whole sound. */
+  packets?: number;
+  samples?: number;
+  bitrate?: number;
 }
 
 export interface SayOptions {
@@ -34,7 +49,11 @@ export interface FaceStreamOptions {
   base?: string;
   /** false: no sound. */
   audio?: boolean;
+  /** Ask for this coding of the sound; default Opus where the browser decodes it. */
+  audioCoding?: 'opus' | 'wav';
   audioContext?: AudioContext;
+  /** Where the sound goes; default the AudioContext's destination. */
+  audioOutput?: AudioNode;
 }
 
 /** A stream from `facekit serve` played by a FacePlayer as it arrives. */
@@ -42,6 +61,14 @@ export class FaceStream extends EventTarget {
   constructor(player: FacePlayer, options?: FaceStreamOptions);
   readonly meta: StreamMeta | null;
   readonly summary: StreamSummary | null;
+  /** Opus packets received, their record bytes, and packets decoded. */
+  readonly opusPackets: number;
+  readonly opusBytes: number;
+  readonly audioDecoded: number;
+  /** The Opus sounds scheduled so far. */
+  readonly audioScheduled: ScheduledSound[];
+  /** The sound's media time now, once Opus sound plays; else null. */
+  audioTime(): number | null;
   /** A stream of the served folder, e.g. `/streams/talk.fba`. */
   play(path: string): Promise<StreamSummary | null>;
   /** Text said through the server's espeak plugin (POST /say). */
@@ -55,5 +82,7 @@ export class FaceStream extends EventTarget {
 
 /** The FBA bytes that decode now (complete groups and the end code), or null. */
 export function decodablePrefix(fba: Uint8Array, from?: number): Uint8Array | null;
+/** Whether this browser decodes Opus (WebCodecs AudioDecoder). */
+export function opusSupported(): Promise<boolean>;
 /** Whole records off the front of `bytes`, and the bytes left over. */
 export function splitRecords(bytes: Uint8Array): [{ tag: number; payload: Uint8Array }[], Uint8Array];

@@ -1,8 +1,10 @@
 // The page's client for `facekit serve`: plays the server's streams in a
 // FacePlayer as they arrive (fetch streaming of chunked answers, or the
 // /live WebSocket), says text through POST /say, and plays the sound that
-// comes alongside through Web Audio. Types in stream.d.ts; the record
-// format is described in player/server/src/stream.rs and docs/serve.md.
+// comes alongside through Web Audio: Opus packets decoded as they arrive by
+// the browser's own decoder (WebCodecs' AudioDecoder), or a WAV file where
+// there is none. Types in stream.d.ts; the record format is described in
+// player/server/src/stream.rs, audio.rs and docs/serve.md.
 //
 //   import { FacePlayer } from '../pkg/facekit.js';
 //   import { FaceStream } from '../js/stream.js';
@@ -11,10 +13,30 @@
 
 const TAG_META = 0x4d; // M
 const TAG_AUDIO = 0x41; // A
+const TAG_OPUS = 0x4f; // O
 const TAG_FBA = 0x46; // F
 const TAG_END = 0x45; // E
 const TAG_ERROR = 0x58; // X
 const END_CODE = [0, 0, 1, 0xb1];
+const OPUS_CLOCK_HZ = 48000;
+
+/**
+ * Whether this browser decodes Opus itself (WebCodecs' AudioDecoder):
+ * then the server is asked for Opus, otherwise for WAV. Checked once.
+ */
+let opusSupport = null;
+export function opusSupported() {
+  opusSupport ??= (async () => {
+    try {
+      if (typeof AudioDecoder !== 'function') return false;
+      const r = await AudioDecoder.isConfigSupported({ codec: 'opus', sampleRate: OPUS_CLOCK_HZ, numberOfChannels: 1 });
+      return r.supported === true;
+    } catch {
+      return false;
+    }
+  })();
+  return opusSupport;
+}
 
 /** Grows a byte buffer by appending. */
 class Bytes {
@@ -72,12 +94,20 @@ export function splitRecords(bytes) {
  * audio_bytes, duration_s}), `error` ({message}).
  */
 export class FaceStream extends EventTarget {
-  /** `options.base`: the server's URL (default: the page's origin); `options.audio`: false for silence. */
+  /**
+   * `options.base`: the server's URL (default: the page's origin);
+   * `options.audio`: false for silence; `options.audioCoding`: 'opus' or
+   * 'wav' to ask for one (default: Opus where the browser decodes it);
+   * `options.audioContext`, `options.audioOutput`: where the sound goes
+   * (default: a new AudioContext's destination).
+   */
   constructor(player, options = {}) {
     super();
     this.player = player;
     this.base = options.base ?? '';
     this.audioWanted = options.audio ?? true;
+    this.audioCoding = options.audioCoding ?? null;
+    this._output = options.audioOutput ?? null;
     this.audioContext = options.audioContext ?? null;
     this._generation = 0;
     this._reset();
@@ -86,6 +116,12 @@ export class FaceStream extends EventTarget {
   _reset() {
     this.fba = new Bytes();
     this.wav = new Bytes();
+    // Opus: packets received and decoded, the sounds scheduled
+    // ({media, at, duration} in seconds: media time, AudioContext time).
+    this.opusPackets = 0;
+    this.opusBytes = 0;
+    this.audioDecoded = 0;
+    this.audioScheduled = [];
     this.loadedAt = 0;
     this.meta = null;
     this.summary = null;
@@ -98,18 +134,27 @@ export class FaceStream extends EventTarget {
   /** Plays a stream of the served folder: `/streams/talk.fba` (or a full URL). */
   async play(path) {
     const url = /^[a-z]+:/.test(path) ? path : `${this.base}${path.startsWith('/') ? '' : '/streams/'}${path}`;
-    return this._fetch(fetch(url));
+    return this._fetch(this._withAudio(url).then((u) => fetch(u)));
+  }
+
+  /** `url` with the `audio` parameter this page asks for. */
+  async _withAudio(url) {
+    const coding = this.audioCoding ?? ((await opusSupported()) ? null : 'wav');
+    // Opus is likely: its player module loads while the server works.
+    if (coding !== 'wav' && this.audioWanted) import('./opus.js').catch(() => {});
+    if (!coding || /[?&]audio=/.test(url)) return url;
+    return `${url}${url.includes('?') ? '&' : '?'}audio=${coding}`;
   }
 
   /** Says `text` through the server's espeak plugin; resolves when the stream has arrived. */
   async say(text, options = {}) {
     const body = { ...options };
     if (options.ssml) { body.ssml = text; } else { body.text = text; }
-    return this._fetch(fetch(`${this.base}/say`, {
+    return this._fetch(this._withAudio(`${this.base}/say`).then((u) => fetch(u, {
       method: 'POST',
       headers: { 'Content-Type': 'application/json' },
       body: JSON.stringify(body),
-    }));
+    })));
   }
 
   /** Forwards a live source over the /live WebSocket; resolves when it ends. */
@@ -182,10 +227,25 @@ export class FaceStream extends EventTarget {
     switch (tag) {
       case TAG_META:
         this.meta = json();
+        // The Opus player (opus.js) is loaded only for Opus streams: the
+        // page's core payload stays small.
+        if (this.meta.audio === 'opus' && this.audioWanted) {
+          this._opusReady = import('./opus.js')
+            .then((m) => {
+              if (generation !== this._generation) return null;
+              this._opusSound = new m.OpusSound(this, generation);
+              return this._opusSound;
+            })
+            .catch((e) => { this._error(`no Opus player: ${e.message ?? e}`); return null; });
+        }
         this.dispatchEvent(new CustomEvent('meta', { detail: this.meta }));
         break;
       case TAG_AUDIO:
         this.wav.push(payload);
+        break;
+      case TAG_OPUS:
+        this.opusBytes += payload.length;
+        if (this._opusReady) this._opusReady.then((o) => o && o.packets(payload));
         break;
       case TAG_FBA: {
         this.fba.push(payload);
@@ -216,8 +276,13 @@ export class FaceStream extends EventTarget {
       const ran = this.started && p.playing;
       const before = performance.now();
       const t = this.started ? p.time : 0;
+      // The face waits for the Opus player before it starts, so that the
+      // sound starts with it.
+      if (!this.started && this._opusReady) await this._opusReady;
       await p.loadFap(bytes);
-      const at = ran ? t + (performance.now() - before) / 1000 : t;
+      // Once Opus sound plays, its clock is the face's time (read after the
+      // load, which took a while).
+      const at = this.audioTime() ?? (ran ? t + (performance.now() - before) / 1000 : t);
       p.seek(at);
       if (at < p.duration && !p.playing) p.play();
       if (!this.started) {
@@ -237,8 +302,18 @@ export class FaceStream extends EventTarget {
   /** The sound so far as a WAV Blob (the whole file once the stream has ended). */
   wavBlob() { return new Blob([this.wav.view().slice()], { type: 'audio/wav' }); }
 
+  /** The sound's media time now (seconds), once Opus sound is scheduled; else null. */
+  audioTime() {
+    return this._opusSound ? this._opusSound.time() : null;
+  }
+
   async _startAudio(at) {
-    if (!this.audioWanted || !this.meta || this.meta.audio !== 'wav') return;
+    if (!this.audioWanted || !this.meta) return;
+    if (this.meta.audio === 'opus') {
+      if (this._opusReady) this._opusReady.then((o) => o && o.start(at));
+      return;
+    }
+    if (this.meta.audio !== 'wav') return;
     try {
       const Ctx = globalThis.AudioContext ?? globalThis.webkitAudioContext;
       if (!Ctx) return;
@@ -262,5 +337,8 @@ export class FaceStream extends EventTarget {
       try { this._audioNode.stop(); } catch { /* already stopped */ }
       this._audioNode = null;
     }
+    if (this._opusSound) this._opusSound.stop();
+    this._opusSound = null;
+    this._opusReady = null;
   }
 }

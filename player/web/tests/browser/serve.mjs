@@ -51,7 +51,8 @@ try {
     const seen = { visemes: [], events: [] };
     const onViseme = (e) => seen.visemes.push({ viseme: e.detail.viseme, ms: performance.now() - t0 });
     p.addEventListener('viseme', onViseme);
-    const s = new FaceStream(p);
+    // The WAV path here (pages without WebCodecs); Opus below.
+    const s = new FaceStream(p, { audioCoding: 'wav' });
     for (const name of ['meta', 'firstframe', 'chunk', 'end', 'error']) {
       s.addEventListener(name, (e) => seen.events.push({ name, ms: performance.now() - t0, detail: e.detail }));
     }
@@ -71,6 +72,59 @@ try {
 
   result.stream = await run('play', streamPath);
   result.say = await run('say', 'Hello there. How are you today?');
+  // Opus: the page's default where WebCodecs decodes it. The sound goes
+  // through an analyser (to see it play) on a context of the test's own;
+  // the face's and the sound's clocks are sampled as it plays.
+  result.sayOpus = await page.evaluate(async (text) => {
+    const { FaceStream, opusSupported } = await import('/js/stream.js');
+    const p = window.facekitPlayer;
+    const ctx = new AudioContext();
+    await ctx.resume();
+    const analyser = ctx.createAnalyser();
+    analyser.fftSize = 1024;
+    analyser.connect(ctx.destination);
+    const s = new FaceStream(p, { audioContext: ctx, audioOutput: analyser });
+    const seen = { supported: await opusSupported(), visemes: [], samples: [], frames: [] };
+    // Each frame the player draws, with the sound's time as it draws it.
+    const onViseme = (e) => seen.visemes.push({ viseme: e.detail.viseme, face: e.detail.time, audio: s.audioTime() });
+    const onFrame = (e) => { const audio = s.audioTime(); if (audio !== null) seen.frames.push({ face: e.detail.time, audio }); };
+    p.addEventListener('viseme', onViseme);
+    p.addEventListener('frame', onFrame);
+    s.addEventListener('meta', (e) => { seen.meta = e.detail; });
+    const buf = new Float32Array(analyser.fftSize);
+    let sampling = true;
+    const sampler = (async () => {
+      while (sampling) {
+        const audio = s.audioTime();
+        if (audio !== null && p.playing) {
+          analyser.getFloatTimeDomainData(buf);
+          let e = 0;
+          for (const v of buf) e += v * v;
+          seen.samples.push({ face: p.time, audio, rms: Math.sqrt(e / buf.length) });
+        }
+        await new Promise((r) => setTimeout(r, 20));
+      }
+    })();
+    try {
+      seen.summary = await s.say(text, { voice: 'en-us', seed: 1 });
+    } catch (e) {
+      seen.failure = String(e.message ?? e);
+    }
+    const until = performance.now() + (p.duration - p.time) * 1000 + 500;
+    while (performance.now() < until && p.playing) await new Promise((r) => setTimeout(r, 50));
+    sampling = false;
+    await sampler;
+    p.removeEventListener('viseme', onViseme);
+    p.removeEventListener('frame', onFrame);
+    Object.assign(seen, {
+      duration: p.duration, opusPackets: s.opusPackets, opusBytes: s.opusBytes,
+      audioDecoded: s.audioDecoded, scheduled: s.audioScheduled, wavBytes: s.wavBlob().size,
+      ctxState: ctx.state,
+    });
+    s.stop();
+    await ctx.close();
+    return seen;
+  }, 'Hello there. How are you today?');
   result.badSay = await page.evaluate(async () => {
     const r = await fetch('/say', { method: 'POST', headers: { 'Content-Type': 'application/json' }, body: '{"text": 3}' });
     return { status: r.status, body: await r.json() };
