@@ -114,17 +114,57 @@ pub fn tsv(cues: &[Cue]) -> String {
     out
 }
 
-/// Writes `text` to `path` whole or not at all: a temporary file beside it,
-/// flushed, then renamed over it.
+/// Writes `text` to `path` whole or not at all, by the rules of facekit's
+/// outputs (`facekit_io::write_atomically`, which a plugin does not link):
+/// - a symbolic link is followed: its target is written, the link stays;
+/// - a character device or a FIFO (`/dev/null`, a pipe) is written in place
+///   (replacing it by a renamed file would destroy it);
+/// - a folder, a block device or a socket is refused;
+/// - otherwise a temporary file beside the target, flushed, given the old
+///   file's permissions, is renamed over it.
 pub fn write_atomically(path: &Path, text: &str) -> Result<(), SpeechSyncError> {
+    use std::os::unix::fs::FileTypeExt;
     let io = |e| SpeechSyncError::Io(path.into(), e);
-    let dir = path
+    if path.file_name().is_none() {
+        return Err(SpeechSyncError::Config(format!(
+            "{}: a file name was expected",
+            path.display()
+        )));
+    }
+    let target = match std::fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_symlink() => match std::fs::canonicalize(path) {
+            Ok(real) => real,
+            // A dangling link names the new file it points to.
+            Err(_) => match std::fs::read_link(path) {
+                Ok(to) if to.is_absolute() => to,
+                Ok(to) => path.parent().unwrap_or(Path::new(".")).join(to),
+                Err(e) => return Err(io(e)),
+            },
+        },
+        _ => path.to_owned(),
+    };
+    let existing = std::fs::metadata(&target).ok();
+    if let Some(meta) = &existing {
+        let kind = meta.file_type();
+        if kind.is_char_device() || kind.is_fifo() {
+            let mut f = std::fs::OpenOptions::new()
+                .write(true)
+                .open(&target)
+                .map_err(io)?;
+            return f.write_all(text.as_bytes()).map_err(io);
+        }
+        if !kind.is_file() {
+            return Err(io(std::io::Error::new(
+                std::io::ErrorKind::InvalidInput,
+                "not a regular file (a folder, a block device or a socket)",
+            )));
+        }
+    }
+    let dir = target
         .parent()
         .filter(|p| !p.as_os_str().is_empty())
         .unwrap_or(Path::new("."));
-    let name = path.file_name().ok_or_else(|| {
-        SpeechSyncError::Config(format!("{}: a file name was expected", path.display()))
-    })?;
+    let name = target.file_name().unwrap_or_default();
     let tmp = dir.join(format!(
         ".{}.{}.tmp",
         name.to_string_lossy(),
@@ -132,9 +172,12 @@ pub fn write_atomically(path: &Path, text: &str) -> Result<(), SpeechSyncError> 
     ));
     let result = (|| {
         let mut f = std::fs::File::create(&tmp)?;
+        if let Some(meta) = &existing {
+            f.set_permissions(meta.permissions())?;
+        }
         f.write_all(text.as_bytes())?;
         f.sync_all()?;
-        std::fs::rename(&tmp, path)
+        std::fs::rename(&tmp, &target)
     })();
     if result.is_err() {
         let _ = std::fs::remove_file(&tmp);

@@ -8,4 +8,5 @@ mod support;
 mod align;
 mod config;
 mod energy;
+mod outputs;
 mod wav;
