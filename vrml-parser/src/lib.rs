@@ -261,15 +261,36 @@ pub fn load_with(path: impl AsRef<std::path::Path>, limits: &Limits) -> Result<D
         file: file.clone(),
         source,
     };
-    let len = std::fs::metadata(path).map_err(io)?.len();
-    if len > limits.max_input as u64 {
-        return Err(Error::TooLarge {
-            file,
-            what: "input",
-            limit: limits.max_input,
-        });
+    // A regular file only, looked at before it is opened: a device's length
+    // is 0 (`/dev/zero` would be read until memory ran out) and opening a
+    // FIFO blocks until something writes to it.
+    let meta = std::fs::metadata(path).map_err(io)?;
+    if !meta.is_file() {
+        return Err(io(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a regular file",
+        )));
     }
-    let bytes = std::fs::read(path).map_err(io)?;
+    let too_large = || Error::TooLarge {
+        file: file.clone(),
+        what: "input",
+        limit: limits.max_input,
+    };
+    if meta.len() > limits.max_input as u64 {
+        return Err(too_large());
+    }
+    let mut bytes = Vec::new();
+    {
+        use std::io::Read;
+        std::fs::File::open(path)
+            .map_err(io)?
+            .take(limits.max_input as u64 + 1)
+            .read_to_end(&mut bytes)
+            .map_err(io)?;
+    }
+    if bytes.len() > limits.max_input {
+        return Err(too_large());
+    }
     if bytes.starts_with(&[0x1f, 0x8b]) {
         return parse_bytes(&bytes, &file, limits);
     }

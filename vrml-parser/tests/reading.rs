@@ -341,3 +341,36 @@ fn mpeg4_face_nodes_read_undeclared_only_when_asked() {
     let f = doc.find_def("F").unwrap();
     assert_eq!(f.field_or_default("extra"), Some(FieldValue::SFFloat(1.0)));
 }
+
+/// Issue 15's rule "inputs regular and bounded": `load` refuses a device
+/// (its length reads 0, so `/dev/zero` was read until memory ran out) and a
+/// FIFO (opening one blocks until something writes to it) before reading.
+#[cfg(unix)]
+#[test]
+fn load_refuses_devices_and_fifos_before_reading() {
+    let dir = std::env::temp_dir().join(format!("vrml-load-fifo-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let fifo = dir.join("pipe.wrl");
+    let made = std::process::Command::new("mkfifo")
+        .arg(&fifo)
+        .status()
+        .expect("mkfifo (coreutils) runs");
+    assert!(made.success());
+    let (tx, rx) = std::sync::mpsc::channel();
+    for path in [std::path::PathBuf::from("/dev/zero"), fifo] {
+        let tx = tx.clone();
+        std::thread::spawn(move || {
+            let _ = tx.send(vrml_parser::load(&path).err().map(|e| e.to_string()));
+        });
+    }
+    for _ in 0..2 {
+        // A generous bound against a hang, never a timing assertion.
+        let err = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("load returns instead of blocking")
+            .expect("refused");
+        assert!(err.contains("not a regular file"), "{err}");
+    }
+    std::fs::remove_dir_all(&dir).unwrap();
+}

@@ -288,15 +288,24 @@ pub struct FapFileReader<R> {
 }
 
 impl FapFileReader<BufReader<File>> {
-    /// Opens `path` and reads its header.
+    /// Opens `path` and reads its header. `path` must be a regular file: a
+    /// device would be read without end, and opening a FIFO blocks until
+    /// something writes to it (so it is refused before it is opened).
     pub fn open(path: impl AsRef<Path>) -> Result<Self, TextError> {
         let path = path.as_ref();
-        let file = File::open(path).map_err(|e| TextError {
+        let io = |e| TextError {
             path: Some(path.to_owned()),
             line: 0,
             column: 0,
             kind: TextErrorKind::Io(e),
-        })?;
+        };
+        if !std::fs::metadata(path).map_err(io)?.is_file() {
+            return Err(io(io::Error::new(
+                io::ErrorKind::InvalidInput,
+                "not a regular file",
+            )));
+        }
+        let file = File::open(path).map_err(io)?;
         Self::with_path(BufReader::new(file), Some(path.to_owned()))
     }
 }
@@ -1052,6 +1061,38 @@ mod tests {
         );
         assert_eq!(f.get(3), Some(120.0));
         assert!(r.next().is_none());
+    }
+
+    /// Rule "only regular files": a device (read without end) and a FIFO
+    /// (whose opening blocks while nothing writes to it) are refused before
+    /// they are opened.
+    #[test]
+    fn open_refuses_devices_and_fifos_without_blocking() {
+        let dir = std::env::temp_dir().join(format!("fap-text-fifo-{}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&dir);
+        std::fs::create_dir_all(&dir).unwrap();
+        let fifo = dir.join("in.fap");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .expect("mkfifo (coreutils) runs");
+        assert!(made.success());
+        let (tx, rx) = std::sync::mpsc::channel();
+        for path in [PathBuf::from("/dev/zero"), fifo] {
+            let tx = tx.clone();
+            std::thread::spawn(move || {
+                let _ = tx.send(FapFileReader::open(&path).err().map(|e| e.to_string()));
+            });
+        }
+        for _ in 0..2 {
+            // A generous bound against the hang, never a timing assertion.
+            let err = rx
+                .recv_timeout(std::time::Duration::from_secs(120))
+                .expect("open returns instead of blocking");
+            let err = err.expect("refused");
+            assert!(err.contains("not a regular file"), "{err}");
+        }
+        std::fs::remove_dir_all(&dir).unwrap();
     }
 
     #[test]

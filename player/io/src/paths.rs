@@ -148,6 +148,14 @@ pub fn read_regular_file(path: &Path, limit: u64) -> Result<Vec<u8>, UrlRefusal>
         path: path.to_owned(),
         source,
     };
+    // Looked at before opening: opening a FIFO blocks until something writes
+    // to it (forever, for a pipe nobody feeds), so a url or an input naming
+    // one would hang the run instead of being refused.
+    if !std::fs::metadata(path).map_err(unreadable)?.is_file() {
+        return Err(UrlRefusal::NotAFile {
+            path: path.to_owned(),
+        });
+    }
     let file = File::open(path).map_err(unreadable)?;
     let meta = file.metadata().map_err(unreadable)?;
     if !meta.is_file() {
@@ -276,6 +284,28 @@ mod tests {
         assert!(matches!(
             everything.read("tex"),
             Err(UrlRefusal::NotAFile { .. })
+        ));
+        // A FIFO nobody writes to is refused at once, not opened (which
+        // would block for ever): the rule "only regular files".
+        let fifo = dir.join("model/pipe.png");
+        let made = std::process::Command::new("mkfifo")
+            .arg(&fifo)
+            .status()
+            .expect("mkfifo (coreutils) runs");
+        assert!(made.success());
+        let (tx, rx) = std::sync::mpsc::channel();
+        let reader = everything.clone();
+        std::thread::spawn(move || {
+            let _ = tx.send(reader.read("pipe.png").map(|_| ()));
+        });
+        // A generous bound against the hang, never a timing assertion.
+        let read = rx
+            .recv_timeout(std::time::Duration::from_secs(120))
+            .expect("reading a url naming a FIFO returns instead of blocking");
+        assert!(matches!(read, Err(UrlRefusal::NotAFile { .. })), "{read:?}");
+        assert!(matches!(
+            crate::read_file(&fifo),
+            Err(crate::Error::Read { .. })
         ));
         // Size.
         std::fs::write(dir.join("model/big.png"), vec![0u8; 1000]).unwrap();
