@@ -8,7 +8,7 @@ use glam::{Mat3, Vec2, Vec3};
 
 use crate::error::{CloneError, Which};
 use crate::space::{Layer, Line, Prepared, Side, across, transform_worlds};
-use crate::surface::Surface;
+use crate::surface::{Hit, Surface};
 use crate::tri::Tri;
 
 /// A face with the cloned tables, and what was done.
@@ -44,8 +44,15 @@ struct SourceVertex {
 }
 
 /// How close (normalised units, about an eye separation) a target point
-/// must be to the source's surface for the fold fallback to use it.
+/// must be to the source's surface for the surface to give its motion.
 const NEAR_SURFACE: f32 = 0.05;
+
+/// How much farther (normalised units) the nearest triangle of a vertex's
+/// own side of a lip or lid line may be than the nearest of any side,
+/// besides twice as far: where the lips touch, both lips' triangles are at
+/// the same distance (and the own side's is taken), but a triangle that
+/// spans the line at a mouth or eye corner is the surface itself there.
+const SIDE_SLACK: f32 = 1e-4;
 
 /// How far outside the source's hull in the alignment space (radians /
 /// normalised heights) its border motion fades to nothing.
@@ -54,10 +61,7 @@ const FADE_OUTSIDE: f32 = 0.35;
 /// The source's vertices, flat over its meshes.
 struct Flat {
     norm: Vec<Vec3>,
-    uv: Vec<Vec2>,
     side: Vec<Side>,
-    /// The cylinder's radius at the nose: angles times it are lengths.
-    radius: f32,
     /// Whether the faces coincide in the normalised space (every common
     /// feature point within [`NEAR_SURFACE`]): only then is the nearest
     /// point of the source's surface the same place on the face, and the
@@ -87,35 +91,62 @@ impl Layered {
         scratch: &mut Vec<(usize, f32)>,
         out: &mut Vec<(u32, f32)>,
     ) {
-        self.weights_2d(p, side, norm, scratch, out);
-        // A fold of the alignment space: the corners are much farther
-        // apart on the face than in the projection.
-        let (mut spread3, mut spread2) = (0.0f32, 0.0f32);
-        for (i, &(a, _)) in out.iter().enumerate() {
-            for &(b, _) in &out[i + 1..] {
-                let (a, b) = (a as usize, b as usize);
-                spread3 = spread3.max((flat.norm[a] - flat.norm[b]).length());
-                let d = flat.uv[a] - flat.uv[b];
-                spread2 = spread2.max(Vec2::new(d.x * flat.radius, d.y).length());
-            }
+        if !flat.coincide {
+            self.weights_2d(p, side, norm, scratch, out);
+            return;
         }
-        if flat.coincide && spread3 > 3.0 * spread2 + 1e-4 {
-            let accept = |t: &[u32; 3]| match side {
-                Some((id, s)) if s != 0 => {
-                    t.iter().all(|&g| flat.side[g as usize] != Some((id, -s)))
-                }
-                _ => true,
-            };
-            // Only where the faces coincide there (the same face remeshed,
-            // or very alike): elsewhere the nearest point in 3D could be
-            // on any part of a differently shaped face.
-            if let Some((t, w, d)) = self.surface.nearest(&flat.norm, norm, &accept)
-                && d < NEAR_SURFACE
-            {
-                out.clear();
-                out.extend(t.into_iter().zip(w).filter(|x| x.1 > 0.0));
-            }
+        // Where the faces coincide (the same face remeshed, or very alike)
+        // the nearest point of the source's own surface is the same place
+        // on the face, and its barycentric mix reproduces the source's
+        // motion there exactly; the projection cannot, where it folds
+        // (under the nose and chin, inside the lips, behind the lids, the
+        // tongue, the neck seen edge-on). Elsewhere the nearest point in
+        // 3D could be on any part of a differently shaped face, so the 3D
+        // weights fade into the 2D ones between NEAR_SURFACE / 5 and
+        // NEAR_SURFACE from the surface: no switch tears neighbours apart.
+        let Some(hit) = self.nearest_on_side(flat, side, norm) else {
+            self.weights_2d(p, side, norm, scratch, out);
+            return;
+        };
+        let inner = 0.2 * NEAR_SURFACE;
+        let k = ((NEAR_SURFACE - hit.distance) / (NEAR_SURFACE - inner)).clamp(0.0, 1.0);
+        if k < 1.0 {
+            self.weights_2d(p, side, norm, scratch, out);
+        } else {
+            out.clear();
         }
+        if k <= 0.0 {
+            return;
+        }
+        for x in out.iter_mut() {
+            x.1 *= 1.0 - k;
+        }
+        out.extend(
+            hit.corners
+                .into_iter()
+                .zip(hit.weights)
+                .map(|(g, w)| (g, w * k)),
+        );
+        out.retain(|x| x.1 > 0.0);
+    }
+
+    /// The nearest point of the source's surface to `norm` on a triangle
+    /// with no vertex on the other side of the vertex's line (an upper-lip
+    /// vertex where the lips touch takes the upper lip's triangle); a
+    /// triangle with vertices on both sides (at a mouth or eye corner) is
+    /// taken when it is much nearer than any of the own side.
+    fn nearest_on_side(&self, flat: &Flat, side: Side, norm: Vec3) -> Option<Hit> {
+        let Some((id, s)) = side.filter(|x| x.1 != 0) else {
+            return self
+                .surface
+                .nearest(&flat.norm, norm, &|_| true, 0.0)
+                .map(|x| x.0);
+        };
+        let accept = |t: &[u32; 3]| t.iter().all(|&g| flat.side[g as usize] != Some((id, -s)));
+        let (any, own) = self
+            .surface
+            .nearest(&flat.norm, norm, &accept, SIDE_SLACK)?;
+        Some(own.unwrap_or(any))
     }
 
     fn weights_2d(
@@ -210,20 +241,44 @@ impl Aligner {
 
     /// The aligned position of a target point at `p` (alignment space)
     /// and `n` (normalised space) on side `side`.
-    fn align(&self, p: Vec2, n: Vec3, side: Side, scratch: &mut Vec<(usize, f32)>) -> (Vec2, Vec3) {
-        let variant = match side {
-            Some((_, 1)) => &self.variants[1],
-            Some((_, -1)) => &self.variants[2],
-            _ => &self.variants[0],
-        };
-        variant.1.weights(p, scratch);
-        let (mut d2, mut d3) = (Vec2::ZERO, Vec3::ZERO);
-        for &(i, w) in scratch.iter() {
-            if let Some((a, b)) = variant.2.get(i) {
-                d2 += *a * w;
-                d3 += *b * w;
+    /// `strength` is how strongly the point belongs to its side
+    /// ([`Line::strength`]): the side's alignment blends into the one of
+    /// all feature points towards the edge of the line's band, so that the
+    /// neighbours on both sides of that edge move alike.
+    fn align(
+        &self,
+        p: Vec2,
+        n: Vec3,
+        side: Side,
+        strength: f32,
+        scratch: &mut Vec<(usize, f32)>,
+    ) -> (Vec2, Vec3) {
+        let offset = |variant: &Variant, scratch: &mut Vec<(usize, f32)>| {
+            variant.1.weights(p, scratch);
+            let (mut d2, mut d3) = (Vec2::ZERO, Vec3::ZERO);
+            for &(i, w) in scratch.iter() {
+                if let Some((a, b)) = variant.2.get(i) {
+                    d2 += *a * w;
+                    d3 += *b * w;
+                }
             }
-        }
+            (d2, d3)
+        };
+        let sided = match side {
+            Some((_, 1)) => Some(&self.variants[1]),
+            Some((_, -1)) => Some(&self.variants[2]),
+            _ => None,
+        };
+        let strength = strength.clamp(0.0, 1.0);
+        let (d2, d3) = match sided {
+            Some(v) if strength >= 1.0 => offset(v, scratch),
+            Some(v) if strength > 0.0 => {
+                let (a2, a3) = offset(&self.variants[0], scratch);
+                let (b2, b3) = offset(v, scratch);
+                (a2.lerp(b2, strength), a3.lerp(b3, strength))
+            }
+            _ => offset(&self.variants[0], scratch),
+        };
         (p + d2, n + d3)
     }
 }
@@ -305,11 +360,19 @@ fn build_layer(
             continue;
         }
         let n = mesh.positions.len() as u32;
+        let mut used = vec![false; mesh.positions.len()];
+        for t in mesh.triangles.iter().filter(|t| t.iter().all(|&i| i < n)) {
+            for &i in t {
+                used[i as usize] = true;
+            }
+            tris.push(t.map(|i| offsets[m] as u32 + i));
+        }
+        // A vertex in no triangle (a mesh of lines or points, like lashes)
+        // still has a place on the surface: a triangle of its own.
         tris.extend(
-            mesh.triangles
-                .iter()
-                .filter(|t| t.iter().all(|&i| i < n))
-                .map(|t| t.map(|i| offsets[m] as u32 + i)),
+            (0..n)
+                .filter(|&i| !used[i as usize])
+                .map(|i| [offsets[m] as u32 + i; 3]),
         );
         for v in 0..mesh.positions.len() {
             let copy = SourceVertex {
@@ -380,15 +443,54 @@ fn build_layer(
     }))
 }
 
+/// The source's region FAPU at the point of its surface that weights `w`
+/// mix (normalised space).
+fn source_unit(s: &Prepared, flat: &Flat, w: &[(u32, f32)]) -> Vec3 {
+    let (mut p, mut sum) = (Vec3::ZERO, 0.0f32);
+    for &(g, k) in w {
+        p += flat.norm[g as usize] * k;
+        sum += k;
+    }
+    if sum > 0.0 {
+        s.unit_at_norm(p / sum)
+    } else {
+        Vec3::ONE
+    }
+}
+
 /// How a target mesh gets its motion.
 enum Source {
-    /// Per vertex: source vertices and weights.
-    PerVertex(Vec<Vec<(u32, f32)>>),
+    /// Per vertex: source vertices and weights, and the ratio of the
+    /// target's region FAPU at the vertex to the source's at the point the
+    /// weights mix.
+    PerVertex(Vec<(Vec<(u32, f32)>, Vec3)>),
     /// Every vertex moves as the skin at one point (lower teeth and tongue
-    /// follow the chin when the source has none of their own).
+    /// follow the chin when the source has none of their own), scaled by
+    /// the ratio of the two faces' region FAPU there.
     Rigid(Vec<(u32, f32)>, Vec3),
     /// Nothing moves it.
     None,
+}
+
+/// How [`clone_face_with`] clones.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct CloneOptions {
+    /// Where the two faces coincide in the normalised space (every common
+    /// feature point within 0.05 units: the same face remeshed or
+    /// rescaled, or a very alike one), take a vertex's motion from the
+    /// nearest point of the source's surface instead of the cylindrical
+    /// projection, which folds under the nose and chin, inside the lips
+    /// and behind the lids. On by default; off measures the projection
+    /// path alone.
+    pub surface_where_faces_coincide: bool,
+}
+
+impl Default for CloneOptions {
+    fn default() -> Self {
+        CloneOptions {
+            surface_where_faces_coincide: true,
+        }
+    }
 }
 
 /// Copies every FAT of `source` onto `target`: the result is `target`'s
@@ -399,6 +501,15 @@ enum Source {
 /// (and one eye's two lids); a face that lacks some gives
 /// [`CloneError::MissingFeaturePoints`] naming them.
 pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, CloneError> {
+    clone_face_with(source, target, &CloneOptions::default())
+}
+
+/// [`clone_face`] with [`CloneOptions`].
+pub fn clone_face_with(
+    source: &FaceModel,
+    target: &FaceModel,
+    options: &CloneOptions,
+) -> Result<Cloned, CloneError> {
     let s = Prepared::new(source, Which::Source)?;
     let t = Prepared::new(target, Which::Target)?;
     let mut report = CloneReport::default();
@@ -413,14 +524,13 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
     let lines = source_lines(source, &s);
     let flat = Flat {
         norm: s.norm.iter().flatten().copied().collect(),
-        uv: s.uv.iter().flatten().copied().collect(),
         side: s.sides.iter().flatten().copied().collect(),
-        radius: s.cylinder,
-        coincide: t.fp_world.iter().all(|(fp, p)| {
-            s.fp_world
-                .get(fp)
-                .is_none_or(|q| (s.normalise(*q) - t.normalise(*p)).length() < NEAR_SURFACE)
-        }),
+        coincide: options.surface_where_faces_coincide
+            && t.fp_world.iter().all(|(fp, p)| {
+                s.fp_world
+                    .get(fp)
+                    .is_none_or(|q| (s.normalise(*q) - t.normalise(*p)).length() < NEAR_SURFACE)
+            }),
     };
     let mut layers: BTreeMap<Layer, Layered> = BTreeMap::new();
     for layer in [
@@ -472,11 +582,17 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
             let mut per = Vec::with_capacity(mesh.positions.len());
             for v in 0..mesh.positions.len() {
                 let side = t.sides[m][v];
-                let (p, n) = aligner.align(t.uv[m][v], t.norm[m][v], side, &mut scratch);
-                let p = keep_side(p, side, &lines);
+                let strength = side
+                    .and_then(|(id, _)| t.lines.iter().find(|l| l.id == id))
+                    .map_or(0.0, |l| l.strength(t.uv[m][v]));
+                let (p, n) = aligner.align(t.uv[m][v], t.norm[m][v], side, strength, &mut scratch);
+                // Kept on its own side of the source's line as strongly
+                // as it belongs to that side.
+                let p = p.lerp(keep_side(p, side, &lines), strength);
                 let mut w = Vec::new();
                 l.weights(&flat, p, side, n, &mut scratch, &mut w);
-                per.push(w);
+                let ratio = t.units[m][v] / source_unit(&s, &flat, &w);
+                per.push((w, ratio));
             }
             Source::PerVertex(per)
         } else if layer == Layer::LowerMouth {
@@ -492,7 +608,8 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
                         "mesh {:?}: the source has no lower teeth or tongue; it follows the chin ({fp})",
                         mesh.name
                     ));
-                    Source::Rigid(w, t.unit_at(t.fp_world[&fp]))
+                    let ratio = t.unit_at(t.fp_world[&fp]) / source_unit(&s, &flat, &w);
+                    Source::Rigid(w, ratio)
                 }
                 None => Source::None,
             }
@@ -535,7 +652,11 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
         borders.push(0.0);
         borders.sort_by(f32::total_cmp);
         borders.dedup();
-        // Normalised source motion per border, dense over the flat vertices.
+        // Source motion (world frame) per border, dense over the flat
+        // vertices. It is normalised after the mix, by the source's region
+        // FAPU at the point mixed: normalising each vertex by its own unit
+        // before would bend the motion wherever the unit changes across a
+        // triangle.
         let mut motion = vec![vec![Vec3::ZERO; total]; borders.len()];
         let mut any = false;
         for table in &fat.meshes {
@@ -548,12 +669,11 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
                 if v >= source.meshes[ms].positions.len() {
                     continue;
                 }
-                let unit = s.units[ms][v];
                 for (k, &b) in borders.iter().enumerate() {
                     let d = s_linear[ms] * table.displacement_at(j, b);
                     if d != Vec3::ZERO {
                         any = true;
-                        motion[k][offsets[ms] + v] += d / unit;
+                        motion[k][offsets[ms] + v] += d;
                     }
                 }
             }
@@ -568,7 +688,7 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
                 let mut vertices = Vec::new();
                 let mut by_vertex: Vec<Vec<Vec3>> = Vec::new();
                 let n = target.meshes[m].positions.len();
-                let mut push = |v: usize, w: &[(u32, f32)], unit: Vec3| {
+                let mut push = |v: usize, w: &[(u32, f32)], ratio: Vec3| {
                     let mut ds = Vec::with_capacity(borders.len());
                     let mut big = false;
                     for per_border in &motion {
@@ -576,7 +696,7 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
                         for &(g, wt) in w {
                             d += per_border[g as usize] * wt;
                         }
-                        let local = t.to_local[m] * (d * unit);
+                        let local = t.to_local[m] * (d * ratio);
                         big |= local.abs().max_element() > scale_eps;
                         ds.push(local);
                     }
@@ -587,13 +707,13 @@ pub fn clone_face(source: &FaceModel, target: &FaceModel) -> Result<Cloned, Clon
                 };
                 match src {
                     Source::PerVertex(per) => {
-                        for (v, w) in per.iter().enumerate() {
-                            push(v, w, t.units[m][v]);
+                        for (v, (w, ratio)) in per.iter().enumerate() {
+                            push(v, w, *ratio);
                         }
                     }
-                    Source::Rigid(w, unit) => {
+                    Source::Rigid(w, ratio) => {
                         for v in 0..n {
-                            push(v, w, *unit);
+                            push(v, w, *ratio);
                         }
                     }
                     Source::None => {}

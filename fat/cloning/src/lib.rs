@@ -62,7 +62,7 @@ mod suggest;
 mod surface;
 mod tri;
 
-pub use clone::{CloneReport, Cloned, clone_face};
+pub use clone::{CloneOptions, CloneReport, Cloned, clone_face, clone_face_with};
 pub use error::{CloneError, Which};
 pub use fdp_file::{apply_visage_fdp, fdp_text};
 pub use space::{Layer, MOUTH_ANGLE, mesh_layers};

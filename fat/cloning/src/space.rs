@@ -63,6 +63,22 @@ impl Line {
         p[p.len() - 1].y
     }
 
+    /// How strongly a point on one side of the line belongs to that side:
+    /// 1 near the line, falling smoothly to 0 at the edge of its band and
+    /// past its ends, where [`Line::covers`] stops. Blending by it keeps the
+    /// side's own alignment from jumping at the band's edge.
+    pub fn strength(&self, q: Vec2) -> f32 {
+        let (a, b) = (self.points[0].x, self.points[self.points.len() - 1].x);
+        let margin = 0.05 * (b - a).max(1e-3);
+        let beyond = (a - q.x).max(q.x - b).max(0.0) / margin;
+        let across = (q.y - self.v_at(q.x)).abs() / self.band.max(1e-6);
+        let fade = |t: f32| {
+            let t = t.clamp(0.0, 1.0);
+            1.0 - t * t * (3.0 - 2.0 * t)
+        };
+        fade(beyond) * fade((across - 0.5) * 2.0)
+    }
+
     fn covers(&self, q: Vec2) -> bool {
         let (a, b) = (self.points[0].x, self.points[self.points.len() - 1].x);
         let margin = 0.05 * (b - a).max(1e-3);
@@ -373,27 +389,28 @@ impl Prepared {
         Vec2::new(n.x.atan2(n.z + self.cylinder), n.y)
     }
 
-    /// The region FAPU distances at a normalised position: the units of the
-    /// nearest feature points, weighted by inverse square distance so that
-    /// the regions blend instead of tearing at their borders.
+    /// The region FAPU distances at a normalised position: the units of
+    /// every feature point, weighted by the inverse fourth power of the
+    /// distance. The weights are local (the nearest points govern) and,
+    /// unlike a blend of the k nearest, change smoothly everywhere: a
+    /// unit that jumps where the set of nearest points changes tears the
+    /// cloned motion apart along that border (the y unit of the eyes,
+    /// IRISD0, is a third of the brows' ENS0).
     pub fn unit_at_norm(&self, n: Vec3) -> Vec3 {
-        let mut best: [(f32, usize); 4] = [(f32::INFINITY, 0); 4];
-        for (i, (q, _)) in self.region.iter().enumerate() {
+        let (mut sum, mut w) = (Vec3::ZERO, 0.0f32);
+        for (q, unit) in &self.region {
             let d = (*q - n).length_squared();
-            if d < best[3].0 {
-                best[3] = (d, i);
-                best.sort_by(|a, b| a.0.total_cmp(&b.0));
-            }
-        }
-        let (mut sum, mut w) = (Vec3::ZERO, 0.0);
-        for (d, i) in best {
             if d.is_finite() {
-                let k = 1.0 / (d + 1e-4);
-                sum += self.region[i].1 * k;
+                let k = 1.0 / (d + 1e-4).powi(2);
+                sum += *unit * k;
                 w += k;
             }
         }
-        if w > 0.0 { sum / w } else { Vec3::ONE }
+        if w > 0.0 && sum.is_finite() {
+            sum / w
+        } else {
+            Vec3::ONE
+        }
     }
 
     /// The region FAPU distances at a world position.

@@ -1,8 +1,9 @@
 //! The nearest point of a source surface in the normalised facial space:
 //! where the 2D alignment space folds (a surface seen edge-on from the
 //! projection axis, like the underside of the chin), the three points
-//! around a vertex in 2D can lie on different sheets; there the motion is
-//! taken from the nearest point of the source's own surface instead.
+//! around a vertex in 2D can lie on different sheets; where the two faces
+//! coincide, the motion is taken from the nearest point of the source's
+//! own surface instead.
 
 use std::collections::HashMap;
 
@@ -104,19 +105,23 @@ impl Surface {
         Surface { tris, cell, grid }
     }
 
-    /// The nearest point to `p` on a triangle that `accept` takes: its
-    /// three corners and their weights.
+    /// The nearest point to `p` on any triangle, and the nearest on a
+    /// triangle that `accept` takes if it is within `2 d + slack` (`d` the
+    /// distance of the first): each as its three corners, their weights
+    /// and the distance. One walk over the grid finds both.
     pub fn nearest(
         &self,
         points: &[Vec3],
         p: Vec3,
         accept: &dyn Fn(&[u32; 3]) -> bool,
-    ) -> Option<([u32; 3], [f32; 3], f32)> {
+        slack: f32,
+    ) -> Option<(Hit, Option<Hit>)> {
         if self.tris.is_empty() || !p.is_finite() {
             return None;
         }
         let c = key(p, self.cell);
-        let mut best: Option<(f32, [u32; 3], [f32; 3])> = None;
+        let mut any: Option<(f32, [u32; 3], [f32; 3])> = None;
+        let mut own: Option<(f32, [u32; 3], [f32; 3])> = None;
         for ring in 0..24i32 {
             for x in c.0 - ring..=c.0 + ring {
                 for y in c.1 - ring..=c.1 + ring {
@@ -130,26 +135,49 @@ impl Surface {
                         };
                         for &i in list {
                             let t = self.tris[i as usize];
-                            if !accept(&t) {
-                                continue;
-                            }
                             let [a, b, cc] = t.map(|i| points[i as usize]);
                             let w = closest_on_triangle(p, a, b, cc);
                             let q = a * w[0] + b * w[1] + cc * w[2];
                             let d = (q - p).length_squared();
-                            if best.is_none_or(|bb| d < bb.0) {
-                                best = Some((d, t, w));
+                            if any.is_none_or(|bb| d < bb.0) {
+                                any = Some((d, t, w));
+                            }
+                            if own.is_none_or(|bb| d < bb.0) && accept(&t) {
+                                own = Some((d, t, w));
                             }
                         }
                     }
                 }
             }
-            if let Some((d, _, _)) = best
-                && d.sqrt() <= ring as f32 * self.cell
+            let reach = ring as f32 * self.cell;
+            if let Some((d, _, _)) = any
+                && d.sqrt() <= reach
             {
-                break;
+                // The own side's is wanted only up to twice as far.
+                let enough = 2.0 * d.sqrt() + slack;
+                if own.is_some_and(|o| o.0.sqrt() <= reach) || reach > enough {
+                    break;
+                }
             }
         }
-        best.map(|(d, t, w)| (t, w, d.sqrt()))
+        let hit = |(d, t, w): (f32, [u32; 3], [f32; 3])| Hit {
+            corners: t,
+            weights: w,
+            distance: d.sqrt(),
+        };
+        let any = hit(any?);
+        let own = own
+            .map(hit)
+            .filter(|o| o.distance <= 2.0 * any.distance + slack);
+        Some((any, own))
     }
+}
+
+/// A point of a source surface: its triangle's corners, their weights and
+/// the distance to the point asked about.
+#[derive(Clone, Copy, Debug)]
+pub struct Hit {
+    pub corners: [u32; 3],
+    pub weights: [f32; 3],
+    pub distance: f32,
 }

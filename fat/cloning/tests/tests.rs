@@ -142,11 +142,10 @@ proptest! {
 }
 
 /// The demo face onto a subdivided, rescaled and non-uniformly stretched
-/// copy of itself reproduces its own tables: the mean error of every FAT
-/// within 2% of the local FAPU for 90% of the FATs and on average, none
-/// beyond 25% (docs/cloning.md has the table and the FATs that miss 2%:
-/// the jaw, tongue and head rotations; `cargo run --release -p fat-cloning
-/// --example accuracy` prints it).
+/// copy of itself reproduces its own tables: for every FAT, the mean error
+/// and the worst vertex within 2% of the local FAPU (the bound;
+/// measured: under 0.01%, `cargo run --release -p fat-cloning --example
+/// accuracy` prints the table).
 #[test]
 fn a_remeshed_stretched_copy_gets_its_own_targets_back() {
     let source = demo();
@@ -155,22 +154,89 @@ fn a_remeshed_stretched_copy_gets_its_own_targets_back() {
     let cloned = clone_face(&source, &target).unwrap();
     let rows = measure::accuracy(&source, &cloned.model, &origins, factor).unwrap();
     assert!(rows.len() >= 80, "{} FATs compared", rows.len());
-    let within = rows.iter().filter(|r| r.mean < 0.02).count();
-    assert!(
-        within * 10 >= rows.len() * 9,
-        "{within} of {} FATs within 2%",
-        rows.len()
-    );
     for r in &rows {
         assert!(
-            r.mean < 0.25,
-            "{:?}: mean error {:.4} of the local FAPU",
+            r.mean < 0.02 && r.worst < 0.02,
+            "{:?}: mean error {:.4}, worst {:.4} (at mesh {} vertex {}) of the local FAPU",
             r.target,
-            r.mean
+            r.mean,
+            r.worst,
+            r.worst_at.0,
+            r.worst_at.1
         );
     }
-    let mean = rows.iter().map(|r| r.mean).sum::<f32>() / rows.len() as f32;
-    assert!(mean < 0.02, "mean of the FATs' mean errors {mean}");
+}
+
+/// The same bound on a copy remeshed twice (every triangle split into 16)
+/// and stretched the other way, of a face with one table that moves the
+/// lips apart across their contact line, the lids and the chin: the places
+/// where the cylindrical projection folds.
+#[test]
+fn a_twice_remeshed_copy_keeps_every_vertex_within_two_percent() {
+    let base = demo();
+    let moved: Vec<(usize, u32, Vec3)> = skin_meshes(&base)
+        .into_iter()
+        .flat_map(|m| {
+            let mesh = &base.meshes[m];
+            (0..mesh.positions.len() as u32).filter_map(move |v| {
+                let p = mesh.positions[v as usize];
+                // A smooth field that opens the mouth: up above the lip
+                // line, down below it, fading with the distance.
+                let lip = -0.48f32;
+                let fall = (-(p.x * p.x + (p.y - lip) * (p.y - lip)) / 0.05).exp();
+                (fall > 1e-3).then(|| {
+                    let dir = if p.y >= lip { 1.0 } else { -1.0 };
+                    (m, v, Vec3::new(0.02 * p.x, 0.05 * dir, 0.01) * fall)
+                })
+            })
+        })
+        .collect();
+    let face = with_table(&base, &moved);
+    let (once, o1) = measure::subdivide(&face);
+    let mut with_fats = once.clone();
+    with_fats.fats.clear();
+    let (twice, o2) = measure::subdivide(&with_fats);
+    // The origins of the second copy in the original's vertices (a kept
+    // vertex counted twice, so that every inner origin weighs a half):
+    // points inside the original's triangles, not only on their edges.
+    let origins: Vec<Vec<measure::Origin>> = o2
+        .iter()
+        .zip(&o1)
+        .map(|(outer, inner)| {
+            outer
+                .iter()
+                .map(|o| {
+                    o.iter()
+                        .flat_map(|&i| {
+                            let first = &inner[i as usize];
+                            [first[0], *first.last().unwrap()]
+                        })
+                        .collect()
+                })
+                .collect()
+        })
+        .collect();
+    let factor = Vec3::new(0.7, 1.6, 0.9);
+    let mut target = twice;
+    measure::stretch(&mut target, factor);
+    let cloned = clone_face(&face, &target).unwrap();
+    let rows = measure::accuracy(&face, &cloned.model, &origins, factor).unwrap();
+    assert_eq!(rows.len(), 1);
+    let r = &rows[0];
+    assert!(r.vertices > 1000, "{} vertices compared", r.vertices);
+    assert!(
+        r.largest_motion > 0.05,
+        "the table moves {}",
+        r.largest_motion
+    );
+    assert!(
+        r.mean < 0.02 && r.worst < 0.02,
+        "mean {:.4}, worst {:.4} at mesh {} vertex {}",
+        r.mean,
+        r.worst,
+        r.worst_at.0,
+        r.worst_at.1
+    );
 }
 
 #[test]
