@@ -227,7 +227,7 @@ fn png_of(image: &Image) -> Result<Vec<u8>> {
 fn ratio(fps: f64) -> Result<(u32, u32)> {
     fap_source::StreamInfo::fps_fraction(fps)
         .filter(|_| fps <= 1000.0)
-        .ok_or_else(|| fail::usage(format!("--fps {fps}: give a rate in (0, 1000]")))
+        .ok_or_else(|| fail::usage(format!("--fps {fps:?}: give a rate in (0, 1000]")))
 }
 
 /// A source behind a timeline at the output rate, with how long to play it.
@@ -905,7 +905,12 @@ fn encode(input: &str, output: &str, quant: u8, intra_period: u32) -> Result<()>
     }
     // Streamed: frames are read, coded and written a group at a time, so
     // memory does not grow with the file (a 1.5 GB .fap takes a few MB).
-    let mut reader = fap_codec::text::FapFileReader::open(path).map_err(fail::invalid)?;
+    // A file that cannot be opened or read (a folder, a device, a FIFO) is
+    // exit 4, like every other input; a malformed one is 3.
+    let mut reader = fap_codec::text::FapFileReader::open(path).map_err(|e| match e.kind {
+        fap_codec::text::TextErrorKind::Io(_) => fail::Failure::new(Kind::Missing, e),
+        _ => fail::invalid(e),
+    })?;
     let config = EncoderConfig {
         fap_quant: quant,
         fps: reader.header().fps,

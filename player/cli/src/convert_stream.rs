@@ -156,7 +156,7 @@ pub fn run(args: &ConvertStreamArgs) -> Result<()> {
         Some(fps) => {
             let (n, d) = fap_source::StreamInfo::fps_fraction(fps)
                 .filter(|_| fps <= 1000.0)
-                .ok_or_else(|| fail::usage(format!("--fps {fps}: give a rate in (0, 1000]")))?;
+                .ok_or_else(|| fail::usage(format!("--fps {fps:?}: give a rate in (0, 1000]")))?;
             Timeline::new(opened.source, n, d)
         }
         None => Timeline::at_source_rate(opened.source),

@@ -254,7 +254,7 @@ fn record(
     let rate = match fps {
         Some(f) => fap_source::StreamInfo::fps_fraction(f)
             .filter(|_| f <= 1000.0)
-            .ok_or_else(|| fail::usage(format!("--fps {f}: give a rate in (0, 1000]")))?,
+            .ok_or_else(|| fail::usage(format!("--fps {f:?}: give a rate in (0, 1000]")))?,
         None => (info.fps_num, info.fps_den),
     };
     let mut timeline = player::Timeline::new(source, rate.0, rate.1)

@@ -246,6 +246,8 @@ mod codec {
         let o = facekit(&["decode", &s(&cut), &s(&cut_out)]);
         assert_eq!(o.status.code(), Some(3), "{}", stderr(&o));
         assert!(stderr(&o).contains("cut.fba"), "{}", stderr(&o));
+        // Issue 15: the message says so in that word.
+        assert!(stderr(&o).contains("truncated"), "{}", stderr(&o));
         assert!(!cut_out.exists());
         // A coarser quantiser costs fewer bits and reports its error.
         let coarse = dir.join("coarse.fba");
@@ -965,4 +967,5 @@ mod bmp_textures {
 }
 
 mod compose;
+mod hostile;
 mod streams;

@@ -56,7 +56,7 @@ pub enum FbaErrorKind {
     #[error("no fba_object_start_code (00 00 01 BA) at the start")]
     NoObjectStart,
     /// The stream ends inside the named syntax element.
-    #[error("the stream ends in the middle of {0}")]
+    #[error("truncated: the stream ends in the middle of {0}")]
     Truncated(&'static str),
     /// The stream has no end code.
     #[error("the stream ends without visual_object_sequence_end_code (00 00 01 B1)")]
