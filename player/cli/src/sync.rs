@@ -118,6 +118,7 @@ pub fn run(args: &SyncArgs) -> Result<()> {
         Some(p) => {
             let mut inputs = vec![args.wav.as_path()];
             inputs.extend(args.reference.as_deref());
+            inputs.extend(args.text_file.as_deref());
             Some(crate::sync_plot::check_out(p, &inputs)?)
         }
         None => None,
@@ -170,7 +171,9 @@ fn run_output(args: &SyncArgs) -> Result<()> {
 /// `--out cues.tsv`: the plugin writes the cues as it is made.
 fn write_cues(args: &SyncArgs) -> Result<()> {
     let out = PathBuf::from(&args.out);
-    let inputs = [args.wav.as_path()];
+    // The transcript is an input too: cues written over it would destroy it.
+    let mut inputs = vec![args.wav.as_path()];
+    inputs.extend(args.text_file.as_deref());
     facekit_io::refuse_input_as_output(&out, &inputs).map_err(crate::load::io_failure)?;
     if crate::commands::options().parents {
         facekit_io::create_parents(&out).map_err(crate::load::io_failure)?;
@@ -179,6 +182,11 @@ fn write_cues(args: &SyncArgs) -> Result<()> {
         std::path::absolute(&out).map_err(|e| fail::usage(format!("{}: {e}", out.display())))?;
     let config = config(args, Some(&out))?;
     let opened = crate::load::source(SPEECH_SYNC_PLUGIN, Some(&config))?;
+    // A device or FIFO (`/dev/null`) was written in place: nothing to count.
+    if !std::fs::metadata(&out).is_ok_and(|m| m.is_file()) {
+        say!("wrote {} (cues from {})", out.display(), opened.label);
+        return Ok(());
+    }
     let lines = fail::read_file(&out)?
         .iter()
         .filter(|&&b| b == b'\n')

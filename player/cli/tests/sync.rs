@@ -230,6 +230,53 @@ fn sync_failures_write_nothing() {
     std::fs::remove_dir_all(&dir).ok();
 }
 
+/// Issue 15's output rules for the cue list: a link to a device is written
+/// through (the device stays, the link stays), and the transcript named by
+/// --text-file is an input, never overwritten by the cues.
+#[test]
+fn sync_cues_keep_the_output_rules() {
+    let dir = temp_dir("cue-rules");
+    let wav = dir.join("voice.wav");
+    write_wav(&wav);
+    let w = wav.to_str().unwrap();
+    let link = dir.join("null.tsv");
+    std::os::unix::fs::symlink("/dev/null", &link).unwrap();
+    ok(&facekit(&[
+        "sync",
+        w,
+        "--mode",
+        "energy",
+        "--out",
+        link.to_str().unwrap(),
+    ]));
+    assert!(
+        std::fs::symlink_metadata(&link)
+            .unwrap()
+            .file_type()
+            .is_symlink(),
+        "the link was replaced by a file"
+    );
+    let words = dir.join("words.tsv");
+    std::fs::write(&words, "hello there").unwrap();
+    let o = facekit(&[
+        "sync",
+        w,
+        "--text-file",
+        words.to_str().unwrap(),
+        "--out",
+        words.to_str().unwrap(),
+    ]);
+    assert_eq!(
+        o.status.code(),
+        Some(2),
+        "{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert_eq!(std::fs::read_to_string(&words).unwrap(), "hello there");
+    only(&dir, &["voice.wav", "null.tsv", "words.tsv"]);
+    std::fs::remove_dir_all(&dir).ok();
+}
+
 #[test]
 fn sync_aligns_the_librivox_clip() {
     let Some(root) = facekit_test_support::corpus::root("sync_aligns_the_librivox_clip") else {
