@@ -524,3 +524,24 @@ fn live_forwards_a_plugin_over_a_websocket() {
         other => panic!("{:?}", other.map(|_| ())),
     }
 }
+
+/// Issue 15's rule "only regular files": a FIFO in the served folder (which
+/// nobody writes to) is not found, at once; opening it would block the
+/// request for ever.
+#[cfg(unix)]
+#[test]
+fn a_fifo_in_the_folder_is_not_found_not_waited_on() {
+    let s = start(Limits::default());
+    let root = s._dir.path().join("faces");
+    for name in ["pipe.wrl", "pipe.fap"] {
+        let made = std::process::Command::new("mkfifo")
+            .arg(root.join(name))
+            .status()
+            .expect("mkfifo (coreutils) runs");
+        assert!(made.success());
+    }
+    for path in ["/faces/pipe.wrl", "/streams/pipe.fap"] {
+        let (status, body) = get(s.addr, path);
+        assert_eq!(status, 404, "{path}: {}", String::from_utf8_lossy(&body));
+    }
+}
