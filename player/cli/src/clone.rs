@@ -32,9 +32,14 @@ pub struct CloneArgs {
     /// OUT.wrl / OUT.wrl.gz / OUT.glb for one clone; OUT.png for --grid.
     #[arg(long)]
     pub out: String,
-    /// Grid cell width and height in pixels.
+    /// Grid cell width and height in pixels (also the cells of --compare).
     #[arg(long, default_value_t = 200)]
     pub cell: u32,
+    /// Also render the source and the cloned target side by side, as a PNG
+    /// contact sheet: the source's neutral face and poses in the first
+    /// row, the cloned target's below (the grid's columns).
+    #[arg(long, value_name = "PNG")]
+    pub compare: Option<String>,
 }
 
 /// `facekit fdp ...`.
@@ -136,6 +141,18 @@ pub fn run(args: &CloneArgs) -> Result<()> {
             args.out
         )));
     }
+    let compare = args.compare.as_ref().map(PathBuf::from);
+    if let Some(c) = &compare
+        && facekit_io::extension(c).as_deref() != Some("png")
+    {
+        return Err(fail::usage(format!(
+            "--compare {}: the side-by-side picture is a .png",
+            c.display()
+        )));
+    }
+    if compare.is_some() && !(32..=1024).contains(&args.cell) {
+        return Err(fail::usage("--cell must be 32..=1024"));
+    }
     let mut s = open_face(source)?;
     let mut t = open_face(target)?;
     if let Some(f) = &args.source_fdp {
@@ -148,8 +165,35 @@ pub fn run(args: &CloneArgs) -> Result<()> {
     for n in &cloned.report.notes {
         eprintln!("note: {n}");
     }
+    // The picture first: a face that cannot be rendered fails before any
+    // output is written.
+    let picture = match &compare {
+        Some(c) => {
+            let options = RenderOptions {
+                width: args.cell,
+                height: args.cell,
+                margin: 0.06,
+                ..Default::default()
+            };
+            let mut frames = pose_images(&s.model, &s.images, &options)?;
+            frames.extend(pose_images(&cloned.model, &t.images, &options)?);
+            let sheet = contact_sheet(&frames, 1 + POSES.len() as u32, 4, [20, 22, 26])?;
+            prepare_output(c)?;
+            Some((c, sheet.to_png().map_err(fail::runtime)?))
+        }
+        None => None,
+    };
     prepare_output(&out)?;
     let what = facekit_io::write_model(&cloned.model, &t.images, &out).map_err(load::io_failure)?;
+    if let Some((c, png)) = picture {
+        write_file(c, &png)?;
+        say!(
+            "wrote {}: {} (row 1) and the clone onto {} (row 2); columns neutral, joy, surprise, anger, aa, O, FF",
+            c.display(),
+            s.label,
+            t.label
+        );
+    }
     say!(
         "cloned {} FATs of {} onto {} ({} mesh tables, {} transform tables, {} vertices moved): wrote {} ({what})",
         cloned.report.fats,

@@ -87,3 +87,55 @@ fn a_target_without_feature_points_is_refused_naming_them() {
     let o = facekit(d, &["clone", "demo", "--out", "x.wrl"]);
     assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
 }
+
+/// PNG width and height from the IHDR chunk.
+fn png_size(png: &[u8]) -> (u32, u32) {
+    assert_eq!(&png[1..4], b"PNG");
+    let be = |i: usize| u32::from_be_bytes(png[i..i + 4].try_into().unwrap());
+    (be(16), be(20))
+}
+
+#[test]
+fn compare_renders_the_source_and_the_clone_side_by_side() {
+    let t = tmp("compare");
+    let d = &t.0;
+    let o = facekit(d, &["convert", "demo", "face.wrl"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let args = [
+        "clone",
+        "demo",
+        "face.wrl",
+        "--out",
+        "cloned.wrl",
+        "--compare",
+        "pair.png",
+        "--cell",
+        "48",
+    ];
+    let o = facekit(d, &args);
+    assert!(o.status.success(), "{}", stderr(&o));
+    // Two rows (source, clone) of seven cells (neutral and six poses).
+    let (w, h) = png_size(&std::fs::read(d.join("pair.png")).unwrap());
+    assert!(
+        w > 7 * 48 && w < 8 * 48 && h > 2 * 48 && h < 3 * 48,
+        "{w} x {h}"
+    );
+    assert!(d.join("cloned.wrl").exists());
+
+    // A picture that is not a PNG is refused before anything is written.
+    let o = facekit(
+        d,
+        &[
+            "clone",
+            "demo",
+            "face.wrl",
+            "--out",
+            "c2.wrl",
+            "--compare",
+            "pair.jpg",
+        ],
+    );
+    assert_eq!(o.status.code(), Some(2), "{}", stderr(&o));
+    assert!(stderr(&o).contains("pair.jpg"), "{}", stderr(&o));
+    assert!(!d.join("c2.wrl").exists());
+}
