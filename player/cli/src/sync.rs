@@ -178,19 +178,22 @@ fn write_cues(args: &SyncArgs) -> Result<()> {
     if crate::commands::options().parents {
         facekit_io::create_parents(&out).map_err(crate::load::io_failure)?;
     }
-    let out =
-        std::path::absolute(&out).map_err(|e| fail::usage(format!("{}: {e}", out.display())))?;
-    let config = config(args, Some(&out))?;
-    let opened = crate::load::source(SPEECH_SYNC_PLUGIN, Some(&config))?;
-    // A device or FIFO (`/dev/null`) was written in place: nothing to count.
-    if !std::fs::metadata(&out).is_ok_and(|m| m.is_file()) {
-        say!("wrote {} (cues from {})", out.display(), opened.label);
-        return Ok(());
-    }
-    let lines = fail::read_file(&out)?
-        .iter()
-        .filter(|&&b| b == b'\n')
-        .count();
+    // The plugin writes its cues into a scratch folder of ours (which an
+    // interrupted run removes), and the cues reach the output by the same
+    // rules as every other output: links followed, devices and FIFOs
+    // written in place, permissions kept, nothing half-written.
+    // The output's rules are checked before the plugin runs.
+    let scratch = facekit_io::ScratchDir::new().map_err(crate::load::io_failure)?;
+    let cues = scratch.path().join("cues.tsv");
+    let config = config(args, Some(&cues))?;
+    let (opened, lines) = facekit_io::write_atomically_with(&out, |w| -> Result<_> {
+        let opened = crate::load::source(SPEECH_SYNC_PLUGIN, Some(&config))?;
+        let bytes = fail::read_file(&cues)?;
+        w.write_all(&bytes)
+            .map_err(|e| fail::runtime(format!("cannot write {}: {e}", out.display())))?;
+        Ok((opened, bytes.iter().filter(|&&b| b == b'\n').count()))
+    })
+    .map_err(crate::load::io_failure)??;
     say!(
         "wrote {} ({lines} cues from {})",
         out.display(),

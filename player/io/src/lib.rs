@@ -36,8 +36,8 @@ use std::path::PathBuf;
 pub use images::{Warning, read_images};
 pub use model::{OpenedModel, open_model, open_model_allowing};
 pub use output::{
-    FrameDir, create_parents, extension, refuse_input_as_output, remove_unfinished_outputs,
-    write_atomically, write_atomically_with, write_model,
+    FrameDir, ScratchDir, create_parents, extension, refuse_input_as_output,
+    remove_unfinished_outputs, write_atomically, write_atomically_with, write_model,
 };
 pub use paths::{DEFAULT_MAX_URL_BYTES, ReadPolicy, UrlRefusal, read_regular_file};
 

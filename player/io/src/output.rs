@@ -207,6 +207,39 @@ pub fn remove_unfinished_outputs() {
     }
 }
 
+/// A private temporary folder for files a program makes on the way to an
+/// output (what a plugin writes, which the program then writes where the
+/// user asked by [`write_atomically`]'s rules): listed for
+/// [`remove_unfinished_outputs`] while it exists, so an interrupted run
+/// leaves nothing behind, and removed with everything in it when dropped.
+pub struct ScratchDir {
+    dir: tempfile::TempDir,
+    _listed: Unfinished,
+}
+
+impl ScratchDir {
+    /// A new, empty folder under the system's temporary folder.
+    pub fn new() -> Result<ScratchDir, Error> {
+        let dir = tempfile::Builder::new()
+            .prefix(".facekit-scratch-")
+            .tempdir()
+            .map_err(|source| Error::Write {
+                path: std::env::temp_dir(),
+                source,
+            })?;
+        let listed = Unfinished::list(dir.path());
+        Ok(ScratchDir {
+            dir,
+            _listed: listed,
+        })
+    }
+
+    /// The folder.
+    pub fn path(&self) -> &Path {
+        self.dir.path()
+    }
+}
+
 /// A folder of frames being written: the frames go into a hidden folder
 /// beside the target, which replaces the target only on [`FrameDir::commit`].
 /// Dropped without a commit, it removes what it wrote.
@@ -383,6 +416,21 @@ mod tests {
         let _ = std::fs::remove_dir_all(&dir);
         std::fs::create_dir_all(&dir).unwrap();
         dir
+    }
+
+    #[test]
+    fn a_scratch_folder_is_listed_while_it_lives_and_removed_after() {
+        let scratch = ScratchDir::new().unwrap();
+        let path = scratch.path().to_owned();
+        std::fs::write(path.join("cues.tsv"), "0\t1\tA\n").unwrap();
+        assert!(
+            UNFINISHED.lock().unwrap().contains(&path),
+            "a signal handler would not remove {}",
+            path.display()
+        );
+        drop(scratch);
+        assert!(!path.exists(), "{} is left", path.display());
+        assert!(!UNFINISHED.lock().unwrap().contains(&path));
     }
 
     #[test]
