@@ -3,52 +3,14 @@
 //! demo page plays a stream from it and a `say()` through the real
 //! espeak-ng plugin, and the script stops the server.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
-use std::sync::OnceLock;
 
+use facekit_test_support::web::web_dir;
 use serde_json::Value;
-
-fn web_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../web")
-}
 
 /// Builds the `fap-espeak` cdylib next to the facekit binary, once.
 fn plugin() {
-    static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| {
-        use facekit_test_support::build;
-        build::cargo_build_plugin(
-            "fap-espeak-plugin",
-            "fap-espeak",
-            &["--lib"],
-            &build::profile_dir(),
-            Path::new(env!("CARGO_MANIFEST_DIR")),
-        )
-    });
-}
-
-/// The page's package (player/web/pkg) built by its build.sh, in a target
-/// folder of its own beside this test's.
-fn build_package() {
-    let target = build_target();
-    let out = Command::new("bash")
-        .arg(web_dir().join("build.sh"))
-        .env("FACEKIT_WEB_TARGET_DIR", &target)
-        .output()
-        .expect("run build.sh");
-    assert!(
-        out.status.success(),
-        "build.sh failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-}
-
-fn build_target() -> PathBuf {
-    facekit_test_support::build::profile_dir()
-        .parent()
-        .expect("the target folder")
-        .join("facekit-web-wasm")
+    facekit_test_support::build::plugin("fap-espeak-plugin", "fap-espeak");
 }
 
 /// Viseme numbers the page reported, in order, without the neutral 0.
@@ -106,22 +68,12 @@ fn check_played(what: &str, seen: &Value) {
 #[test]
 fn the_page_plays_a_stream_and_says_text_from_facekit_serve() {
     const TEST: &str = "the_page_plays_a_stream_and_says_text_from_facekit_serve";
-    let scripts = web_dir().join("tests/browser");
-    if facekit_test_support::node::require(TEST, &scripts, &["playwright-core"]).is_none() {
+    let Some(chromium) = facekit_test_support::web::browser(TEST) else {
         return;
-    }
-    let chromium =
-        PathBuf::from(std::env::var_os("CHROMIUM").unwrap_or_else(|| "/usr/bin/chromium".into()));
-    if !chromium.is_file() {
-        facekit_test_support::skip_or_fail(
-            TEST,
-            "no /usr/bin/chromium (run scripts/install-test-deps)",
-            facekit_test_support::in_ci(),
-        );
-        return;
-    }
+    };
+    let scripts = facekit_test_support::web::scripts_dir();
     plugin();
-    build_package();
+    facekit_test_support::web::build_package();
     // A folder with a face file and the demo's first four seconds as FBA.
     let dir = std::env::temp_dir().join(format!("facekit-serve-browser-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();

@@ -6,12 +6,12 @@
 //! (fap-livelink's `Sender`, written from the wire format) to the plugin's
 //! UDP port on loopback, bounded in packets and in time.
 
-use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
+use facekit_test_support::web::web_dir;
 use fap_tracking::arkit::ArkitMapping;
 use livelink::Sender;
 use serde_json::Value;
@@ -35,34 +35,11 @@ const PLATEAU: i32 = 30;
 const JAW_OPEN: f32 = 0.8;
 const HEAD_YAW: f32 = 0.2;
 
-fn web_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../web")
-}
-
 /// The livelink plugin built into the facekit binary's folder (where the
 /// plugin search path looks).
 fn plugin() {
     let lib = facekit_test_support::build::plugin(PLUGIN_PACKAGE, "livelink");
     assert!(lib.is_file(), "{} was not built", lib.display());
-}
-
-/// The page's package (player/web/pkg), built by its build.sh in a target
-/// folder of its own beside this test's (as `tests/serve.rs` does).
-fn build_package() {
-    let target = facekit_test_support::build::profile_dir()
-        .parent()
-        .expect("the target folder")
-        .join("facekit-web-wasm");
-    let out = Command::new("bash")
-        .arg(web_dir().join("build.sh"))
-        .env("FACEKIT_WEB_TARGET_DIR", &target)
-        .output()
-        .expect("run build.sh");
-    assert!(
-        out.status.success(),
-        "build.sh failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
 }
 
 /// A UDP port that was free a moment ago (the plugin binds it in the
@@ -112,22 +89,12 @@ fn phone(port: u16, stop: Arc<AtomicBool>) -> std::thread::JoinHandle<i32> {
 #[test]
 fn the_page_plays_the_live_link_face_stream_from_facekit_serve() {
     const TEST: &str = "the_page_plays_the_live_link_face_stream_from_facekit_serve";
-    let scripts = web_dir().join("tests/browser");
-    if facekit_test_support::node::require(TEST, &scripts, &["playwright-core"]).is_none() {
+    let Some(chromium) = facekit_test_support::web::browser(TEST) else {
         return;
-    }
-    let chromium =
-        PathBuf::from(std::env::var_os("CHROMIUM").unwrap_or_else(|| "/usr/bin/chromium".into()));
-    if !chromium.is_file() {
-        facekit_test_support::skip_or_fail(
-            TEST,
-            "no /usr/bin/chromium (run scripts/install-test-deps)",
-            facekit_test_support::in_ci(),
-        );
-        return;
-    }
+    };
+    let scripts = facekit_test_support::web::scripts_dir();
     plugin();
-    build_package();
+    facekit_test_support::web::build_package();
     let dir = std::env::temp_dir().join(format!("facekit-serve-live-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
 

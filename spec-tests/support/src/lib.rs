@@ -1,8 +1,9 @@
 //! What facekit's test suites share, so each helper exists once: finding the
 //! shared corpus (and deciding whether its absence skips or fails a test),
 //! walking it for files, running the Node glTF checks, building plugin
-//! libraries with the cargo that runs the tests, a small deterministic
-//! generator, and mesh checks over plain triangle lists.
+//! libraries with the cargo that runs the tests, the web player's package and
+//! headless Chromium, a small deterministic generator, and mesh checks over
+//! plain triangle lists.
 //!
 //! A dev-dependency only (`publish = false`); it depends on no facekit crate,
 //! so any crate's tests can use it without a cycle.
@@ -30,6 +31,7 @@ pub mod corpus;
 pub mod mesh;
 pub mod node;
 mod rng;
+pub mod web;
 
 pub use rng::Lcg;
 

@@ -28,26 +28,6 @@ fn web_dir() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).to_path_buf()
 }
 
-fn chromium() -> Option<PathBuf> {
-    let p =
-        PathBuf::from(std::env::var_os("CHROMIUM").unwrap_or_else(|| "/usr/bin/chromium".into()));
-    p.is_file().then_some(p)
-}
-
-/// Builds player/web/pkg with build.sh; its output line with the payload.
-fn build_package() -> String {
-    let out = Command::new("bash")
-        .arg(web_dir().join("build.sh"))
-        .output()
-        .expect("run build.sh");
-    assert!(
-        out.status.success(),
-        "build.sh failed:\n{}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    String::from_utf8_lossy(&out.stdout).trim().to_string()
-}
-
 fn decode_png(path: &Path) -> (u32, u32, Vec<u8>) {
     let decoder = png::Decoder::new(std::io::BufReader::new(
         std::fs::File::open(path).expect("the screenshot"),
@@ -131,19 +111,11 @@ fn software_frame(time_s: f64) -> facekit_render::Image {
 fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws() {
     const TEST: &str =
         "the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws";
-    let scripts = web_dir().join("tests/browser");
-    if facekit_test_support::node::require(TEST, &scripts, &["playwright-core"]).is_none() {
-        return;
-    }
-    let Some(chromium) = chromium() else {
-        facekit_test_support::skip_or_fail(
-            TEST,
-            "no /usr/bin/chromium (run scripts/install-test-deps)",
-            facekit_test_support::in_ci(),
-        );
+    let Some(chromium) = facekit_test_support::web::browser(TEST) else {
         return;
     };
-    let payload = build_package();
+    let scripts = facekit_test_support::web::scripts_dir();
+    let payload = facekit_test_support::web::build_package();
     facekit_test_support::note(&payload);
 
     let server = StaticServer::start(&web_dir());
