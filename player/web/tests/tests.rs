@@ -5,9 +5,9 @@
 mod browser;
 #[path = "tests/compact.rs"]
 mod compact;
+#[path = "tests/morph.rs"]
+mod morph;
 #[path = "tests/player.rs"]
 mod player;
 #[path = "tests/server.rs"]
 mod server;
-#[path = "tests/morph.rs"]
-mod morph;

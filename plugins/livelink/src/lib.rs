@@ -272,4 +272,3 @@ impl FapSource for LiveLinkPlugin {
         self.source.pull()
     }
 }
-
