@@ -23,6 +23,24 @@
 //! - [`source::FapFileSource`]: a `FapSource` playing one .fap or .fba file
 //!   (what the `fap-file` plugin exports), for in-process use.
 //!
+//! Bit rates (Pandzic 2002, Table 1: about 0.3 kbit/s for a viseme-only
+//! stream, 2-6 kbit/s for low-level FAPs): a predicted frame costs 7 bits
+//! whatever it carries (`is_intra`, `fba_object_mask`, `skip_frames`, a
+//! segment's 2 flush bits, `viseme_def`) and an intra frame about 128 bits
+//! (byte-aligned start code, frame rate, time code, ten group masks, its
+//! values coded uniformly), so a viseme stream at 25 fps with an intra frame
+//! a second spends half its bits on syntax. For streams on the wire,
+//! [`fba::EncoderConfig::stable_selects`] codes FAP 1 and FAP 2 in their
+//! equivalent form nearest the frame before (a lip-sync track's selects
+//! swap every few frames), and [`fba::EncoderConfig::skip_within`] skips
+//! frames a player interpolating linearly shows exactly (or within a
+//! stated number of steps). The corpus espeak-ng sentence (FAP 1 alone,
+//! 25 fps, 2.4 s) comes to 0.576 kbit/s coded as given and 0.495 with both
+//! (the face shown is the same); said ten times in a row, 0.43 kbit/s with
+//! an intra frame every 250 frames and 0.59-0.63 with one every 25
+//! (`cargo run -p fap-codec --example viseme_rate -- EVENTS.tsv 25 10`). At
+//! 12.5 fps, interpolated by the player, the same sentence is 0.32 kbit/s.
+//!
 //! The choices this codec makes where the standard's description is open
 //! (`fap_quant` = 0 is lossless, ranges, segment ends, the clock) are listed
 //! in [`fba`].

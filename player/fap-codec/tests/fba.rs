@@ -371,7 +371,7 @@ fn decoder_rejects_streams_that_are_not_fba() {
     assert!(matches!(e.kind, FbaErrorKind::Unsupported(_)), "{e}");
 }
 
-fn arb_frames() -> impl Strategy<Value = (Vec<FapFrame>, f64)> {
+pub(crate) fn arb_frames() -> impl Strategy<Value = (Vec<FapFrame>, f64)> {
     let frame = (
         any::<u128>(),
         proptest::collection::vec(-1860i32..=1860, 68),

@@ -32,6 +32,8 @@ fn encoder() -> Encoder {
         intra_period: 256,
         time_codes: true,
         fit_ranges: false,
+        stable_selects: false,
+        skip_within: None,
     })
     .unwrap()
 }

@@ -5,6 +5,7 @@ mod common;
 mod fba;
 mod fba_by_hand;
 mod fba_messages;
+mod fba_rate;
 mod fuzz_regressions;
 mod stream;
 mod text;

@@ -31,6 +31,30 @@ pub struct EncoderConfig {
     /// Let the encoder send new predicted-frame ranges fitted to the frames
     /// that follow an intra frame, when that is smaller.
     pub fit_ranges: bool,
+    /// Code FAP 1 and FAP 2 in whichever of their equivalent forms changes
+    /// least from the frame before: `viseme_select1, viseme_select2,
+    /// viseme_blend` shows the same face as the selects swapped with the
+    /// blend `63 − blend` (where that blend is on the `fap_quant` grid), a
+    /// select whose weight is 0 may be anything, and a blend between a
+    /// viseme and itself may be anything; the two expressions swap with
+    /// their intensities, and a select of intensity 0 may be anything.
+    /// What the frame shows is unchanged (the decoded values may name the
+    /// visemes in the other order); a lip-sync track that reorders its two
+    /// strongest visemes every few frames then codes its selects as
+    /// differences of 0. Not with `fap_quant` 0, which keeps every value
+    /// as given.
+    pub stable_selects: bool,
+    /// Skip frames (`number_of_frames_to_skip` of the frame sent after
+    /// them) that a player interpolating linearly between the frames sent
+    /// around them, as facekit's timeline does, shows within this many
+    /// quantiser steps of what sending them would show: steps of the blend
+    /// and intensities (`fap_quant` of 63) for the viseme weights and
+    /// expression intensities, QP × `fap_quant` FAPU for each low-level FAP.
+    /// `Some(0)` skips only frames shown exactly: the inside of a run of
+    /// equal frames (held), or of an exact ramp. `None` sends every frame.
+    /// The decoder gets the frames sent, exactly the reconstruction; the
+    /// last frame of each group of frames is always sent.
+    pub skip_within: Option<u8>,
 }
 
 impl Default for EncoderConfig {
@@ -41,6 +65,24 @@ impl Default for EncoderConfig {
             intra_period: 256,
             time_codes: true,
             fit_ranges: true,
+            stable_selects: false,
+            skip_within: None,
+        }
+    }
+}
+
+impl EncoderConfig {
+    /// The settings for a stream on the wire at a low rate: the defaults
+    /// with [`stable_selects`](Self::stable_selects) and
+    /// [`skip_within`](Self::skip_within) one step, at `fps` with an intra
+    /// frame every `intra_period` frames.
+    pub fn low_rate(fps: f64, intra_period: u32) -> EncoderConfig {
+        EncoderConfig {
+            fps,
+            intra_period,
+            stable_selects: true,
+            skip_within: Some(1),
+            ..EncoderConfig::default()
         }
     }
 }
@@ -138,6 +180,9 @@ pub struct StreamEncoder<W: Write> {
     out: W,
     w: BitWriter,
     clock: Clock,
+    /// The viseme and expression values of the last frame sent (what
+    /// [`EncoderConfig::stable_selects`] keeps close to).
+    ve: [i64; VE_COUNT],
     /// Frames not coded yet; `pending[0]` starts the next group.
     pending: Vec<FapFrame>,
     /// The input index of `pending[0]`.
@@ -145,6 +190,7 @@ pub struct StreamEncoder<W: Write> {
     last_time_us: Option<i64>,
     intra: usize,
     predicted: usize,
+    skipped: usize,
     bytes: u64,
     tally: SummaryTally,
     keep: Option<Vec<FapFrame>>,
@@ -161,6 +207,9 @@ pub struct StreamEncoded<W> {
     pub intra_frames: usize,
     /// Frames coded as a difference (predicted).
     pub predicted_frames: usize,
+    /// Frames not sent ([`EncoderConfig::skip_within`]): counted in the skip
+    /// of the frame after them.
+    pub skipped_frames: usize,
     /// Size, rate and error of the stream against its input.
     pub summary: CodecSummary,
     /// The decoded frames, when [`StreamEncoder::keep_reconstruction`]
@@ -211,6 +260,7 @@ impl<W: Write> StreamEncoder<W> {
             bytes: self.bytes,
             intra_frames: self.intra,
             predicted_frames: self.predicted,
+            skipped_frames: self.skipped,
             summary,
             reconstruction: self.keep,
         })
@@ -227,14 +277,18 @@ impl<W: Write> StreamEncoder<W> {
             let base = self.base;
             let gop = self
                 .encoder
-                .best_gop(&self.w, self.clock, &self.pending, planned)
+                .best_gop(&self.w, self.clock, self.ve, &self.pending, planned)
                 .map_err(|e| e.shifted(base))?;
             self.w.join(gop.writer);
             self.clock = gop.clock;
+            self.ve = gop.ve;
             self.intra += 1;
             self.predicted += gop.frames.len() - 1;
-            for (original, decoded) in self.pending.iter().zip(&gop.frames) {
-                self.tally.add(original, decoded);
+            self.skipped += gop.end - gop.frames.len();
+            // A skipped frame is compared with what a player shows at its
+            // time: the frames sent around it, interpolated.
+            for (original, shown) in self.pending.iter().zip(&gop.shown) {
+                self.tally.add(original, shown);
             }
             if let Some(keep) = &mut self.keep {
                 keep.extend(gop.frames);
@@ -261,12 +315,16 @@ impl<W: Write> StreamEncoder<W> {
 pub struct Encoded {
     /// The FBA stream, from `fba_object_start_code` to the end code.
     pub bytes: Vec<u8>,
-    /// The frames a decoder gets from `bytes`, one per input frame.
+    /// The frames a decoder gets from `bytes`: one per input frame, but
+    /// for those [`EncoderConfig::skip_within`] skipped.
     pub reconstruction: Vec<FapFrame>,
     /// Frames coded on their own (intra), starting a group.
     pub intra_frames: usize,
     /// Frames coded as the difference from the frame before (predicted).
     pub predicted_frames: usize,
+    /// Frames not sent ([`EncoderConfig::skip_within`]); `reconstruction`
+    /// holds one frame per frame sent.
+    pub skipped_frames: usize,
 }
 
 /// Encodes FAP frames as an FBA object (predictive mode, arithmetic coding).
@@ -279,7 +337,14 @@ pub struct Encoder {
 struct Gop {
     writer: BitWriter,
     clock: Clock,
+    /// The viseme and expression values of the last frame sent.
+    ve: [i64; VE_COUNT],
+    /// The frames sent.
     frames: Vec<FapFrame>,
+    /// For each input frame of the group, what a player shows at its time:
+    /// itself as decoded, or for a skipped frame the low-level FAPs of the
+    /// frames sent around it interpolated linearly.
+    shown: Vec<FapFrame>,
     end: usize,
 }
 
@@ -332,6 +397,7 @@ impl Encoder {
             reconstruction: done.reconstruction.unwrap_or_default(),
             intra_frames: done.intra_frames,
             predicted_frames: done.predicted_frames,
+            skipped_frames: done.skipped_frames,
         })
     }
 
@@ -347,11 +413,13 @@ impl Encoder {
             out,
             w,
             clock: Clock::default(),
+            ve: [0; VE_COUNT],
             pending: Vec::new(),
             base: 0,
             last_time_us: None,
             intra: 0,
             predicted: 0,
+            skipped: 0,
             bytes: 0,
             tally: SummaryTally::default(),
             keep: None,
@@ -385,6 +453,7 @@ impl Encoder {
         &self,
         w: &BitWriter,
         clock: Clock,
+        ve: [i64; VE_COUNT],
         frames: &[FapFrame],
         planned_end: usize,
     ) -> Result<Gop, EncodeError> {
@@ -393,7 +462,7 @@ impl Encoder {
             if fit && !self.config.fit_ranges {
                 continue;
             }
-            let gop = self.encode_gop(w, clock, frames, 0, planned_end, fit)?;
+            let gop = self.encode_gop(w, clock, ve, frames, 0, planned_end, fit)?;
             let better = match &best {
                 None => true,
                 Some(b) => {
@@ -408,10 +477,12 @@ impl Encoder {
         Ok(best.expect("at least one candidate"))
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn encode_gop(
         &self,
         w: &BitWriter,
         clock: Clock,
+        ve: [i64; VE_COUNT],
         frames: &[FapFrame],
         start: usize,
         planned_end: usize,
@@ -459,19 +530,34 @@ impl Encoder {
             }
         }
         let mut state = StreamState::new(q, first.mask, values);
+        // The intra frame's selects are coded as they are; what they stay
+        // close to is the frame before the group.
+        state.ve = ve;
         let mut out = Vec::with_capacity(planned_end - start);
+        let mut shown = Vec::with_capacity(planned_end - start);
         match self.encode_intra(&mut fork, &mut clock, &mut state, first, start, flags) {
             Ok(f) => out.push(f),
             Err(FrameFail::Error(e)) => return Err(e),
             Err(FrameFail::Overflow) => unreachable!("intra frames clamp instead"),
         }
+        shown.push(out[0]);
         let mut end = start + 1;
         while end < planned_end {
+            let next = match self.config.skip_within {
+                Some(steps) => self.next_to_send(&state, frames, end - 1, planned_end, steps),
+                None => end,
+            };
             // An overflow is found before anything is written or counted.
-            match self.encode_predicted(&mut fork, &mut clock, &mut state, &frames[end], end) {
+            match self.encode_predicted(&mut fork, &mut clock, &mut state, &frames[next], next) {
                 Ok(f) => {
+                    let before = out[out.len() - 1];
+                    for k in end..next {
+                        let t = (k + 1 - end) as f32 / (next + 1 - end) as f32;
+                        shown.push(lerp_low_level(&before, &f, t));
+                    }
                     out.push(f);
-                    end += 1;
+                    shown.push(f);
+                    end = next + 1;
                 }
                 Err(FrameFail::Overflow) => break,
                 Err(FrameFail::Error(e)) => return Err(e),
@@ -480,9 +566,106 @@ impl Encoder {
         Ok(Gop {
             writer: fork,
             clock,
+            ve: state.ve,
             frames: out,
+            shown,
             end,
         })
+    }
+
+    /// The next frame to send after frame `last` (sent; `state` is what it
+    /// decodes to), skipping those that linear interpolation between the
+    /// two shows within `steps` quantiser steps of what sending them would
+    /// show (see [`EncoderConfig::skip_within`]); `last + 1` when none can
+    /// be skipped. The frame is before `end` (the group's end, whose last
+    /// frame is sent), fits the predicted ranges, is at most
+    /// [`MAX_SKIP_RUN`] frames on, and within the longest gap a decoder
+    /// takes.
+    ///
+    /// Every frame `k` between `last` and a candidate `j` bounds the slope
+    /// of each value's line from `last`: `(x_k ± tolerance − x_last) /
+    /// (k − last)`. The intersection of those intervals is kept as `k`
+    /// grows, so a candidate is checked in one step (its slope inside every
+    /// interval), and once an interval is empty no later frame can do.
+    fn next_to_send(
+        &self,
+        state: &StreamState,
+        frames: &[FapFrame],
+        last: usize,
+        end: usize,
+        steps: u8,
+    ) -> usize {
+        let base = shown_values(state, None);
+        let tolerance: Vec<f64> = value_steps(state)
+            .into_iter()
+            .map(|s| f64::from(steps) * s + 1e-9)
+            .collect();
+        let mut lo = vec![f64::NEG_INFINITY; base.len()];
+        let mut hi = vec![f64::INFINITY; base.len()];
+        let flags = |f: &FapFrame| (f.viseme.def, f.expression.init_face, f.expression.def);
+        // Frame times move to the grid by up to half a period.
+        let period_us = (1e6 / self.rate.fps()).ceil() as i64;
+        let mut best = last + 1;
+        for j in last + 1..end.min(last + 1 + MAX_SKIP_RUN) {
+            let f = &frames[j];
+            let Some(x) = self.coded_from(state, f) else {
+                break; // a change too large: an intra frame will follow
+            };
+            if flags(f) != flags(&frames[last])
+                || f.time_us - frames[last].time_us > crate::MAX_FRAME_GAP_US - 2 * period_us
+            {
+                break;
+            }
+            let t = (j - last) as f64;
+            if j > last + 1
+                && (0..x.len()).all(|d| {
+                    let slope = (x[d] - base[d]) / t;
+                    lo[d] <= slope && slope <= hi[d]
+                })
+            {
+                best = j;
+            }
+            let mut open = true;
+            for d in 0..x.len() {
+                lo[d] = lo[d].max((x[d] - tolerance[d] - base[d]) / t);
+                hi[d] = hi[d].min((x[d] + tolerance[d] - base[d]) / t);
+                open &= lo[d] <= hi[d];
+            }
+            if !open {
+                break;
+            }
+        }
+        best
+    }
+
+    /// What sending `f` after `state` would show ([`shown_values`]), or
+    /// `None` when a change does not fit the predicted ranges.
+    fn coded_from(&self, state: &StreamState, f: &FapFrame) -> Option<Vec<f64>> {
+        let mut ll = state.ll;
+        for &fap in state.low_level() {
+            let fap = usize::from(fap);
+            let s = state.step(fap);
+            let qd = quant(f64::from(f.values[fap - 1]) - ll[fap - 1] as f64, s);
+            let (lo, hi) = state.p_range(fap);
+            if qd < lo || qd > hi {
+                return None;
+            }
+            ll[fap - 1] += qd * s;
+        }
+        Some(shown_values(state, Some((&ll, &self.ve_of(f, state)))))
+    }
+
+    /// The quantised viseme and expression values `f` codes after `state`:
+    /// as given, or with [`EncoderConfig::stable_selects`] the equivalent
+    /// form nearest to the previous frame's.
+    fn ve_of(&self, f: &FapFrame, state: &StreamState) -> [i64; VE_COUNT] {
+        let q = state.fap_quant;
+        let ve = ve_values(f, q);
+        if self.config.stable_selects && q > 0 {
+            stable_ve(ve, &state.ve, q)
+        } else {
+            ve
+        }
     }
 
     /// Puts `f` on the clock (a time code, when given, is the new origin)
@@ -669,7 +852,7 @@ impl Encoder {
             mask,
             ..FapFrame::default()
         };
-        let ve = ve_values(f, q);
+        let ve = self.ve_of(f, state);
         for (seg, range) in [(0usize, 0..3usize), (1, 3..7)] {
             if !mask.contains(seg + 1) {
                 continue;
@@ -740,6 +923,142 @@ impl Encoder {
 /// The reconstructed blend or intensity of quantised value `v`.
 pub(crate) fn weight(v: i64, q: u8) -> u8 {
     (v * ve_step(q)).clamp(0, 63) as u8
+}
+
+/// The most frames skipped in a row (what bounds the work of looking for
+/// frames to skip: 64 candidates, each one step per value).
+const MAX_SKIP_RUN: usize = 64;
+
+/// What a player shows of a frame, as the values it interpolates linearly
+/// between frames: each masked low-level FAP (FAPU), and with FAP 1 the
+/// weight of each of the 15 visemes, with FAP 2 the intensity of each of
+/// the 7 expressions (in 63rds). `coded`: a frame's low-level
+/// reconstruction and quantised viseme and expression values; `None`:
+/// those of `state`.
+fn shown_values(
+    state: &StreamState,
+    coded: Option<(&[i64; FAP_COUNT], &[i64; VE_COUNT])>,
+) -> Vec<f64> {
+    let (ll, ve) = coded.unwrap_or((&state.ll, &state.ve));
+    let w = |v: i64| f64::from(weight(v, state.fap_quant));
+    let mut out: Vec<f64> = state
+        .low_level()
+        .iter()
+        .map(|&fap| ll[usize::from(fap) - 1] as f64)
+        .collect();
+    if state.mask.contains(1) {
+        let mut visemes = [0.0; 15];
+        visemes[ve[0] as usize] += w(ve[2]);
+        visemes[ve[1] as usize] += 63.0 - w(ve[2]);
+        out.extend(visemes);
+    }
+    if state.mask.contains(2) {
+        let mut expressions = [0.0; 7];
+        expressions[ve[3] as usize] += w(ve[4]);
+        expressions[ve[5] as usize] += w(ve[6]);
+        out.extend(expressions);
+    }
+    out
+}
+
+/// The quantiser step of each of [`shown_values`]'s values.
+fn value_steps(state: &StreamState) -> Vec<f64> {
+    let ve = ve_step(state.fap_quant) as f64;
+    let mut out: Vec<f64> = state
+        .low_level()
+        .iter()
+        .map(|&fap| state.step(usize::from(fap)) as f64)
+        .collect();
+    if state.mask.contains(1) {
+        out.extend([ve; 15]);
+    }
+    if state.mask.contains(2) {
+        out.extend([ve; 7]);
+    }
+    out
+}
+
+/// `a` with its low-level FAPs interpolated towards `b`'s at `t` (what a
+/// player shows of a skipped frame, for the codec's error figures).
+fn lerp_low_level(a: &FapFrame, b: &FapFrame, t: f32) -> FapFrame {
+    let mut out = *a;
+    for fap in a.mask.iter().filter(|&k| k >= 3) {
+        out.values[fap - 1] = a.values[fap - 1] * (1.0 - t) + b.values[fap - 1] * t;
+    }
+    out
+}
+
+/// `ve` (quantised viseme and expression values) in the equivalent form
+/// that changes least from `prev` (see [`EncoderConfig::stable_selects`]):
+/// fewest selects changed, then the smallest change of blend; on a tie the
+/// form given.
+fn stable_ve(ve: [i64; VE_COUNT], prev: &[i64; VE_COUNT], q: u8) -> [i64; VE_COUNT] {
+    let mut out = ve;
+    out[..3].copy_from_slice(&stable_viseme([ve[0], ve[1], ve[2]], &prev[..3], q));
+    out[3..].copy_from_slice(&stable_expression([ve[3], ve[4], ve[5], ve[6]], &prev[3..]));
+    out
+}
+
+/// `[select1, select2, blend]` (blend quantised), in the form nearest `prev`
+/// among those showing the same weights: `blend / 63` on select1 and
+/// `1 − blend / 63` on select2.
+fn stable_viseme(v: [i64; 3], prev: &[i64], q: u8) -> [i64; 3] {
+    let w = |b: i64| i64::from(weight(b, q));
+    let top = ve_max(2, q);
+    let mut forms = vec![v];
+    // Swapped: the blend must weigh 63 − w exactly on the fap_quant grid.
+    if let Some(b) = (0..=top).find(|&b| w(b) == 63 - w(v[2])) {
+        forms.push([v[1], v[0], b]);
+    }
+    let mut best = v;
+    let mut best_cost = (usize::MAX, i64::MAX);
+    for [mut s1, mut s2, mut b] in forms {
+        // A select of weight 0 is free; so is the blend of a viseme with
+        // itself (the weights add up to 1).
+        if w(b) == 63 {
+            s2 = prev[1];
+        }
+        if w(b) == 0 {
+            s1 = prev[0];
+        }
+        if s1 == s2 {
+            b = prev[2];
+        }
+        let cost = (
+            usize::from(s1 != prev[0]) + usize::from(s2 != prev[1]),
+            (b - prev[2]).abs(),
+        );
+        if cost < best_cost {
+            best = [s1, s2, b];
+            best_cost = cost;
+        }
+    }
+    best
+}
+
+/// `[select1, intensity1, select2, intensity2]` in the form nearest `prev`:
+/// the two expressions swapped with their intensities, a select of
+/// intensity 0 free.
+fn stable_expression(e: [i64; 4], prev: &[i64]) -> [i64; 4] {
+    let mut best = e;
+    let mut best_cost = (usize::MAX, i64::MAX);
+    for [mut s1, i1, mut s2, i2] in [e, [e[2], e[3], e[0], e[1]]] {
+        if i1 == 0 {
+            s1 = prev[0];
+        }
+        if i2 == 0 {
+            s2 = prev[2];
+        }
+        let cost = (
+            usize::from(s1 != prev[0]) + usize::from(s2 != prev[2]),
+            (i1 - prev[1]).abs() + (i2 - prev[3]).abs(),
+        );
+        if cost < best_cost {
+            best = [s1, i1, s2, i2];
+            best_cost = cost;
+        }
+    }
+    best
 }
 
 fn ve_values(f: &FapFrame, q: u8) -> [i64; VE_COUNT] {
