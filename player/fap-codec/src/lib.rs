@@ -35,11 +35,13 @@
 //! swap every few frames), and [`fba::EncoderConfig::skip_within`] skips
 //! frames a player interpolating linearly shows exactly (or within a
 //! stated number of steps). The corpus espeak-ng sentence (FAP 1 alone,
-//! 25 fps, 2.4 s) comes to 0.576 kbit/s coded as given and 0.495 with both
-//! (the face shown is the same); said ten times in a row, 0.43 kbit/s with
-//! an intra frame every 250 frames and 0.59-0.63 with one every 25
+//! 25 fps, 2.4 s, one intra frame) comes to 0.576 kbit/s coded as given and
+//! 0.495 with both
+//! (the face shown is the same); said ten times in a row, 0.63 kbit/s with
+//! an intra frame every 25 frames (0.68 coded as given) and 0.43 with one
+//! every 250, the 5-byte record heads of `facekit serve` included
 //! (`cargo run -p fap-codec --example viseme_rate -- EVENTS.tsv 25 10`). At
-//! 12.5 fps, interpolated by the player, the same sentence is 0.32 kbit/s.
+//! 12.5 fps, interpolated by the player: 0.34 and 0.25 kbit/s.
 //!
 //! The choices this codec makes where the standard's description is open
 //! (`fap_quant` = 0 is lossless, ranges, segment ends, the clock) are listed
