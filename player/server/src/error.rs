@@ -38,6 +38,9 @@ pub enum ServeError {
     /// Accepting connections failed for good.
     #[error("accepting connections failed: {0}")]
     Accept(std::io::Error),
+    /// The tokio runtime cannot start (no threads to be had).
+    #[error("cannot start the server's runtime: {0}")]
+    Runtime(std::io::Error),
 }
 
 /// Why one request fails: each variant is one HTTP status

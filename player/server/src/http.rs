@@ -1,10 +1,15 @@
-//! HTTP/1.1 on a blocking socket: one request per connection, its head and
-//! body read under a deadline and a size bound, answers whole
-//! (`Content-Length`) or chunked as they are produced.
+//! HTTP/1.1 at the edge: each request's head is read and checked here,
+//! under its deadline and size bound, before hyper sees it (so that a
+//! malformed, oversize or slow head gets the same JSON error as any other,
+//! where hyper would answer an empty 400 or 431, or wait); then the bytes
+//! read are handed to hyper as if unread ([`crate::conn`]).
 
-use std::io::{self, Read, Write};
-use std::net::TcpStream;
-use std::time::{Duration, Instant};
+use std::time::Duration;
+
+use axum::http::{HeaderValue, StatusCode, header};
+use axum::response::{IntoResponse, Response};
+use tokio::io::AsyncReadExt;
+use tokio::net::TcpStream;
 
 use crate::Limits;
 use crate::error::{RequestError, quote};
@@ -12,29 +17,27 @@ use crate::error::{RequestError, quote};
 /// Headers a request may have (httparse needs the bound up front).
 const MAX_HEADERS: usize = 48;
 
-/// One request, checked at the edge: method and path known, the body read
-/// whole and within its bound.
-#[derive(Debug)]
-pub(crate) struct Request {
-    pub method: String,
-    /// The path, percent-decoded, without the query.
+/// The request target, percent-decoded: what the handlers route on.
+#[derive(Clone, Debug)]
+pub(crate) struct Target {
+    /// The path without the query.
     pub path: String,
-    /// The query's `name=value` pairs, percent-decoded.
+    /// The query's `name=value` pairs.
     pub query: Vec<(String, String)>,
-    /// Header names in lower case.
-    pub headers: Vec<(String, String)>,
-    pub body: Vec<u8>,
-    /// Bytes that came after the head and body (a WebSocket client's first
-    /// frame, sent early).
-    pub rest: Vec<u8>,
 }
 
-impl Request {
-    pub fn header(&self, name: &str) -> Option<&str> {
-        self.headers
-            .iter()
-            .find(|(n, _)| n == name)
-            .map(|(_, v)| v.as_str())
+impl Target {
+    /// The target of `uri`: only origin-form (`/path?query`).
+    pub fn of(uri: &axum::http::Uri) -> Result<Target, RequestError> {
+        let text = uri.path_and_query().map_or("", |p| p.as_str());
+        if uri.scheme().is_some() || uri.authority().is_some() {
+            return Err(RequestError::Malformed(format!(
+                "the target {} is not a path",
+                quote(&uri.to_string())
+            )));
+        }
+        let (path, query) = split_target(text)?;
+        Ok(Target { path, query })
     }
 
     pub fn query(&self, name: &str) -> Option<&str> {
@@ -45,43 +48,24 @@ impl Request {
     }
 }
 
-/// Reads one request. `Ok(None)`: the client closed before sending anything.
-pub(crate) fn read_request(
+/// Reads one request head (and whatever of its body came with it, up to
+/// `max_head_bytes` in all) within `head_timeout` of the connection's
+/// start, and checks it: HTTP/1.x, an origin-form target that decodes,
+/// UTF-8 headers, at most [`MAX_HEADERS`], no Transfer-Encoding, one
+/// Content-Length within `max_body_bytes`. `Ok(None)`: the client closed
+/// before sending anything.
+pub(crate) async fn read_head(
     stream: &mut TcpStream,
     limits: &Limits,
-) -> Result<Option<Request>, RequestError> {
-    let started = Instant::now();
-    let deadline = started + limits.head_timeout;
+) -> Result<Option<Vec<u8>>, RequestError> {
+    // One deadline for the whole head: a client sending a byte now and
+    // then still meets it (the slowloris case).
+    let deadline = tokio::time::Instant::now() + limits.head_timeout;
     let mut buf: Vec<u8> = Vec::with_capacity(1024);
     let mut chunk = [0u8; 4096];
-    let head_len;
-    let (method, target, headers) = loop {
-        let mut slots = [httparse::EMPTY_HEADER; MAX_HEADERS];
-        let mut req = httparse::Request::new(&mut slots);
-        match req.parse(&buf) {
-            Ok(httparse::Status::Complete(len)) => {
-                head_len = len;
-                if req.version != Some(1) && req.version != Some(0) {
-                    return Err(RequestError::Malformed("not HTTP/1.x".into()));
-                }
-                let method = req.method.unwrap_or("").to_string();
-                let target = req.path.unwrap_or("").to_string();
-                let mut headers = Vec::with_capacity(req.headers.len());
-                for h in req.headers.iter() {
-                    let value = std::str::from_utf8(h.value).map_err(|_| {
-                        RequestError::Malformed(format!("header {} is not UTF-8", quote(h.name)))
-                    })?;
-                    headers.push((h.name.to_ascii_lowercase(), value.trim().to_string()));
-                }
-                break (method, target, headers);
-            }
-            Ok(httparse::Status::Partial) => {}
-            Err(httparse::Error::TooManyHeaders) => {
-                return Err(RequestError::HeadTooLarge {
-                    limit: limits.max_head_bytes,
-                });
-            }
-            Err(e) => return Err(RequestError::Malformed(e.to_string())),
+    loop {
+        if check_head(&buf, limits)? {
+            return Ok(Some(buf));
         }
         if buf.len() >= limits.max_head_bytes {
             return Err(RequestError::HeadTooLarge {
@@ -89,96 +73,69 @@ pub(crate) fn read_request(
             });
         }
         let room = (limits.max_head_bytes - buf.len()).min(chunk.len());
-        match read_some(stream, &mut chunk[..room], deadline, limits)? {
-            0 if buf.is_empty() => return Ok(None),
-            0 => {
+        let read = tokio::time::timeout_at(deadline, stream.read(&mut chunk[..room])).await;
+        match read {
+            Err(_) => return Err(RequestError::Timeout(limits.head_timeout)),
+            Ok(Err(e)) => return Err(RequestError::Malformed(format!("reading failed: {e}"))),
+            Ok(Ok(0)) if buf.is_empty() => return Ok(None),
+            Ok(Ok(0)) => {
                 return Err(RequestError::Malformed(
                     "the connection closed inside the request head".into(),
                 ));
             }
-            n => buf.extend_from_slice(&chunk[..n]),
+            Ok(Ok(n)) => buf.extend_from_slice(&chunk[..n]),
         }
-    };
-    if headers
-        .iter()
-        .any(|(n, v)| n == "transfer-encoding" && !v.eq_ignore_ascii_case("identity"))
-    {
-        return Err(RequestError::LengthRequired);
     }
-    let length = match headers.iter().find(|(n, _)| n == "content-length") {
-        Some((_, v)) => v
-            .parse::<u64>()
-            .map_err(|_| RequestError::Malformed(format!("Content-Length {}", quote(v))))?,
-        None => 0,
-    };
-    if length > limits.max_body_bytes as u64 {
+}
+
+/// Whether `buf` starts with a whole request head, checked; `false` while
+/// it is still arriving.
+fn check_head(buf: &[u8], limits: &Limits) -> Result<bool, RequestError> {
+    let mut slots = [httparse::EMPTY_HEADER; MAX_HEADERS];
+    let mut req = httparse::Request::new(&mut slots);
+    match req.parse(buf) {
+        Ok(httparse::Status::Complete(_)) => {}
+        Ok(httparse::Status::Partial) => return Ok(false),
+        Err(httparse::Error::TooManyHeaders) => {
+            return Err(RequestError::HeadTooLarge {
+                limit: limits.max_head_bytes,
+            });
+        }
+        Err(e) => return Err(RequestError::Malformed(e.to_string())),
+    }
+    if req.version != Some(1) && req.version != Some(0) {
+        return Err(RequestError::Malformed("not HTTP/1.x".into()));
+    }
+    split_target(req.path.unwrap_or(""))?;
+    let mut length = None;
+    for h in req.headers.iter() {
+        let value = std::str::from_utf8(h.value).map_err(|_| {
+            RequestError::Malformed(format!("header {} is not UTF-8", quote(h.name)))
+        })?;
+        if h.name.eq_ignore_ascii_case("transfer-encoding") {
+            // Chunked request bodies are not taken: a bound is known
+            // before anything is read.
+            return Err(RequestError::LengthRequired);
+        }
+        if h.name.eq_ignore_ascii_case("content-length") {
+            let value = value.trim();
+            let n = value
+                .parse::<u64>()
+                .map_err(|_| RequestError::Malformed(format!("Content-Length {}", quote(value))))?;
+            if length.is_some_and(|l| l != n) {
+                return Err(RequestError::Malformed(
+                    "two Content-Length headers that differ".into(),
+                ));
+            }
+            length = Some(n);
+        }
+    }
+    if length.unwrap_or(0) > limits.max_body_bytes as u64 {
         return Err(RequestError::BodyTooLarge {
             limit: limits.max_body_bytes,
         });
     }
-    let length = length as usize;
-    let mut body = buf.split_off(head_len);
-    let rest = if body.len() > length {
-        body.split_off(length)
-    } else {
-        Vec::new()
-    };
-    // The body has a deadline of its own, counted from the end of the head.
-    let deadline = Instant::now() + limits.head_timeout;
-    while body.len() < length {
-        let want = (length - body.len()).min(chunk.len());
-        match read_some(stream, &mut chunk[..want], deadline, limits)? {
-            0 => {
-                return Err(RequestError::Malformed(format!(
-                    "the connection closed after {} of {length} body bytes",
-                    body.len()
-                )));
-            }
-            n => body.extend_from_slice(&chunk[..n]),
-        }
-    }
-    let (path, query) = split_target(&target)?;
-    Ok(Some(Request {
-        method,
-        path,
-        query,
-        headers,
-        body,
-        rest,
-    }))
-}
-
-/// One read before `deadline`: a client that sends a byte now and then
-/// still meets the deadline (the slowloris case).
-fn read_some(
-    stream: &mut TcpStream,
-    into: &mut [u8],
-    deadline: Instant,
-    limits: &Limits,
-) -> Result<usize, RequestError> {
-    loop {
-        let now = Instant::now();
-        if now >= deadline {
-            return Err(RequestError::Timeout(limits.head_timeout));
-        }
-        let wait = (deadline - now).min(limits.io_timeout);
-        // A zero timeout means "block forever" to the system.
-        let _ = stream.set_read_timeout(Some(wait.max(Duration::from_millis(1))));
-        match stream.read(into) {
-            Ok(n) => return Ok(n),
-            Err(e)
-                if matches!(
-                    e.kind(),
-                    io::ErrorKind::WouldBlock
-                        | io::ErrorKind::TimedOut
-                        | io::ErrorKind::Interrupted
-                ) =>
-            {
-                continue;
-            }
-            Err(e) => return Err(RequestError::Malformed(format!("reading failed: {e}"))),
-        }
-    }
+    Ok(true)
 }
 
 /// The request target's path and query, percent-decoded. Only origin-form
@@ -255,85 +212,68 @@ fn reason(status: u16) -> &'static str {
     }
 }
 
-/// The headers every answer carries: one request per connection, nothing
-/// cached, no type sniffing.
-fn head(status: u16, content_type: &str, extra: &[(&str, &str)]) -> String {
-    let mut h = format!(
-        "HTTP/1.1 {status} {}\r\nContent-Type: {content_type}\r\nConnection: close\r\nCache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n",
-        reason(status)
-    );
-    for (n, v) in extra {
-        h.push_str(n);
-        h.push_str(": ");
-        h.push_str(v);
-        h.push_str("\r\n");
-    }
-    h
-}
-
-/// Writes a whole answer.
-pub(crate) fn respond(
-    out: &mut impl Write,
-    status: u16,
-    content_type: &str,
-    extra: &[(&str, &str)],
-    body: &[u8],
-) -> io::Result<()> {
-    let mut h = head(status, content_type, extra);
-    h.push_str(&format!("Content-Length: {}\r\n\r\n", body.len()));
-    out.write_all(h.as_bytes())?;
-    out.write_all(body)?;
-    out.flush()
-}
-
-/// Writes an error as a small JSON answer: `{"error": "...", "status": N}`.
-pub(crate) fn respond_error(out: &mut impl Write, e: &RequestError) -> io::Result<()> {
+/// A whole error answer as bytes, for the edge, where hyper has not
+/// started: the same JSON and headers as [`RequestError::into_response`].
+pub(crate) fn error_bytes(e: &RequestError) -> Vec<u8> {
     let status = e.status();
-    let body = serde_json::json!({ "error": e.to_string(), "status": status }).to_string();
-    let retry = [("Retry-After", "1")];
-    let extra: &[(&str, &str)] = if status == 503 { &retry } else { &[] };
-    respond(out, status, "application/json", extra, body.as_bytes())
+    let body = error_json(e);
+    let retry = if status == 503 {
+        "Retry-After: 1\r\n"
+    } else {
+        ""
+    };
+    let mut out = format!(
+        "HTTP/1.1 {status} {}\r\nContent-Type: application/json\r\nConnection: close\r\nCache-Control: no-store\r\nX-Content-Type-Options: nosniff\r\n{retry}Content-Length: {}\r\n\r\n",
+        reason(status),
+        body.len()
+    )
+    .into_bytes();
+    out.extend_from_slice(body.as_bytes());
+    out
 }
 
-/// An answer sent as it is produced (`Transfer-Encoding: chunked`): each
-/// [`Chunked::send`] is one chunk on the wire, flushed at once.
-pub(crate) struct Chunked<'a, W: Write> {
-    out: &'a mut W,
-    /// Payload bytes sent (without the chunk framing).
-    pub sent: u64,
+fn error_json(e: &RequestError) -> String {
+    serde_json::json!({ "error": e.to_string(), "status": e.status() }).to_string()
 }
 
-impl<'a, W: Write> Chunked<'a, W> {
-    pub fn start(
-        out: &'a mut W,
-        content_type: &str,
-        extra: &[(&str, &str)],
-    ) -> io::Result<Chunked<'a, W>> {
-        let mut h = head(200, content_type, extra);
-        h.push_str("Transfer-Encoding: chunked\r\n\r\n");
-        out.write_all(h.as_bytes())?;
-        out.flush()?;
-        Ok(Chunked { out, sent: 0 })
-    }
-
-    pub fn send(&mut self, data: &[u8]) -> io::Result<()> {
-        if data.is_empty() {
-            // An empty chunk would end the answer.
-            return Ok(());
+/// An error as a small JSON answer: `{"error": "...", "status": N}` (503
+/// with `Retry-After`).
+impl IntoResponse for RequestError {
+    fn into_response(self) -> Response {
+        let status =
+            StatusCode::from_u16(self.status()).unwrap_or(StatusCode::INTERNAL_SERVER_ERROR);
+        let mut r = (
+            status,
+            [(header::CONTENT_TYPE, "application/json")],
+            error_json(&self),
+        )
+            .into_response();
+        if status == StatusCode::SERVICE_UNAVAILABLE {
+            r.headers_mut()
+                .insert(header::RETRY_AFTER, HeaderValue::from_static("1"));
         }
-        write!(self.out, "{:x}\r\n", data.len())?;
-        self.out.write_all(data)?;
-        self.out.write_all(b"\r\n")?;
-        self.out.flush()?;
-        self.sent += data.len() as u64;
-        Ok(())
-    }
-
-    pub fn finish(self) -> io::Result<()> {
-        self.out.write_all(b"0\r\n\r\n")?;
-        self.out.flush()
+        r
     }
 }
+
+/// The headers every answer carries: one request per connection, nothing
+/// cached, no type sniffing (not on a 101, whose `Connection` is the
+/// upgrade's).
+pub(crate) fn finish_headers(r: &mut Response) {
+    if r.status() == StatusCode::SWITCHING_PROTOCOLS {
+        return;
+    }
+    let h = r.headers_mut();
+    h.insert(header::CONNECTION, HeaderValue::from_static("close"));
+    h.insert(header::CACHE_CONTROL, HeaderValue::from_static("no-store"));
+    h.insert(
+        header::X_CONTENT_TYPE_OPTIONS,
+        HeaderValue::from_static("nosniff"),
+    );
+}
+
+/// How long an edge error answer may take to write.
+pub(crate) const EDGE_WRITE_TIMEOUT: Duration = Duration::from_secs(1);
 
 #[cfg(test)]
 mod tests {

@@ -1,5 +1,7 @@
 //! `facekit serve` as a library: a small HTTP/1.1 server for facekit's web
-//! player, the face models of a folder, and animation streams.
+//! player, the face models of a folder, and animation streams, on hyper and
+//! axum over a tokio runtime of its own ([`Server::run`] blocks; an async
+//! caller awaits [`Server::serve`] instead).
 //!
 //! - `GET /` (to the demo page), `/pkg/*`, `/demo/*`, `/js/*`: the web
 //!   player (`player/web`: the wasm package, its demo page, the page's
@@ -22,8 +24,12 @@
 //!
 //! Limits ([`Limits`]): request heads and bodies bounded, the text to say
 //! bounded, a deadline on each request's arrival (a slow client is cut
-//! off), read/write timeouts, at most so many connections and streams at
-//! once (503 beyond), files only from the folder. Bound to loopback unless
+//! off), a write that stalls past a timeout ends the connection, a
+//! deadline on the whole exchange, at most so many connections and streams
+//! at once (503 beyond), files only from the folder. The sources block
+//! (espeak-ng synthesis, the plugin ABI), so every stream is pulled on
+//! tokio's blocking pool and its records reach the connection through a
+//! bounded channel, each as it is produced. Bound to loopback unless
 //! the caller binds elsewhere ([`Config::addr`]); on loopback a request
 //! whose `Host` is not a loopback name is refused (DNS rebinding).
 //!
@@ -39,6 +45,7 @@
 #![forbid(unsafe_code)]
 
 pub mod audio;
+mod conn;
 mod error;
 mod files;
 mod http;
@@ -46,7 +53,7 @@ mod live;
 mod routes;
 pub mod stream;
 
-use std::net::{SocketAddr, TcpListener, TcpStream};
+use std::net::{SocketAddr, TcpListener};
 use std::path::PathBuf;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
@@ -75,8 +82,14 @@ pub struct Limits {
     pub max_file_bytes: u64,
     /// The time a request's head may take to arrive (and its body again).
     pub head_timeout: Duration,
-    /// The longest a single read or write may block.
+    /// The longest a write may stall (a client that stops reading is cut
+    /// off after this), and the grace a stopped server gives the
+    /// connections still open.
     pub io_timeout: Duration,
+    /// The longest one HTTP exchange may last, its answer included (a
+    /// client reading a byte now and then is cut off after this). `/live`
+    /// sessions have `max_live_seconds` instead.
+    pub connection_timeout: Duration,
     /// Frames a stream may send (`/say`, `/streams/*`).
     pub max_stream_frames: u64,
     /// Seconds a `/live` connection may last.
@@ -94,6 +107,9 @@ impl Default for Limits {
             max_file_bytes: 64 << 20,
             head_timeout: Duration::from_secs(10),
             io_timeout: Duration::from_secs(10),
+            // The longest stream (22,500 frames) at a client reading at
+            // real-time speed, and a minute more.
+            connection_timeout: Duration::from_secs(960),
             max_stream_frames: 25 * 900,
             max_live_seconds: 900,
         }
@@ -134,33 +150,37 @@ impl Config {
     }
 }
 
-/// What every connection's thread shares.
+/// What every connection's task shares.
 pub(crate) struct Shared {
     pub config: Config,
     pub folder: files::Folder,
     pub web: Option<PathBuf>,
     pub addr: SocketAddr,
-    pub connections: AtomicUsize,
-    pub streams: AtomicUsize,
+    pub connections: Arc<AtomicUsize>,
+    pub streams: Arc<AtomicUsize>,
+    /// Connections being answered 503 (each lingers up to 1.5 s).
+    pub rejecting: Arc<AtomicUsize>,
     pub stop: AtomicBool,
+    pub stopped: tokio::sync::Notify,
 }
 
-/// A count held while a connection or stream lives.
-pub(crate) struct Slot<'a>(&'a AtomicUsize);
+/// A count held while a connection or stream lives (it moves between
+/// tasks and the blocking pool, so it owns its counter).
+pub(crate) struct Slot(Arc<AtomicUsize>);
 
-impl<'a> Slot<'a> {
+impl Slot {
     /// Takes one of `limit` places, or `None` when all are taken.
-    pub fn take(count: &'a AtomicUsize, limit: usize) -> Option<Slot<'a>> {
+    pub fn take(count: &Arc<AtomicUsize>, limit: usize) -> Option<Slot> {
         count
             .fetch_update(Ordering::SeqCst, Ordering::SeqCst, |n| {
                 (n < limit).then_some(n + 1)
             })
             .ok()
-            .map(|_| Slot(count))
+            .map(|_| Slot(count.clone()))
     }
 }
 
-impl Drop for Slot<'_> {
+impl Drop for Slot {
     fn drop(&mut self) {
         self.0.fetch_sub(1, Ordering::SeqCst);
     }
@@ -179,11 +199,12 @@ pub struct StopHandle {
 }
 
 impl StopHandle {
-    /// Asks the server to stop accepting; streams in progress finish.
+    /// Asks the server to stop accepting; the connections open get
+    /// [`Limits::io_timeout`] to finish, then [`Server::run`] returns.
     pub fn stop(&self) {
         self.shared.stop.store(true, Ordering::SeqCst);
-        // Wake the accept loop so that it sees the flag.
-        let _ = TcpStream::connect_timeout(&self.shared.addr, Duration::from_secs(1));
+        // A permit kept for the accept loop, should it not wait yet.
+        self.shared.stopped.notify_one();
     }
 }
 
@@ -196,7 +217,7 @@ impl Server {
                 "connections and streams must be at least 1",
             ));
         }
-        if l.head_timeout.is_zero() || l.io_timeout.is_zero() {
+        if l.head_timeout.is_zero() || l.io_timeout.is_zero() || l.connection_timeout.is_zero() {
             return Err(ServeError::Limit("timeouts must be longer than zero"));
         }
         if config.intra_period == 0 {
@@ -220,14 +241,15 @@ impl Server {
             Some(w) => Some(w.canonicalize().map_err(folder_error(w))?),
             None => None,
         };
-        let listener = TcpListener::bind(config.addr).map_err(|source| ServeError::Bind {
+        let bind_error = |source| ServeError::Bind {
             addr: config.addr,
             source,
-        })?;
-        let addr = listener.local_addr().map_err(|source| ServeError::Bind {
-            addr: config.addr,
-            source,
-        })?;
+        };
+        // Bound here, without a runtime, so that the caller knows the port
+        // (and a port in use fails) before anything runs.
+        let listener = TcpListener::bind(config.addr).map_err(bind_error)?;
+        let addr = listener.local_addr().map_err(bind_error)?;
+        listener.set_nonblocking(true).map_err(bind_error)?;
         Ok(Server {
             listener,
             shared: Arc::new(Shared {
@@ -235,9 +257,11 @@ impl Server {
                 folder,
                 web,
                 addr,
-                connections: AtomicUsize::new(0),
-                streams: AtomicUsize::new(0),
+                connections: Arc::new(AtomicUsize::new(0)),
+                streams: Arc::new(AtomicUsize::new(0)),
+                rejecting: Arc::new(AtomicUsize::new(0)),
                 stop: AtomicBool::new(false),
+                stopped: tokio::sync::Notify::new(),
             }),
         })
     }
@@ -254,39 +278,28 @@ impl Server {
         }
     }
 
-    /// Accepts connections until stopped: one thread per connection, at
-    /// most `max_connections` of them.
+    /// Accepts connections until stopped, on a multi-threaded tokio
+    /// runtime of its own (as many workers as cores; the sources run on
+    /// its blocking pool). Streams still running after the stop's grace
+    /// are cut.
     pub fn run(self) -> Result<(), ServeError> {
-        let mut failures = 0u32;
-        for conn in self.listener.incoming() {
-            if self.shared.stop.load(Ordering::SeqCst) {
-                break;
-            }
-            let stream = match conn {
-                Ok(s) => {
-                    failures = 0;
-                    s
-                }
-                // Out of file descriptors, a connection reset before accept:
-                // wait and go on; only a long run of failures stops us.
-                Err(e) => {
-                    failures += 1;
-                    if failures > 1000 {
-                        return Err(ServeError::Accept(e));
-                    }
-                    std::thread::sleep(Duration::from_millis(10));
-                    continue;
-                }
-            };
-            let shared = self.shared.clone();
-            let spawned = std::thread::Builder::new()
-                .name("facekit-serve".into())
-                .spawn(move || routes::connection(stream, &shared));
-            if let Err(e) = spawned {
-                eprintln!("facekit serve: cannot start a thread: {e}");
-            }
-        }
-        Ok(())
+        let runtime = tokio::runtime::Builder::new_multi_thread()
+            .enable_io()
+            .enable_time()
+            .thread_name("facekit-serve")
+            .build()
+            .map_err(ServeError::Runtime)?;
+        let result = runtime.block_on(self.serve());
+        // Blocking work still under way (a synthesis) ends on its own
+        // thread; nothing waits for it.
+        runtime.shutdown_background();
+        result
+    }
+
+    /// [`Server::run`] on the caller's tokio runtime (multi-threaded, with
+    /// IO and time enabled).
+    pub async fn serve(self) -> Result<(), ServeError> {
+        conn::accept_loop(self.listener, self.shared).await
     }
 }
 

@@ -5,17 +5,29 @@
 //! time, one binary message each, and closes after the `E` (or `X`)
 //! record. A client that closes stops the source. Only plugins named in
 //! [`crate::Config::live_plugins`] start, by name (never a path).
+//!
+//! The socket is axum's (tokio-tungstenite); the plugin is loaded and
+//! pulled on tokio's blocking pool, its records brought to the socket's
+//! task through a bounded channel, which also watches for the client's
+//! close.
 
-use std::net::TcpStream;
+use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use axum::Extension;
+use axum::body::Bytes;
+use axum::extract::State;
+use axum::extract::ws::{
+    Message, WebSocket, WebSocketUpgrade, rejection::WebSocketUpgradeRejection,
+};
+use axum::http::HeaderMap;
+use axum::response::{IntoResponse, Response};
 use fap_source::{Audio, FapSource, Pull, SourceError, StreamInfo};
+use tokio::sync::mpsc;
 
-use tungstenite::protocol::{Role, WebSocketConfig};
-use tungstenite::{Message, WebSocket};
-
+use crate::conn::ConnectionSlot;
 use crate::error::{RequestError, quote};
-use crate::http::Request;
+use crate::http::Target;
 use crate::stream::{self, Format, StreamOptions};
 use crate::{Shared, Slot};
 
@@ -23,132 +35,151 @@ use crate::{Shared, Slot};
 /// the lag small (0.2 s at 25 fps).
 const LIVE_INTRA_PERIOD: u32 = 5;
 
-pub(crate) fn live(
-    stream: &mut TcpStream,
-    req: &Request,
-    shared: &Shared,
-) -> Result<(), RequestError> {
+/// Records a live source may run ahead of its socket.
+const LIVE_PIECES: usize = 16;
+
+pub(crate) async fn live(
+    State(shared): State<Arc<Shared>>,
+    Extension(target): Extension<Target>,
+    Extension(connection): Extension<ConnectionSlot>,
+    headers: HeaderMap,
+    upgrade: Result<WebSocketUpgrade, WebSocketUpgradeRejection>,
+) -> Result<Response, RequestError> {
     let limits = &shared.config.limits;
-    let upgrade = req
-        .header("upgrade")
-        .is_some_and(|u| u.eq_ignore_ascii_case("websocket"));
-    let key = req.header("sec-websocket-key");
-    let (true, Some(key)) = (upgrade, key) else {
+    let header = |name: &str| headers.get(name).and_then(|v| v.to_str().ok());
+    let is_upgrade = header("upgrade").is_some_and(|u| u.eq_ignore_ascii_case("websocket"));
+    if !is_upgrade || header("sec-websocket-key").is_none() {
         return Err(RequestError::BadInput(
             "/live is a WebSocket: send Upgrade: websocket".into(),
         ));
-    };
-    if req.header("sec-websocket-version") != Some("13") {
+    }
+    if header("sec-websocket-version") != Some("13") {
         return Err(RequestError::BadInput("WebSocket version 13 only".into()));
     }
-    let name = req.query("source").unwrap_or(crate::SAY_PLUGIN);
-    if !shared.config.live_plugins.iter().any(|p| p == name) {
+    let name = target
+        .query("source")
+        .unwrap_or(crate::SAY_PLUGIN)
+        .to_string();
+    if !shared.config.live_plugins.contains(&name) {
         return Err(RequestError::Forbidden(format!(
             "source {}: not one this server starts (allowed: {})",
-            quote(name),
+            quote(&name),
             shared.config.live_plugins.join(", ")
         )));
     }
-    let _slot = Slot::take(&shared.streams, limits.max_streams).ok_or(RequestError::Busy {
+    let upgrade =
+        upgrade.map_err(|r| RequestError::BadInput(format!("/live: {}", r.body_text())))?;
+    let slot = Slot::take(&shared.streams, limits.max_streams).ok_or(RequestError::Busy {
         what: "streams",
         limit: limits.max_streams,
     })?;
-    let accept = tungstenite::handshake::derive_accept_key(key.as_bytes());
-    let head = format!(
-        "HTTP/1.1 101 Switching Protocols\r\nUpgrade: websocket\r\nConnection: Upgrade\r\nSec-WebSocket-Accept: {accept}\r\n\r\n"
-    );
-    if std::io::Write::write_all(stream, head.as_bytes()).is_err() {
-        return Ok(());
-    }
-    let mut ws_config = WebSocketConfig::default();
-    ws_config.max_message_size = Some(limits.max_body_bytes);
-    ws_config.max_frame_size = Some(limits.max_body_bytes);
-    let Ok(socket) = stream.try_clone() else {
-        return Ok(());
-    };
-    let mut ws =
-        WebSocket::from_partially_read(socket, req.rest.clone(), Role::Server, Some(ws_config));
-    let _ = run(&mut ws, name, shared);
-    let _ = ws.close(None);
-    let _ = ws.flush();
-    Ok(())
+    let shared = shared.clone();
+    Ok(upgrade
+        .max_message_size(limits.max_body_bytes)
+        .max_frame_size(limits.max_body_bytes)
+        .on_upgrade(move |socket| async move {
+            // The session keeps the connection's place as well as the
+            // stream's, though hyper has let go of the socket.
+            let _connection = connection;
+            session(socket, name, shared, slot).await;
+        })
+        .into_response())
 }
 
-/// Why a live stream ended early (told to the client in an `X` record).
-fn fail(ws: &mut WebSocket<TcpStream>, message: &str) -> Result<(), tungstenite::Error> {
+/// An `X` record: why a live stream ended early.
+fn error_record(message: &str) -> Bytes {
     let x = serde_json::json!({ "error": message }).to_string();
-    ws.send(Message::Binary(
-        stream::record(stream::TAG_ERROR, x.as_bytes()).into(),
-    ))
+    stream::record(stream::TAG_ERROR, x.as_bytes()).into()
 }
 
-fn run(
-    ws: &mut WebSocket<TcpStream>,
-    name: &str,
-    shared: &Shared,
-) -> Result<(), tungstenite::Error> {
-    let limits = &shared.config.limits;
+/// Sends `message` within the write timeout; `false` when the client is gone.
+async fn send(socket: &mut WebSocket, message: Message, timeout: Duration) -> bool {
+    matches!(
+        tokio::time::timeout(timeout, socket.send(message)).await,
+        Ok(Ok(()))
+    )
+}
+
+async fn session(mut socket: WebSocket, name: String, shared: Arc<Shared>, slot: Slot) {
+    let limits = shared.config.limits.clone();
     // The configuration: the first text message, within the head timeout.
-    let _ = ws.get_mut().set_read_timeout(Some(limits.head_timeout));
+    let deadline = tokio::time::Instant::now() + limits.head_timeout;
     let config = loop {
-        match ws.read() {
-            Ok(Message::Text(t)) => break t.to_string(),
-            Ok(Message::Close(_)) => return Ok(()),
-            Ok(_) => continue,
-            Err(tungstenite::Error::Io(_)) => {
-                return fail(ws, "no configuration arrived in time");
+        match tokio::time::timeout_at(deadline, socket.recv()).await {
+            Err(_) => {
+                let x = error_record("no configuration arrived in time");
+                send(&mut socket, Message::Binary(x), limits.io_timeout).await;
+                let _ = send(&mut socket, Message::Close(None), limits.io_timeout).await;
+                return;
             }
-            Err(e) => return Err(e),
+            Ok(Some(Ok(Message::Text(t)))) => break t.to_string(),
+            Ok(Some(Ok(Message::Close(_))) | Some(Err(_)) | None) => return,
+            Ok(Some(Ok(_))) => continue,
         }
     };
-    if serde_json::from_str::<serde_json::Value>(&config).map_or(true, |v| !v.is_object()) {
-        return fail(
-            ws,
-            "the first message must be the source's configuration, a JSON object",
-        );
-    }
-    let mut source = match fap_plugin_host::load(name, &config) {
-        Ok(s) => s,
-        Err(e) => return fail(ws, &crate::routes::host_error(e).to_string()),
-    };
-    let wav = crate::routes::wav_of(&mut source, &shared.folder);
-    let mut source = OnePerPeriod::new(&mut source);
-    let options = StreamOptions {
-        intra_period: LIVE_INTRA_PERIOD,
-        paced: true,
-        max_frames: u64::MAX,
-        ..StreamOptions::default()
-    };
-    // Between frames the socket is asked, briefly, whether the client
-    // closed; writes block up to the write timeout.
-    let _ = ws
-        .get_mut()
-        .set_read_timeout(Some(Duration::from_millis(1)));
-    let started = Instant::now();
+    let (tx, mut rx) = mpsc::channel::<Bytes>(LIVE_PIECES);
     let max = Duration::from_secs(limits.max_live_seconds);
-    let mut closed = false;
-    let mut send = |tag: u8, bytes: &[u8]| -> std::io::Result<()> {
-        let gone = |e: tungstenite::Error| std::io::Error::other(e.to_string());
-        if closed || started.elapsed() > max {
-            return Err(std::io::Error::other("the live stream ended"));
+    let folder = shared.folder.clone();
+    tokio::task::spawn_blocking(move || {
+        let _slot = slot;
+        let give = |record: Bytes| {
+            tx.blocking_send(record)
+                .map_err(|_| std::io::Error::other("the client closed"))
+        };
+        if serde_json::from_str::<serde_json::Value>(&config).map_or(true, |v| !v.is_object()) {
+            let _ = give(error_record(
+                "the first message must be the source's configuration, a JSON object",
+            ));
+            return;
         }
-        match ws.read() {
-            Ok(Message::Close(_)) | Err(tungstenite::Error::ConnectionClosed) => {
-                closed = true;
-                return Err(std::io::Error::other("the client closed"));
+        let mut source = match fap_plugin_host::load(&name, &config) {
+            Ok(s) => s,
+            Err(e) => {
+                let _ = give(error_record(&crate::routes::host_error(e).to_string()));
+                return;
             }
-            Ok(_) | Err(tungstenite::Error::Io(_)) => {}
-            Err(e) => return Err(gone(e)),
+        };
+        let wav = crate::routes::wav_of(&mut source, &folder);
+        let mut source = OnePerPeriod::new(&mut source);
+        let options = StreamOptions {
+            intra_period: LIVE_INTRA_PERIOD,
+            paced: true,
+            max_frames: u64::MAX,
+            ..StreamOptions::default()
+        };
+        let started = Instant::now();
+        let mut send = |tag: u8, bytes: &[u8]| -> std::io::Result<()> {
+            if started.elapsed() > max {
+                return Err(std::io::Error::other("the live stream ended"));
+            }
+            give(stream::record(tag, bytes).into())
+        };
+        // A failure after the start is told in the X record pump sends; a
+        // client that left is nobody to tell.
+        let _ = stream::pump(&mut source, wav, Format::Records, &options, &mut send);
+    });
+    let end = tokio::time::Instant::now() + max;
+    loop {
+        tokio::select! {
+            record = rx.recv() => match record {
+                Some(r) => {
+                    if !send(&mut socket, Message::Binary(r), limits.io_timeout).await {
+                        return;
+                    }
+                }
+                // The producer is done: its E or X record went out.
+                None => break,
+            },
+            message = socket.recv() => match message {
+                // The client closed: dropping the channel stops the source
+                // at its next record.
+                Some(Ok(Message::Close(_)) | Err(_)) | None => return,
+                Some(Ok(_)) => {}
+            },
+            _ = tokio::time::sleep_until(end) => break,
         }
-        ws.send(Message::Binary(stream::record(tag, bytes).into()))
-            .map_err(gone)
-    };
-    match stream::pump(&mut source, wav, Format::Records, &options, &mut send) {
-        Ok(_) => Ok(()),
-        Err(stream::StreamError::Send(_)) => Ok(()),
-        // pump sent the X record itself.
-        Err(_) => Ok(()),
     }
+    let _ = send(&mut socket, Message::Close(None), limits.io_timeout).await;
 }
 
 /// A live source's frames, at most one on each frame of its stream's grid

@@ -1,197 +1,154 @@
-//! One connection: its request read and checked at the edge, then the
-//! small handler of its path.
+//! The router and its small handlers: the page, the folder's files and
+//! listings, file streams and `POST /say`. A stream's source is opened and
+//! pulled on tokio's blocking pool (the sources block); its records come
+//! to the answer's body through a bounded channel, one HTTP chunk each, as
+//! they are produced.
 
-use std::io::Write;
-use std::net::TcpStream;
-use std::time::Duration;
+use std::io;
+use std::pin::Pin;
+use std::sync::Arc;
+use std::task::{Context, Poll};
 
+use axum::Extension;
+use axum::Router;
+use axum::body::{Body, Bytes};
+use axum::extract::{Request, State};
+use axum::http::header;
+use axum::response::{IntoResponse, Response};
+use axum::routing::{get, post};
 use fap_source::{Audio, FapSource, Pull, SourceError, StreamInfo};
 use mpeg4_fap::FapFrame;
+use tokio::sync::{mpsc, oneshot};
 
 use crate::error::{RequestError, quote};
 use crate::files::{self, STREAM_EXTENSIONS};
-use crate::http::{self, Chunked, Request};
+use crate::http::Target;
 use crate::stream::{self, AudioCoding, Format, StreamOptions};
 use crate::{SAY_PLUGIN, Shared, Slot};
 
-/// Serves one connection and closes it.
-pub(crate) fn connection(mut stream: TcpStream, shared: &Shared) {
-    let limits = &shared.config.limits;
-    let _ = stream.set_write_timeout(Some(limits.io_timeout));
-    let _ = stream.set_nodelay(true);
-    let Some(_slot) = Slot::take(&shared.connections, limits.max_connections) else {
-        let _ = stream.set_write_timeout(Some(Duration::from_secs(1)));
-        let _ = http::respond_error(
-            &mut stream,
-            &RequestError::Busy {
-                what: "connections",
-                limit: limits.max_connections,
-            },
-        );
-        lingering_close(stream);
-        return;
-    };
-    let request = match http::read_request(&mut stream, limits) {
-        Ok(Some(r)) => r,
-        Ok(None) => return,
-        Err(e) => {
-            let _ = http::respond_error(&mut stream, &e);
-            lingering_close(stream);
-            return;
-        }
-    };
-    if let Err(e) = route(&mut stream, request, shared) {
-        let _ = http::respond_error(&mut stream, &e);
+/// Pieces a stream's producer may run ahead of its client: enough to
+/// keep the socket busy, few enough that a slow client holds little.
+const STREAM_PIECES: usize = 16;
+
+type AppState = State<Arc<Shared>>;
+
+/// Every path the server answers; the rest is 404, a known path with
+/// another method 405 (both JSON, as every error).
+pub(crate) fn router(shared: Arc<Shared>) -> Router {
+    Router::new()
+        .route(
+            "/",
+            get(|| async {
+                (
+                    axum::http::StatusCode::FOUND,
+                    [(header::LOCATION, "/demo/index.html")],
+                )
+            }),
+        )
+        .route("/faces", get(face_list))
+        .route("/faces/{*rel}", get(face_file))
+        .route("/streams", get(stream_list))
+        .route("/streams/{*rel}", get(file_stream))
+        .route("/say", post(say))
+        .route("/live", get(crate::live::live))
+        .route("/pkg/{*rel}", get(web_file))
+        .route("/demo/{*rel}", get(web_file))
+        .route("/js/{*rel}", get(web_file))
+        .fallback(not_found)
+        .method_not_allowed_fallback(method_not_allowed)
+        .with_state(shared)
+}
+
+async fn not_found(Extension(target): Extension<Target>) -> RequestError {
+    RequestError::NotFound(quote(&target.path))
+}
+
+async fn method_not_allowed(
+    Extension(target): Extension<Target>,
+    method: axum::http::Method,
+) -> RequestError {
+    RequestError::MethodNotAllowed {
+        method: quote(method.as_str()),
+        path: quote(&target.path),
     }
 }
 
-/// Closes a connection whose request was not read to its end, after an
-/// error answer: closing a socket with unread bytes makes the kernel send a
-/// reset, which may reach the client before it has read the answer and
-/// discard it (a 503 arrived as "connection reset" under load). So the
-/// sending side is shut first and what the client still sends is read and
-/// dropped, for at most half a second and 64 KiB.
-fn lingering_close(mut stream: TcpStream) {
-    use std::io::Read;
-    let _ = stream.shutdown(std::net::Shutdown::Write);
-    let deadline = std::time::Instant::now() + Duration::from_millis(500);
-    let mut sink = [0u8; 4096];
-    let mut drained = 0usize;
-    while drained < 64 * 1024 {
-        let left = deadline.saturating_duration_since(std::time::Instant::now());
-        if left.is_zero() || stream.set_read_timeout(Some(left)).is_err() {
-            break;
-        }
-        match stream.read(&mut sink) {
-            Ok(0) | Err(_) => break,
-            Ok(n) => drained += n,
-        }
-    }
+/// Runs blocking work (the folder's files, a source) on the blocking pool.
+async fn blocking<T: Send + 'static>(
+    work: impl FnOnce() -> Result<T, RequestError> + Send + 'static,
+) -> Result<T, RequestError> {
+    tokio::task::spawn_blocking(work)
+        .await
+        .unwrap_or_else(|e| Err(RequestError::Source(format!("the work failed: {e}"))))
 }
 
-fn route(stream: &mut TcpStream, req: Request, shared: &Shared) -> Result<(), RequestError> {
-    check_host(&req, shared)?;
-    let method = req.method.as_str();
-    let path = req.path.clone();
-    let only = |m: &str| {
-        if method == m {
-            Ok(())
-        } else {
-            Err(RequestError::MethodNotAllowed {
-                method: quote(method),
-                path: quote(&path),
-            })
-        }
-    };
-    let sent = |r: std::io::Result<()>| {
-        // The client went away: nothing more to say to it.
-        let _ = r;
-        Ok(())
-    };
-    match path.as_str() {
-        "/" => {
-            only("GET")?;
-            sent(http::respond(
-                stream,
-                302,
-                "text/plain",
-                &[("Location", "/demo/index.html")],
-                b"",
-            ))
-        }
-        "/faces" => {
-            only("GET")?;
-            sent(listing(stream, shared, crate::MODEL_EXTENSIONS))
-        }
-        "/streams" => {
-            only("GET")?;
-            sent(listing(stream, shared, STREAM_EXTENSIONS))
-        }
-        "/say" => {
-            only("POST")?;
-            say(stream, &req, shared)
-        }
-        "/live" => {
-            only("GET")?;
-            crate::live::live(stream, &req, shared)
-        }
-        p if p.starts_with("/faces/") => {
-            only("GET")?;
-            let rel = &p["/faces/".len()..];
-            let bytes = shared.folder.read(rel)?;
-            sent(http::respond(
-                stream,
-                200,
-                files::content_type(rel),
-                &[],
-                &bytes,
-            ))
-        }
-        p if p.starts_with("/streams/") => {
-            only("GET")?;
-            file_stream(stream, &req, &p["/streams/".len()..], shared)
-        }
-        p if ["/pkg/", "/demo/", "/js/"].iter().any(|x| p.starts_with(x)) => {
-            only("GET")?;
-            let web = shared
-                .web
-                .as_ref()
-                .ok_or_else(|| RequestError::NotFound(quote(p)))?;
-            let (dir, rel) = p[1..].split_once('/').unwrap_or((&p[1..], ""));
-            let folder = files::Folder::new(&web.join(dir), shared.config.limits.max_file_bytes)
-                .map_err(|_| RequestError::NotFound(quote(p)))?;
-            let bytes = folder.read(rel)?;
-            sent(http::respond(
-                stream,
-                200,
-                files::content_type(rel),
-                &[],
-                &bytes,
-            ))
-        }
-        p => Err(RequestError::NotFound(quote(p))),
-    }
+/// The part of the target after `prefix` (a route's own prefix).
+fn rest<'a>(target: &'a Target, prefix: &str) -> &'a str {
+    target.path.strip_prefix(prefix).unwrap_or("")
 }
 
-/// On a loopback address, only loopback names may be the `Host`: a page
-/// elsewhere whose name resolves to 127.0.0.1 (DNS rebinding) is refused.
-fn check_host(req: &Request, shared: &Shared) -> Result<(), RequestError> {
-    if !crate::is_loopback(&shared.addr) {
-        return Ok(());
-    }
-    let Some(host) = req.header("host") else {
-        // HTTP/1.0 clients send none; they reach loopback from this machine.
-        return Ok(());
-    };
-    let name = match host.strip_prefix('[') {
-        Some(v6) => v6.split(']').next().unwrap_or(""),
-        None => host.rsplit_once(':').map_or(host, |(n, _)| n),
-    };
-    let name = name.to_ascii_lowercase();
-    let loopback = name == "localhost"
-        || name.ends_with(".localhost")
-        || name
-            .parse::<std::net::IpAddr>()
-            .is_ok_and(|ip| ip.is_loopback());
-    if loopback {
-        Ok(())
-    } else {
-        Err(RequestError::Forbidden(format!(
-            "Host {} is not this loopback server",
-            quote(host)
-        )))
-    }
+fn file_answer(rel: &str, bytes: Vec<u8>) -> Response {
+    ([(header::CONTENT_TYPE, files::content_type(rel))], bytes).into_response()
 }
 
-fn listing(stream: &mut TcpStream, shared: &Shared, ext: &[&str]) -> std::io::Result<()> {
-    let list: Vec<serde_json::Value> = shared
-        .folder
-        .list(ext)
+async fn face_list(State(shared): AppState) -> Result<Response, RequestError> {
+    listing(shared, crate::MODEL_EXTENSIONS).await
+}
+
+async fn stream_list(State(shared): AppState) -> Result<Response, RequestError> {
+    listing(shared, STREAM_EXTENSIONS).await
+}
+
+async fn listing(
+    shared: Arc<Shared>,
+    ext: &'static [&'static str],
+) -> Result<Response, RequestError> {
+    let list = blocking(move || Ok(shared.folder.list(ext))).await?;
+    let list: Vec<serde_json::Value> = list
         .into_iter()
         .map(|(name, bytes)| serde_json::json!({ "name": name, "bytes": bytes }))
         .collect();
     let body = serde_json::Value::Array(list).to_string();
-    http::respond(stream, 200, "application/json", &[], body.as_bytes())
+    Ok(([(header::CONTENT_TYPE, "application/json")], body).into_response())
+}
+
+/// `GET /faces/PATH`: a file of the folder.
+async fn face_file(
+    State(shared): AppState,
+    Extension(target): Extension<Target>,
+) -> Result<Response, RequestError> {
+    let rel = rest(&target, "/faces/").to_string();
+    let bytes = {
+        let rel = rel.clone();
+        blocking(move || shared.folder.read(&rel)).await?
+    };
+    Ok(file_answer(&rel, bytes))
+}
+
+/// `GET /pkg/*`, `/demo/*`, `/js/*`: the web player, each folder confined
+/// on its own.
+async fn web_file(
+    State(shared): AppState,
+    Extension(target): Extension<Target>,
+) -> Result<Response, RequestError> {
+    let p = target.path.clone();
+    let web = shared
+        .web
+        .clone()
+        .ok_or_else(|| RequestError::NotFound(quote(&p)))?;
+    let (dir, rel) = p[1..].split_once('/').unwrap_or((&p[1..], ""));
+    let (dir, rel) = (dir.to_string(), rel.to_string());
+    let max = shared.config.limits.max_file_bytes;
+    let bytes = {
+        let rel = rel.clone();
+        blocking(move || {
+            let folder = files::Folder::new(&web.join(&dir), max)
+                .map_err(|_| RequestError::NotFound(quote(&p)))?;
+            folder.read(&rel)
+        })
+        .await?
+    };
+    Ok(file_answer(&rel, bytes))
 }
 
 fn format_of(name: Option<&str>) -> Result<Format, RequestError> {
@@ -224,47 +181,130 @@ fn audio_of(name: Option<&str>) -> Result<AudioCoding, RequestError> {
     }
 }
 
-/// Streams `source` as `format` on a chunked answer.
-fn send_stream(
-    stream: &mut TcpStream,
-    source: &mut dyn FapSource,
-    wav: Option<Vec<u8>>,
-    (format, audio): (Format, AudioCoding),
-    shared: &Shared,
-    slot: Slot<'_>,
-) -> Result<(), RequestError> {
-    if format == Format::Wav && wav.is_none() {
-        return Err(RequestError::NotFound("this stream has no sound".into()));
+/// One piece of a stream's answer, from its producer.
+enum Piece {
+    Bytes(Bytes),
+    /// The stream ended well: the answer's last chunk follows.
+    End,
+}
+
+/// A stream's answer body: the producer's pieces as they come. A producer
+/// that stops without [`Piece::End`] (the source failed, it panicked) cuts
+/// the answer: no last chunk, so that a client sees it was cut.
+struct StreamBody {
+    pieces: mpsc::Receiver<Piece>,
+    ended: bool,
+    cut: bool,
+}
+
+impl http_body::Body for StreamBody {
+    type Data = Bytes;
+    type Error = io::Error;
+
+    fn poll_frame(
+        mut self: Pin<&mut Self>,
+        cx: &mut Context<'_>,
+    ) -> Poll<Option<Result<http_body::Frame<Bytes>, io::Error>>> {
+        if self.ended {
+            return Poll::Ready(None);
+        }
+        if self.cut {
+            return Poll::Ready(Some(Err(io::Error::other("the stream failed"))));
+        }
+        match self.pieces.poll_recv(cx) {
+            Poll::Pending => Poll::Pending,
+            Poll::Ready(Some(Piece::Bytes(b))) => Poll::Ready(Some(Ok(http_body::Frame::data(b)))),
+            Poll::Ready(Some(Piece::End)) => {
+                self.ended = true;
+                Poll::Ready(None)
+            }
+            Poll::Ready(None) => {
+                // Pending once before the error, so that hyper writes out
+                // what it holds (the X record) before it drops the
+                // connection for the error.
+                self.cut = true;
+                cx.waker().wake_by_ref();
+                Poll::Pending
+            }
+        }
     }
+}
+
+/// What a stream's producer opens on the blocking pool: its source and
+/// the WAV beside it. An error here is the answer's status.
+type Opened = (Box<dyn FapSource>, Option<Vec<u8>>);
+
+/// A stream's answer: `open` and the pump run on the blocking pool, each
+/// record a chunk of the answer as soon as it is coded; `slot` is the
+/// stream's place, free before the answer's last chunk (so a client that
+/// asks again at once is not refused).
+async fn stream_answer(
+    shared: &Shared,
+    (format, audio): (Format, AudioCoding),
+    slot: Slot,
+    open: impl FnOnce() -> Result<Opened, RequestError> + Send + 'static,
+) -> Result<Response, RequestError> {
     let options = StreamOptions {
         intra_period: shared.config.intra_period,
         max_frames: shared.config.limits.max_stream_frames,
         audio,
         ..StreamOptions::default()
     };
-    let mut out = match Chunked::start(stream, format.content_type(), &[]) {
-        Ok(c) => c,
-        Err(_) => return Ok(()),
-    };
-    let mut send = |tag: u8, bytes: &[u8]| match format {
-        Format::Records => out.send(&stream::record(tag, bytes)),
-        _ => out.send(bytes),
-    };
-    match stream::pump(source, wav, format, &options, &mut send) {
-        // Ended in-band (an X record) or the client left: the answer is
-        // closed without its last chunk, so a client sees it was cut.
-        Err(_) => Ok(()),
-        Ok(_) => {
-            // The stream's place is free before the client reads the end,
-            // so a client that asks again at once is not refused.
-            drop(slot);
-            let _ = out.finish();
-            Ok(())
+    let (ready_tx, ready_rx) = oneshot::channel();
+    let (tx, rx) = mpsc::channel(STREAM_PIECES);
+    tokio::task::spawn_blocking(move || {
+        let (mut source, wav) = match open() {
+            Ok(o) => o,
+            Err(e) => {
+                let _ = ready_tx.send(Err(e));
+                return;
+            }
+        };
+        if format == Format::Wav && wav.is_none() {
+            let _ = ready_tx.send(Err(RequestError::NotFound(
+                "this stream has no sound".into(),
+            )));
+            return;
         }
+        if ready_tx.send(Ok(())).is_err() {
+            return;
+        }
+        let mut send = |tag: u8, bytes: &[u8]| -> io::Result<()> {
+            let piece = match format {
+                Format::Records => stream::record(tag, bytes),
+                _ if bytes.is_empty() => return Ok(()),
+                _ => bytes.to_vec(),
+            };
+            // Blocks while the client is behind; fails once the answer is
+            // dropped (the client left, a write stalled, the deadline).
+            tx.blocking_send(Piece::Bytes(piece.into()))
+                .map_err(|_| io::Error::new(io::ErrorKind::BrokenPipe, "the client went away"))
+        };
+        if stream::pump(&mut *source, wav, format, &options, &mut send).is_ok() {
+            drop(slot);
+            let _ = tx.blocking_send(Piece::End);
+        }
+        // Otherwise the records format sent its X record, and the sender
+        // dropped here without End cuts the answer.
+    });
+    match ready_rx.await {
+        Ok(Ok(())) => {}
+        Ok(Err(e)) => return Err(e),
+        Err(_) => return Err(RequestError::Source("the stream could not start".into())),
     }
+    let body = StreamBody {
+        pieces: rx,
+        ended: false,
+        cut: false,
+    };
+    Ok((
+        [(header::CONTENT_TYPE, format.content_type())],
+        Body::new(body),
+    )
+        .into_response())
 }
 
-fn stream_slot(shared: &Shared) -> Result<Slot<'_>, RequestError> {
+fn stream_slot(shared: &Shared) -> Result<Slot, RequestError> {
     Slot::take(&shared.streams, shared.config.limits.max_streams).ok_or(RequestError::Busy {
         what: "streams",
         limit: shared.config.limits.max_streams,
@@ -273,28 +313,38 @@ fn stream_slot(shared: &Shared) -> Result<Slot<'_>, RequestError> {
 
 /// `GET /streams/PATH`: a .fap or .fba file of the folder, coded as FBA on
 /// the fly, with `PATH`'s `.wav` beside it when there is one.
-fn file_stream(
-    stream: &mut TcpStream,
-    req: &Request,
-    rel: &str,
-    shared: &Shared,
-) -> Result<(), RequestError> {
-    let format = format_of(req.query("format"))?;
-    let audio = audio_of(req.query("audio"))?;
+async fn file_stream(
+    State(shared): AppState,
+    Extension(target): Extension<Target>,
+) -> Result<Response, RequestError> {
+    let rel = rest(&target, "/streams/").to_string();
+    let format = format_of(target.query("format"))?;
+    let audio = audio_of(target.query("audio"))?;
     let lower = rel.to_ascii_lowercase();
     let is_fba = lower.ends_with(".fba");
     if !is_fba && !lower.ends_with(".fap") {
         return Err(RequestError::NotFound(format!(
             "{}: a stream is a .fap or .fba file",
-            quote(rel)
+            quote(&rel)
         )));
     }
-    let bytes = shared.folder.read(rel)?;
-    let wav_name = format!("{}.wav", &rel[..rel.len() - 4]);
-    let wav = shared.folder.read(&wav_name).ok();
-    let mut source = FileFrames::new(bytes, is_fba, rel)?;
-    let slot = stream_slot(shared)?;
-    send_stream(stream, &mut source, wav, (format, audio), shared, slot)
+    let (bytes, wav) = {
+        let (shared, rel) = (shared.clone(), rel.clone());
+        blocking(move || {
+            let bytes = shared.folder.read(&rel)?;
+            let wav_name = format!("{}.wav", &rel[..rel.len() - 4]);
+            Ok((bytes, shared.folder.read(&wav_name).ok()))
+        })
+        .await?
+    };
+    // Decoded on the blocking pool too (a file of up to max_file_bytes),
+    // before the slot: a file that does not decode is 400, not a stream.
+    let source = blocking(move || FileFrames::new(bytes, is_fba, &rel)).await?;
+    let slot = stream_slot(&shared)?;
+    stream_answer(&shared, (format, audio), slot, move || {
+        Ok((Box::new(source) as Box<dyn FapSource>, wav))
+    })
+    .await
 }
 
 /// The frames of a .fap or .fba file held in memory, as a source (the
@@ -361,15 +411,17 @@ struct SayRequest {
     audio: AudioCoding,
 }
 
-fn parse_say(req: &Request, shared: &Shared) -> Result<SayRequest, RequestError> {
-    let limits = &shared.config.limits;
-    let body = std::str::from_utf8(&req.body)
+fn parse_say(
+    body: &[u8],
+    content_type: Option<&str>,
+    target: &Target,
+    limits: &crate::Limits,
+) -> Result<SayRequest, RequestError> {
+    let body = std::str::from_utf8(body)
         .map_err(|_| RequestError::BadInput("the body is not UTF-8".into()))?;
-    let is_json = req
-        .header("content-type")
-        .is_some_and(|t| t.starts_with("application/json"));
-    let mut format = format_of(req.query("format"))?;
-    let mut audio_name = req.query("audio").map(str::to_owned);
+    let is_json = content_type.is_some_and(|t| t.starts_with("application/json"));
+    let mut format = format_of(target.query("format"))?;
+    let mut audio_name = target.query("audio").map(str::to_owned);
     let mut config = serde_json::Map::new();
     let text_key;
     if is_json {
@@ -505,20 +557,33 @@ pub(crate) fn wav_of(source: &mut dyn FapSource, folder: &crate::files::Folder) 
 }
 
 /// `POST /say`: the text through the espeak plugin, streamed back.
-fn say(stream: &mut TcpStream, req: &Request, shared: &Shared) -> Result<(), RequestError> {
-    let asked = parse_say(req, shared)?;
-    let slot = stream_slot(shared)?;
-    let mut source =
-        fap_plugin_host::load(SAY_PLUGIN, &asked.config.to_string()).map_err(host_error)?;
-    let wav = wav_of(&mut source, &shared.folder);
-    send_stream(
-        stream,
-        &mut source,
-        wav,
-        (asked.format, asked.audio),
-        shared,
-        slot,
-    )?;
-    let _ = stream.flush();
-    Ok(())
+async fn say(
+    State(shared): AppState,
+    Extension(target): Extension<Target>,
+    req: Request,
+) -> Result<Response, RequestError> {
+    let limits = &shared.config.limits;
+    let (parts, body) = req.into_parts();
+    // The body has a deadline of its own, counted from the end of the head.
+    let body = tokio::time::timeout(
+        limits.head_timeout,
+        axum::body::to_bytes(body, limits.max_body_bytes),
+    )
+    .await
+    .map_err(|_| RequestError::Timeout(limits.head_timeout))?
+    .map_err(|e| RequestError::Malformed(format!("reading the body failed: {e}")))?;
+    let content_type = parts
+        .headers
+        .get(header::CONTENT_TYPE)
+        .and_then(|v| v.to_str().ok());
+    let asked = parse_say(&body, content_type, &target, limits)?;
+    let slot = stream_slot(&shared)?;
+    let config = asked.config.to_string();
+    let folder = shared.folder.clone();
+    stream_answer(&shared, (asked.format, asked.audio), slot, move || {
+        let mut source = fap_plugin_host::load(SAY_PLUGIN, &config).map_err(host_error)?;
+        let wav = wav_of(&mut source, &folder);
+        Ok((Box::new(source) as Box<dyn FapSource>, wav))
+    })
+    .await
 }

@@ -17,6 +17,9 @@ use mpeg4_fap::{FapFrame, Viseme};
 /// Opus on the wire (tests/opus.rs).
 mod opus;
 
+/// Streams cut short (tests/cut.rs).
+mod cut;
+
 /// A running server of a temporary folder, stopped when dropped.
 struct Running {
     addr: SocketAddr,
