@@ -4,15 +4,16 @@
 //! Built as a `cdylib` (`libexample_rust_plugin.so`) it is the plugin
 //! `example-rust-plugin` (id `org.facekit.example.procedural`); the host
 //! finds it by that name on `FACEKIT_PLUGIN_PATH` or next to the facekit
-//! executable (plugins/ABI.md §7). Built as an `rlib` its [`Procedural`]
-//! source can be used and tested in-process.
+//! executable (plugins/ABI.md §7). It is a `cdylib` only; its unit tests
+//! play [`Procedural`] in process (the lines below are the test
+//! `front_page_example_plays_five_frames`: a `cdylib` has no doctests).
 //!
 //! The principal type is [`Procedural`], configured by [`Config`] (JSON,
 //! unknown keys refused). Each frame carries `open_jaw` (FAP 3) and the top
 //! eyelids (FAPs 19 and 20); the source can seek, and gives a WAV path or a
 //! generated PCM tone as its audio when configured to.
 //!
-//! ```
+//! ```ignore
 //! use example_rust_plugin::Procedural;
 //! use fap_plugin::{FapSource, Plugin, Pull};
 //!
@@ -294,6 +295,18 @@ fap_plugin::export_fap_source!(Procedural);
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn front_page_example_plays_five_frames() {
+        let mut face = Procedural::new(r#"{"fps": 10, "duration_s": 0.5}"#).unwrap();
+        assert_eq!(face.info().fps(), 10.0);
+        let mut frames = 0;
+        while let Pull::Frame(frame) = face.pull().unwrap() {
+            assert!(frame.get(3).unwrap() >= 0.0); // open_jaw never goes negative
+            frames += 1;
+        }
+        assert_eq!(frames, 5);
+    }
 
     #[test]
     fn defaults_give_four_seconds_at_25_fps() {

@@ -177,10 +177,11 @@ fn gaze_fixates_and_jumps_within_its_range() {
     assert!(shortest >= FIXATION_MIN_S - 0.1, "{shortest} s");
 }
 
-/// Builds the `fap-idle` cdylib once; its path.
+/// Builds the plugin library (`libfap_idle.so`, package `fap-idle-plugin`)
+/// once; its path.
 fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
-    BUILT.get_or_init(|| facekit_test_support::build::plugin("fap-idle", "fap-idle"))
+    BUILT.get_or_init(|| facekit_test_support::build::plugin("fap-idle-plugin", "fap-idle"))
 }
 
 #[test]

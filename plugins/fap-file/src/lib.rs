@@ -17,6 +17,10 @@
 //! are reported with the `MALFORMED` status, so the host tells them apart
 //! from a plugin that failed.
 //!
+//! The plugin library (`libfap_file.so`, [`FapFilePlugin`] behind the
+//! plugin ABI) is built by the package `fap-file-plugin`; this crate has no
+//! entry symbol, so programs and other plugins link it freely.
+//!
 //! ```no_run
 //! use fap_file::FapFilePlugin;
 //! use fap_plugin::{FapSource, Plugin, Pull};
@@ -72,7 +76,7 @@ pub struct Config {
     pub format: ConfigFormat,
 }
 
-/// The exported plugin: a [`FapFileSource`] opened from the configuration.
+/// The plugin: a [`FapFileSource`] opened from the configuration.
 pub struct FapFilePlugin(pub FapFileSource);
 
 impl Plugin for FapFilePlugin {
@@ -108,5 +112,3 @@ impl FapSource for FapFilePlugin {
         self.0.audio()
     }
 }
-
-fap_plugin::export_fap_source!(FapFilePlugin);

@@ -14,12 +14,13 @@ pub fn scratch() -> PathBuf {
     dir
 }
 
-/// Builds the `fap-file` cdylib with the cargo running these tests, into the
-/// same target directory, once; returns the library's path.
+/// Builds the plugin library (`libfap_file.so`, package `fap-file-plugin`)
+/// with the cargo running these tests, into the same target directory,
+/// once; returns the library's path.
 pub fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        let lib = facekit_test_support::build::plugin("fap-file", "fap-file");
+        let lib = facekit_test_support::build::plugin("fap-file-plugin", "fap-file");
         assert_eq!(
             lib.file_name().unwrap().to_string_lossy(),
             fap_plugin_host::library_file_name("fap-file"),

@@ -23,6 +23,10 @@
 //! The source itself is [`PhonemeStreamSource`], which Rust code uses in
 //! process. A malformed line, or a phoneme in no table, is reported with
 //! the `MALFORMED` status and file:line:column.
+//!
+//! The plugin library (`libfap_phonemes.so`, [`PhonemesPlugin`] behind the
+//! plugin ABI) is built by the package `fap-phonemes-plugin`; this crate has
+//! no entry symbol, so programs and other plugins link it freely.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -145,7 +149,7 @@ impl Seek for Bounded {
     }
 }
 
-/// The exported plugin: a [`PhonemeStreamSource`] over the configured file.
+/// The plugin: a [`PhonemeStreamSource`] over the configured file.
 pub struct PhonemesPlugin {
     source: PhonemeStreamSource,
     format: Format,
@@ -225,5 +229,3 @@ impl FapSource for PhonemesPlugin {
         self.source.seek(time_us)
     }
 }
-
-fap_plugin::export_fap_source!(PhonemesPlugin);

@@ -40,12 +40,13 @@ pub fn drain(source: &mut dyn FapSource) -> Result<Vec<FapFrame>, SourceError> {
     }
 }
 
-/// Builds the `fap-phonemes` cdylib with the cargo running these tests,
-/// into the same target directory, once; returns the library's path.
+/// Builds the plugin library (`libfap_phonemes.so`, package
+/// `fap-phonemes-plugin`) with the cargo running these tests, into the same
+/// target directory, once; returns the library's path.
 pub fn plugin_library() -> &'static Path {
     static BUILT: OnceLock<PathBuf> = OnceLock::new();
     BUILT.get_or_init(|| {
-        let lib = facekit_test_support::build::plugin("fap-phonemes", "fap-phonemes");
+        let lib = facekit_test_support::build::plugin("fap-phonemes-plugin", "fap-phonemes");
         assert_eq!(
             lib.file_name().unwrap().to_string_lossy(),
             fap_plugin_host::library_file_name("fap-phonemes"),

@@ -6,6 +6,10 @@
 //! {"seed": 0, "fps": 25, "duration": 10, "blinks": true, "gaze": true,
 //!  "breathing": true, "head": true}
 //! ```
+//!
+//! The plugin library (`libfap_idle.so`, [`IdlePlugin`] behind the plugin
+//! ABI) is built by the package `fap-idle-plugin`; this crate has no entry
+//! symbol, so programs and other plugins link it freely.
 
 #![forbid(unsafe_code)]
 #![warn(missing_docs)]
@@ -15,7 +19,7 @@ use std::ffi::CStr;
 use fap_behaviour::{IdleConfig, IdleSource};
 use fap_plugin::{FapSource, Plugin, Pull, SourceError, StreamInfo};
 
-/// The exported plugin: idle life.
+/// The plugin: idle life.
 pub struct IdlePlugin(IdleSource);
 
 impl Plugin for IdlePlugin {
@@ -47,5 +51,3 @@ impl FapSource for IdlePlugin {
         self.0.seek(time_us)
     }
 }
-
-fap_plugin::export_fap_source!(IdlePlugin);
