@@ -28,6 +28,7 @@ mod load;
 mod mix;
 mod morphs;
 mod output;
+mod play_through;
 mod say;
 mod scene;
 mod serve;

@@ -84,30 +84,16 @@ pub fn run(args: &SayArgs) -> Result<()> {
         config += &format!(", \"pitch\": {pitch}");
     }
     config.push('}');
-    let fps = args.fps.to_string();
-    let supersampling = args.supersampling.to_string();
-    let argv = [
-        "facekit",
-        "play",
-        &args.model,
-        "--source",
-        ESPEAK_PLUGIN,
-        "--config",
-        &config,
-        "--fps",
-        &fps,
-        "--out",
-        &args.out,
-        "--size",
-        &args.size,
-        "--supersampling",
-        &supersampling,
-    ];
-    // Parsed like the user's own `play` line, so every default of `play`
-    // holds for `say` too.
-    let cli = <crate::Cli as clap::Parser>::try_parse_from(argv)
-        .map_err(|e| fail::usage(format!("say: {e}")))?;
-    crate::commands::run(cli.command)
+    crate::play_through::play_through(&crate::play_through::PlayLine {
+        command: "say",
+        model: &args.model,
+        source: ESPEAK_PLUGIN,
+        config: &config,
+        fps: args.fps,
+        out: &args.out,
+        size: &args.size,
+        supersampling: args.supersampling,
+    })
 }
 
 fn has_extension(out: &str, ext: &str) -> bool {

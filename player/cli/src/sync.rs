@@ -141,31 +141,16 @@ fn run_output(args: &SyncArgs) -> Result<()> {
             args.out
         )));
     };
-    let config = config(args, None)?;
-    let fps = args.fps.to_string();
-    let supersampling = args.supersampling.to_string();
-    let argv = [
-        "facekit",
-        "play",
+    crate::play_through::play_through(&crate::play_through::PlayLine {
+        command: "sync",
         model,
-        "--source",
-        SPEECH_SYNC_PLUGIN,
-        "--config",
-        &config,
-        "--fps",
-        &fps,
-        "--out",
-        &args.out,
-        "--size",
-        &args.size,
-        "--supersampling",
-        &supersampling,
-    ];
-    // Parsed like the user's own `play` line, so every default of `play`
-    // holds for `sync` too.
-    let cli = <crate::Cli as clap::Parser>::try_parse_from(argv)
-        .map_err(|e| fail::usage(format!("sync: {e}")))?;
-    crate::commands::run(cli.command)
+        source: SPEECH_SYNC_PLUGIN,
+        config: &config(args, None)?,
+        fps: args.fps,
+        out: &args.out,
+        size: &args.size,
+        supersampling: args.supersampling,
+    })
 }
 
 /// `--out cues.tsv`: the plugin writes the cues as it is made.
