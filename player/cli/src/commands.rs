@@ -75,7 +75,7 @@ pub fn run(command: Command) -> Result<()> {
             compact,
             scene,
             ..
-        } => convert(&model, &out, &morphs, compact.compaction(), &scene),
+        } => convert(&model, &out, &morphs, compact.for_output(&out)?, &scene),
         Command::Import(args) => import(args.kind),
         Command::ConvertStream(args) => crate::convert_stream::run(&args),
         Command::Clone(args) => crate::clone::run(&args),
@@ -571,6 +571,7 @@ fn info(model: &str) -> Result<()> {
 // play, render, convert
 
 fn play(args: &PlayArgs) -> Result<()> {
+    let compaction = args.compact.for_output(&args.out)?;
     if crate::say::is_video(&args.out) {
         return crate::say::play_with_sound(args);
     }
@@ -614,7 +615,8 @@ fn play(args: &PlayArgs) -> Result<()> {
                 .as_ref()
                 .and_then(|_| crate::say::wav_name_beside(&path));
             let glb = glb_bytes(&loaded, &engine, Some((&recording, &label)), sound_name)?;
-            write_file(&path, &glb.bytes)?;
+            let bytes = crate::compact::apply(&glb.bytes, compaction, &label)?;
+            write_file(&path, &bytes)?;
             say!("wrote {} ({})", path.display(), glb_note(&glb));
             if let Some(sound) = &sound {
                 let wav = crate::say::write_wav_beside(&path, sound)?;
@@ -760,11 +762,6 @@ fn convert(
     compaction: Option<facekit_gltf::compact::Compaction>,
     scene: &crate::scene::SceneArgs,
 ) -> Result<()> {
-    if compaction.is_some() && facekit_io::extension(Path::new(out)).as_deref() != Some("glb") {
-        return Err(crate::fail::usage(format!(
-            "--quantize, --meshopt and --compact write a .glb, not {out}"
-        )));
-    }
     // A plain scene to GLB goes through the scene exporter; face models stay here.
     if let Some(done) = crate::scene::convert(model, out, compaction, scene) {
         return done;

@@ -1,13 +1,13 @@
-//! `facekit convert MODEL OUT.glb --quantize | --meshopt | --compact`: GLBs
-//! for the wire, through `facekit_gltf::compact` (KHR_mesh_quantization,
-//! EXT_meshopt_compression).
+//! `facekit convert MODEL OUT.glb --quantize | --meshopt | --compact` (and
+//! `play`, `say` with `--out OUT.glb`): GLBs for the wire, through
+//! `facekit_gltf::compact` (KHR_mesh_quantization, EXT_meshopt_compression).
 
 use clap::Args;
 use facekit_gltf::compact::Compaction;
 
 use crate::fail::{self, Result};
 
-/// The compaction flags of `convert`.
+/// The compaction flags of `convert`, `play` and `say`.
 #[derive(Args, Debug, Clone, Default)]
 pub struct CompactArgs {
     /// Quantise the GLB's vertex data (KHR_mesh_quantization): 16-bit positions and morph
@@ -32,6 +32,34 @@ impl CompactArgs {
             meshopt: self.meshopt || self.compact,
         };
         (c.quantize || c.meshopt).then_some(c)
+    }
+
+    /// The compaction asked for by a command writing `out`: a usage error
+    /// when one is asked for and `out` is not a `.glb` (asked before
+    /// anything is read or written).
+    pub fn for_output(&self, out: &str) -> Result<Option<Compaction>> {
+        let how = self.compaction();
+        if how.is_some()
+            && facekit_io::extension(std::path::Path::new(out)).as_deref() != Some("glb")
+        {
+            return Err(fail::usage(format!(
+                "--quantize, --meshopt and --compact write a .glb, not {out}"
+            )));
+        }
+        Ok(how)
+    }
+
+    /// The flags as a command line gives them (what `say` passes on to
+    /// the `play` it runs).
+    pub fn args(&self) -> Vec<&'static str> {
+        [
+            (self.quantize, "--quantize"),
+            (self.meshopt, "--meshopt"),
+            (self.compact, "--compact"),
+        ]
+        .into_iter()
+        .filter_map(|(on, flag)| on.then_some(flag))
+        .collect()
     }
 }
 

@@ -203,6 +203,9 @@ pub struct PlayArgs {
     pub out: String,
     #[command(flatten)]
     pub look: Look,
+    // --quantize, --meshopt, --compact for --out x.glb.
+    #[command(flatten)]
+    pub compact: compact::CompactArgs,
 }
 
 #[derive(Args, Debug)]

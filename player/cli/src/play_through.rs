@@ -22,14 +22,17 @@ pub struct PlayLine<'a> {
     pub size: &'a str,
     /// See [`PlayLine::fps`].
     pub supersampling: u32,
+    /// A GLB's compaction (`--quantize`, `--meshopt`, `--compact`), passed on
+    /// as given.
+    pub compact: &'a crate::compact::CompactArgs,
 }
 
 /// Runs `facekit play MODEL --source SOURCE --config CONFIG --fps --out
-/// --size --supersampling` from `line`.
+/// --size --supersampling [--quantize --meshopt --compact]` from `line`.
 pub fn play_through(line: &PlayLine) -> Result<()> {
     let fps = line.fps.to_string();
     let supersampling = line.supersampling.to_string();
-    let argv = [
+    let mut argv = vec![
         "facekit",
         "play",
         line.model,
@@ -46,6 +49,7 @@ pub fn play_through(line: &PlayLine) -> Result<()> {
         "--supersampling",
         &supersampling,
     ];
+    argv.extend(line.compact.args());
     let cli = <crate::Cli as clap::Parser>::try_parse_from(argv)
         .map_err(|e| fail::usage(format!("{}: {e}", line.command)))?;
     crate::commands::run(cli.command)

@@ -62,6 +62,9 @@ pub struct SayArgs {
     /// Samples per pixel along each axis (1 = no anti-aliasing).
     #[arg(long, default_value_t = 2)]
     pub supersampling: u32,
+    // --quantize, --meshopt, --compact for --out talk.glb, as `play` takes them.
+    #[command(flatten)]
+    pub compact: crate::compact::CompactArgs,
 }
 
 /// Runs `say` as the `play` it is.
@@ -93,6 +96,7 @@ pub fn run(args: &SayArgs) -> Result<()> {
         out: &args.out,
         size: &args.size,
         supersampling: args.supersampling,
+        compact: &args.compact,
     })
 }
 

@@ -150,6 +150,7 @@ fn run_output(args: &SyncArgs) -> Result<()> {
         out: &args.out,
         size: &args.size,
         supersampling: args.supersampling,
+        compact: &crate::compact::CompactArgs::default(),
     })
 }
 
