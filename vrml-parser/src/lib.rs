@@ -98,6 +98,7 @@ mod x3d;
 mod x3d_container;
 #[allow(clippy::all)]
 mod x3d_data;
+mod x3d_scan;
 
 pub use document::{
     Document, Encoding, FieldView, NodeId, NodeStatement, NodeView, ProtoId, ProtoView, Route,
@@ -157,6 +158,10 @@ pub struct Limits {
     pub max_decompressed: usize,
     /// Deepest nesting of `{` and `[` (together). Default 256.
     pub max_depth: usize,
+    /// Most node elements one X3D XML file may hold (and 4x as many elements of any kind, plus
+    /// 1,024: ROUTEs, fields, comments), counted before its tree is built, so a file of
+    /// millions of empty elements is refused at the first one past the bound. Default 2^18.
+    pub max_nodes: usize,
     /// Most nodes [`Document::scene`] may create when expanding PROTOs. Default 10 million.
     pub max_scene_nodes: usize,
     /// Most bytes (an estimate of the heap a [`Scene`] holds: nodes, names, values)
@@ -186,6 +191,7 @@ impl Default for Limits {
             max_input: 1 << 30,
             max_decompressed: 1 << 30,
             max_depth: 256,
+            max_nodes: 1 << 18,
             max_scene_nodes: 10_000_000,
             max_scene_bytes: 128 << 20,
             mpeg4_face_nodes: false,
@@ -209,7 +215,7 @@ impl Limits {
 /// Parses VRML97 or X3D classic text with the default [`Limits`]. `file` is used in errors.
 pub fn parse(text: &str, file: &str) -> Result<Document, ParseError> {
     if x3d::is_xml(text) {
-        return x3d::parse(text, file, &Limits::default());
+        return x3d::parse(text.to_string(), file, &Limits::default());
     }
     syntax::build(text.to_string(), file, &Limits::default())
 }
@@ -226,7 +232,7 @@ pub fn parse_string(text: String, file: &str, limits: &Limits) -> Result<Documen
     // The X3D XML encoding (ISO/IEC 19776-1) starts with `<`; it is read through its
     // classic transcoding (module `x3d`).
     if x3d::is_xml(&text) {
-        return Ok(x3d::parse(&text, file, limits)?);
+        return Ok(x3d::parse(text, file, limits)?);
     }
     Ok(syntax::build(text, file, limits)?)
 }

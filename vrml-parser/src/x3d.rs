@@ -37,8 +37,16 @@ pub(crate) fn is_xml(text: &str) -> bool {
         .starts_with('<')
 }
 
-/// Parses X3D XML text into a [`Document`] (through its classic transcoding).
-pub(crate) fn parse(text: &str, file: &str, limits: &Limits) -> Result<Document, ParseError> {
+/// Parses X3D XML text into a [`Document`] (through its classic transcoding). The document
+/// keeps the text (for writing back and for positions), so it is taken, not copied.
+pub(crate) fn parse(text: String, file: &str, limits: &Limits) -> Result<Document, ParseError> {
+    let (mut doc, map) = parse_text(&text, file, limits)?;
+    doc.xml = Some(std::sync::Arc::new(Origin { text, map }));
+    Ok(doc)
+}
+
+/// [`parse`], and the map from the classic transcoding back to `text`.
+fn parse_text(text: &str, file: &str, limits: &Limits) -> Result<(Document, SegMap), ParseError> {
     let body = text.trim_start_matches('\u{feff}');
     let base = text.len() - body.len();
     let err_at = |off: usize, kind: ErrorKind, expected: &str, found: String| {
@@ -54,11 +62,34 @@ pub(crate) fn parse(text: &str, file: &str, limits: &Limits) -> Result<Document,
             "'<!ENTITY'".into(),
         ));
     }
+    // Bounds first, before a tree is built: its size follows the element count.
+    if let Err(over) = crate::x3d_scan::scan(body, limits.max_nodes, limits.max_depth) {
+        return Err(over_error(text, file, base, over, limits));
+    }
     let opts = roxmltree::ParsingOptions {
         allow_dtd: true,
+        // A backstop only (the scan bounds the elements): every element, comment and blank
+        // text between them is one node of the tree.
+        nodes_limit: u32::try_from(
+            crate::x3d_scan::max_elements(limits.max_nodes)
+                .saturating_mul(2)
+                .saturating_add(16),
+        )
+        .unwrap_or(u32::MAX),
         ..roxmltree::ParsingOptions::default()
     };
+    let nodes_limit = opts.nodes_limit;
     let xml = roxmltree::Document::parse_with_options(body, opts).map_err(|e| {
+        if matches!(e, roxmltree::Error::NodesLimitReached) {
+            return err_at(
+                base,
+                ErrorKind::TooDeep,
+                &format!(
+                    "at most {nodes_limit} XML nodes (elements, texts, comments) in one file (Limits::max_nodes)"
+                ),
+                "more".into(),
+            );
+        }
         let pos = e.pos();
         let off = offset_of(body, pos.row as usize, pos.col as usize);
         err_at(
@@ -74,6 +105,8 @@ pub(crate) fn parse(text: &str, file: &str, limits: &Limits) -> Result<Document,
         file,
         lenient: limits.mode == Mode::Lenient,
         max_depth: limits.max_depth,
+        max_nodes: limits.max_nodes,
+        nodes: 0,
         out: String::with_capacity(body.len() + 256),
         segs: Vec::new(),
         protos: HashMap::new(),
@@ -81,6 +114,8 @@ pub(crate) fn parse(text: &str, file: &str, limits: &Limits) -> Result<Document,
         version3: true,
     };
     tx.document(xml.root_element())?;
+    // The tree is not needed by the classic parse: its memory is free for it.
+    drop(xml);
     let Tx {
         out,
         segs,
@@ -90,32 +125,29 @@ pub(crate) fn parse(text: &str, file: &str, limits: &Limits) -> Result<Document,
     let map = SegMap { segs, base };
     match crate::syntax::build(out, file, limits) {
         Ok(mut doc) => {
-            let map = std::sync::Arc::new(Origin {
-                text: text.to_string(),
-                map,
-            });
-            doc.xml = Some(map.clone());
-            let map = &map.map;
-            for w in &mut doc.warnings {
-                let (line, column) = line_col(text, map.xml(w.offset));
-                w.line = line;
-                w.column = column;
+            // Every position in one pass over the text: a file may have many warnings.
+            let offsets: Vec<usize> = (warnings.iter().map(|w| w.0))
+                .chain(doc.warnings.iter().map(|w| map.xml(w.offset)))
+                .collect();
+            let mut places = line_cols(text, &offsets).into_iter();
+            let mut all = Vec::with_capacity(offsets.len());
+            for (_, kind, message) in warnings {
+                let (line, column) = places.next().unwrap_or((1, 1));
+                all.push(Warning {
+                    file: file.to_string(),
+                    line,
+                    column,
+                    offset: 0,
+                    kind,
+                    message,
+                });
             }
-            for (at, kind, message) in warnings.into_iter().rev() {
-                let (line, column) = line_col(text, at);
-                doc.warnings.insert(
-                    0,
-                    Warning {
-                        file: file.to_string(),
-                        line,
-                        column,
-                        offset: 0,
-                        kind,
-                        message,
-                    },
-                );
+            for mut w in std::mem::take(&mut doc.warnings) {
+                (w.line, w.column) = places.next().unwrap_or((1, 1));
+                all.push(w);
             }
-            Ok(doc)
+            doc.warnings = all;
+            Ok((doc, map))
         }
         Err(mut e) => {
             let at = map.xml(e.offset);
@@ -126,6 +158,98 @@ pub(crate) fn parse(text: &str, file: &str, limits: &Limits) -> Result<Document,
             Err(e)
         }
     }
+}
+
+/// [`line_col`] of each of `offsets`, in one pass over `text` (in offset order) rather than
+/// one pass per offset.
+fn line_cols(text: &str, offsets: &[usize]) -> Vec<(usize, usize)> {
+    let b = text.as_bytes();
+    let mut order: Vec<usize> = (0..offsets.len()).collect();
+    order.sort_by_key(|&i| offsets[i]);
+    let mut out = vec![(1, 1); offsets.len()];
+    // Line and characters since the line's start, at byte `pos`.
+    let (mut pos, mut line, mut chars) = (0, 1, 0);
+    for i in order {
+        let mut off = offsets[i].min(b.len());
+        while !text.is_char_boundary(off) {
+            off -= 1;
+        }
+        while pos < off {
+            match b[pos] {
+                // CR LF ends one line (at the LF), a lone CR one too.
+                b'\n' => (line, chars) = (line + 1, 0),
+                b'\r' if b.get(pos + 1) == Some(&b'\n') => chars = 0,
+                b'\r' => (line, chars) = (line + 1, 0),
+                c if c & 0xc0 != 0x80 => chars += 1,
+                _ => {}
+            }
+            pos += 1;
+        }
+        out[i] = (line, chars + 1);
+    }
+    out
+}
+
+/// The error for a bound [`crate::x3d_scan::scan`] found passed.
+fn over_error(
+    text: &str,
+    file: &str,
+    base: usize,
+    over: crate::x3d_scan::Over,
+    limits: &Limits,
+) -> ParseError {
+    use crate::x3d_scan::{Over, max_element_depth, max_elements};
+    let (at, expected, found) = match over {
+        Over::Nodes { at, name } => (
+            at,
+            format!(
+                "at most {} nodes in one file (Limits::max_nodes)",
+                limits.max_nodes
+            ),
+            format!("node {} {}", limits.max_nodes + 1, quote(name)),
+        ),
+        Over::NodeDepth { at, name } => (
+            at,
+            format!(
+                "nodes nested at most {} deep (Limits::max_depth)",
+                limits.max_depth
+            ),
+            format!("{} at depth {}", quote(name), limits.max_depth + 1),
+        ),
+        Over::Elements { at } => (
+            at,
+            format!(
+                "at most {} XML elements in one file (4 x Limits::max_nodes + 1024)",
+                max_elements(limits.max_nodes)
+            ),
+            "more".to_string(),
+        ),
+        Over::Attributes { at } => (
+            at,
+            format!(
+                "at most {} attributes on one element",
+                crate::x3d_scan::MAX_ATTRIBUTES
+            ),
+            "more".to_string(),
+        ),
+        Over::Namespaces { at } => (
+            at,
+            format!(
+                "at most {} namespace declarations (xmlns) in one file",
+                crate::x3d_scan::MAX_NAMESPACES
+            ),
+            "more".to_string(),
+        ),
+        Over::ElementDepth { at } => (
+            at,
+            format!(
+                "XML elements nested at most {} deep (2 x Limits::max_depth + 8)",
+                max_element_depth(limits.max_depth)
+            ),
+            "deeper nesting".to_string(),
+        ),
+    };
+    ParseError::at(text, file, base + at, ErrorKind::TooDeep, expected, found)
 }
 
 /// The byte offset of a 1-based row and column (in characters).
@@ -205,10 +329,14 @@ struct Tx<'t> {
     file: &'t str,
     lenient: bool,
     max_depth: usize,
+    /// [`Limits::max_nodes`], and the node elements transcoded so far.
+    max_nodes: usize,
+    nodes: usize,
     out: String,
     segs: Vec<Seg>,
     /// The interface of every ProtoDeclare / ExternProtoDeclare read so far: field types.
-    protos: HashMap<String, Vec<(String, FieldType)>>,
+    /// (A map, not a list: an instance of a PROTO of many fields looks each one up.)
+    protos: HashMap<String, HashMap<String, FieldType>>,
     warnings: Vec<(usize, ErrorKind, String)>,
     /// X3D 3.x (field names 4.0 renamed are accepted).
     version3: bool,
@@ -240,15 +368,28 @@ fn is_id(s: &str) -> bool {
     }
 }
 
-/// Numbers (decimal, hex) separated by blanks and commas: what a numeric value may hold.
-fn is_numeric_text(s: &str) -> bool {
-    s.bytes().all(|b| {
-        b.is_ascii_hexdigit()
-            || matches!(
-                b,
-                b'+' | b'-' | b'.' | b'x' | b'X' | b',' | b' ' | b'\t' | b'\n' | b'\r'
-            )
-    })
+/// How many numbers `s` holds when it is numbers only ([`is_number`]) separated by ASCII
+/// blanks and commas, what a numeric value may hold; `None` otherwise. One pass over the
+/// bytes, nothing allocated: a coordinate list may be many megabytes.
+fn count_numbers(s: &str) -> Option<usize> {
+    let b = s.as_bytes();
+    let is_sep = |c: u8| matches!(c, b' ' | b'\t' | b'\n' | b'\r' | b',');
+    let (mut n, mut i) = (0, 0);
+    while i < b.len() {
+        if is_sep(b[i]) {
+            i += 1;
+            continue;
+        }
+        let start = i;
+        while i < b.len() && !is_sep(b[i]) {
+            i += 1;
+        }
+        if !is_number_bytes(&b[start..i]) {
+            return None;
+        }
+        n += 1;
+    }
+    Some(n)
 }
 
 fn tokens(s: &str) -> impl Iterator<Item = &str> {
@@ -258,12 +399,16 @@ fn tokens(s: &str) -> impl Iterator<Item = &str> {
 
 /// One number as the classic grammar spells it: decimal (int or float) or `0x` hex.
 fn is_number(t: &str) -> bool {
-    let t = t.strip_prefix(['+', '-']).unwrap_or(t);
-    if let Some(h) = t.strip_prefix("0x").or_else(|| t.strip_prefix("0X")) {
-        return !h.is_empty() && h.bytes().all(|b| b.is_ascii_hexdigit());
+    is_number_bytes(t.as_bytes())
+}
+
+fn is_number_bytes(t: &[u8]) -> bool {
+    let t = t.strip_prefix(b"+").or(t.strip_prefix(b"-")).unwrap_or(t);
+    if let Some(h) = t.strip_prefix(b"0x").or(t.strip_prefix(b"0X")) {
+        return !h.is_empty() && h.iter().all(u8::is_ascii_hexdigit);
     }
-    t.bytes().any(|b| b.is_ascii_digit())
-        && t.bytes()
+    t.iter().any(u8::is_ascii_digit)
+        && t.iter()
             .all(|b| b.is_ascii_digit() || matches!(b, b'.' | b'e' | b'E' | b'+' | b'-'))
 }
 
@@ -657,12 +802,13 @@ impl<'t> Tx<'t> {
             .map_or(at, |a| a.range_value().start);
         self.put_verbatim(name, name_at, name);
         self.out.push_str(" [\n");
-        let mut fields = Vec::new();
+        let mut fields = HashMap::new();
         let interface = elements(e).find(|c| c.tag_name().name() == "ProtoInterface");
         if let Some(i) = interface {
             for f in elements(i).filter(|f| f.tag_name().name() == "field") {
-                if let Some(d) = self.declaration(f, true, depth + 1)? {
-                    fields.push(d);
+                if let Some((n, t)) = self.declaration(f, true, depth + 1)? {
+                    // The first declaration of a name is the one its uses are typed by.
+                    fields.entry(n).or_insert(t);
                 }
             }
         }
@@ -681,10 +827,10 @@ impl<'t> Tx<'t> {
         };
         let at = e.range().start;
         self.put(&format!("EXTERNPROTO {name} [\n"), at);
-        let mut fields = Vec::new();
+        let mut fields = HashMap::new();
         for f in elements(e).filter(|f| f.tag_name().name() == "field") {
-            if let Some(d) = self.declaration(f, false, 0)? {
-                fields.push(d);
+            if let Some((n, t)) = self.declaration(f, false, 0)? {
+                fields.entry(n).or_insert(t);
             }
         }
         self.protos.insert(name.to_string(), fields);
@@ -704,7 +850,7 @@ impl<'t> Tx<'t> {
     /// The type of `field` of node type (or PROTO) `node`.
     fn field_type(&self, node: &str, field: &str) -> Option<FieldType> {
         if let Some(p) = self.protos.get(node) {
-            return p.iter().find(|(n, _)| n == field).map(|(_, t)| *t);
+            return p.get(field).copied();
         }
         let spec = crate::catalogue::x3d_node(node)?;
         spec.field(field)
@@ -755,8 +901,27 @@ impl<'t> Tx<'t> {
                 self.file,
                 self.base + e.range().start,
                 ErrorKind::TooDeep,
-                format!("at most {} nested elements", self.max_depth),
-                "deeper nesting".to_string(),
+                format!(
+                    "nodes nested at most {} deep (Limits::max_depth)",
+                    self.max_depth
+                ),
+                format!("{} at depth {}", quote(e.tag_name().name()), depth + 1),
+            ));
+        }
+        // The scan counted node elements already; this count is the exact one (an element
+        // the scan took for structure, such as a `field` in a ProtoInstance, is a node here).
+        self.nodes += 1;
+        if self.nodes > self.max_nodes {
+            return Err(ParseError::at(
+                self.text,
+                self.file,
+                self.base + e.range().start,
+                ErrorKind::TooDeep,
+                format!(
+                    "at most {} nodes in one file (Limits::max_nodes)",
+                    self.max_nodes
+                ),
+                format!("node {} {}", self.nodes, quote(e.tag_name().name())),
             ));
         }
         crate::with_stack(|| self.node_inner(e, depth))
@@ -854,6 +1019,9 @@ impl<'t> Tx<'t> {
         }
         // Child elements: IS connections, declarations, statements, nodes by container field.
         let mut groups: Vec<(String, Vec<Node>)> = Vec::new();
+        // Where each container field's group is (a node may have many children, each with
+        // its own containerField).
+        let mut group_of: HashMap<String, usize> = HashMap::new();
         let mut script_text = String::new();
         for c in e.children() {
             match c.node_type() {
@@ -905,9 +1073,12 @@ impl<'t> Tx<'t> {
                 }
                 _ => {
                     let f = self.container(c, type_name);
-                    match groups.iter_mut().find(|(g, _)| *g == f) {
-                        Some((_, v)) => v.push(c),
-                        None => groups.push((f, vec![c])),
+                    match group_of.get(&f) {
+                        Some(&g) => groups[g].1.push(c),
+                        None => {
+                            group_of.insert(f.clone(), groups.len());
+                            groups.push((f, vec![c]));
+                        }
                     }
                 }
             }
@@ -1035,19 +1206,24 @@ impl<'t> Tx<'t> {
         };
         let Some(ty) = ty else {
             // Unknown field: typed by shape, so the classic parser reports it where it is.
-            let toks: Vec<&str> = tokens(v).collect();
-            if !toks.is_empty() && toks.iter().all(|t| is_number(t)) {
-                if toks.len() == 1 {
+            let numbers = count_numbers(v).filter(|&n| n > 0);
+            let mut toks = tokens(v);
+            let one = match (toks.next(), toks.next()) {
+                (Some(t), None) => Some(t),
+                _ => None,
+            };
+            if let Some(n) = numbers {
+                if n == 1 {
                     self.put_verbatim(v.trim(), vat + (v.len() - v.trim_start().len()), raw.trim());
                 } else {
                     self.put("[ ", at);
                     self.put_verbatim(v, vat, raw);
                     self.put(" ]", at);
                 }
-            } else if toks.len() == 1
-                && (toks[0].eq_ignore_ascii_case("true") || toks[0].eq_ignore_ascii_case("false"))
+            } else if let Some(t) =
+                one.filter(|t| t.eq_ignore_ascii_case("true") || t.eq_ignore_ascii_case("false"))
             {
-                let b = if toks[0].eq_ignore_ascii_case("true") {
+                let b = if t.eq_ignore_ascii_case("true") {
                     "TRUE"
                 } else {
                     "FALSE"
@@ -1129,7 +1305,7 @@ impl<'t> Tx<'t> {
                 }
             }
             _ => {
-                if !is_numeric_text(v) || !tokens(v).all(is_number) {
+                if count_numbers(v).is_none() {
                     self.problem(bad(&format!("numbers ({})", ty.name())), "the field is")?;
                     return Ok(false);
                 }
@@ -1164,5 +1340,20 @@ fn default_text(ty: FieldType) -> &'static str {
         SFMatrix3f | SFMatrix3d => "1 0 0 0 1 0 0 0 1",
         SFMatrix4f | SFMatrix4d => "1 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1",
         _ => "0",
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn line_cols_agree_with_line_col() {
+        let text = "a\r\nbé\rc\n\nd\r\n\r\n x";
+        let offsets: Vec<usize> = (0..=text.len() + 2).rev().collect();
+        let many = line_cols(text, &offsets);
+        for (&off, got) in offsets.iter().zip(many) {
+            assert_eq!(got, line_col(text, off), "offset {off}");
+        }
     }
 }

@@ -8,6 +8,7 @@ mod lossless;
 mod props;
 mod reading;
 mod semantics;
+mod x3d_limits;
 mod x3d_xml;
 
 use std::path::PathBuf;
