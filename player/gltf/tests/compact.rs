@@ -7,22 +7,13 @@
 
 use facekit_demo as demo;
 use facekit_gltf::compact::{CompactError, Compaction, compact};
-use facekit_gltf::{Animation, write_glb, write_glb_with_images};
+use facekit_gltf::{write_glb, write_glb_with_images};
 use facekit_test_support::node::GltfChecks;
-use player::{Engine, Step, Timeline};
+use player::Engine;
 use serde_json::Value;
 
-fn demo_animation() -> Animation {
-    let mut timeline = Timeline::at_source_rate(demo::sequence()).expect("timeline");
-    let mut anim = Animation {
-        name: "demo".into(),
-        ..Default::default()
-    };
-    while let Step::Frame(f) = timeline.step().expect("step") {
-        anim.recording.push_frame(f).expect("frames in time order");
-    }
-    anim
-}
+mod common;
+use common::demo_animation;
 
 fn json_of(bytes: &[u8]) -> Value {
     let glb = gltf::binary::Glb::from_slice(bytes).expect("a GLB");

@@ -3,23 +3,14 @@
 //! targets has no weights channel.
 
 use facekit_demo as demo;
-use facekit_gltf::{Animation, GlbOptions, Images, NamedMeshTarget, NamedTarget};
+use facekit_gltf::{GlbOptions, Images, NamedMeshTarget, NamedTarget};
 use facekit_test_support::node::GltfChecks;
 use glam::Vec3;
 use gltf::json::{self, validation::Checked::Valid};
-use player::{Engine, Step, Timeline};
+use player::Engine;
 
-fn demo_animation() -> Animation {
-    let mut timeline = Timeline::at_source_rate(demo::sequence()).expect("timeline");
-    let mut anim = Animation {
-        name: "demo".into(),
-        ..Default::default()
-    };
-    while let Step::Frame(f) = timeline.step().expect("step") {
-        anim.recording.push_frame(f).expect("frames in time order");
-    }
-    anim
-}
+mod common;
+use common::demo_animation;
 
 fn root_of(bytes: &[u8]) -> json::Root {
     let glb = gltf::Glb::from_slice(bytes).expect("GLB");

@@ -12,7 +12,10 @@ use fat::{
 };
 use glam::{Mat4, Quat, Vec2, Vec3};
 use gltf::json::{self, validation::Checked::Valid};
-use player::{Engine, FapState, Step, Timeline};
+use player::{Engine, FapState};
+
+mod common;
+use common::demo_animation;
 
 /// A GLB read back with nothing but the glTF JSON types and the bytes.
 struct Parsed {
@@ -178,18 +181,6 @@ impl Parsed {
             .map(|q| m.transform_vector3(q).normalize_or_zero())
             .collect()
     }
-}
-
-fn demo_animation() -> Animation {
-    let mut timeline = Timeline::at_source_rate(demo::sequence()).expect("timeline");
-    let mut anim = Animation {
-        name: "demo".into(),
-        ..Default::default()
-    };
-    while let Step::Frame(f) = timeline.step().expect("step") {
-        anim.recording.push_frame(f).expect("frames in time order");
-    }
-    anim
 }
 
 fn size_of(face: &player::DeformedFace) -> f32 {

@@ -2,68 +2,15 @@
 //! by the Khronos glTF-Validator, and against three.js's VRMLLoader where it
 //! reads the file.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+use std::path::Path;
 
 use facekit_test_support as support;
 use glam::{Mat4, Vec3};
 use serde_json::Value;
 use vrml_gltf::{Budgets, ExportError, ExportOptions, NoTextures, export_glb};
 
-fn data(name: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-        .join("tests/data")
-        .join(name)
-}
-
-fn export_file(path: &Path) -> Result<vrml_gltf::Export, String> {
-    let doc = fat::import::vrml::parse(&std::fs::read(path).unwrap(), &path.display().to_string())
-        .map_err(|e| e.to_string())?;
-    let scene = doc.scene().map_err(|e| e.to_string())?;
-    export_glb(&scene, &ExportOptions::default(), &mut NoTextures).map_err(|e| e.to_string())
-}
-
-fn out_dir(test: &str) -> PathBuf {
-    let d = std::env::temp_dir().join(format!("vrml-gltf-{test}-{}", std::process::id()));
-    let _ = std::fs::remove_dir_all(&d);
-    std::fs::create_dir_all(&d).unwrap();
-    d
-}
-
-/// Runs `tests/js/check.mjs` over (glb, wrl) pairs: one report per pair.
-fn check(test: &str, pairs: &[(PathBuf, Option<PathBuf>)]) -> Option<Vec<Value>> {
-    support::node::require(
-        test,
-        &support::node::gltf_scripts_dir(),
-        &["gltf-validator", "three"],
-    )?;
-    let list = std::env::temp_dir().join(format!("vrml-gltf-{test}-{}.list", std::process::id()));
-    let text: String = pairs
-        .iter()
-        .map(|(g, w)| match w {
-            Some(w) => format!("{}\t{}\n", g.display(), w.display()),
-            None => format!("{}\n", g.display()),
-        })
-        .collect();
-    std::fs::write(&list, text).unwrap();
-    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/js/check.mjs");
-    let out = Command::new("node")
-        .arg(&script)
-        .arg(&list)
-        .output()
-        .expect("node runs");
-    assert!(
-        out.status.success(),
-        "check.mjs failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    let reports: Vec<Value> = String::from_utf8_lossy(&out.stdout)
-        .lines()
-        .map(|l| serde_json::from_str(l).unwrap())
-        .collect();
-    assert_eq!(reports.len(), pairs.len());
-    Some(reports)
-}
+mod common;
+use common::*;
 
 mod fixtures {
     use super::*;
@@ -391,14 +338,12 @@ mod fixtures {
             !serde_json::to_string(&json).unwrap().contains("null"),
             "{json}"
         );
-        let dir = out_dir("inf");
-        let glb = dir.join("inf.glb");
-        std::fs::write(&glb, &done.bytes).unwrap();
-        if let Some(r) = check(
+        if let Some(r) = validate_one(
             "numbers_too_large_for_f32_never_reach_the_gltf",
-            &[(glb, None)],
+            "inf.glb",
+            &done.bytes,
         ) {
-            assert_eq!(r[0]["errors"], 0, "{}", r[0]);
+            assert_eq!(r["errors"], 0, "{r}");
         }
     }
 
@@ -430,12 +375,6 @@ mod fixtures {
                 .any(|w| w.contains("shows its colour only"))
         );
     }
-}
-
-/// The JSON chunk of a GLB.
-fn glb_json(bytes: &[u8]) -> Value {
-    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    serde_json::from_slice(&bytes[20..20 + len]).unwrap()
 }
 
 mod corpus {
@@ -581,13 +520,9 @@ mod x3d_xml {
             (5, 6, 1, 1),
             "{s:?}"
         );
-        let dir = out_dir("x3d-xml");
-        let glb = dir.join("world.glb");
-        std::fs::write(&glb, &xml.bytes).unwrap();
-        let Some(reports) = check("x3d_xml", &[(glb, None)]) else {
-            return;
-        };
-        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
+        if let Some(r) = validate_one("x3d_xml", "world.glb", &xml.bytes) {
+            assert_eq!(r["errors"], 0, "{r}");
+        }
     }
 }
 
@@ -645,54 +580,9 @@ mod hanim {
         assert_eq!(acc["min"], serde_json::json!([0.0, 0.0, 0.0]), "{acc}");
         // The joints listed in `joints` (USEs) are not placed a second time.
         assert_eq!(names.iter().filter(|n| **n == "hu_skullbase").count(), 1);
-        let dir = out_dir("hanim");
-        let glb = dir.join("humanoid.glb");
-        std::fs::write(&glb, &done.bytes).unwrap();
-        let Some(reports) = check("hanim", &[(glb, None)]) else {
-            return;
-        };
-        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
-    }
-}
-
-/// The binary chunk of a GLB.
-fn glb_bin(bytes: &[u8]) -> &[u8] {
-    let len = u32::from_le_bytes(bytes[12..16].try_into().unwrap()) as usize;
-    let at = 20 + len;
-    let bin_len = u32::from_le_bytes(bytes[at..at + 4].try_into().unwrap()) as usize;
-    &bytes[at + 8..at + 8 + bin_len]
-}
-
-/// A float accessor's values (dense or sparse over zeros), `width` floats each.
-fn read_floats(json: &Value, bin: &[u8], accessor: usize, width: usize) -> Vec<Vec<f32>> {
-    let a = &json["accessors"][accessor];
-    let count = a["count"].as_u64().unwrap() as usize;
-    let view = |v: &Value| {
-        let view = &json["bufferViews"][v.as_u64().unwrap() as usize];
-        let off = view["byteOffset"].as_u64().unwrap_or(0) as usize;
-        let len = view["byteLength"].as_u64().unwrap() as usize;
-        &bin[off..off + len]
-    };
-    let floats = |b: &[u8]| -> Vec<f32> {
-        b.chunks(4)
-            .map(|c| f32::from_le_bytes(c.try_into().unwrap()))
-            .collect()
-    };
-    if let Some(sparse) = a.get("sparse") {
-        let mut out = vec![vec![0.0; width]; count];
-        let idx = view(&sparse["indices"]["bufferView"]);
-        let vals = floats(view(&sparse["values"]["bufferView"]));
-        for (k, i) in idx.chunks(4).enumerate() {
-            let i = u32::from_le_bytes(i.try_into().unwrap()) as usize;
-            out[i] = vals[k * width..(k + 1) * width].to_vec();
+        if let Some(r) = validate_one("hanim", "humanoid.glb", &done.bytes) {
+            assert_eq!(r["errors"], 0, "{r}");
         }
-        out
-    } else {
-        floats(view(&a["bufferView"]))
-            .chunks(width)
-            .take(count)
-            .map(<[f32]>::to_vec)
-            .collect()
     }
 }
 
@@ -808,14 +698,7 @@ mod animated_attributes {
             .filter(|c| c["target"]["path"] == "weights")
             .count();
         assert_eq!(weights, 2);
-        let dir = out_dir("animated_attributes");
-        let glb = dir.join("animated.glb");
-        std::fs::write(&glb, &done.bytes).unwrap();
-        let Some(reports) = check("animated_attributes", &[(glb, None)]) else {
-            return;
-        };
-        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
-        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+        assert_valid_without_warnings("animated_attributes", "animated.glb", &done.bytes);
     }
 }
 
@@ -885,14 +768,7 @@ mod options {
             glb_json(&finest.bytes)["meshes"].as_array().unwrap().len() + 1,
             json["meshes"].as_array().unwrap().len()
         );
-        let dir = out_dir("lod_all");
-        let glb = dir.join("scene.glb");
-        std::fs::write(&glb, &done.bytes).unwrap();
-        let Some(reports) = check("lod_all", &[(glb, None)]) else {
-            return;
-        };
-        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
-        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+        assert_valid_without_warnings("lod_all", "scene.glb", &done.bytes);
     }
 
     /// `external_images`: each image once, as a file name the exporter made
@@ -1041,14 +917,7 @@ mod text {
             hi[0] - lo[0] <= 1.0 + 1e-4 && hi[0] - lo[0] > 0.9,
             "{lo:?} {hi:?}"
         );
-        let dir = out_dir("text");
-        let glb = dir.join("text.glb");
-        std::fs::write(&glb, &done.bytes).unwrap();
-        let Some(reports) = check("text", &[(glb, None)]) else {
-            return;
-        };
-        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
-        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+        assert_valid_without_warnings("text", "text.glb", &done.bytes);
     }
 }
 
@@ -1144,14 +1013,7 @@ mod skinning {
         assert_eq!(channel["path"], "rotation");
         let elbow = nodes.iter().position(|n| n["name"] == "arm_elbow").unwrap();
         assert_eq!(channel["node"], elbow);
-        let dir = out_dir("skinning");
-        let glb = dir.join("skinned.glb");
-        std::fs::write(&glb, &done.bytes).unwrap();
-        let Some(reports) = check("skinning", &[(glb, None)]) else {
-            return;
-        };
-        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
-        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+        assert_valid_without_warnings("skinning", "skinned.glb", &done.bytes);
     }
 }
 
@@ -1191,14 +1053,7 @@ mod hanim_protos {
                 .any(|n| n["name"] == "neck" && n["extras"]["proto"] == "Joint")
         );
         assert_eq!(done.summary.animations, 1);
-        let dir = out_dir("hanim_protos");
-        let glb = dir.join("hanim97.glb");
-        std::fs::write(&glb, &done.bytes).unwrap();
-        let Some(reports) = check("hanim_protos", &[(glb, None)]) else {
-            return;
-        };
-        assert_eq!(reports[0]["errors"], 0, "{}", reports[0]);
-        assert_eq!(reports[0]["warnings"], 0, "{}", reports[0]);
+        assert_valid_without_warnings("hanim_protos", "hanim97.glb", &done.bytes);
     }
 }
 
