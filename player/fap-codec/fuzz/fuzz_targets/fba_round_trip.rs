@@ -1,5 +1,6 @@
 //! Frames made from the bytes, encoded and decoded: the decoder gives the
-//! encoder's reconstruction exactly, and fap_quant 0 gives the frames back.
+//! encoder's reconstruction exactly (with or without the rate settings:
+//! stable selects, skipped frames), and fap_quant 0 gives the frames back.
 #![no_main]
 
 use fap_codec::fba::{Encoder, EncoderConfig, decode};
@@ -11,6 +12,9 @@ fuzz_target!(|data: &[u8]| {
         return;
     }
     let fap_quant = data[0] % 32;
+    // The three bits left: stable selects, and the frames skipped.
+    let stable_selects = data[0] & 0x20 != 0;
+    let skip_within = [None, Some(0), Some(1), Some(3)][usize::from(data[0] >> 6)];
     let fps = [25.0, 10.0, 12.5, 30_000.0 / 1001.0, 2.0][usize::from(data[1] % 5)];
     let mut mask = FapMask(u128::from(data[2]) * 0x0101_0101_0101_0101_0101 & FapMask::ALL.0);
     let mut frames = Vec::new();
@@ -60,13 +64,16 @@ fuzz_target!(|data: &[u8]| {
         fap_quant,
         fps,
         intra_period: u32::from(data[1] / 5),
+        stable_selects,
+        skip_within,
         ..EncoderConfig::default()
     })
     .unwrap();
     let encoded = encoder.encode_full(&frames).unwrap();
     let decoded = decode(&encoded.bytes).unwrap();
     assert_eq!(decoded, encoded.reconstruction);
-    if fap_quant == 0 {
+    assert_eq!(decoded.len() + encoded.skipped_frames, frames.len());
+    if fap_quant == 0 && skip_within.is_none() {
         assert_eq!(decoded, frames);
     }
 });
