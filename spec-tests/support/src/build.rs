@@ -22,8 +22,10 @@ pub fn profile_dir() -> PathBuf {
     deps.parent().expect("target/<profile>").to_owned()
 }
 
-/// The file name of package `package`'s shared library on this platform
-/// (`libfap_file.so` for `fap-file` on Linux).
+/// The file name of the shared library named `package` on this platform
+/// (`libfap_file.so` for the plugin `fap-file`, which the package
+/// `fap-file-plugin` builds, on Linux): a `cdylib` whose `[lib] name` is
+/// `package` with `-` as `_`.
 pub fn library_file_name(package: &str) -> String {
     format!(
         "{}{}{}",
