@@ -221,7 +221,10 @@ impl Aligner {
             let mut offsets: Vec<(Vec2, Vec3)> = Vec::new();
             for (fp, tp) in &t.fp_uv {
                 let Some(sp) = s.fp_uv.get(fp) else { continue };
-                if across(*fp, side) {
+                // A point at the back of the head (11.4-11.6, 7.1) sits by
+                // the seam where the angle wraps from +pi to -pi: the same
+                // point can land a whole turn away on the other face.
+                if across(*fp, side) || t.behind(*tp) || s.behind(*sp) {
                     continue;
                 }
                 let i = tri.insert(*tp).map_err(|what| CloneError::Triangulation {
@@ -374,7 +377,19 @@ fn build_layer(
                 .filter(|&i| !used[i as usize])
                 .map(|i| [offsets[m] as u32 + i; 3]),
         );
+        let facing = (layer == Layer::Skin).then(|| facing_axis(s, m, &mesh.triangles));
         for v in 0..mesh.positions.len() {
+            // A skin vertex on a sheet seen edge-on from the axis (under the
+            // chin and the jaw, the top of the head, the shoulders) lands
+            // in the alignment space among the vertices of the sheet in
+            // front of it or behind it (the chin's underside over the
+            // neck), and the triangulation would mix the motion of both
+            // sheets: neighbouring target vertices fall in triangles of
+            // different sheets and tear apart. Such vertices are left out;
+            // the triangles of the facing sheets span the gap.
+            if facing.as_ref().is_some_and(|f| f[v] < MIN_FACING) {
+                continue;
+            }
             let copy = SourceVertex {
                 global: (offsets[m] + v) as u32,
                 side: s.sides[m][v],
@@ -441,6 +456,43 @@ fn build_layer(
         copies,
         surface: Surface::new(&flat.norm, tris),
     }))
+}
+
+/// How squarely a source skin vertex must face away from the projection's
+/// axis (the cosine between its normal and the horizontal direction from
+/// the axis) to be triangulated: about 70 degrees from edge-on.
+const MIN_FACING: f32 = 0.35;
+
+/// Per vertex of source mesh `m`: the absolute cosine between its normal
+/// (in the normalised space, from its triangles' areas, either winding)
+/// and the horizontal direction away from the projection's axis; 1 for a
+/// vertex in no triangle.
+fn facing_axis(s: &Prepared, m: usize, triangles: &[[u32; 3]]) -> Vec<f32> {
+    let norm = &s.norm[m];
+    let mut normals = vec![Vec3::ZERO; norm.len()];
+    for t in triangles {
+        let [a, b, c] = t.map(|i| i as usize);
+        if a.max(b).max(c) >= norm.len() {
+            continue;
+        }
+        let n = (norm[b] - norm[a]).cross(norm[c] - norm[a]);
+        if !n.is_finite() {
+            continue;
+        }
+        for v in [a, b, c] {
+            normals[v] += n;
+        }
+    }
+    norm.iter()
+        .zip(&normals)
+        .map(|(p, n)| {
+            let radial = Vec3::new(p.x, 0.0, p.z + s.cylinder);
+            match (n.try_normalize(), radial.try_normalize()) {
+                (Some(n), Some(r)) => n.dot(r).abs(),
+                _ => 1.0,
+            }
+        })
+        .collect()
 }
 
 /// The source's region FAPU at the point of its surface that weights `w`

@@ -8,8 +8,9 @@
 //!    means the same on every face.
 //! 2. **Facial motion** is the source's vertex displacement in that space.
 //! 3. **Alignment space**: a cylindrical projection about the vertical
-//!    axis, angle 0 at the nose tip, the axis placed so that the mouth spans
-//!    [`MOUTH_ANGLE`] on every face.
+//!    axis, angle 0 at the nose tip, the axis behind the chin and the neck
+//!    and the angle scaled so that the mouth spans [`MOUTH_ANGLE`] on every
+//!    face.
 //! 4. **Final alignment**: the target's feature points are moved onto the
 //!    source's, every other vertex pulled along by the three feature points
 //!    around it (barycentric).

@@ -3,6 +3,11 @@
 //! targets, stretched. [`remeshed_copy`] makes the copy and remembers where
 //! each of its vertices came from; [`accuracy`] compares the cloned tables
 //! with the source's, per FAT, in the target's local FAPU.
+//!
+//! Between differently shaped faces there is nothing to compare with;
+//! [`discontinuity`] measures whether the cloned motion tears the target
+//! (the displacement gradient along every skin edge) for a pose that
+//! [`pose_displacements`] evaluates.
 
 use std::collections::HashMap;
 
@@ -213,4 +218,133 @@ pub fn accuracy(
         }
     }
     Ok(rows)
+}
+
+/// The displacement of every vertex (each mesh's own frame) for a pose:
+/// the model's table for `target` at its outermost border when it has one,
+/// otherwise the low-level FAP values of `recipe` (FAP number, value) on
+/// its low-level tables, the way a player shows a viseme or expression on a
+/// face that has low-level tables only.
+pub fn pose_displacements(
+    model: &FaceModel,
+    target: FatTarget,
+    recipe: &[(usize, f32)],
+) -> Vec<Vec<Vec3>> {
+    let own = model.fats.iter().find(|f| f.target == target);
+    if let Some(fat) = own {
+        let value = fat
+            .meshes
+            .iter()
+            .flat_map(|m| m.borders.iter().copied())
+            .max_by(|a, b| a.abs().total_cmp(&b.abs()))
+            .unwrap_or(0.0);
+        return displacements(model, target, value);
+    }
+    let mut out: Vec<Vec<Vec3>> = model
+        .meshes
+        .iter()
+        .map(|m| vec![Vec3::ZERO; m.positions.len()])
+        .collect();
+    for &(fap, value) in recipe {
+        for fat in model
+            .fats
+            .iter()
+            .filter(|f| f.target == FatTarget::LowLevel(fap))
+        {
+            for t in &fat.meshes {
+                if let Some(o) = out.get_mut(t.mesh) {
+                    t.accumulate(value, 1.0, o);
+                }
+            }
+        }
+    }
+    out
+}
+
+/// One mesh edge's motion jump: how much the displacement changes along
+/// the edge for its length.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeJump {
+    /// The mesh.
+    pub mesh: usize,
+    /// The edge's two vertices.
+    pub edge: (u32, u32),
+    /// `|d(a) − d(b)| / |p(a) − p(b)|`: the displacement gradient along the
+    /// edge (0 for a rigid move, 1 when the edge grows or shrinks by its own
+    /// length or turns over).
+    pub gradient: f32,
+}
+
+/// How smooth a motion field is over a mesh: the displacement gradient
+/// along every edge of the skin's triangles. A tear (neighbours taking
+/// their motion from unrelated places) shows as a few edges whose gradient
+/// is far above the rest: a motion that jumps by `J` across one edge of
+/// length `h` has a gradient `J / h`, which grows as the mesh gets finer,
+/// while a smooth motion's gradient is the same on any mesh.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Discontinuity {
+    /// Edges measured (both vertices with a finite position, length > 0).
+    pub edges: usize,
+    /// The largest gradient, 0 for no edges.
+    pub worst: f32,
+    /// The gradient that 99.9% of the edges stay under.
+    pub p999: f32,
+    /// Edges whose gradient is above 1 (stretched by their own length,
+    /// folded or turned over).
+    pub over_one: usize,
+    /// The largest jumps, largest first (up to 16).
+    pub top: Vec<EdgeJump>,
+}
+
+/// The [`Discontinuity`] of `displacements` (per mesh, per vertex, each
+/// mesh's own frame, as [`pose_displacements`] gives) over the meshes of
+/// `model` whose index `include` accepts.
+pub fn discontinuity(
+    model: &FaceModel,
+    displacements: &[Vec<Vec3>],
+    include: &dyn Fn(usize) -> bool,
+) -> Discontinuity {
+    let mut all: Vec<EdgeJump> = Vec::new();
+    for (m, mesh) in model.meshes.iter().enumerate() {
+        let Some(d) = displacements.get(m) else {
+            continue;
+        };
+        if !include(m) {
+            continue;
+        }
+        let n = mesh.positions.len().min(d.len()) as u32;
+        let mut seen = std::collections::HashSet::new();
+        for t in &mesh.triangles {
+            for (a, b) in [(t[0], t[1]), (t[1], t[2]), (t[2], t[0])] {
+                if a >= n || b >= n || !seen.insert((a.min(b), a.max(b))) {
+                    continue;
+                }
+                let (pa, pb) = (mesh.positions[a as usize], mesh.positions[b as usize]);
+                let length = (pa - pb).length();
+                let jump = (d[a as usize] - d[b as usize]).length();
+                if !(length > 0.0 && length.is_finite() && jump.is_finite()) {
+                    continue;
+                }
+                all.push(EdgeJump {
+                    mesh: m,
+                    edge: (a.min(b), a.max(b)),
+                    gradient: jump / length,
+                });
+            }
+        }
+    }
+    all.sort_by(|a, b| b.gradient.total_cmp(&a.gradient));
+    let edges = all.len();
+    let p999 = if edges == 0 {
+        0.0
+    } else {
+        all[((edges as f64) * 0.001).floor() as usize].gradient
+    };
+    Discontinuity {
+        edges,
+        worst: all.first().map_or(0.0, |e| e.gradient),
+        p999,
+        over_one: all.iter().take_while(|e| e.gradient > 1.0).count(),
+        top: all.into_iter().take(16).collect(),
+    }
 }

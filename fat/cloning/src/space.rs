@@ -86,6 +86,15 @@ impl Line {
     }
 }
 
+/// How far behind the deepest point of the front profile (as a factor of
+/// its depth) the projection's axis goes, so that the profile's neighbours
+/// either side of the midline stay well in front of it.
+const PROFILE_MARGIN: f32 = 1.25;
+
+/// Half the width (normalised, in ES0) of the band about the midline that
+/// the front profile is taken from.
+const PROFILE_HALF_WIDTH: f32 = 0.05;
+
 /// The feature points both the FAPU and the alignment need on each face.
 pub const REQUIRED: [(u8, u8); 7] = [(2, 2), (3, 5), (3, 6), (8, 3), (8, 4), (9, 3), (9, 15)];
 
@@ -134,6 +143,9 @@ pub struct Prepared {
     origin: Vec3,
     global: Vec3,
     pub(crate) cylinder: f32,
+    /// The factor on the angle that makes the mouth span [`MOUTH_ANGLE`]
+    /// about an axis placed farther back than the mouth alone would put it.
+    pub(crate) angle_scale: f32,
     region: Vec<(Vec3, Vec3)>,
 }
 
@@ -328,6 +340,7 @@ impl Prepared {
             origin: nose,
             global,
             cylinder: 1.0,
+            angle_scale: 1.0,
             region: Vec::new(),
         };
         prepared.region = prepared
@@ -351,11 +364,24 @@ impl Prepared {
                 hi = mid;
             }
         }
-        prepared.cylinder = 0.5 * (lo + hi);
+        let mouth_axis = 0.5 * (lo + hi);
         prepared.norm = positions
             .iter()
             .map(|m| m.iter().map(|p| prepared.normalise(*p)).collect())
             .collect();
+        // The axis that makes the mouth span MOUTH_ANGLE can lie in front of
+        // the chin's underside and the neck (the demo face's by 0.5 units):
+        // those then project past the back of the cylinder, where the angle
+        // wraps from +pi to -pi, onto the back of the head, and neighbours
+        // either side of the midline land half a turn apart (the jaw-line
+        // crease and the torn chins of the cloning grid). The axis goes
+        // behind the front profile of the lower face and the neck instead,
+        // and the angle is scaled so that the mouth still spans MOUTH_ANGLE.
+        let profile = prepared.front_profile_depth();
+        let axis = mouth_axis.max(PROFILE_MARGIN * profile);
+        let span = width(axis);
+        prepared.cylinder = axis;
+        prepared.angle_scale = if span > 1e-6 { MOUTH_ANGLE / span } else { 1.0 };
         prepared.uv = prepared
             .norm
             .iter()
@@ -386,7 +412,52 @@ impl Prepared {
     /// A normalised position in the alignment space: the angle about the
     /// vertical axis (0 at the nose tip) and the height.
     pub fn project(&self, n: Vec3) -> Vec2 {
-        Vec2::new(n.x.atan2(n.z + self.cylinder), n.y)
+        Vec2::new(self.angle_scale * n.x.atan2(n.z + self.cylinder), n.y)
+    }
+
+    /// Whether a point of the alignment space lies on the back half of the
+    /// head (more than 3/4 of a half turn from the nose tip), near the
+    /// seam where the angle wraps.
+    pub fn behind(&self, p: Vec2) -> bool {
+        (p.x / self.angle_scale).abs() > 0.75 * std::f32::consts::PI
+    }
+
+    /// How far behind the nose tip (normalised depth) the front of the
+    /// skin's midline profile lies under the chin: the median, over heights
+    /// from the lowest chin point down one normalised height (the chin's
+    /// underside and the front of the neck), of the front-most midline
+    /// vertex at that height. The median, because a height where the mesh
+    /// has no vertex near the midline in front (a coarse mesh) sees only the
+    /// back of the neck. 0 when the skin has no vertex there.
+    fn front_profile_depth(&self) -> f32 {
+        let chin = [(2, 1), (2, 10), (8, 2), (2, 3), (2, 2)]
+            .iter()
+            .filter_map(|&(g, i)| self.fp_world.get(&FeaturePoint::new(g, i)))
+            .map(|p| self.normalise(*p).y)
+            .fold(0.0f32, f32::min);
+        let (bottom, top) = (chin - 1.0, chin);
+        const BUCKETS: usize = 20;
+        let mut front = [f32::NEG_INFINITY; BUCKETS];
+        for (m, norms) in self.norm.iter().enumerate() {
+            if self.layers[m] != Layer::Skin {
+                continue;
+            }
+            for n in norms {
+                if !(n.is_finite() && n.x.abs() < PROFILE_HALF_WIDTH && n.y >= bottom && n.y <= top)
+                {
+                    continue;
+                }
+                let k = (((n.y - bottom) / (top - bottom)) * BUCKETS as f32) as usize;
+                let k = k.min(BUCKETS - 1);
+                front[k] = front[k].max(n.z);
+            }
+        }
+        let mut depths: Vec<f32> = front.iter().filter(|z| z.is_finite()).map(|z| -z).collect();
+        if depths.is_empty() {
+            return 0.0;
+        }
+        depths.sort_by(f32::total_cmp);
+        depths[depths.len() / 2].max(0.0)
     }
 
     /// The region FAPU distances at a normalised position: the units of

@@ -362,3 +362,75 @@ fn suggested_points_land_near_the_demo_faces_own() {
     target.fdp = s.fdp;
     clone_face(&face, &target).unwrap();
 }
+
+/// The grid's poses (`facekit clone --grid`): joy, surprise, anger, aa, O,
+/// FF, each with the demo's low-level recipe for a face without its table.
+fn grid_poses() -> Vec<(FatTarget, &'static [(usize, f32)])> {
+    [
+        FatTarget::Expression(1),
+        FatTarget::Expression(6),
+        FatTarget::Expression(3),
+        FatTarget::Viseme(10),
+        FatTarget::Viseme(13),
+        FatTarget::Viseme(2),
+    ]
+    .into_iter()
+    .map(|p| {
+        let recipe = match p {
+            FatTarget::Expression(n) => facekit_demo::EXPRESSION_FAPS[usize::from(n) - 1],
+            FatTarget::Viseme(n) => facekit_demo::VISEME_FAPS[usize::from(n) - 1],
+            FatTarget::LowLevel(_) => &[],
+        };
+        (p, recipe)
+    })
+    .collect()
+}
+
+/// CANDIDE-3 and MorphFaces (its suggested feature points) cloned onto the
+/// demo face do not tear it: for each pose of the cloning grid, 99.9% of
+/// the skin's edges have a displacement gradient (`measure::discontinuity`)
+/// under 3 and none over 16 (measured: 2.66 and 12.8 at worst). Before the projection's axis went behind the
+/// chin and the neck and the sheets seen edge-on were left out of the
+/// source's triangulation, CANDIDE-3's aa had an edge at 92 and
+/// MorphFaces's joy one at 132 and 99.9% under 4.9 (docs/cloning.md).
+#[test]
+fn corpus_faces_cloned_onto_the_demo_face_do_not_tear() {
+    use facekit_test_support::corpus;
+    let Some(root) = corpus::root("corpus_faces_cloned_onto_the_demo_face_do_not_tear") else {
+        return;
+    };
+    let bytes = corpus::read(&root, "faces/candide3/candide3-v3.1.6.wfm");
+    let candide = fat::import::candide3::import(&bytes, "candide3-v3.1.6.wfm").unwrap();
+    let files = corpus::named_files(&root, "faces/wildmagic-morphfaces", ".txt");
+    let refs: Vec<(&str, &[u8])> = files.iter().map(|(n, b)| (n.as_str(), &b[..])).collect();
+    let mut morph = fat::import::morphfaces::import(&refs).unwrap().model;
+    morph.fdp = fat_cloning::suggest_fdp(&morph).unwrap().fdp;
+    let demo = demo();
+    for source in [&candide, &morph] {
+        let cloned = clone_face(source, &demo).unwrap().model;
+        let layers = fat_cloning::mesh_layers(&cloned);
+        let skin = |m: usize| layers[m] == fat_cloning::Layer::Skin;
+        let mut moved = 0;
+        for (pose, recipe) in grid_poses() {
+            let d = measure::pose_displacements(&cloned, pose, recipe);
+            let r = measure::discontinuity(&cloned, &d, &skin);
+            if r.worst > 0.0 {
+                moved += 1;
+            }
+            let e = r.top.first().map(|e| (&cloned.meshes[e.mesh].name, e.edge));
+            assert!(
+                r.p999 < 3.0 && r.worst < 16.0,
+                "{} -> demo, {pose:?}: 99.9% of {} edges under {:.3}, worst {:.3} at {e:?}",
+                source.name,
+                r.edges,
+                r.p999,
+                r.worst
+            );
+        }
+        assert!(
+            moved >= 4,
+            "{}: {moved} poses move the demo face",
+            source.name
+        );
+    }
+}
