@@ -96,6 +96,47 @@ pub fn line_col(text: &str, offset: usize) -> (usize, usize) {
     (lf + lone_cr + 1, column)
 }
 
+/// The line starts of one text, so that many positions are located in O(log lines) each:
+/// a lenient parse may report a warning per field, and [`line_col`] from the top of the
+/// text for each one made that quadratic (50,000 unknown fields: 5 s).
+pub(crate) struct LineIndex {
+    /// Byte offsets where lines 2, 3, ... start (after LF, or after a CR not followed by LF).
+    starts: Vec<usize>,
+}
+
+impl LineIndex {
+    pub(crate) fn new(text: &str) -> LineIndex {
+        let b = text.as_bytes();
+        let starts = memchr::memchr2_iter(b'\n', b'\r', b)
+            .filter(|&i| b[i] == b'\n' || b.get(i + 1) != Some(&b'\n'))
+            .map(|i| i + 1)
+            .collect();
+        LineIndex { starts }
+    }
+
+    /// The same answer as [`line_col`]`(text, offset)`; `text` is the one the index was made of.
+    pub(crate) fn line_col(&self, text: &str, offset: usize) -> (usize, usize) {
+        let mut off = offset.min(text.len());
+        while !text.is_char_boundary(off) {
+            off -= 1;
+        }
+        let before = self.starts.partition_point(|&s| s <= off);
+        let line_start = if before == 0 {
+            0
+        } else {
+            self.starts[before - 1]
+        };
+        // An offset on the LF of a CR LF: the line is the CR's, the column counts from the LF
+        // (as `line_col` does).
+        let column_from = if off > 0 && text.as_bytes()[off - 1] == b'\r' {
+            off
+        } else {
+            line_start
+        };
+        (before + 1, text[column_from..off].chars().count() + 1)
+    }
+}
+
 impl fmt::Display for ParseError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(
@@ -252,6 +293,23 @@ mod tests {
         assert_eq!(line_col(t, 5), (2, 2));
         assert_eq!(line_col(t, 7), (3, 1));
         assert_eq!(line_col(t, 10), (4, 2));
+    }
+
+    #[test]
+    fn line_index_agrees_with_line_col_everywhere() {
+        for t in [
+            "ab\r\ncd\ne\rfg",
+            "\r\n\r\n\n\r\r",
+            "",
+            "x",
+            "é\rü\r\nß\n\n€x",
+            "#VRML V2.0 utf8\r\nShape { }\r",
+        ] {
+            let index = LineIndex::new(t);
+            for off in 0..=t.len() + 2 {
+                assert_eq!(index.line_col(t, off), line_col(t, off), "{t:?} at {off}");
+            }
+        }
     }
 
     #[test]

@@ -9,7 +9,7 @@ use pest::iterators::Pair;
 use crate::Limits;
 use crate::catalogue::{self, NodeSpec};
 use crate::document::*;
-use crate::error::{ErrorKind, ParseError, Warning, escape_bounded, quote};
+use crate::error::{ErrorKind, LineIndex, ParseError, Warning, escape_bounded, quote};
 use crate::types::{Access, FieldType, FieldValue, NumKind, Scalar};
 
 #[derive(pest_derive::Parser)]
@@ -472,6 +472,8 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         mpeg4_face_nodes: limits.mpeg4_face_nodes,
         lenient,
         warnings,
+        warnings_left_out: 0,
+        lines: Default::default(),
         omit: Default::default(),
         open: Vec::new(),
         holes: &holes,
@@ -500,6 +502,21 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
             "a value here",
             found_at(&text, first - 1),
         ));
+    }
+    if b.warnings_left_out > 0 {
+        let w = Warning {
+            file: file.to_string(),
+            line: 0,
+            column: 0,
+            offset: text.len(),
+            kind: ErrorKind::Syntax,
+            message: format!(
+                "{} more warnings not kept (at most {MAX_WARNINGS} are)",
+                b.warnings_left_out
+            ),
+        };
+        let (line, column) = b.line_col(w.offset);
+        b.warnings.push(Warning { line, column, ..w });
     }
     let Builder {
         nodes,
@@ -638,6 +655,9 @@ struct Scope {
     imported: Vec<String>,
 }
 
+/// The most warnings one parse keeps; the rest are counted in a last warning.
+const MAX_WARNINGS: usize = 10_000;
+
 struct Builder<'t> {
     text: &'t str,
     file: &'t str,
@@ -658,6 +678,10 @@ struct Builder<'t> {
     /// [`crate::Mode::Lenient`]: recoverable problems become warnings.
     lenient: bool,
     warnings: Vec<Warning>,
+    /// Warnings not kept beyond [`MAX_WARNINGS`]: counted, and said in one last warning.
+    warnings_left_out: usize,
+    /// Line starts of `text`, made at the first error or warning.
+    lines: std::cell::OnceCell<LineIndex>,
     /// Start offsets of node statements left out of the scene (a node in a wrong role).
     omit: std::collections::HashSet<usize>,
     /// The nodes whose bodies are being read, outermost first, each with whether
@@ -693,7 +717,32 @@ impl<'t> Builder<'t> {
         expected: impl Into<String>,
         found: impl Into<String>,
     ) -> ParseError {
-        ParseError::at(self.text, self.file, offset, kind, expected, found)
+        let (line, column) = self.line_col(offset);
+        ParseError {
+            file: self.file.to_string(),
+            line,
+            column,
+            offset,
+            kind,
+            found: found.into(),
+            expected: expected.into(),
+        }
+    }
+
+    /// 1-based line and column of `offset`, as [`crate::error::line_col`] gives them.
+    fn line_col(&self, offset: usize) -> (usize, usize) {
+        self.lines
+            .get_or_init(|| LineIndex::new(self.text))
+            .line_col(self.text, offset)
+    }
+
+    /// Keeps a warning, up to [`MAX_WARNINGS`] of them: a hostile file can have one per field.
+    fn warn(&mut self, w: Warning) {
+        if self.warnings.len() < MAX_WARNINGS {
+            self.warnings.push(w);
+        } else {
+            self.warnings_left_out += 1;
+        }
     }
 
     fn found(&self, offset: usize) -> String {
@@ -706,7 +755,7 @@ impl<'t> Builder<'t> {
         if !self.lenient {
             return Err(e);
         }
-        self.warnings.push(Warning {
+        self.warn(Warning {
             file: e.file,
             line: e.line,
             column: e.column,
@@ -719,8 +768,15 @@ impl<'t> Builder<'t> {
 
     /// A lenient-mode note about something read and kept (an X3D node type in a VRML97 file).
     fn note(&mut self, offset: usize, kind: ErrorKind, message: String) {
-        self.warnings
-            .push(Warning::at(self.text, self.file, offset, kind, message));
+        let (line, column) = self.line_col(offset);
+        self.warn(Warning {
+            file: self.file.to_string(),
+            line,
+            column,
+            offset,
+            kind,
+            message,
+        });
     }
 
     fn scope(&mut self) -> &mut Scope {
@@ -1122,6 +1178,10 @@ impl<'t> Builder<'t> {
                 ));
         self.open.push((id, is_script));
         let mut fields: Vec<FieldItem> = Vec::new();
+        // Every field name read so far, and the declared ones (a Script's) with their slot:
+        // looked up per field, so a node with many fields stays linear.
+        let mut names: std::collections::HashSet<String> = Default::default();
+        let mut declared: HashMap<String, Slot> = HashMap::new();
         let mut body: Vec<BodyEntry> = Vec::new();
         let mut prev_end = self.pe(&tp);
         for item in it {
@@ -1162,7 +1222,7 @@ impl<'t> Builder<'t> {
                             prev_end: brace_end(self.text, prev_end),
                         },
                     )?;
-                    if fields.iter().any(|f| f.name == decl.name)
+                    if names.contains(&decl.name)
                         || class_slot(&class, &self.protos, &decl.name).is_some()
                     {
                         let e = self.err(
@@ -1175,11 +1235,19 @@ impl<'t> Builder<'t> {
                         dropped = true;
                     }
                     decl.dropped |= dropped;
+                    names.insert(decl.name.clone());
+                    if decl.declared {
+                        declared.entry(decl.name.clone()).or_insert(Slot {
+                            access: decl.access,
+                            ty: decl.ty,
+                        });
+                    }
                     body.push(BodyEntry::Field(fields.len()));
                     fields.push(decl);
                 }
                 Rule::field_item => {
-                    let f = self.field_item(item, &class, &fields)?;
+                    let f = self.field_item(item, &class, &declared)?;
+                    names.insert(f.name.clone());
                     body.push(BodyEntry::Field(fields.len()));
                     fields.push(f);
                 }
@@ -1196,6 +1264,25 @@ impl<'t> Builder<'t> {
 
     /// What the node type (or an earlier Script declaration) says about `name`.
     fn slot(&self, class: &NodeClass, decls: &[FieldItem], name: &str) -> Option<Slot> {
+        let declared = |name: &str| {
+            decls
+                .iter()
+                .find(|d| d.declared && d.name == name)
+                .map(|d| Slot {
+                    access: d.access,
+                    ty: d.ty,
+                })
+        };
+        self.slot_with(class, &declared, name)
+    }
+
+    /// [`Self::slot`] with the declared fields looked up by `declared`.
+    fn slot_with(
+        &self,
+        class: &NodeClass,
+        declared: &dyn Fn(&str) -> Option<Slot>,
+        name: &str,
+    ) -> Option<Slot> {
         let direct = |name: &str| {
             let v3 = match class {
                 NodeClass::Standard(spec) if self.x3d_v3 => catalogue::x3d3_field(spec.name, name),
@@ -1206,15 +1293,7 @@ impl<'t> Builder<'t> {
                 ty: f.ty,
             })
             .or_else(|| class_slot(class, &self.protos, name))
-            .or_else(|| {
-                decls
-                    .iter()
-                    .find(|d| d.declared && d.name == name)
-                    .map(|d| Slot {
-                        access: d.access,
-                        ty: d.ty,
-                    })
-            })
+            .or_else(|| declared(name))
         };
         if let Some(s) = direct(name) {
             return Some(s);
@@ -1243,7 +1322,7 @@ impl<'t> Builder<'t> {
         &mut self,
         p: Pair<'t, Rule>,
         class: &NodeClass,
-        decls: &[FieldItem],
+        declared: &HashMap<String, Slot>,
     ) -> R<FieldItem> {
         let span = self.span_of(&p);
         let mut it = p.into_inner();
@@ -1251,7 +1330,7 @@ impl<'t> Builder<'t> {
         let name = name_p.as_str().to_string();
         let name_span = self.span_of(&name_p);
         let vp = it.next().expect("grammar: field value or IS");
-        let slot = match self.slot(class, decls, &name) {
+        let slot = match self.slot_with(class, &|n| declared.get(n).copied(), &name) {
             Some(s) => Some(s),
             None if matches!(class, NodeClass::Unknown) => None,
             None => {

@@ -547,3 +547,38 @@ fn a_node_used_inside_itself_is_a_cycle_refused_or_left_out() {
             .any(|(_, v)| matches!(v, FieldValue::SFNode(Some(n)) if *n == script))
     );
 }
+
+#[test]
+fn many_warnings_are_kept_up_to_a_bound_and_the_rest_counted() {
+    // One warning per unknown field: a hostile file can have a million. The first 10,000 are
+    // kept with their line and column, the rest are counted in one last warning.
+    let n = 12_000;
+    let fields: String = (0..n).map(|i| format!("  unknown{i} 1\n")).collect();
+    let text = format!("#VRML V2.0 utf8\nTransform {{\n{fields}}}\n");
+    let doc = lenient(&text);
+    assert_eq!(doc.warnings().len(), 10_001);
+    let first = &doc.warnings()[0];
+    assert_eq!((first.line, first.column), (3, 3), "{first}");
+    assert!(first.message.contains("unknown0"), "{first}");
+    let kept_last = &doc.warnings()[9_999];
+    assert_eq!(
+        (kept_last.line, kept_last.column),
+        (3 + 9_999, 3),
+        "{kept_last}"
+    );
+    let summary = doc.warnings().last().unwrap();
+    assert!(
+        summary.message.contains("2000 more warnings not kept"),
+        "{summary}"
+    );
+    // The document still holds every field, written back byte for byte.
+    assert_eq!(doc.write_lossless(), text);
+}
+
+#[test]
+fn a_script_declaration_after_a_field_of_the_same_name_is_refused() {
+    // The duplicate check looks at every field read so far, declared or given.
+    let text = "#VRML V2.0 utf8\nScript {\n  url \"x.js\"\n  field SFInt32 url 1\n}\n";
+    let e = parse_string(text.to_string(), "d.wrl", &Limits::default()).unwrap_err();
+    assert!(e.to_string().contains("d.wrl:4:"), "{e}");
+}
