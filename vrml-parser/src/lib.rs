@@ -158,9 +158,10 @@ pub struct Limits {
     pub max_decompressed: usize,
     /// Deepest nesting of `{` and `[` (together). Default 256.
     pub max_depth: usize,
-    /// Most node elements one X3D XML file may hold (and 4x as many elements of any kind, plus
-    /// 1,024: ROUTEs, fields, comments), counted before its tree is built, so a file of
-    /// millions of empty elements is refused at the first one past the bound. Default 2^18.
+    /// Most nodes one file may hold, counted before the file is parsed, so a file of millions
+    /// of empty nodes is refused at the first one past the bound: in the classic encoding the
+    /// node bodies (each `{`, a PROTO's body included), in X3D XML the node elements (and 4x as
+    /// many elements of any kind, plus 1,024: ROUTEs, fields, comments). Default 2^18.
     pub max_nodes: usize,
     /// Most nodes [`Document::scene`] may create when expanding PROTOs. Default 10 million.
     pub max_scene_nodes: usize,

@@ -168,9 +168,12 @@ impl Holes {
     }
 }
 
-/// One pass over the bytes before pest runs: refuses nesting deeper than the limit (pest's
-/// recursion follows the nesting) and finds the large number arrays to cut out.
-fn prescan(text: &str, file: &str, limit: usize) -> R<Holes> {
+/// One pass over the bytes before pest runs: refuses nesting deeper than `limits.max_depth`
+/// (pest's recursion follows the nesting) and more node bodies than `limits.max_nodes` (pest's
+/// tokens and the document's nodes follow their count: 3 million empty `Group {}` took 13 s
+/// and 1.1 GB), and finds the large number arrays to cut out.
+fn prescan(text: &str, file: &str, limits: &Limits) -> R<Holes> {
+    let limit = limits.max_depth;
     static SPECIAL: [bool; 256] = {
         let mut t = [false; 256];
         t[b'{' as usize] = true;
@@ -188,6 +191,8 @@ fn prescan(text: &str, file: &str, limit: usize) -> R<Holes> {
     // The header line is a comment to this scan.
     let mut i = 0;
     let mut depth = 0usize;
+    // Every node has one body in braces (a PROTO's body is counted too: a bound, not a census).
+    let mut bodies = 0usize;
     while i < n {
         let c = b[i];
         if !SPECIAL[c as usize] {
@@ -196,6 +201,22 @@ fn prescan(text: &str, file: &str, limit: usize) -> R<Holes> {
         }
         match c {
             b'{' | b'[' => {
+                if c == b'{' {
+                    bodies += 1;
+                    if bodies > limits.max_nodes {
+                        return Err(ParseError::at(
+                            text,
+                            file,
+                            i,
+                            ErrorKind::TooDeep,
+                            format!(
+                                "at most {} node bodies ('{{') in one file (Limits::max_nodes)",
+                                limits.max_nodes
+                            ),
+                            format!("node body {bodies}"),
+                        ));
+                    }
+                }
                 depth += 1;
                 if depth > limit {
                     return Err(ParseError::at(
@@ -433,7 +454,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         }
         None => text,
     };
-    let holes = prescan(&text, file, limits.max_depth)?;
+    let holes = prescan(&text, file, limits)?;
     let cut_text;
     let pest_input: &str = if holes.list.is_empty() {
         &text

@@ -266,3 +266,49 @@ fn node_fields_hold_nodes_of_their_role() {
     // Script and PROTO fields hold any node.
     parse("#VRML V2.0 utf8\nScript { field SFNode n Material { } }\nPROTO Q [ field MFNode k [ Box { } ] ] { Group { } }\n", "ok.wrl").unwrap();
 }
+
+/// A classic file of millions of empty nodes is refused at the first node body past
+/// `Limits::max_nodes`, before pest runs (3 million `Group {}` took 13 s and 1.1 GB).
+#[test]
+fn a_file_of_more_node_bodies_than_the_node_budget_is_refused_at_the_first_past_it() {
+    let budget = Limits::default().max_nodes;
+    assert_eq!(budget, 1 << 18);
+    let text = format!("#VRML V2.0 utf8\n{}", "Group {}\n".repeat(budget + 1));
+    let e = err(&text);
+    assert_eq!(e.kind, ErrorKind::TooDeep, "{e}");
+    assert_eq!(
+        e.to_string(),
+        format!(
+            "t.wrl:{}:7: expected at most 262144 node bodies ('{{') in one file (Limits::max_nodes), found node body 262145",
+            1 + budget + 1
+        )
+    );
+    // At the budget exactly, the file loads.
+    let text = format!("#VRML V2.0 utf8\n{}", "Group {}\n".repeat(budget));
+    assert_eq!(parse(&text, "t.wrl").unwrap().node_count(), budget);
+}
+
+#[test]
+fn the_node_budget_does_not_count_braces_in_strings_or_comments() {
+    let two = Limits {
+        max_nodes: 2,
+        ..Limits::default()
+    };
+    let text = "#VRML V2.0 utf8\n# {{{{ not nodes\nWorldInfo { info [ \"{{{{\" ] }\nGroup { }\n";
+    let doc = parse_bytes(text.as_bytes(), "t.wrl", &two).unwrap();
+    assert_eq!(doc.node_count(), 2);
+    let three = format!("{text}Group {{ }}\n");
+    match parse_bytes(three.as_bytes(), "t.wrl", &two) {
+        Err(vrml_parser::Error::Parse(e)) => {
+            assert_eq!(
+                (e.kind, e.line, e.column),
+                (ErrorKind::TooDeep, 5, 7),
+                "{e}"
+            );
+        }
+        other => panic!(
+            "not refused by the node budget: {:?}",
+            other.map(|d| d.node_count())
+        ),
+    }
+}
