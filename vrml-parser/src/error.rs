@@ -61,7 +61,18 @@ impl ParseError {
         expected: impl Into<String>,
         found: impl Into<String>,
     ) -> ParseError {
-        let (line, column) = line_col(text, offset);
+        Self::at_position(file, offset, line_col(text, offset), kind, expected, found)
+    }
+
+    /// Makes an error at byte `offset` whose 1-based line and column are known already.
+    pub(crate) fn at_position(
+        file: &str,
+        offset: usize,
+        (line, column): (usize, usize),
+        kind: ErrorKind,
+        expected: impl Into<String>,
+        found: impl Into<String>,
+    ) -> ParseError {
         ParseError {
             file: file.to_string(),
             line,

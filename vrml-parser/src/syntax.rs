@@ -738,16 +738,14 @@ impl<'t> Builder<'t> {
         expected: impl Into<String>,
         found: impl Into<String>,
     ) -> ParseError {
-        let (line, column) = self.line_col(offset);
-        ParseError {
-            file: self.file.to_string(),
-            line,
-            column,
+        ParseError::at_position(
+            self.file,
             offset,
+            self.line_col(offset),
             kind,
-            found: found.into(),
-            expected: expected.into(),
-        }
+            expected,
+            found,
+        )
     }
 
     /// 1-based line and column of `offset`, as [`crate::error::line_col`] gives them.
