@@ -143,7 +143,7 @@ async fn connection(mut tcp: TcpStream, shared: Arc<Shared>, app: Router, slot: 
         let _ = hyper::server::conn::http1::Builder::new()
             .keep_alive(false)
             // The head was bounded at the edge already.
-            .max_buf_size(limits.max_head_bytes.max(8192) * 2)
+            .max_buf_size(limits.max_head_bytes.max(8192).saturating_mul(2))
             .serve_connection(TokioIo::new(io), service)
             .with_upgrades()
             .await;
