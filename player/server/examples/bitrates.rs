@@ -10,7 +10,12 @@
 //! - `POST /say` sentences through the espeak plugin, with and without
 //!   blinks and head motion, as Opus and as WAV (the plugin is found on
 //!   `FACEKIT_PLUGIN_PATH`: `cargo build --release -p fap-espeak --lib`
-//!   and point it at `target/release`).
+//!   and point it at `target/release`);
+//! - the same sentences' frames, pulled from the plugin once, coded as the
+//!   server codes a stream under each FBA setting (as given,
+//!   `stable_selects`, `skip_within` 0 and 1, a longer intra period), with
+//!   the face a linearly interpolating player shows against the stream
+//!   coded as given.
 //!
 //! ```sh
 //! cargo build --release -p fap-espeak --lib
@@ -23,8 +28,12 @@ use std::net::{SocketAddr, TcpStream};
 use std::path::PathBuf;
 use std::time::Duration;
 
-use facekit_server::stream::{TAG_AUDIO, TAG_END, TAG_FBA, TAG_META, TAG_OPUS, split_records};
+use facekit_server::stream::{
+    Format, StreamOptions, TAG_AUDIO, TAG_END, TAG_FBA, TAG_META, TAG_OPUS, pump, record,
+    split_records,
+};
 use facekit_server::{Config, Server};
+use fap_source::{FapSource, Pull, StreamInfo};
 
 /// What one stream sent, by kind, in bytes on the wire (record heads in).
 #[derive(Default)]
@@ -34,6 +43,11 @@ struct Wire {
     all: usize,
     audio_kind: String,
     frames: u64,
+    /// Frames in the bitstream (the ones a player shows exactly, or within
+    /// the tolerance asked, left out).
+    sent: u64,
+    /// The frames decoded.
+    decoded: Vec<mpeg4_fap::FapFrame>,
     duration_s: f64,
     sound_s: f64,
     /// FAPs a frame carries, the most of any frame (2: visemes and
@@ -106,6 +120,7 @@ fn measure(records: &[u8], what: &str) -> Wire {
             TAG_END => {
                 let e: serde_json::Value = serde_json::from_slice(p).unwrap();
                 w.frames = e["frames"].as_u64().unwrap_or(0);
+                w.sent = e["frames_sent"].as_u64().unwrap_or(0);
                 w.duration_s = e["duration_s"].as_f64().unwrap_or(0.0);
             }
             t => panic!("{what}: record {}", t as char),
@@ -115,12 +130,74 @@ fn measure(records: &[u8], what: &str) -> Wire {
         w.sound_s = (wav_payload - 44) as f64 / pcm_rate;
     }
     let frames = fap_codec::fba::decode(&fba).expect("the FBA decodes");
+    assert_eq!(
+        frames.len() as u64,
+        w.sent,
+        "{what}: frames decoded and sent"
+    );
     w.faps = frames
         .iter()
         .map(|f| f.mask.iter().count())
         .max()
         .unwrap_or(0);
+    w.decoded = frames;
     w
+}
+
+/// What a player shows of frame `f`: the weight of each viseme (63rds)
+/// and expression (63rds), then every low-level FAP (FAPU).
+fn face(f: &mpeg4_fap::FapFrame) -> Vec<f64> {
+    let mut out = vec![0.0; 15 + 7 + 66];
+    let v = &f.viseme;
+    let b = f64::from(v.blend.min(63));
+    out[usize::from(v.select1.min(14))] += b;
+    out[usize::from(v.select2.min(14))] += 63.0 - b;
+    let e = &f.expression;
+    out[15 + usize::from(e.select1.min(6))] += f64::from(e.intensity1.min(63));
+    out[15 + usize::from(e.select2.min(6))] += f64::from(e.intensity2.min(63));
+    for n in 3..=68 {
+        out[15 + 7 + n - 3] = f64::from(f.get(n).unwrap_or(0.0));
+    }
+    out
+}
+
+/// The face a player interpolating linearly between the frames `sent`
+/// shows at `time_us`, as facekit's timeline does (a FAP a frame leaves
+/// out holds its value: these streams keep one mask).
+fn shown(sent: &[mpeg4_fap::FapFrame], time_us: i64) -> Vec<f64> {
+    let after = sent.partition_point(|f| f.time_us < time_us);
+    match (after.checked_sub(1).map(|b| &sent[b]), sent.get(after)) {
+        (_, Some(a)) if a.time_us == time_us => face(a),
+        (Some(b), Some(a)) => {
+            let t = (time_us - b.time_us) as f64 / (a.time_us - b.time_us) as f64;
+            let (fb, fa) = (face(b), face(a));
+            fb.iter()
+                .zip(&fa)
+                .map(|(x, y)| x * (1.0 - t) + y * t)
+                .collect()
+        }
+        (Some(b), None) => face(b),
+        (None, Some(a)) => face(a),
+        (None, None) => vec![0.0; 15 + 7 + 66],
+    }
+}
+
+/// The largest difference between what `sent` shows and what `given` (the
+/// stream coded with every frame, as given) shows at each of its frames:
+/// viseme and expression weights in 63rds, low-level FAPs in FAPU.
+fn face_error(given: &[mpeg4_fap::FapFrame], sent: &[mpeg4_fap::FapFrame]) -> (f64, f64) {
+    let (mut weights, mut low) = (0.0f64, 0.0f64);
+    for g in given {
+        let (want, got) = (face(g), shown(sent, g.time_us));
+        for (k, (a, b)) in want.iter().zip(&got).enumerate() {
+            if k < 22 {
+                weights = weights.max((a - b).abs());
+            } else {
+                low = low.max((a - b).abs());
+            }
+        }
+    }
+    (weights, low)
 }
 
 fn kbit(bytes: usize, s: f64) -> f64 {
@@ -143,8 +220,9 @@ fn row(name: &str, w: &Wire) {
         "-".into()
     };
     println!(
-        "| {name} | {} | {:.2} | {} | {:.2} | {audio} | {:.2} |",
+        "| {name} | {} | {} | {:.2} | {} | {:.2} | {audio} | {:.2} |",
         w.frames,
+        w.sent,
         w.duration_s,
         w.faps,
         kbit(w.fba, w.duration_s),
@@ -190,12 +268,7 @@ fn main() {
     std::fs::write(faces.join("espeak.fba"), fba).unwrap();
     std::fs::write(faces.join("espeak.wav"), &wav).unwrap();
 
-    let mut config = Config::new(faces.to_path_buf());
-    config.addr = "127.0.0.1:0".parse().unwrap();
-    let server = Server::bind(config).unwrap();
-    let addr = server.local_addr();
-    let stop = server.stop_handle();
-    let thread = std::thread::spawn(move || server.run().unwrap());
+    let (addr, stop, thread) = serve(faces, true, Some(0));
     let get = |path: &str| {
         let req = format!("GET {path} HTTP/1.1\r\nHost: 127.0.0.1\r\n\r\n");
         measure(&body(&exchange(addr, &req), path), path)
@@ -206,9 +279,9 @@ fn main() {
     );
     println!();
     println!(
-        "| stream | frames | s | FAPs a frame (most) | FAPs kbit/s | audio kbit/s | all kbit/s |"
+        "| stream | frames | sent | s | FAPs a frame (most) | FAPs kbit/s | audio kbit/s | all kbit/s |"
     );
-    println!("|---|---|---|---|---|---|---|");
+    println!("|---|---|---|---|---|---|---|---|");
     for name in &fap_names {
         row(name, &get(&format!("/streams/{name}")));
     }
@@ -220,7 +293,7 @@ fn main() {
         "espeak.fba + corpus espeak-ng WAV, audio=wav",
         &get("/streams/espeak.fba?audio=wav"),
     );
-    let say = |text: &str, extra: &str, audio: &str| {
+    let say = |addr: SocketAddr, text: &str, extra: &str, audio: &str| {
         let body_json = format!(r#"{{"text": "{text}", "voice": "en-us", "seed": 1{extra}}}"#);
         let req = format!(
             "POST /say?audio={audio} HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body_json}",
@@ -236,16 +309,14 @@ fn main() {
         }
         Some(measure(&body(&answer, "/say"), "/say"))
     };
-    for text in [
-        "Hello there. How are you today?",
-        "The quick brown fox jumps over the lazy dog, and then it runs far away into the woods.",
-    ] {
-        for (extra, label) in [
-            ("", "blinks, head motion"),
-            (r#", "blinks": false, "head_motion": false"#, "mouth only"),
-        ] {
+    let kinds = [
+        ("", "blinks, head motion"),
+        (r#", "blinks": false, "head_motion": false"#, "mouth only"),
+    ];
+    for text in SENTENCES {
+        for (extra, label) in kinds {
             for audio in ["opus", "wav"] {
-                if let Some(w) = say(text, extra, audio) {
+                if let Some(w) = say(addr, text, extra, audio) {
                     row(&format!("say \"{text}\" ({label}), audio={audio}"), &w);
                 }
             }
@@ -253,4 +324,137 @@ fn main() {
     }
     stop.stop();
     let _ = thread.join();
+    // The FAPs of /say under each coding the server can use, on the same
+    // frames (the plugin's, pulled once: espeak-ng's timing differs a
+    // little from one synthesis to the next), coded as the server codes a
+    // stream (`stream::pump`, the records format), and the face shown
+    // against the stream coded as given (every frame, the plugin's selects).
+    println!();
+    println!(
+        "| say | coding | frames | sent | FAPs kbit/s | weights off (63rds, most) | low-level FAPs off (FAPU, most) |"
+    );
+    println!("|---|---|---|---|---|---|---|");
+    let codings = [
+        ("as given", false, None, 25),
+        ("stable_selects", true, None, 25),
+        (
+            "stable_selects, skip_within 0 (the server's)",
+            true,
+            Some(0),
+            25,
+        ),
+        ("stable_selects, skip_within 1", true, Some(1), 25),
+        (
+            "stable_selects, skip_within 0, intra every 250",
+            true,
+            Some(0),
+            250,
+        ),
+    ];
+    for text in SENTENCES {
+        for (blinks, label) in [(true, "blinks, head motion"), (false, "mouth only")] {
+            let config = serde_json::json!({
+                "text": text, "voice": "en-us", "seed": 1, "fps": 25,
+                "blinks": blinks, "head_motion": blinks,
+            });
+            let Some(frames) = plugin_frames(&config.to_string()) else {
+                continue;
+            };
+            let mut given = None;
+            for (coding, stable_selects, skip_within, intra_period) in codings {
+                let options = StreamOptions {
+                    intra_period,
+                    stable_selects,
+                    skip_within,
+                    ..StreamOptions::default()
+                };
+                let mut source = Replay(frames.clone().into_iter());
+                let mut records = Vec::new();
+                pump(
+                    &mut source,
+                    None,
+                    Format::Records,
+                    &options,
+                    &mut |tag, bytes| {
+                        records.extend(record(tag, bytes));
+                        Ok(())
+                    },
+                )
+                .expect("the frames code");
+                let w = measure(&records, text);
+                let given = given.get_or_insert_with(|| w.decoded.clone());
+                let (weights, low) = face_error(given, &w.decoded);
+                println!(
+                    "| \"{text}\" ({label}) | {coding} | {} | {} | {:.3} | {weights:.1} | {low:.1} |",
+                    w.frames,
+                    w.sent,
+                    kbit(w.fba, w.duration_s),
+                );
+            }
+        }
+    }
+}
+
+/// The frames of the espeak plugin for `config`, or `None` (said why)
+/// when it does not load.
+fn plugin_frames(config: &str) -> Option<Vec<mpeg4_fap::FapFrame>> {
+    let mut source = match fap_plugin_host::load(facekit_server::SAY_PLUGIN, config) {
+        Ok(s) => s,
+        Err(e) => {
+            eprintln!("the espeak plugin: {e} (build fap-espeak and set FACEKIT_PLUGIN_PATH)");
+            return None;
+        }
+    };
+    let mut frames = Vec::new();
+    loop {
+        match source.pull().expect("the plugin's frames") {
+            Pull::Frame(f) => frames.push(f),
+            Pull::Pending => std::thread::sleep(Duration::from_millis(2)),
+            Pull::End => return Some(frames),
+        }
+    }
+}
+
+/// Frames pulled once, played again at 25 fps.
+struct Replay(std::vec::IntoIter<mpeg4_fap::FapFrame>);
+
+impl FapSource for Replay {
+    fn info(&self) -> StreamInfo {
+        StreamInfo {
+            fps_num: 25,
+            fps_den: 1,
+            duration_us: None,
+        }
+    }
+    fn pull(&mut self) -> Result<Pull, fap_source::SourceError> {
+        Ok(self.0.next().map_or(Pull::End, Pull::Frame))
+    }
+}
+
+const SENTENCES: [&str; 3] = [
+    "Hello there. How are you today?",
+    "The quick brown fox jumps over the lazy dog, and then it runs far away into the woods.",
+    "He was not an ill disposed young man, unless to be rather cold hearted.",
+];
+
+/// A server of `faces` on a free loopback port, coding its FBA with
+/// `stable_selects` and `skip_within`.
+fn serve(
+    faces: &std::path::Path,
+    stable_selects: bool,
+    skip_within: Option<u8>,
+) -> (
+    SocketAddr,
+    facekit_server::StopHandle,
+    std::thread::JoinHandle<()>,
+) {
+    let mut config = Config::new(faces.to_path_buf());
+    config.addr = "127.0.0.1:0".parse().unwrap();
+    config.stable_selects = stable_selects;
+    config.skip_within = skip_within;
+    let server = Server::bind(config).unwrap();
+    let addr = server.local_addr();
+    let stop = server.stop_handle();
+    let thread = std::thread::spawn(move || server.run().unwrap());
+    (addr, stop, thread)
 }

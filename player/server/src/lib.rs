@@ -133,11 +133,20 @@ pub struct Config {
     /// An intra frame at least every this many frames in `/say` and
     /// `/streams` (what a player lags behind the producer).
     pub intra_period: u32,
+    /// FAP 1 and 2 coded in the equivalent form nearest the frame before
+    /// ([`stream::StreamOptions::stable_selects`]; the face is the same).
+    pub stable_selects: bool,
+    /// Frames a player interpolating linearly shows within this many
+    /// quantiser steps are left out of the bitstream
+    /// ([`stream::StreamOptions::skip_within`]; `Some(0)`: those it shows
+    /// exactly, `None`: every frame sent).
+    pub skip_within: Option<u8>,
 }
 
 impl Config {
     /// Serves `folder` on 127.0.0.1 at port 8480 with the default limits,
-    /// no page, `/live` allowing the espeak plugin.
+    /// no page, `/live` allowing the espeak plugin, the FBA coded with
+    /// stable selects and the frames a player shows exactly left out.
     pub fn new(folder: PathBuf) -> Config {
         Config {
             folder,
@@ -146,6 +155,8 @@ impl Config {
             limits: Limits::default(),
             live_plugins: vec![SAY_PLUGIN.to_string()],
             intra_period: 25,
+            stable_selects: true,
+            skip_within: Some(0),
         }
     }
 }

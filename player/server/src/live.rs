@@ -120,6 +120,7 @@ async fn session(mut socket: WebSocket, name: String, shared: Arc<Shared>, slot:
     let (tx, mut rx) = mpsc::channel::<Bytes>(LIVE_PIECES);
     let max = Duration::from_secs(limits.max_live_seconds);
     let folder = shared.folder.clone();
+    let (stable_selects, skip_within) = (shared.config.stable_selects, shared.config.skip_within);
     tokio::task::spawn_blocking(move || {
         let _slot = slot;
         let give = |record: Bytes| {
@@ -145,6 +146,8 @@ async fn session(mut socket: WebSocket, name: String, shared: Arc<Shared>, slot:
             intra_period: LIVE_INTRA_PERIOD,
             paced: true,
             max_frames: u64::MAX,
+            stable_selects,
+            skip_within,
             ..StreamOptions::default()
         };
         let started = Instant::now();

@@ -248,6 +248,8 @@ async fn stream_answer(
         intra_period: shared.config.intra_period,
         max_frames: shared.config.limits.max_stream_frames,
         audio,
+        stable_selects: shared.config.stable_selects,
+        skip_within: shared.config.skip_within,
         ..StreamOptions::default()
     };
     let (ready_tx, ready_rx) = oneshot::channel();

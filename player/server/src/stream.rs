@@ -127,6 +127,15 @@ pub struct StreamOptions {
     /// How the sound goes out in the records format (`format=wav` sends
     /// the WAV file whatever this says).
     pub audio: AudioCoding,
+    /// [`EncoderConfig::stable_selects`]: FAP 1 and 2 in the equivalent
+    /// form nearest the frame before (the face shown is the same; the
+    /// decoded selects may name its two visemes the other way round).
+    pub stable_selects: bool,
+    /// [`EncoderConfig::skip_within`]: frames a player interpolating
+    /// linearly shows within this many quantiser steps are not sent
+    /// (`Some(0)`: only those it shows exactly). The bitstream then holds
+    /// fewer frames than the stream: the `E` record counts both.
+    pub skip_within: Option<u8>,
 }
 
 impl Default for StreamOptions {
@@ -138,6 +147,8 @@ impl Default for StreamOptions {
             max_frames: 25 * 600,
             pending_timeout: Duration::from_secs(10),
             audio: AudioCoding::Wav,
+            stable_selects: true,
+            skip_within: Some(0),
         }
     }
 }
@@ -145,8 +156,11 @@ impl Default for StreamOptions {
 /// What a stream sent.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Tally {
-    /// Frames coded.
+    /// Frames of the stream (pulled from the source).
     pub frames: u64,
+    /// Frames in the FBA bitstream, what a decoder gets: `frames` but for
+    /// those [`StreamOptions::skip_within`] left out.
+    pub frames_sent: u64,
     /// FBA bytes sent.
     pub fba_bytes: u64,
     /// Audio bytes sent: the payloads of the audio records (the whole WAV
@@ -259,7 +273,7 @@ pub fn pump(
     }
     if format == Format::Records {
         let end = serde_json::json!({
-            "frames": tally.frames, "fba_bytes": tally.fba_bytes,
+            "frames": tally.frames, "frames_sent": tally.frames_sent, "fba_bytes": tally.fba_bytes,
             "audio_bytes": tally.audio_bytes, "duration_s": tally.duration_s,
         });
         send(TAG_END, end.to_string().as_bytes())?;
@@ -279,6 +293,8 @@ fn frames(
         fap_quant: options.fap_quant,
         fps,
         intra_period: options.intra_period,
+        stable_selects: options.stable_selects,
+        skip_within: options.skip_within,
         ..EncoderConfig::default()
     })
     .map_err(|e| StreamError::Encode(e.to_string()))?;
@@ -324,8 +340,10 @@ fn frames(
             Pull::End => break,
         }
     }
-    fba.finish()
+    let coded = fba
+        .finish()
         .map_err(|e| StreamError::Encode(e.to_string()))?;
+    tally.frames_sent = tally.frames - coded.skipped_frames as u64;
     let bytes = out.take();
     if let Some(a) = audio.as_mut() {
         tally.audio_bytes += a.send_until(None, send)?;

@@ -163,7 +163,8 @@ fn a_file_stream_sends_opus_that_decodes_in_time() {
     // The WAV beside it: 2 s at 16 kHz.
     assert_eq!(o.meta["samples"], 32_000);
     assert_eq!(o.end["frames"], 60);
-    assert_eq!(fap_codec::fba::decode(&o.fba).unwrap().len(), 60);
+    let sent = fap_codec::fba::decode(&o.fba).unwrap().len();
+    assert_eq!(o.end["frames_sent"].as_u64(), Some(sent as u64));
     let wav = std::fs::read(s._dir.path().join("faces/talk.wav")).unwrap();
     assert_in_time("talk.fba", &o.sound, 16_000, &wav);
     let audio_kbit = kbit(o.audio_wire, 2.0);
@@ -240,7 +241,7 @@ fn say_sends_opus_in_time_with_the_frames_at_the_papers_rates() {
         "sound {sound_s:.3} s, frames {duration:.3} s"
     );
     let frames = fap_codec::fba::decode(&o.fba).unwrap();
-    assert_eq!(o.end["frames"].as_u64(), Some(frames.len() as u64));
+    assert_eq!(o.end["frames_sent"].as_u64(), Some(frames.len() as u64));
     let audio_kbit = kbit(o.audio_wire, sound_s);
     let fap_kbit = kbit(o.fba_wire, duration);
     let all_kbit = kbit(body.len(), duration);

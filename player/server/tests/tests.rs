@@ -9,7 +9,8 @@ use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use facekit_server::stream::{
-    TAG_AUDIO, TAG_END, TAG_FBA, TAG_META, decodable_prefix, split_records,
+    Format, StreamOptions, TAG_AUDIO, TAG_END, TAG_FBA, TAG_META, decodable_prefix, pump,
+    split_records,
 };
 use facekit_server::{Config, Limits, Server, StopHandle};
 use mpeg4_fap::{FapFrame, Viseme};
@@ -58,7 +59,44 @@ fn frames() -> Vec<FapFrame> {
         .collect()
 }
 
+/// The face a frame shows: the weight of each viseme (in 63rds, from FAP
+/// 1's selects and blend) and the low-level FAPs 3..=68 (FAPU).
+fn face(f: &FapFrame) -> ([f64; 15], [f64; 66]) {
+    let mut w = [0.0; 15];
+    let v = &f.viseme;
+    let b = f64::from(v.blend.min(63));
+    w[usize::from(v.select1.min(14))] += b;
+    w[usize::from(v.select2.min(14))] += 63.0 - b;
+    let low = std::array::from_fn(|k| f64::from(f.get(k + 3).unwrap_or(0.0)));
+    (w, low)
+}
+
+/// The face a player interpolating linearly between the frames `sent`
+/// shows at `time_us` (as facekit's timeline does).
+fn shown(sent: &[FapFrame], time_us: i64) -> ([f64; 15], [f64; 66]) {
+    let after = sent.partition_point(|f| f.time_us < time_us);
+    match (after.checked_sub(1).map(|b| &sent[b]), sent.get(after)) {
+        (_, Some(a)) if a.time_us == time_us => face(a),
+        (Some(b), Some(a)) => {
+            let t = (time_us - b.time_us) as f64 / (a.time_us - b.time_us) as f64;
+            let ((wb, lb), (wa, la)) = (face(b), face(a));
+            (
+                std::array::from_fn(|k| wb[k] * (1.0 - t) + wa[k] * t),
+                std::array::from_fn(|k| lb[k] * (1.0 - t) + la[k] * t),
+            )
+        }
+        (Some(b), None) => face(b),
+        (None, Some(a)) => face(a),
+        (None, None) => ([0.0; 15], [0.0; 66]),
+    }
+}
+
 fn start(limits: Limits) -> Running {
+    start_with(limits, 10)
+}
+
+/// [`start`] with an intra frame every `intra_period` frames.
+fn start_with(limits: Limits, intra_period: u32) -> Running {
     let dir = tempfile::tempdir().unwrap();
     let root = dir.path().join("faces");
     std::fs::create_dir_all(root.join("sub")).unwrap();
@@ -91,7 +129,7 @@ fn start(limits: Limits) -> Running {
     let mut config = Config::new(root);
     config.addr = "127.0.0.1:0".parse().unwrap();
     config.limits = limits;
-    config.intra_period = 10;
+    config.intra_period = intra_period;
     let server = Server::bind(config).unwrap();
     let addr = server.local_addr();
     let stop = server.stop_handle();
@@ -421,17 +459,39 @@ fn a_file_stream_arrives_in_groups_that_decode_as_they_come() {
     assert_eq!(end["frames"], 60);
     // 60 frames in groups of 10: the bytes came in several pieces...
     assert!(fba_records >= 5, "{fba_records} FBA records");
-    // ... every prefix at a group border decodes ...
+    // ... every prefix at a group border decodes, to the frames sent (the
+    // stream leaves out those a player interpolating shows exactly) ...
     let decoded = fap_codec::fba::decode(&fba).unwrap();
-    let want = frames();
-    assert_eq!(decoded.len(), want.len());
-    for (d, w) in decoded.iter().zip(&want) {
-        assert_eq!(d.time_us, w.time_us);
-        assert_eq!(d.viseme.select1, w.viseme.select1);
+    assert_eq!(end["frames_sent"].as_u64(), Some(decoded.len() as u64));
+    // ... and the face they show is the file's at each of its frames.
+    let file = std::fs::read(s._dir.path().join("faces/talk.fba")).unwrap();
+    let want = fap_codec::fba::decode(&file).unwrap();
+    assert_eq!(want.len(), 60);
+    assert_eq!(decoded.first().map(|f| f.time_us), Some(0));
+    assert_eq!(decoded.last().map(|f| f.time_us), Some(59 * 40_000));
+    for w in &want {
+        let (visemes, low) = shown(&decoded, w.time_us);
+        let (want_visemes, want_low) = face(w);
+        for v in 0..15 {
+            assert!(
+                (visemes[v] - want_visemes[v]).abs() < 1e-9,
+                "at {} µs viseme {v}: {} shown, {} in the file",
+                w.time_us,
+                visemes[v],
+                want_visemes[v]
+            );
+        }
+        for (fap, (a, b)) in (3..).zip(low.iter().zip(&want_low)) {
+            assert!(
+                (a - b).abs() < 1e-3,
+                "at {} µs FAP {fap}: {a} shown, {b} in the file",
+                w.time_us
+            );
+        }
     }
     let half = decodable_prefix(&fba[..fba.len() / 2]).expect("a prefix that decodes");
     let early = fap_codec::fba::decode(&half).unwrap();
-    assert!(!early.is_empty() && early.len() < want.len());
+    assert!(!early.is_empty() && early.len() < decoded.len());
     assert_eq!(early[..], decoded[..early.len()]);
     // ... and the audio is the WAV beside it, whole.
     let wav = std::fs::read(s._dir.path().join("faces/talk.wav")).unwrap();
@@ -475,11 +535,17 @@ fn say_streams_visemes_and_sound() {
     assert_eq!(&audio[0..4], b"RIFF");
     assert!(audio.len() > 44 + 22_050, "{} audio bytes", audio.len());
     let decoded = fap_codec::fba::decode(&fba).unwrap();
-    assert_eq!(end["frames"].as_u64(), Some(decoded.len() as u64));
+    assert_eq!(end["frames_sent"].as_u64(), Some(decoded.len() as u64));
+    assert!(end["frames"].as_u64().unwrap() >= decoded.len() as u64);
+    // The viseme each frame shows most (the selects may name a frame's two
+    // visemes either way round).
     let visemes: std::collections::BTreeSet<u8> = decoded
         .iter()
         .filter(|f| f.mask.contains(1))
-        .map(|f| f.viseme.select1)
+        .map(|f| {
+            let v = &f.viseme;
+            if v.blend >= 32 { v.select1 } else { v.select2 }
+        })
         .collect();
     assert!(visemes.len() >= 4, "visemes {visemes:?}");
     // Plain text works too, and the text limit holds.
@@ -490,6 +556,163 @@ fn say_streams_visemes_and_sound() {
     let (status, _) = post(s.addr, "/say", "text/plain", &long);
     assert_eq!(status, 413);
 }
+
+/// The FBA of a viseme-only `/say` for a fixed sentence, in bytes: the
+/// server codes FAP 1 with stable selects and leaves out the frames a
+/// player shows exactly, which espeak-ng's track coded as given does not
+/// fit in.
+#[test]
+fn a_mouth_only_say_fits_its_byte_bound() {
+    espeak_plugin();
+    // The server's own intra period (a group a second).
+    let s = start_with(Limits::default(), Config::new(PathBuf::new()).intra_period);
+    let (status, fba) = post(
+        s.addr,
+        "/say?format=fba",
+        "application/json",
+        r#"{"text": "Hello there. How are you today?", "voice": "en-us", "seed": 1, "blinks": false, "head_motion": false}"#,
+    );
+    assert_eq!(status, 200, "{}", String::from_utf8_lossy(&fba));
+    let frames = fap_codec::fba::decode(&fba).unwrap();
+    let last = frames.last().expect("frames").time_us;
+    facekit_test_support::note(&format!(
+        "say, mouth only: {} FBA bytes, {} frames sent to {:.2} s",
+        fba.len(),
+        frames.len(),
+        last as f64 / 1e6
+    ));
+    // 56 frames over 2.24 s.
+    assert!(
+        (2_100_000..2_400_000).contains(&last),
+        "the last frame at {last} µs"
+    );
+    assert!(
+        frames.len() < 56,
+        "{} frames sent: none left out",
+        frames.len()
+    );
+    assert!(fba.len() <= BOUND, "{} FBA bytes, over {BOUND}", fba.len());
+}
+
+/// The espeak plugin's frames for `config`, pulled to the end.
+fn plugin_frames(config: &str) -> Vec<FapFrame> {
+    use fap_source::FapSource as _;
+    let mut source = fap_plugin_host::load(facekit_server::SAY_PLUGIN, config).unwrap();
+    let mut frames = Vec::new();
+    loop {
+        match source.pull().unwrap() {
+            fap_source::Pull::Frame(f) => frames.push(f),
+            fap_source::Pull::Pending => std::thread::sleep(Duration::from_millis(2)),
+            fap_source::Pull::End => return frames,
+        }
+    }
+}
+
+/// Frames pulled once, played again at 25 fps.
+struct Replay<'a>(std::slice::Iter<'a, FapFrame>);
+
+impl fap_source::FapSource for Replay<'_> {
+    fn info(&self) -> fap_source::StreamInfo {
+        fap_source::StreamInfo {
+            fps_num: 25,
+            fps_den: 1,
+            duration_us: None,
+        }
+    }
+    fn pull(&mut self) -> Result<fap_source::Pull, fap_source::SourceError> {
+        Ok(self
+            .0
+            .next()
+            .map_or(fap_source::Pull::End, |f| fap_source::Pull::Frame(*f)))
+    }
+}
+
+/// `frames` coded as a server stream with `options`: the FBA bytes and
+/// the end record.
+fn coded(frames: &[FapFrame], options: &StreamOptions) -> (Vec<u8>, serde_json::Value) {
+    let mut fba = Vec::new();
+    let mut end = serde_json::Value::Null;
+    let mut source = Replay(frames.iter());
+    pump(
+        &mut source,
+        None,
+        Format::Records,
+        options,
+        &mut |tag, bytes| {
+            match tag {
+                TAG_FBA => fba.extend_from_slice(bytes),
+                TAG_END => end = serde_json::from_slice(bytes).unwrap(),
+                _ => {}
+            }
+            Ok(())
+        },
+    )
+    .unwrap();
+    (fba, end)
+}
+
+/// The server's FBA coding (stable selects, frames shown exactly left out)
+/// against the same frames coded as given: fewer bytes, fewer frames, the
+/// same face at every frame of the stream.
+#[test]
+fn the_servers_coding_shows_the_same_face_in_fewer_bytes() {
+    espeak_plugin();
+    for blinks in [false, true] {
+        let config = serde_json::json!({
+            "text": "The quick brown fox jumps over the lazy dog.", "voice": "en-us",
+            "seed": 2, "fps": 25, "blinks": blinks, "head_motion": blinks,
+        });
+        let frames = plugin_frames(&config.to_string());
+        let as_given = StreamOptions {
+            stable_selects: false,
+            skip_within: None,
+            ..StreamOptions::default()
+        };
+        let (given, given_end) = coded(&frames, &as_given);
+        let (ours, end) = coded(&frames, &StreamOptions::default());
+        let given = fap_codec::fba::decode(&given).unwrap();
+        let sent = fap_codec::fba::decode(&ours).unwrap();
+        facekit_test_support::note(&format!(
+            "blinks {blinks}: {} frames, FBA as given {} bytes, the server's {} bytes in {} frames",
+            frames.len(),
+            given_end["fba_bytes"],
+            end["fba_bytes"],
+            sent.len()
+        ));
+        assert_eq!(end["frames"].as_u64(), Some(frames.len() as u64));
+        assert_eq!(end["frames_sent"].as_u64(), Some(sent.len() as u64));
+        assert_eq!(given.len(), frames.len());
+        assert!(
+            end["fba_bytes"].as_u64() < given_end["fba_bytes"].as_u64(),
+            "blinks {blinks}: {} bytes, as given {}",
+            end["fba_bytes"],
+            given_end["fba_bytes"]
+        );
+        for g in &given {
+            let ((want_v, want_low), (v, low)) = (face(g), shown(&sent, g.time_us));
+            let off = v.iter().zip(&want_v).map(|(a, b)| (a - b).abs());
+            assert!(
+                off.fold(0.0, f64::max) < 1e-9,
+                "blinks {blinks}: at {} µs visemes {v:?} shown, {want_v:?} as given",
+                g.time_us
+            );
+            for (fap, (a, b)) in (3..).zip(low.iter().zip(&want_low)) {
+                assert!(
+                    (a - b).abs() < 1e-3,
+                    "blinks {blinks}: at {} µs FAP {fap}: {a} shown, {b} as given",
+                    g.time_us
+                );
+            }
+        }
+    }
+}
+
+/// What the FBA of the mouth-only "Hello there. How are you today?" may
+/// take at the server's intra period: 175 bytes measured (0.64 kbit/s;
+/// the first utterance of a process, later ones differ a little as
+/// espeak-ng's state carries over: 170 in the bitrates example), 196 for
+/// the same frames coded as given.
+const BOUND: usize = 190;
 
 #[test]
 fn live_forwards_a_plugin_over_a_websocket() {
