@@ -7,12 +7,19 @@
 //! wire next to the paper's Table 1 (audio about 13 kbit/s GSM 6.10; FAPs
 //! 0.3 kbit/s viseme-only, 2-6 kbit/s low-level).
 //!
-//! The server runs in this process (facekit-server); the espeak plugin is
-//! loaded as `facekit` loads it, so build it first:
+//! Then the limits: STREAMS `/live` sessions (paced in real time, so they
+//! hold their places for seconds) and STREAMS `POST /say` past them, each
+//! of which must be refused with 503 while the sessions last; and
+//! `max_connections` idle connections and as many again past them, each
+//! answered 503 at its accept.
+//!
+//! Bounded: at most 64 streams, 20 rounds and 600 s. The server runs in
+//! this process (facekit-server); the espeak plugin is loaded as `facekit`
+//! loads it, so build it first:
 //!
 //! ```text
 //! cargo build --release -p fap-espeak-plugin
-//! cargo run --release -p facekit-bench --bin serve_load -- [STREAMS] [ROUNDS] [opus|wav]
+//! FACEKIT_PLUGIN_PATH=target/release cargo run --release -p facekit-server --example say_load -- [STREAMS] [ROUNDS] [opus|wav]
 //! ```
 
 use std::io::{Read, Write};
@@ -33,6 +40,8 @@ const TEXTS: &[&str] = &[
 
 /// What one stream measured.
 struct Measured {
+    /// When the request went out, from the load's start.
+    started: Duration,
     first_frame: Duration,
     end: Duration,
     wire_bytes: u64,
@@ -42,7 +51,7 @@ struct Measured {
     duration_s: f64,
 }
 
-fn say(addr: SocketAddr, body: &str) -> Result<Measured> {
+fn say(addr: SocketAddr, body: &str, t0: Instant) -> Result<Measured> {
     let started = Instant::now();
     let mut s = TcpStream::connect(addr)?;
     s.set_read_timeout(Some(Duration::from_secs(120)))?;
@@ -125,10 +134,11 @@ fn say(addr: SocketAddr, body: &str) -> Result<Measured> {
     let elapsed = started.elapsed();
     let end = end.context("the stream has no end record (dropped)")?;
     let frames = fap_codec::fba::decode(&fba).context("the FBA does not decode")?;
-    let want = end["frames"].as_u64().unwrap_or(0);
-    if frames.len() as u64 != want {
-        bail!("{} frames decoded, {want} sent", frames.len());
+    let sent = end["frames_sent"].as_u64().unwrap_or(0);
+    if frames.len() as u64 != sent {
+        bail!("{} frames decoded, {sent} sent", frames.len());
     }
+    let want = end["frames"].as_u64().unwrap_or(0);
     if meta["audio"] == "opus" {
         if Some(opus_packets) != meta["packets"].as_u64() {
             bail!("{opus_packets} Opus packets came of {}", meta["packets"]);
@@ -144,6 +154,7 @@ fn say(addr: SocketAddr, body: &str) -> Result<Measured> {
         );
     }
     Ok(Measured {
+        started: started.duration_since(t0),
         // A stream shorter than two groups is decodable only at its end.
         first_frame: first_frame.unwrap_or(elapsed),
         end: elapsed,
@@ -166,6 +177,7 @@ fn run_round(
     round: usize,
     still: bool,
     audio: &'static str,
+    t0: Instant,
 ) -> Vec<Result<Measured>> {
     let handles: Vec<_> = (0..n)
         .map(|i| {
@@ -175,7 +187,7 @@ fn run_round(
                 "blinks": !still, "head_motion": !still, "audio": audio,
             })
             .to_string();
-            std::thread::spawn(move || say(addr, &body))
+            std::thread::spawn(move || say(addr, &body, t0))
         })
         .collect();
     handles
@@ -187,7 +199,26 @@ fn run_round(
         .collect()
 }
 
+/// The most streams open at one instant: intervals [request, end].
+fn held_at_once(results: &[Measured]) -> i32 {
+    let mut events: Vec<(Duration, i32)> = results
+        .iter()
+        .flat_map(|m| [(m.started, 1), (m.started + m.end, -1)])
+        .collect();
+    events.sort_by(|a, b| a.0.cmp(&b.0).then(a.1.cmp(&b.1)));
+    let (mut open, mut most) = (0, 0);
+    for (_, d) in events {
+        open += d;
+        most = most.max(open);
+    }
+    most
+}
+
 fn report(label: &str, results: &[Measured], audio_kind: &str) {
+    if results.is_empty() {
+        println!("{label}: no stream completed");
+        return;
+    }
     let mut first: Vec<f64> = results
         .iter()
         .map(|m| m.first_frame.as_secs_f64() * 1e3)
@@ -202,12 +233,18 @@ fn report(label: &str, results: &[Measured], audio_kind: &str) {
     let wire: u64 = results.iter().map(|m| m.wire_bytes).sum();
     let frames: u64 = results.iter().map(|m| m.frames).sum();
     println!(
-        "{label}: {} streams, {frames} frames, {seconds:.1} s of speech; first frame median {:.0} ms, p95 {:.0} ms; whole stream median {:.0} ms, p95 {:.0} ms",
+        "{label}: {} streams, {frames} frames, {seconds:.1} s of speech, {} held at once at most",
         results.len(),
+        held_at_once(results),
+    );
+    println!(
+        "{label}: first decodable frame p50 {:.0} ms, p95 {:.0} ms, p99 {:.0} ms; whole stream p50 {:.0} ms, p95 {:.0} ms, p99 {:.0} ms",
         percentile(&first, 0.5),
         percentile(&first, 0.95),
+        percentile(&first, 0.99),
         percentile(&end, 0.5),
         percentile(&end, 0.95),
+        percentile(&end, 0.99),
     );
     println!(
         "{label}: on the wire FAPs (FBA) {:.2} kbit/s, audio ({audio_kind}) {:.1} kbit/s, all bytes (HTTP, records) {:.1} kbit/s; the paper's Table 1: FAPs 0.3 (visemes) / 2-6 (low-level) kbit/s, audio 13 kbit/s (GSM 6.10)",
@@ -215,6 +252,45 @@ fn report(label: &str, results: &[Measured], audio_kind: &str) {
         kbit(audio),
         kbit(wire),
     );
+}
+
+/// A `/live` session of the espeak plugin, read to its end: whether it
+/// ended with its `E` record.
+fn live_session(addr: SocketAddr, text: &str) -> Result<bool> {
+    let url = format!("ws://{addr}/live?source=fap-espeak");
+    let (mut ws, _) = tungstenite::connect(url).context("a /live session")?;
+    if let tungstenite::stream::MaybeTlsStream::Plain(s) = ws.get_ref() {
+        s.set_read_timeout(Some(Duration::from_secs(60)))?;
+    }
+    let config = serde_json::json!({ "text": text });
+    ws.send(tungstenite::Message::Text(config.to_string().into()))?;
+    let mut ended = false;
+    loop {
+        match ws.read() {
+            Ok(tungstenite::Message::Binary(b)) => {
+                if b.first() == Some(&TAG_END) {
+                    ended = true;
+                }
+            }
+            Ok(tungstenite::Message::Close(_)) | Err(_) => return Ok(ended),
+            Ok(_) => {}
+        }
+    }
+}
+
+/// The status of a whole answer read off `s` (0: none came), and whether
+/// it carried `Retry-After`.
+fn status_of(mut s: TcpStream) -> (u16, bool) {
+    let _ = s.set_read_timeout(Some(Duration::from_secs(30)));
+    let mut all = Vec::new();
+    let _ = s.read_to_end(&mut all);
+    let head = String::from_utf8_lossy(&all).to_ascii_lowercase();
+    let status = head
+        .split(' ')
+        .nth(1)
+        .and_then(|c| c.parse().ok())
+        .unwrap_or(0);
+    (status, head.contains("\r\nretry-after: 1\r\n"))
 }
 
 fn main() -> Result<()> {
@@ -234,11 +310,15 @@ fn main() -> Result<()> {
     let mut config = facekit_server::Config::new(dir.clone());
     config.addr = "127.0.0.1:0".parse()?;
     config.limits.max_streams = n;
+    // Room for the streams and the limit checks' own connections.
+    let max_connections = n + 8;
+    config.limits.max_connections = max_connections;
     let server = facekit_server::Server::bind(config)?;
     let addr = server.local_addr();
     let stop = server.stop_handle();
     let thread = std::thread::spawn(move || server.run());
-    println!("serve_load: {n} concurrent POST /say streams x {rounds} rounds on {addr}");
+    println!("say_load: {n} concurrent POST /say streams x {rounds} rounds on {addr}");
+    let t0 = Instant::now();
     let deadline = Instant::now() + Duration::from_secs(600);
     for (label, still) in [("say", false), ("say, mouth only", true)] {
         let mut ok = Vec::new();
@@ -248,7 +328,7 @@ fn main() -> Result<()> {
                 println!("{label}: stopped at the time bound after {round} rounds");
                 break;
             }
-            for r in run_round(addr, n, round, still, audio) {
+            for r in run_round(addr, n, round, still, audio, t0) {
                 match r {
                     Ok(m) => ok.push(m),
                     Err(e) => failed.push(e.to_string()),
@@ -263,28 +343,67 @@ fn main() -> Result<()> {
         report(label, &ok, kind);
         println!("{label}: dropped or failed: {} {failed:?}", failed.len());
     }
-    // One stream past the limit while N are held is refused with 503.
-    let held: Vec<_> = (0..n)
+    // Streams past the limit: N /live sessions hold every place (paced in
+    // real time, about 4 s each), and N POST /say past them are refused.
+    let lives: Vec<_> = (0..n)
         .map(|i| {
-            let body = serde_json::json!({ "text": TEXTS[i % TEXTS.len()].repeat(3) }).to_string();
-            std::thread::spawn(move || say(addr, &body))
+            let text = TEXTS[i % TEXTS.len()];
+            std::thread::spawn(move || live_session(addr, text))
         })
         .collect();
-    std::thread::sleep(Duration::from_millis(50));
-    let extra = say(addr, r#"{"text": "one more"}"#);
-    let held_ok = held
+    // Until every session holds its place (a session takes it before its
+    // upgrade is answered).
+    let held_from = Instant::now();
+    let refused_by = |body: &str| -> Result<(u16, bool)> {
+        let mut s = TcpStream::connect(addr)?;
+        write!(
+            s,
+            "POST /say HTTP/1.1\r\nHost: 127.0.0.1\r\nContent-Type: application/json\r\nContent-Length: {}\r\n\r\n{body}",
+            body.len()
+        )?;
+        Ok(status_of(s))
+    };
+    std::thread::sleep(Duration::from_millis(500));
+    let extra: Vec<(u16, bool)> = (0..n)
+        .map(|_| refused_by(r#"{"text": "one more"}"#).unwrap_or((0, false)))
+        .collect();
+    let refused_streams = extra.iter().filter(|(s, r)| *s == 503 && *r).count();
+    let asked_in = held_from.elapsed();
+    let lives_ended = lives
         .into_iter()
-        .map(|h| h.join().map(|r| r.is_ok()).unwrap_or(false))
+        .map(|h| h.join().map(|r| r.unwrap_or(false)).unwrap_or(false))
         .filter(|ok| *ok)
         .count();
+    let after = say(addr, r#"{"text": "And now?"}"#, t0).is_ok();
     println!(
-        "limit: stream {} while {n} were held: {}; the held ones completed: {held_ok}/{n}",
-        n + 1,
-        match &extra {
-            Err(e) => format!("refused ({e})"),
-            Ok(_) => "served (the others had ended already)".into(),
-        }
+        "limit: {n} /live sessions held, {n} POST /say past them (the last answered {:.2} s after the sessions opened): {refused_streams} answered 503 with Retry-After (statuses {:?}); the sessions ended with E: {lives_ended}/{n}; a /say after them: {}",
+        asked_in.as_secs_f64(),
+        extra.iter().map(|e| e.0).collect::<Vec<_>>(),
+        if after { "served" } else { "FAILED" }
     );
+    // Connections past the limit: max_connections idle ones (no request
+    // yet: each holds its place until its head deadline), then as many
+    // again, each answered 503 at its accept.
+    let idle: Vec<TcpStream> = (0..max_connections)
+        .filter_map(|_| TcpStream::connect(addr).ok())
+        .collect();
+    std::thread::sleep(Duration::from_millis(200));
+    let past: Vec<_> = (0..max_connections)
+        .filter_map(|_| TcpStream::connect(addr).ok())
+        .map(|s| std::thread::spawn(move || status_of(s)))
+        .collect();
+    let past: Vec<(u16, bool)> = past
+        .into_iter()
+        .map(|h| h.join().unwrap_or((0, false)))
+        .collect();
+    let refused_connections = past.iter().filter(|(s, r)| *s == 503 && *r).count();
+    println!(
+        "limit: {} idle connections held, {} past them: {refused_connections} answered 503 with Retry-After, {} otherwise",
+        idle.len(),
+        past.len(),
+        past.len() - refused_connections
+    );
+    drop(idle);
     stop.stop();
     let _ = thread.join();
     let _ = std::fs::remove_dir_all(&dir);
