@@ -81,6 +81,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     // The projection path alone, as for two differently shaped faces.
     let options = CloneOptions {
         surface_where_faces_coincide: false,
+        ..CloneOptions::default()
     };
     let projected = fat_cloning::clone_face_with(&source, &target, &options)?;
     let rows = measure::accuracy(&source, &projected.model, &origins, factor)?;

@@ -7,6 +7,7 @@ use fat::{FaceAnimationTable, FaceModel, FeaturePoint, MeshTable, TransformRole,
 use glam::{Mat3, Vec2, Vec3};
 
 use crate::error::{CloneError, Which};
+use crate::smooth;
 use crate::space::{Layer, Line, Prepared, Side, across, transform_worlds};
 use crate::surface::{Hit, Surface};
 use crate::tri::Tri;
@@ -81,7 +82,8 @@ struct Layered {
 impl Layered {
     /// The source vertices and weights a target vertex takes its motion
     /// from: at `p` in the alignment space, on side `side`; `norm` is its
-    /// aligned position in the normalised space.
+    /// aligned position in the normalised space. Returns the share of the
+    /// weights that comes from the source's surface (0 to 1).
     fn weights(
         &self,
         flat: &Flat,
@@ -90,10 +92,10 @@ impl Layered {
         norm: Vec3,
         scratch: &mut Vec<(usize, f32)>,
         out: &mut Vec<(u32, f32)>,
-    ) {
+    ) -> f32 {
         if !flat.coincide {
             self.weights_2d(p, side, norm, scratch, out);
-            return;
+            return 0.0;
         }
         // Where the faces coincide (the same face remeshed, or very alike)
         // the nearest point of the source's own surface is the same place
@@ -106,7 +108,7 @@ impl Layered {
         // NEAR_SURFACE from the surface: no switch tears neighbours apart.
         let Some(hit) = self.nearest_on_side(flat, side, norm) else {
             self.weights_2d(p, side, norm, scratch, out);
-            return;
+            return 0.0;
         };
         let inner = 0.2 * NEAR_SURFACE;
         let k = ((NEAR_SURFACE - hit.distance) / (NEAR_SURFACE - inner)).clamp(0.0, 1.0);
@@ -116,7 +118,7 @@ impl Layered {
             out.clear();
         }
         if k <= 0.0 {
-            return;
+            return 0.0;
         }
         for x in out.iter_mut() {
             x.1 *= 1.0 - k;
@@ -128,6 +130,7 @@ impl Layered {
                 .map(|(g, w)| (g, w * k)),
         );
         out.retain(|x| x.1 > 0.0);
+        k
     }
 
     /// The nearest point of the source's surface to `norm` on a triangle
@@ -535,12 +538,116 @@ pub struct CloneOptions {
     /// and behind the lids. On by default; off measures the projection
     /// path alone.
     pub surface_where_faces_coincide: bool,
+    /// Where the source is much coarser than the target (its edges more
+    /// than 1.5 times as long as the target's there), smooth the cloned
+    /// motion over the target's own mesh, as far as a fifth of the local
+    /// source edge, so that the bends of the linear interpolation along the
+    /// source's triangle edges do not show as creases on the target's fine
+    /// surface. The lips and lids are never smoothed across their line. On
+    /// by default; off measures the interpolation alone.
+    pub smooth_coarse_source: bool,
 }
 
 impl Default for CloneOptions {
     fn default() -> Self {
         CloneOptions {
             surface_where_faces_coincide: true,
+            smooth_coarse_source: true,
+        }
+    }
+}
+
+/// Per vertex of the flat source: the mean length of its mesh edges in the
+/// normalised space (0 for a vertex in no triangle).
+fn source_edges(source: &FaceModel, flat: &Flat, offsets: &[usize]) -> Vec<f32> {
+    let mut sum = vec![0.0f32; flat.norm.len()];
+    let mut count = vec![0u32; flat.norm.len()];
+    for (m, mesh) in source.meshes.iter().enumerate() {
+        let n = mesh.positions.len() as u32;
+        for t in mesh.triangles.iter().filter(|t| t.iter().all(|&i| i < n)) {
+            for k in 0..3 {
+                let (a, b) = (
+                    offsets[m] + t[k] as usize,
+                    offsets[m] + t[(k + 1) % 3] as usize,
+                );
+                let l = (flat.norm[a] - flat.norm[b]).length();
+                if l.is_finite() && l > 0.0 {
+                    for v in [a, b] {
+                        sum[v] += l;
+                        count[v] += 1;
+                    }
+                }
+            }
+        }
+    }
+    sum.iter()
+        .zip(&count)
+        .map(|(s, &c)| if c > 0 { s / c as f32 } else { 0.0 })
+        .collect()
+}
+
+/// Smooths the weights of the target's skin meshes where the source is
+/// coarse ([`crate::smooth`]), and gives them the unit ratio of their new
+/// mix.
+#[allow(clippy::too_many_arguments)]
+fn smooth_skin(
+    source: &FaceModel,
+    target: &FaceModel,
+    s: &Prepared,
+    t: &Prepared,
+    flat: &Flat,
+    offsets: &[usize],
+    sources: &mut [Source],
+    surface_shares: &[Vec<f32>],
+) {
+    let edges = source_edges(source, flat, offsets);
+    let mut ids = Vec::new();
+    let mut meshes = Vec::new();
+    for (m, src) in sources.iter().enumerate() {
+        let Source::PerVertex(per) = src else {
+            continue;
+        };
+        if t.layers[m] != Layer::Skin {
+            continue;
+        }
+        let verts: Vec<smooth::Vertex> = per
+            .iter()
+            .enumerate()
+            .map(|(v, (w, _))| smooth::Vertex {
+                norm: t.norm[m][v],
+                side: t.sides[m][v],
+                weights: w.clone(),
+                surface: surface_shares[m].get(v).copied().unwrap_or(0.0),
+            })
+            .collect();
+        ids.push(m);
+        meshes.push((verts, target.meshes[m].triangles.as_slice()));
+    }
+    // The feature points keep their motion.
+    let held: Vec<(usize, usize)> = target
+        .fdp
+        .points
+        .values()
+        .filter_map(|b| match b {
+            fat::FeaturePointBinding::Vertex { mesh, vertex } => ids
+                .iter()
+                .position(|m| m == mesh)
+                .map(|k| (k, *vertex as usize)),
+            fat::FeaturePointBinding::Position(_) => None,
+        })
+        .collect();
+    if smooth::smooth(&mut meshes, &edges, &held) == 0 {
+        return;
+    }
+    for (m, (verts, _)) in ids.into_iter().zip(meshes) {
+        let Source::PerVertex(per) = &mut sources[m] else {
+            continue;
+        };
+        for (v, x) in verts.into_iter().enumerate() {
+            if x.weights != per[v].0 {
+                per[v].1 = t.units[m][v] / source_unit(s, flat, &x.weights);
+                per[v].0 = x.weights;
+            }
         }
     }
 }
@@ -625,11 +732,13 @@ pub fn clone_face_with(
     let aligner = Aligner::new(&t, &s)?;
     let mut scratch = Vec::new();
     let mut sources = Vec::with_capacity(target.meshes.len());
+    let mut surface_shares: Vec<Vec<f32>> = Vec::with_capacity(target.meshes.len());
     for (m, mesh) in target.meshes.iter().enumerate() {
         let layer = t.layers[m];
         let own = by_name
             .get(mesh.name.as_str())
             .or_else(|| layers.get(&layer));
+        let mut surface_share = Vec::new();
         let src = if let Some(l) = own {
             let mut per = Vec::with_capacity(mesh.positions.len());
             for v in 0..mesh.positions.len() {
@@ -642,7 +751,7 @@ pub fn clone_face_with(
                 // as it belongs to that side.
                 let p = p.lerp(keep_side(p, side, &lines), strength);
                 let mut w = Vec::new();
-                l.weights(&flat, p, side, n, &mut scratch, &mut w);
+                surface_share.push(l.weights(&flat, p, side, n, &mut scratch, &mut w));
                 let ratio = t.units[m][v] / source_unit(&s, &flat, &w);
                 per.push((w, ratio));
             }
@@ -675,6 +784,19 @@ pub fn clone_face_with(
             Source::None
         };
         sources.push(src);
+        surface_shares.push(surface_share);
+    }
+    if options.smooth_coarse_source {
+        smooth_skin(
+            source,
+            target,
+            &s,
+            &t,
+            &flat,
+            &offsets,
+            &mut sources,
+            &surface_shares,
+        );
     }
 
     // Transforms by role.

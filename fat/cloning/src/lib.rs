@@ -58,6 +58,7 @@ mod clone;
 mod error;
 pub mod fdp_file;
 pub mod measure;
+mod smooth;
 mod space;
 mod suggest;
 mod surface;

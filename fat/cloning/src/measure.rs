@@ -348,3 +348,123 @@ pub fn discontinuity(
         top: all.into_iter().take(16).collect(),
     }
 }
+
+/// One interior mesh edge's crease: how much the displacement's derivative
+/// across the edge changes from one of its triangles to the other.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct EdgeCrease {
+    /// The mesh.
+    pub mesh: usize,
+    /// The edge's two vertices.
+    pub edge: (u32, u32),
+    /// `|g₁ + g₂|`, where `gₖ` is the derivative of the displacement in
+    /// triangle `k` in the direction away from the edge, towards its third
+    /// vertex (in the triangle's plane): 0 where the motion is linear across
+    /// the edge, the change of the displacement gradient (dimensionless,
+    /// like [`EdgeJump::gradient`]) where it bends.
+    pub crease: f32,
+}
+
+/// How smoothly a motion field bends over a mesh: the change of the
+/// displacement gradient across every interior edge of the skin's
+/// triangles ([`EdgeCrease`]). A motion interpolated linearly inside the
+/// large triangles of a coarse source and shown on a fine target bends
+/// along the source's edges: the gradient changes there within one target
+/// edge, whatever its length, so the crease along that line stays as
+/// large on a finer target, while a smooth motion's crease gets smaller
+/// with the target's edges (its second derivative times their length). A
+/// person sees the first as a straight line drawn on the face.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Creases {
+    /// Interior edges measured.
+    pub edges: usize,
+    /// The largest crease, 0 for no edges.
+    pub worst: f32,
+    /// The crease that 99.9% of the edges stay under.
+    pub p999: f32,
+    /// The crease that 99% of the edges stay under.
+    pub p99: f32,
+    /// The largest creases, largest first (up to 16).
+    pub top: Vec<EdgeCrease>,
+}
+
+/// The [`Creases`] of `displacements` (per mesh, per vertex, each mesh's
+/// own frame, as [`pose_displacements`] gives) over the meshes of `model`
+/// whose index `include` accepts. An edge whose third vertex on either
+/// side lies within a hundredth of the edge's length of its line (a
+/// sliver, at a pole of a sphere) is left out: the derivative across it
+/// is noise.
+pub fn creases(
+    model: &FaceModel,
+    displacements: &[Vec<Vec3>],
+    include: &dyn Fn(usize) -> bool,
+) -> Creases {
+    let mut all: Vec<EdgeCrease> = Vec::new();
+    for (m, mesh) in model.meshes.iter().enumerate() {
+        let Some(d) = displacements.get(m) else {
+            continue;
+        };
+        if !include(m) {
+            continue;
+        }
+        let n = mesh.positions.len().min(d.len()) as u32;
+        // Per undirected edge: the third vertex of each triangle on it.
+        let mut opposite: HashMap<(u32, u32), Vec<u32>> = HashMap::new();
+        for t in &mesh.triangles {
+            if t.iter().any(|&i| i >= n) {
+                continue;
+            }
+            for k in 0..3 {
+                let (a, b, c) = (t[k], t[(k + 1) % 3], t[(k + 2) % 3]);
+                opposite.entry((a.min(b), a.max(b))).or_default().push(c);
+            }
+        }
+        let p = |i: u32| mesh.positions[i as usize];
+        let dd = |i: u32| d[i as usize];
+        // The derivative of the displacement from the edge towards `c`.
+        let across = |a: u32, b: u32, c: u32| -> Option<Vec3> {
+            let ab = p(b) - p(a);
+            let len2 = ab.length_squared();
+            if !(len2 > 0.0 && len2.is_finite()) {
+                return None;
+            }
+            let t = (p(c) - p(a)).dot(ab) / len2;
+            let foot = p(a) + ab * t;
+            let dist = (p(c) - foot).length();
+            if dist.is_nan() || dist <= 0.01 * len2.sqrt() {
+                return None;
+            }
+            let at_foot = dd(a) + (dd(b) - dd(a)) * t;
+            let g = (dd(c) - at_foot) / dist;
+            g.is_finite().then_some(g)
+        };
+        let mut edges: Vec<_> = opposite.into_iter().filter(|(_, o)| o.len() == 2).collect();
+        edges.sort_by_key(|(e, _)| *e);
+        for ((a, b), o) in edges {
+            let (Some(g1), Some(g2)) = (across(a, b, o[0]), across(a, b, o[1])) else {
+                continue;
+            };
+            all.push(EdgeCrease {
+                mesh: m,
+                edge: (a, b),
+                crease: (g1 + g2).length(),
+            });
+        }
+    }
+    all.sort_by(|a, b| b.crease.total_cmp(&a.crease));
+    let edges = all.len();
+    let at = |q: f64| {
+        if edges == 0 {
+            0.0
+        } else {
+            all[((edges as f64) * q).floor() as usize].crease
+        }
+    };
+    Creases {
+        edges,
+        worst: all.first().map_or(0.0, |e| e.crease),
+        p999: at(0.001),
+        p99: at(0.01),
+        top: all.into_iter().take(16).collect(),
+    }
+}
