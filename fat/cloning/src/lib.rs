@@ -18,7 +18,11 @@
 //!    three source vertices around it in a constrained Delaunay
 //!    triangulation ([`spade`]) whose constraint edges run along the lip
 //!    contact line and the eyelid openings, so upper and lower lips (and
-//!    lids) never borrow each other's motion.
+//!    lids) never borrow each other's motion. Where the source is much
+//!    coarser than the target, the weights are smoothed over the target's
+//!    own mesh, so the bends of the linear interpolation along the source's
+//!    edges do not show as creases (never across the lips or lids; the
+//!    feature points keep their motion).
 //! 6. **De-normalisation** in the target's own region FAPU.
 //!
 //! Eyes, teeth and tongue: meshes under eye, teeth, jaw or tongue
@@ -31,7 +35,7 @@
 //! them), [`suggest_fdp`] (feature points proposed from geometry for a
 //! person to check), [`fdp_text`] (an FDP as a visage text `.fdp`) and
 //! [`apply_visage_fdp`], and [`measure`] (the accuracy measurement on a
-//! remeshed, stretched copy of a face).
+//! remeshed, stretched copy of a face, and how smooth cloned motion is).
 //!
 //! ```
 //! let demo = facekit_demo::face();

@@ -94,6 +94,13 @@ pub fn smooth(
     source_edge: &[f32],
     held: &[(usize, usize)],
 ) -> usize {
+    // The same face remeshed takes all its motion from the source's surface.
+    if meshes
+        .iter()
+        .all(|(v, _)| v.iter().all(|x| x.surface >= 1.0))
+    {
+        return 0;
+    }
     // Welded nodes: one per position and strict side (a position with
     // vertices on both sides of a line, like the doubled mouth line of a
     // closed mouth, stays two nodes; a vertex on no side there stays alone,

@@ -389,7 +389,8 @@ fn grid_poses() -> Vec<(FatTarget, &'static [(usize, f32)])> {
 /// CANDIDE-3 and MorphFaces (its suggested feature points) cloned onto the
 /// demo face do not tear it: for each pose of the cloning grid, 99.9% of
 /// the skin's edges have a displacement gradient (`measure::discontinuity`)
-/// under 3 and none over 16 (measured: 2.66 and 12.8 at worst). Before the projection's axis went behind the
+/// under 3 and none over 16 (measured: 1.97 and 4.61 at worst; 2.66 and 12.8
+/// before the smoothing of a coarse source). Before the projection's axis went behind the
 /// chin and the neck and the sheets seen edge-on were left out of the
 /// source's triangulation, CANDIDE-3's aa had an edge at 92 and
 /// MorphFaces's joy one at 132 and 99.9% under 4.9 (docs/cloning.md).
