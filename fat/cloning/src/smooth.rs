@@ -501,3 +501,121 @@ fn merge(mut w: Vec<(u32, f32)>, k: f32) -> Vec<(u32, f32)> {
     }
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A grid `w` x `h` of unit squares above the line y = 0 (side +1) and
+    /// one below (side -1), the line's vertices doubled, plus `bridge`
+    /// triangles joining the two; `weights` gives each vertex's weights by
+    /// its position.
+    fn two_lips(
+        w: usize,
+        h: usize,
+        bridge: bool,
+        weights: &dyn Fn(Vec3, i8) -> Vec<(u32, f32)>,
+    ) -> (Vec<Vertex>, Vec<[u32; 3]>) {
+        let mut verts = Vec::new();
+        let mut tris = Vec::new();
+        for (s, dir) in [(1i8, 1.0f32), (-1, -1.0)] {
+            let base = verts.len() as u32;
+            for j in 0..=h {
+                for i in 0..=w {
+                    let p = Vec3::new(i as f32, dir * j as f32, 0.0);
+                    verts.push(Vertex {
+                        norm: p * 0.1,
+                        side: Some((0, s)),
+                        weights: weights(p, s),
+                        surface: 0.0,
+                    });
+                }
+            }
+            let at = |i: usize, j: usize| base + (j * (w + 1) + i) as u32;
+            for j in 0..h {
+                for i in 0..w {
+                    tris.push([at(i, j), at(i + 1, j), at(i + 1, j + 1)]);
+                    tris.push([at(i, j), at(i + 1, j + 1), at(i, j + 1)]);
+                }
+            }
+        }
+        if bridge {
+            // A triangle across the opening: its upper-lower edges are
+            // never used.
+            let lower = ((h + 1) * (w + 1)) as u32;
+            let up = (w + 1) as u32 + 3;
+            tris.push([up, lower + (w + 1) as u32 + 3, lower + (w + 1) as u32 + 4]);
+        }
+        (verts, tris)
+    }
+
+    #[test]
+    fn the_two_sides_of_a_line_never_mix() {
+        // Each lip moves with a source of its own, its copy of the line too.
+        let (verts, tris) = two_lips(12, 6, true, &|_, s| vec![(u32::from(s < 0), 1.0)]);
+        let upper: Vec<bool> = verts.iter().map(|v| v.side == Some((0, 1))).collect();
+        let mut meshes = vec![(verts, tris.as_slice())];
+        // Source edges ten target edges long: smoothed fully.
+        let steps = smooth(&mut meshes, &[1.0, 1.0], &[]);
+        assert!(steps > 0);
+        for (v, x) in meshes[0].0.iter().enumerate() {
+            let other = if upper[v] { 1 } else { 0 };
+            assert!(
+                x.weights.iter().all(|w| w.0 != other),
+                "vertex {v} at {} ({:?}) took weights {:?}",
+                x.norm,
+                x.side,
+                x.weights
+            );
+        }
+    }
+
+    /// A hat over the x axis: 1 at x = 6, 0 at 0 and 12, from the weights
+    /// of sources 0 (the peak) and 1.
+    fn hat(p: Vec3, _side: i8) -> Vec<(u32, f32)> {
+        let k = 1.0 - (p.x - 6.0).abs() / 6.0;
+        vec![(0, k), (1, 1.0 - k)]
+    }
+
+    #[test]
+    fn a_target_as_coarse_as_the_source_is_left_alone() {
+        let (verts, tris) = two_lips(12, 6, false, &hat);
+        let before: Vec<_> = verts.iter().map(|v| v.weights.clone()).collect();
+        let mut meshes = vec![(verts, tris.as_slice())];
+        // Source edges as long as the target's (0.1).
+        assert_eq!(smooth(&mut meshes, &[0.1, 0.1], &[]), 0);
+        let after: Vec<_> = meshes[0].0.iter().map(|v| v.weights.clone()).collect();
+        assert_eq!(before, after);
+    }
+
+    #[test]
+    fn bends_are_rounded_off_and_held_points_keep_their_weights() {
+        let (verts, tris) = two_lips(12, 6, false, &hat);
+        let raw: Vec<_> = verts.iter().map(|v| v.weights.clone()).collect();
+        let peak = verts
+            .iter()
+            .position(|v| v.norm == Vec3::new(0.6, 0.3, 0.0))
+            .unwrap();
+        let beside = verts
+            .iter()
+            .position(|v| v.norm == Vec3::new(0.6, 0.1, 0.0))
+            .unwrap();
+        let mut meshes = vec![(verts, tris.as_slice())];
+        assert!(smooth(&mut meshes, &[1.0, 1.0], &[(0, peak)]) > 0);
+        let share = |v: usize| {
+            meshes[0].0[v]
+                .weights
+                .iter()
+                .find(|w| w.0 == 0)
+                .map_or(0.0, |w| w.1)
+        };
+        // The held point exactly; elsewhere on the bend the peak is rounded
+        // off, and each vertex's weights still sum to one.
+        assert_eq!(meshes[0].0[peak].weights, raw[peak]);
+        assert!(share(beside) < 0.99, "{}", share(beside));
+        for x in &meshes[0].0 {
+            let sum: f32 = x.weights.iter().map(|w| w.1).sum();
+            assert!((sum - 1.0).abs() < 1e-3, "{sum} at {}", x.norm);
+        }
+    }
+}

@@ -487,6 +487,16 @@ fn a_coarse_source_cloned_onto_a_dense_face_does_not_crease_it() {
         "{} doubled mouth-line vertices",
         pairs.len()
     );
+    // The demo's own mesh is open there: the two copies are never
+    // neighbours.
+    for t in &demo.meshes[lips].triangles {
+        for &(a, b) in &pairs {
+            assert!(
+                !(t.contains(&(a as u32)) && t.contains(&(b as u32))),
+                "triangle {t:?} joins the lips' copies {a} and {b}"
+            );
+        }
+    }
     let mut creased = 0;
     for (pose, recipe) in grid_poses() {
         let d = measure::pose_displacements(&smoothed, pose, recipe);
