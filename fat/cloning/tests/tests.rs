@@ -443,10 +443,11 @@ fn corpus_faces_cloned_onto_the_demo_face_do_not_tear() {
 /// the forehead for surprise and anger). Smoothed over the demo's mesh, the
 /// change of the displacement gradient across an edge
 /// (`measure::creases`) that 99% of the skin's edges stay under is below
-/// 0.45 for every grid pose (measured 0.10-0.38; without the smoothing
-/// 0.16-1.20, aa 0.55, surprise 1.20; the demo's own tables 0.07-0.45),
-/// while the feature points keep their motion exactly and the lips, whose
-/// copies share the mouth line, keep theirs apart: the smoothing never
+/// 0.42 for aa and 0.7 for every grid pose (measured: aa 0.36, all
+/// 0.11-0.62, surprise the highest; without the smoothing aa 0.55, all
+/// 0.16-1.20, surprise 1.20; the demo's own tables 0.07-0.45), while the
+/// feature points keep their motion exactly and the lips, whose copies
+/// share the mouth line, open exactly as without the smoothing: it never
 /// crosses the opening.
 #[test]
 fn a_coarse_source_cloned_onto_a_dense_face_does_not_crease_it() {
