@@ -137,6 +137,13 @@ pub struct BitReader<B> {
     zero_run: u32,
 }
 
+impl BitReader<Vec<u8>> {
+    /// Bytes that came after those so far.
+    pub fn extend(&mut self, more: &[u8]) {
+        self.data.extend_from_slice(more);
+    }
+}
+
 impl<B: AsRef<[u8]>> BitReader<B> {
     pub fn new(data: B) -> Self {
         BitReader {

@@ -168,6 +168,23 @@ impl Decoder<Vec<u8>> {
     }
 }
 
+impl Decoder<Vec<u8>> {
+    /// Appends bytes of the same stream that arrived after those given so
+    /// far: a stream decoded as it arrives, each frame once, keeping the
+    /// prediction state and the clock. Frames before the last plane start
+    /// code given (`00 00 01 BB`, which opens a group of frames) decode as
+    /// in the whole stream; decode a frame after it only once the bytes
+    /// that follow it are there. The whole stays within
+    /// [`MAX_STREAM_BYTES`].
+    pub fn append(&mut self, more: &[u8]) -> Result<(), FbaError> {
+        if (self.r.len_bits() / 8).saturating_add(more.len() as u64) > MAX_STREAM_BYTES {
+            return Err(self.fail(FbaErrorKind::TooLong));
+        }
+        self.r.extend(more);
+        Ok(())
+    }
+}
+
 impl<B: AsRef<[u8]>> Decoder<B> {
     /// Checks the object start code.
     pub fn new(bytes: B) -> Result<Self, FbaError> {
@@ -642,6 +659,75 @@ mod tests {
                 "cut at byte {cut} of {}: {err}",
                 bytes.len()
             );
+        }
+    }
+
+    /// A stream given in pieces (every cut in two, 7 bytes at a time)
+    /// decodes, frame by frame up to each last group start given, to the
+    /// whole stream's frames, each once: groups of frames (an intra frame
+    /// every 10), a mask change, no time codes at 12.5 fps (the clock runs
+    /// on across groups) and a skipped frame are crossed.
+    #[test]
+    fn a_stream_given_in_pieces_decodes_to_the_whole_streams_frames() {
+        let mut frames = Vec::new();
+        for k in 0..60i64 {
+            if k == 33 {
+                continue; // a skip
+            }
+            let mut f = FapFrame {
+                time_us: k * 80_000,
+                ..FapFrame::default()
+            };
+            f.set(3, (k * 17 % 300) as f32).unwrap();
+            if k >= 25 {
+                f.set(48, (k * 131 % 2000) as f32 - 1000.0).unwrap();
+            }
+            frames.push(f);
+        }
+        let config = EncoderConfig {
+            fps: 12.5,
+            intra_period: 10,
+            time_codes: false,
+            ..EncoderConfig::default()
+        };
+        let bytes = Encoder::new(config).unwrap().encode(&frames).unwrap();
+        let whole = decode(&bytes).unwrap();
+        assert_eq!(whole.len(), frames.len());
+        let starts: Vec<usize> = (1..bytes.len() - 3)
+            .filter(|&i| bytes[i..i + 4] == [0, 0, 1, PLANE_START])
+            .collect();
+        assert!(starts.len() >= 6, "groups: {starts:?}");
+        let feed = |cuts: &[usize]| {
+            let mut d = Decoder::new(bytes[..4].to_vec()).unwrap();
+            let mut out = Vec::new();
+            let mut from = 4;
+            for &to in cuts.iter().chain([bytes.len()].iter()) {
+                d.append(&bytes[from..to.max(from)]).unwrap();
+                from = from.max(to);
+                let last = starts.iter().rev().find(|&&s| s + 4 <= from).copied();
+                let before = |d: &Decoder<Vec<u8>>| {
+                    last.is_some_and(|s| (d.bit_position().div_ceil(8) as usize) < s)
+                };
+                if from == bytes.len() {
+                    while let Some(f) = d.next_frame().unwrap() {
+                        out.push(f);
+                    }
+                } else {
+                    while before(&d) {
+                        out.push(
+                            d.next_frame()
+                                .unwrap()
+                                .expect("a frame before a group start"),
+                        );
+                    }
+                }
+            }
+            out
+        };
+        let sevens: Vec<usize> = (7..bytes.len()).step_by(7).collect();
+        assert_eq!(feed(&sevens), whole, "given 7 bytes at a time");
+        for cut in 4..bytes.len() {
+            assert_eq!(feed(&[cut]), whole, "cut at byte {cut}");
         }
     }
 }
