@@ -1,8 +1,11 @@
 #!/usr/bin/env bash
 # Builds the page's package into player/web/pkg/: facekit.wasm (the core
 # player), facekit-demo.wasm and facekit-vrml.wasm (face modules loaded only
-# when needed), each release then wasm-opt -Oz from binaryen; the JS modules,
-# facekit.d.ts, package.json. Prints the payload (gzip -9) in bytes.
+# when needed), facekit-gpu.wasm (the GPU path's morph targets, loaded with
+# gpu.js only when a page draws with it), each release then wasm-opt -Oz
+# from binaryen; the JS modules, facekit.d.ts, package.json. Prints the
+# payload (gzip -9) in bytes, and fails when the core payload is over
+# FACEKIT_WEB_MAX_CORE bytes (default 100000: issue 14's 100 KB).
 set -euo pipefail
 here="$(cd "$(dirname "$0")" && pwd)"
 root="$(cd "$here/../.." && pwd)"
@@ -30,9 +33,10 @@ else
     export CARGO_PROFILE_RELEASE_PANIC=abort
 fi
 mkdir -p "$out"
-# Three modules of one crate: the core player (no default features: no VRML
-# parser, no demo face builder) and the two face modules the page loads only
-# when it needs them. Each is optimised with wasm-opt -Oz from binaryen.
+# Four modules of one crate: the core player (no default features: no VRML
+# parser, no demo face builder, no morph targets) and the modules the page
+# loads only when it needs them. Each is optimised with wasm-opt -Oz from
+# binaryen.
 build() { # features output-name
     cargo build --quiet --release --target wasm32-unknown-unknown -p facekit-web \
         --no-default-features ${1:+--features "$1"} --target-dir "$target" "${build_std[@]}"
@@ -51,17 +55,28 @@ build() { # features output-name
 build "" facekit.wasm
 build demo-module facekit-demo.wasm
 build vrml-module facekit-vrml.wasm
+build gpu-module facekit-gpu.wasm
+build fap-module facekit-fap.wasm
 # The JS modules without their whole-line comments and indentation (the
 # sources in js/ keep them): a fifth less over the wire, no tool needed.
+# Then, where Debian's esbuild is installed (scripts/install-test-deps
+# installs it), minified (names, whitespace, syntax; the shaders' text is
+# left as it is): 1.1 KB less of the gzipped core.
+minify=(cat)
+if command -v esbuild >/dev/null 2>&1; then
+    minify=(esbuild --minify --format=esm --target=es2020 --log-level=warning)
+else
+    echo "warning: esbuild is missing; the JS modules are not minified" >&2
+fi
 for f in "$here"/js/*.js; do
     awk '{ t = $0; sub(/^[ \t]+/, "", t) }
          block { if (index(t, "*/")) block = 0; next }
          substr(t, 1, 2) == "/*" { if (!index(t, "*/")) block = 1; next }
          substr(t, 1, 2) == "//" || t == "" { next }
-         { print t }' "$f" > "$out/.$(basename "$f").tmp"
+         { print t }' "$f" | "${minify[@]}" > "$out/.$(basename "$f").tmp"
     mv "$out/.$(basename "$f").tmp" "$out/$(basename "$f")"
 done
-cp "$here/js/facekit.d.ts" "$out/"
+cp "$here"/js/*.d.ts "$out/"
 cat > "$out/package.json" <<JSON
 {
   "name": "facekit",
@@ -71,21 +86,27 @@ cat > "$out/package.json" <<JSON
   "type": "module",
   "main": "facekit.js",
   "types": "facekit.d.ts",
-  "files": ["*.js", "facekit.d.ts", "*.wasm"]
+  "files": ["*.js", "*.d.ts", "*.wasm"]
 }
 JSON
 gz() { gzip -9 -c "$1" | wc -c; }
 # The core payload: what every page loads, the core wasm and the JS modules
-# but those facekit.js imports only when a face needs them (glb.js); the
-# lazy ones are counted apart.
+# but those facekit.js imports only when a face or a path needs them (glb.js,
+# opus.js, gpu.js); the lazy ones are counted apart.
 core=0; list=""; lazy=""
 for f in facekit.wasm "$out"/*.js; do
     f="$(basename "$f")"; n=$(gz "$out/$f")
     case "$f" in
         glb.js) lazy="$lazy $f $n (a GLB face),";;
         opus.js) lazy="$lazy $f $n (an Opus stream),";;
+        gpu.js) lazy="$lazy $f $n (the GPU path),";;
         *) core=$((core + n)); list="$list $f $n,";;
     esac
 done
-demo=$(gz "$out/facekit-demo.wasm"); vrml=$(gz "$out/facekit-vrml.wasm")
-echo "payload (gzip -9 B): core$list total $core; lazy:$lazy facekit-demo.wasm $demo (the demo face), facekit-vrml.wasm $vrml (a .wrl face)"
+demo=$(gz "$out/facekit-demo.wasm"); vrml=$(gz "$out/facekit-vrml.wasm"); gpu=$(gz "$out/facekit-gpu.wasm"); fap=$(gz "$out/facekit-fap.wasm")
+echo "payload (gzip -9 B): core$list total $core; lazy:$lazy facekit-demo.wasm $demo (the demo face), facekit-vrml.wasm $vrml (a .wrl face), facekit-gpu.wasm $gpu (the GPU path), facekit-fap.wasm $fap (a .fap text stream)"
+max="${FACEKIT_WEB_MAX_CORE:-100000}"
+if [ "$core" -gt "$max" ]; then
+    echo "error: the core payload is $core B gzipped, over the $max B budget (issue 14: 100 KB)" >&2
+    exit 1
+fi

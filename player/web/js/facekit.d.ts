@@ -3,7 +3,7 @@
 /** What the engine exports (the wasm's ABI, see player/web/src/abi.rs). */
 export type FacekitExports = WebAssembly.Exports & { memory: WebAssembly.Memory };
 
-/** Loads and instantiates the core facekit.wasm once (from beside facekit.js unless told). The face modules (facekit-demo.wasm, facekit-vrml.wasm) are fetched from beside it when a face needs them. */
+/** Loads and instantiates the core facekit.wasm once (from beside facekit.js unless told). The modules loaded only when needed (facekit-demo.wasm, facekit-vrml.wasm: faces; facekit-fap.wasm: .fap text; facekit-gpu.wasm with gpu.js: the GPU path) are fetched from beside it, or beside FacePlayerOptions.wasm when that is given. */
 export function init(source?: string | URL | Response): Promise<FacekitExports>;
 
 export interface FacePlayerOptions {
@@ -66,11 +66,16 @@ export class FacePlayer extends EventTarget {
   readonly renderer: Renderer;
   /** Whether the WebGL implementation is a software rasteriser (by WEBGL_debug_renderer_info). */
   readonly softwareGl: boolean;
-  /** Whether the GPU path draws (it needs the morph entries to fit one texture). */
+  /** Whether the GPU path draws (it needs its module, gpu.js with facekit-gpu.wasm, loaded, and the morph entries to fit one texture). */
   readonly gpu: boolean;
-  /** Draws with the GPU path or the CPU one from now on. */
-  setRenderer(kind: Renderer): void;
-  /** Frames drawn and the milliseconds spent evaluating (GPU path: weights and matrices), uploading and issuing draws. */
+  /**
+   * Draws with the GPU path or the CPU one from now on: at once when the GPU
+   * path's module (gpu.js, facekit-gpu.wasm, fetched the first time the GPU
+   * path is chosen) is loaded, else with the CPU path until the promise
+   * resolves.
+   */
+  setRenderer(kind: Renderer): Promise<void>;
+  /** Frames drawn and the milliseconds spent evaluating (GPU path: table inputs and matrices), uploading (GPU path: weights and the morph pass) and issuing draws. */
   readonly stats: { frames: number; evaluateMs: number; uploadMs: number; drawMs: number };
   /** The neutral face's bounding box, which the camera frames. */
   readonly bounds: { min: [number, number, number]; max: [number, number, number] };
@@ -92,7 +97,7 @@ export class FacePlayer extends EventTarget {
   /** Named points of the sequence: a `mark` event as the time passes each. */
   setMarks(marks: Mark[]): void;
   addMark(time: number, name: string): void;
-  /** Plays a FAP stream (.fap text or .fba bitstream, told apart by content) from its start (paused until play()). */
+  /** Plays a FAP stream (.fap text, read by the lazily loaded facekit-fap.wasm, an .fba bitstream or a compact sequence "FKS1", told apart by content) from its start (paused until play()). */
   loadFap(source: Uint8Array | ArrayBuffer | string | URL): Promise<void>;
   /** Plays the built-in demo sequence from its start. */
   playDemo(): void;
@@ -111,6 +116,8 @@ export class FacePlayer extends EventTarget {
   fap(fap: number): number;
   /** Evaluates and draws now; the frame number shown. */
   renderNow(): number;
+  /** The camera of facekit-render's `Camera::framing_box` over the neutral face (world units). */
+  camera(): { eye: [number, number, number]; aspect: number; near: number; far: number };
   destroy(): void;
 
   addEventListener<K extends keyof FacePlayerEventMap>(
@@ -120,3 +127,6 @@ export class FacePlayer extends EventTarget {
   ): void;
   addEventListener(type: string, listener: EventListenerOrEventListenerObject | null, options?: boolean | AddEventListenerOptions): void;
 }
+
+export { FaceStream } from './stream.js';
+export type { FaceStreamOptions, StreamMeta, StreamSummary, SayOptions, ScheduledSound } from './stream.js';

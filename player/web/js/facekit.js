@@ -23,9 +23,11 @@ export function init(source = WASM_URL) {
   return wasmPromise;
 }
 
-// The face modules, loaded only when a face needs them: the demo face's
-// builder and the VRML parser of facekit face model files. Each turns a
-// face into the compact face the core reads (player/web/src/compact.rs).
+// The modules loaded only when a page needs them: the demo face's builder
+// and the VRML parser of facekit face model files, each turning a face into
+// the compact face the core reads (player/web/src/compact.rs); the .fap
+// text reader (a .fap file into a compact sequence, src/sequence.rs); the
+// GPU path's morph targets of a compact face (src/morph.rs).
 const faceModules = {};
 function faceModule(kind, base) {
   const url = new URL(`facekit-${kind}.wasm`, base ?? import.meta.url);
@@ -33,7 +35,7 @@ function faceModule(kind, base) {
   return faceModules[kind];
 }
 
-/** The compact face of `bytes` (a .wrl file; nothing for the demo) by face module `kind`. */
+/** What module `kind` makes of `bytes` (named `name`): a compact face ('demo', 'vrml'), a compact sequence ('fap'), morph targets ('gpu'). */
 async function compactBy(kind, bytes, name, base) {
   const m = await faceModule(kind, base);
   const nameBytes = new TextEncoder().encode(name);
@@ -87,42 +89,12 @@ function putInput(x, bytes) {
   new Uint8Array(x.memory.buffer, ptr, bytes.length).set(bytes);
 }
 
-// The GPU path keeps the neutral mesh on the GPU and applies the FAT mesh
-// tables in a vertex shader run once per vertex (points, rasteriser off),
-// whose outputs transform feedback writes into the buffers the draw reads:
-// each vertex reads its own morph entries (aMorph: first entry, count; two
-// RGBA32F texels each in uEntries: position delta and target, normal
-// delta) and the frame's weight of each entry's target (uWeights, one R32F
-// texel a target). Run in the draw's vertex shader instead, a vertex would
-// be morphed again for every triangle the vertex cache misses it in.
-const MORPH = `#version 300 es
-uniform highp sampler2D uEntries;
-uniform highp sampler2D uWeights;
-in vec3 aPos;
-in vec3 aNormal;
-in uvec2 aMorph;
-out vec3 oPos;
-out vec3 oNormal;
-void main() {
-  vec3 p = aPos;
-  vec3 n = aNormal;
-  int w = textureSize(uEntries, 0).x;
-  int ww = textureSize(uWeights, 0).x;
-  for (uint i = 0u; i < aMorph.y; i++) {
-    int e = int(aMorph.x + i) * 2;
-    ivec2 at = ivec2(e % w, e / w);
-    vec4 d = texelFetch(uEntries, at, 0);
-    int t = int(d.w);
-    float k = texelFetch(uWeights, ivec2(t % ww, t / ww), 0).r;
-    if (k != 0.0) {
-      p += d.xyz * k;
-      n += texelFetch(uEntries, at + ivec2(1, 0), 0).xyz * k;
-    }
-  }
-  oPos = p;
-  oNormal = n;
-  gl_Position = vec4(0.0);
-}`;
+// The GPU path (FAT mesh tables as morph targets in a vertex shader) is in
+// gpu.js, imported with its facekit-gpu.wasm only when a page draws with it.
+async function gpuMorph(gl, compact, base) {
+  const [{ GpuMorph }, bytes] = await Promise.all([import('./gpu.js'), compactBy('gpu', compact, '', base)]);
+  return new GpuMorph(gl, bytes);
+}
 
 // The draw: positions and normals in a mesh's own coordinates (the GPU
 // path's, morphed above) or in world space (the CPU path's, uploaded each
@@ -146,9 +118,6 @@ void main() {
   gl_Position = vec4(v.x * uProj.x, v.y * uProj.y, uProj.z * v.z + uProj.w, -v.z);
 }`;
 
-// Morph entries in a texture this wide (texels; even, so an entry's two
-// texels share a row): WebGL2 guarantees at least 2048.
-const TEX_WIDTH = 2048;
 // The CPU path's matrices: its positions and normals are in world space.
 const IDENTITY = new Float32Array([1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 1, 0, 0, 0, 1, 0, 0, 0, 1]);
 
@@ -221,39 +190,28 @@ export class FacePlayer extends EventTarget {
     const gl = canvas.getContext('webgl2', { antialias: true, preserveDrawingBuffer: true });
     if (!gl) throw new Error('WebGL2 is not available');
     this.gl = gl;
-    const link = (vs, fs, feedback) => {
+    const link = (vs, fs) => {
       const prog = gl.createProgram();
       gl.attachShader(prog, compile(gl, gl.VERTEX_SHADER, vs));
       gl.attachShader(prog, compile(gl, gl.FRAGMENT_SHADER, fs));
       gl.bindAttribLocation(prog, 0, 'aPos');
       gl.bindAttribLocation(prog, 1, 'aNormal');
-      gl.bindAttribLocation(prog, 2, 'aMorph');
-      if (feedback) gl.transformFeedbackVaryings(prog, feedback, gl.SEPARATE_ATTRIBS);
       gl.linkProgram(prog);
       if (!gl.getProgramParameter(prog, gl.LINK_STATUS)) throw new Error(gl.getProgramInfoLog(prog));
       return prog;
     };
     const prog = link(VERTEX, FRAGMENT);
-    this.morphProg = link(MORPH, '#version 300 es\nvoid main() {}', ['oPos', 'oNormal']);
     this.prog = prog;
     this.u = {};
     for (const n of ['uEye', 'uProj', 'uKey', 'uDiffuse', 'uSpecular', 'uEmissive', 'uAmbient', 'uShininess', 'uModel', 'uNormalMatrix']) {
       this.u[n] = gl.getUniformLocation(prog, n);
     }
-    gl.useProgram(this.morphProg);
-    gl.uniform1i(gl.getUniformLocation(this.morphProg, 'uEntries'), 0);
-    gl.uniform1i(gl.getUniformLocation(this.morphProg, 'uWeights'), 1);
     this.vao = gl.createVertexArray();
-    this.morphVao = gl.createVertexArray();
-    this.feedback = gl.createTransformFeedback();
-    this.neutralBuf = gl.createBuffer();
-    this.neutralNorBuf = gl.createBuffer();
     this.posBuf = gl.createBuffer();
     this.norBuf = gl.createBuffer();
-    this.morphBuf = gl.createBuffer();
     this.idxBuf = gl.createBuffer();
-    this.entryTex = gl.createTexture();
-    this.weightTex = gl.createTexture();
+    // The GPU path's morph targets (gpu.js) of the face `this.compact`.
+    this.morph = null;
     // 'gpu': FAT mesh tables applied in the vertex shader; 'cpu': the
     // engine deforms, positions and normals uploaded each frame; 'auto'
     // (default): the CPU path on a software rasteriser (SwiftShader,
@@ -285,8 +243,8 @@ export class FacePlayer extends EventTarget {
     const x = this.x;
     const base = FacePlayer.moduleBase;
     let h;
+    let compact;
     try {
-      let compact;
       if (source === 'demo') {
         compact = await compactBy('demo', new Uint8Array(0), 'demo', base);
       } else {
@@ -308,10 +266,45 @@ export class FacePlayer extends EventTarget {
     } catch (e) {
       this._fail(e);
     }
+    const morph = await this._morphOf(compact);
     if (this.handle >= 0) x.fk_drop(this.handle);
     this.handle = h;
+    this.compact = compact;
+    // The last face's morph targets go with it.
+    if (this.morph && this.morph.face !== compact) this._useMorph(null, true);
+    this._useMorph(morph);
     this._setupMesh();
     this.seek(0);
+  }
+
+  /** Whether this.renderer asks for the GPU path here. */
+  _wantsGpu() {
+    return this.renderer === 'gpu' || (this.renderer !== 'cpu' && !this.softwareGl);
+  }
+
+  /**
+   * The GPU path's morph targets of `compact` when the GPU path is wanted
+   * (gpu.js and facekit-gpu.wasm fetched the first time), else null; a
+   * failure is an `error` event and the CPU path draws.
+   */
+  async _morphOf(compact) {
+    if (!compact || !this._wantsGpu()) return null;
+    if (this.morph && this.morph.face === compact) return this.morph;
+    try {
+      const m = await gpuMorph(this.gl, compact, FacePlayer.moduleBase);
+      m.face = compact;
+      return m;
+    } catch (e) {
+      this.dispatchEvent(new CustomEvent('error', { detail: { message: `GPU path: ${e.message ?? e}` } }));
+      return null;
+    }
+  }
+
+  /** Keeps morph targets `m` (a null keeps those there unless `drop`). */
+  _useMorph(m, drop = false) {
+    if ((m === null && !drop) || m === this.morph) return;
+    if (this.morph) this.morph.destroy();
+    this.morph = m;
   }
 
   /** Loads a face (as loadFace) or, for a .fap/.fba stream, the stream (as loadFap). */
@@ -324,7 +317,14 @@ export class FacePlayer extends EventTarget {
   /** Plays a FAP stream, a .fap text file or an FBA bitstream (bytes or URL), from its start. */
   async loadFap(source) {
     try {
-      putInput(this.x, await bytesOf(source));
+      let bytes = await bytesOf(source);
+      // .fap text is read by facekit-fap.wasm (loaded the first time) into
+      // a compact sequence: the core reads that and FBA only.
+      const head = String.fromCharCode(...bytes.subarray(0, 4));
+      if (!head.startsWith('\0\0\x01') && head !== 'FKS1') {
+        bytes = await compactBy('fap', bytes, nameOf(source, 'stream.fap'), FacePlayer.moduleBase);
+      }
+      putInput(this.x, bytes);
       this._check(this.x.fk_load_fap(this.handle));
     } catch (e) {
       this._fail(e);
@@ -462,33 +462,10 @@ export class FacePlayer extends EventTarget {
     let frame;
     let t1;
     if (this.gpu) {
-      frame = this._check(x.fk_evaluate_weights(h, this.time));
+      frame = this._check(x.fk_evaluate_inputs(h, this.time));
       t1 = performance.now();
-      const w = this.weights;
-      w.set(new Float32Array(x.memory.buffer, x.fk_morph_weights(h), this.targetCount));
-      gl.activeTexture(gl.TEXTURE1);
-      gl.bindTexture(gl.TEXTURE_2D, this.weightTex);
-      gl.texSubImage2D(gl.TEXTURE_2D, 0, 0, 0, w.width, w.length / w.width, gl.RED, gl.FLOAT, w);
+      this.morph.run(new Float32Array(x.memory.buffer, x.fk_table_inputs(h), this.morph.fatCount * 2), this.posBuf, this.norBuf);
       this.matrices = new Float32Array(x.memory.buffer, x.fk_mesh_matrices(h), this.draws.length * 25).slice();
-      // The morph pass: one point a vertex, nothing rasterised, the
-      // morphed positions and normals captured into the draw's buffers.
-      gl.activeTexture(gl.TEXTURE0);
-      gl.bindTexture(gl.TEXTURE_2D, this.entryTex);
-      gl.useProgram(this.morphProg);
-      gl.bindVertexArray(this.morphVao);
-      gl.enable(gl.RASTERIZER_DISCARD);
-      gl.bindTransformFeedback(gl.TRANSFORM_FEEDBACK, this.feedback);
-      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, this.posBuf);
-      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 1, this.norBuf);
-      gl.beginTransformFeedback(gl.POINTS);
-      gl.drawArrays(gl.POINTS, 0, this.vertexCount);
-      gl.endTransformFeedback();
-      // A buffer bound for feedback cannot be read by a draw.
-      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 0, null);
-      gl.bindBufferBase(gl.TRANSFORM_FEEDBACK_BUFFER, 1, null);
-      gl.bindTransformFeedback(gl.TRANSFORM_FEEDBACK, null);
-      gl.disable(gl.RASTERIZER_DISCARD);
-      gl.bindVertexArray(null);
     } else {
       frame = this._check(x.fk_evaluate(h, this.time));
       t1 = performance.now();
@@ -525,14 +502,10 @@ export class FacePlayer extends EventTarget {
     const gl = this.gl;
     const h = this.handle;
     const n = (this.vertexCount = x.fk_vertex_count(h));
-    const entries = x.fk_morph_entry_count(h);
-    const rows = Math.max(1, Math.ceil((entries * 2) / TEX_WIDTH));
-    this.targetCount = x.fk_morph_target_count(h);
-    // The GPU path as this.renderer says, if the entries fit one texture.
-    const max = gl.getParameter(gl.MAX_TEXTURE_SIZE);
-    this.gpu = (this.renderer === 'gpu' || (this.renderer !== 'cpu' && !this.softwareGl)) &&
-      rows <= max && this.targetCount <= TEX_WIDTH * max;
-    const f32 = (ptr, len) => new Float32Array(x.memory.buffer, ptr, len);
+    // The GPU path as this.renderer says, once its morph targets for this
+    // face are here, if they fit one texture.
+    const m = this.morph;
+    this.gpu = this._wantsGpu() && !!m && m.face === this.compact && m.fits && m.vertexCount === n;
     const attrib = (i, buf, data, usage) => {
       gl.bindBuffer(gl.ARRAY_BUFFER, buf);
       gl.bufferData(gl.ARRAY_BUFFER, data, usage);
@@ -544,23 +517,6 @@ export class FacePlayer extends EventTarget {
     gl.bindVertexArray(this.vao);
     attrib(0, this.posBuf, n * 12, this.gpu ? gl.DYNAMIC_COPY : gl.DYNAMIC_DRAW);
     attrib(1, this.norBuf, n * 12, this.gpu ? gl.DYNAMIC_COPY : gl.DYNAMIC_DRAW);
-    if (this.gpu) {
-      gl.bindVertexArray(this.morphVao);
-      attrib(0, this.neutralBuf, f32(x.fk_morph_neutral(h), n * 3), gl.STATIC_DRAW);
-      attrib(1, this.neutralNorBuf, f32(x.fk_morph_normals(h), n * 3), gl.STATIC_DRAW);
-      gl.bindBuffer(gl.ARRAY_BUFFER, this.morphBuf);
-      gl.bufferData(gl.ARRAY_BUFFER, new Uint32Array(x.memory.buffer, x.fk_morph_ranges(h), n * 2), gl.STATIC_DRAW);
-      gl.enableVertexAttribArray(2);
-      gl.vertexAttribIPointer(2, 2, gl.UNSIGNED_INT, 0, 0);
-      const data = new Float32Array(rows * TEX_WIDTH * 4);
-      data.set(f32(x.fk_morph_entries(h), entries * 8));
-      this._texture(0, this.entryTex, gl.RGBA32F, gl.RGBA, rows, data);
-      const w = new Float32Array(Math.max(1, Math.ceil(this.targetCount / TEX_WIDTH)) * TEX_WIDTH);
-      w.width = TEX_WIDTH;
-      this.weights = w;
-      this._texture(1, this.weightTex, gl.R32F, gl.RED, w.length / TEX_WIDTH, w);
-      gl.bindVertexArray(this.vao);
-    }
     gl.bindBuffer(gl.ELEMENT_ARRAY_BUFFER, this.idxBuf);
     const ni = x.fk_index_count(h);
     gl.bufferData(gl.ELEMENT_ARRAY_BUFFER, new Uint32Array(x.memory.buffer, x.fk_indices(h), ni).slice(), gl.STATIC_DRAW);
@@ -580,23 +536,24 @@ export class FacePlayer extends EventTarget {
     this.bounds = { min: [bounds[0], bounds[1], bounds[2]], max: [bounds[3], bounds[4], bounds[5]] };
   }
 
-  /** Fills float texture `tex` on unit `unit`: TEX_WIDTH x `rows` texels, read with texelFetch. */
-  _texture(unit, tex, internal, format, rows, data) {
-    const gl = this.gl;
-    gl.activeTexture(gl.TEXTURE0 + unit);
-    gl.bindTexture(gl.TEXTURE_2D, tex);
-    // Float textures filter only with an extension, and a texture that
-    // asks for mipmaps it lacks reads as zero: nearest, one level.
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST);
-    gl.texParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, gl.NEAREST);
-    gl.texImage2D(gl.TEXTURE_2D, 0, internal, data ? TEX_WIDTH : 1, rows, 0, format, gl.FLOAT, data);
-  }
-
-  /** Draws with the GPU path ('gpu'), the CPU one ('cpu') or as 'auto' chooses from now on. */
+  /**
+   * Draws with the GPU path ('gpu'), the CPU one ('cpu') or as 'auto'
+   * chooses from now on: at once when the GPU path's module is loaded,
+   * else with the CPU path until it is (the promise resolves then).
+   */
   setRenderer(kind) {
     this.renderer = kind;
-    if (this.handle >= 0) this._setupMesh();
-    this.dirty = true;
+    const switched = () => {
+      if (this.handle >= 0) this._setupMesh();
+      this.dirty = true;
+    };
+    switched();
+    const face = this.compact;
+    return this._morphOf(face).then((m) => {
+      if (face !== this.compact || this.renderer !== kind) return;
+      this._useMorph(m);
+      switched();
+    });
   }
 
   /** The camera of facekit-render's `Camera::framing_box` over the neutral face. */
@@ -698,6 +655,7 @@ export class FacePlayer extends EventTarget {
     if (this.audioContext) this.audioContext.close();
     if (this.handle >= 0) this.x.fk_drop(this.handle);
     this.handle = -1;
+    this._useMorph(null, true);
   }
 }
 

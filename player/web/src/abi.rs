@@ -272,59 +272,24 @@ pub extern "C" fn fk_draw(handle: u32, i: u32) -> *const f32 {
     })
 }
 
-/// The GPU path's per-frame work: the state at `time_s`, the morph
-/// targets' weights and the meshes' matrices (`Player::evaluate_weights`);
-/// the frame number, or -1.
+/// The GPU path's per-frame work: the state at `time_s`, the FAT mesh
+/// tables' inputs and the meshes' matrices (`Player::evaluate_inputs`; the
+/// page's gpu.js weights the morph targets from the inputs); the frame
+/// number, or -1.
 #[unsafe(no_mangle)]
-pub extern "C" fn fk_evaluate_weights(handle: u32, time_s: f64) -> i32 {
-    with_player(handle, |p| p.evaluate_weights(time_s) as i32).unwrap_or_else(|| fail("no player"))
+pub extern "C" fn fk_evaluate_inputs(handle: u32, time_s: f64) -> i32 {
+    with_player(handle, |p| p.evaluate_inputs(time_s) as i32).unwrap_or_else(|| fail("no player"))
 }
 
-/// The number of morph targets (one weight each).
+/// Per FAT, its mesh tables' variable and factor (2 f32), as
+/// `fk_evaluate_inputs` set them: the address.
 #[unsafe(no_mangle)]
-pub extern "C" fn fk_morph_target_count(handle: u32) -> u32 {
-    with_player(handle, |p| p.morph().target_count() as u32).unwrap_or(0)
-}
-
-/// The number of morph entries (8 f32 each: position delta, target,
-/// normal delta, 0).
-#[unsafe(no_mangle)]
-pub extern "C" fn fk_morph_entry_count(handle: u32) -> u32 {
-    with_player(handle, |p| p.morph().entry_count() as u32).unwrap_or(0)
-}
-
-/// The morph entries' address, grouped by vertex.
-#[unsafe(no_mangle)]
-pub extern "C" fn fk_morph_entries(handle: u32) -> *const f32 {
-    with_player(handle, |p| p.morph().entries().as_ptr()).unwrap_or(std::ptr::null())
-}
-
-/// Per vertex, its first morph entry and how many (2 u32): the address.
-#[unsafe(no_mangle)]
-pub extern "C" fn fk_morph_ranges(handle: u32) -> *const u32 {
-    with_player(handle, |p| p.morph().ranges().as_ptr()).unwrap_or(std::ptr::null())
-}
-
-/// The neutral positions in each mesh's own coordinates (3 f32 a vertex).
-#[unsafe(no_mangle)]
-pub extern "C" fn fk_morph_neutral(handle: u32) -> *const f32 {
-    with_player(handle, |p| p.morph().neutral().as_ptr()).unwrap_or(std::ptr::null())
-}
-
-/// The engine's normals of the neutral surface (3 f32 a vertex).
-#[unsafe(no_mangle)]
-pub extern "C" fn fk_morph_normals(handle: u32) -> *const f32 {
-    with_player(handle, |p| p.morph().neutral_normals().as_ptr()).unwrap_or(std::ptr::null())
-}
-
-/// The weights `fk_evaluate_weights` set, one f32 a target.
-#[unsafe(no_mangle)]
-pub extern "C" fn fk_morph_weights(handle: u32) -> *const f32 {
-    with_player(handle, |p| p.morph().weights().as_ptr()).unwrap_or(std::ptr::null())
+pub extern "C" fn fk_table_inputs(handle: u32) -> *const f32 {
+    with_player(handle, |p| p.table_inputs().as_ptr()).unwrap_or(std::ptr::null())
 }
 
 /// Per mesh, its world matrix (16 f32) and normal matrix (9 f32), both
-/// column-major, as `fk_evaluate_weights` set them.
+/// column-major, as `fk_evaluate_inputs` set them.
 #[unsafe(no_mangle)]
 pub extern "C" fn fk_mesh_matrices(handle: u32) -> *const f32 {
     with_player(handle, |p| p.mesh_matrices().as_ptr()).unwrap_or(std::ptr::null())

@@ -5,7 +5,14 @@
 //!   file (`.wrl`), with the VRML parser that the core leaves out;
 //! - `facekit-demo.wasm` (feature `demo-module`) builds the demo face, whose
 //!   procedural builder is a third of the code the core would otherwise
-//!   carry (and far smaller than the face's data).
+//!   carry (and far smaller than the face's data);
+//! - `facekit-fap.wasm` (feature `fap-module`) reads a `.fap` text file
+//!   into a compact sequence (`crate::sequence`), with the text reader and
+//!   number parsing that the core leaves out;
+//! - `facekit-gpu.wasm` (feature `gpu-module`) goes the other way: a
+//!   compact face in, its FAT mesh tables as the GPU path's morph targets
+//!   out (`crate::morph::MorphSet::to_bytes`), so the core carries no
+//!   morph target code for the pages that draw with the CPU path.
 //!
 //! Bytes in and out as in the core's ABI (`abi.rs`): `fkm_input(len)` gives
 //! the address to copy the file to, `fkm_convert()` the compact face's
@@ -44,15 +51,14 @@ pub extern "C" fn fkm_input(len: u32) -> *mut u8 {
 
 /// Reads the face in the input buffer (`name_len` bytes of its name first,
 /// then the file; the demo module reads nothing): the compact face's
-/// length, or -1.
+/// length (the GPU module's: the morph targets'), or -1.
 #[unsafe(no_mangle)]
 pub extern "C" fn fkm_convert(name_len: u32) -> i32 {
     let input = INPUT.with(|b| std::mem::take(&mut *b.borrow_mut()));
     let split = (name_len as usize).min(input.len());
     let (name, file) = input.split_at(split);
-    match face(file, &String::from_utf8_lossy(name)) {
-        Ok(model) => {
-            let bytes = crate::compact::write(&model);
+    match convert(file, &String::from_utf8_lossy(name)) {
+        Ok(bytes) => {
             let n = bytes.len() as i32;
             OUTPUT.with(|o| *o.borrow_mut() = bytes);
             n
@@ -65,13 +71,35 @@ pub extern "C" fn fkm_convert(name_len: u32) -> i32 {
 }
 
 #[cfg(feature = "vrml-module")]
-fn face(file: &[u8], name: &str) -> Result<fat::FaceModel, fat::format::FormatError> {
-    fat::format::read(file, name)
+fn convert(file: &[u8], name: &str) -> Result<Vec<u8>, fat::format::FormatError> {
+    Ok(crate::compact::write(&fat::format::read(file, name)?))
 }
 
 #[cfg(all(feature = "demo-module", not(feature = "vrml-module")))]
-fn face(_: &[u8], _: &str) -> Result<fat::FaceModel, std::convert::Infallible> {
-    Ok(facekit_demo::face())
+fn convert(_: &[u8], _: &str) -> Result<Vec<u8>, std::convert::Infallible> {
+    Ok(crate::compact::write(&facekit_demo::face()))
+}
+
+#[cfg(all(
+    feature = "fap-module",
+    not(any(
+        feature = "vrml-module",
+        feature = "demo-module",
+        feature = "gpu-module"
+    ))
+))]
+fn convert(file: &[u8], name: &str) -> Result<Vec<u8>, crate::WebError> {
+    let (info, frames) = crate::fap_text(file, name)?;
+    Ok(crate::sequence::write(&info, &frames))
+}
+
+#[cfg(all(
+    feature = "gpu-module",
+    not(any(feature = "vrml-module", feature = "demo-module"))
+))]
+fn convert(file: &[u8], _: &str) -> Result<Vec<u8>, crate::WebError> {
+    let model = crate::compact::read(file)?;
+    Ok(crate::morph::MorphSet::of_model(&model)?.to_bytes(model.fats.len()))
 }
 
 /// The compact face of the last `fkm_convert`: its address.

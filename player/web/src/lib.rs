@@ -9,9 +9,9 @@
 //!   time of the sequence, with the FAPs, viseme and expression the page
 //!   pushed on top, into flat world-space position and normal arrays that
 //!   the page uploads to WebGL each frame (the CPU path), or into the
-//!   weights of the FAT mesh tables' morph targets and the meshes'
-//!   matrices, which the page's vertex shader applies (the GPU path,
-//!   [`morph`]).
+//!   FAT mesh tables' inputs and the meshes' matrices, from which the page
+//!   weights the morph targets that its vertex shader applies (the GPU
+//!   path, [`morph`]).
 //! - [`WebError`]: why a face or a FAP file could not be loaded.
 //!
 //! The ABI itself (`fk_*` exports, wasm32 only) is in the `abi` module; it
@@ -39,16 +39,27 @@
 
 #[cfg(all(
     target_arch = "wasm32",
-    not(any(feature = "vrml-module", feature = "demo-module"))
+    not(any(
+        feature = "vrml-module",
+        feature = "demo-module",
+        feature = "gpu-module",
+        feature = "fap-module"
+    ))
 ))]
 mod abi;
 pub mod compact;
 #[cfg(all(
     target_arch = "wasm32",
-    any(feature = "vrml-module", feature = "demo-module")
+    any(
+        feature = "vrml-module",
+        feature = "demo-module",
+        feature = "gpu-module",
+        feature = "fap-module"
+    )
 ))]
 mod face_module;
 pub mod morph;
+pub mod sequence;
 
 use fap_source::{FapSource, Pull, SourceError, StreamInfo};
 use fat::{FaceModel, FapFrame};
@@ -76,8 +87,16 @@ pub enum WebError {
     #[error("{0}")]
     Engine(#[from] player::EngineError),
     /// The .fap file is malformed (the message says file:line:column).
+    #[cfg(feature = "fap-text")]
     #[error("{0}")]
     Fap(#[from] fap_codec::text::TextError),
+    /// This build reads no .fap text (feature `fap-text`; the page's core
+    /// has `facekit-fap.wasm` turn it into a compact sequence first).
+    #[error("this build of facekit-web reads no .fap text (feature `fap-text`)")]
+    NoFapText,
+    /// The compact sequence is malformed (the message says at which byte).
+    #[error("{0}")]
+    Sequence(#[from] sequence::SequenceError),
     /// The FBA bitstream is malformed (the message says at which bit).
     #[error("stream.fba: {0}")]
     Fba(#[from] fap_codec::fba::FbaError),
@@ -134,9 +153,10 @@ pub struct Player {
     draws: Vec<MeshDraw>,
     /// The neutral face's world bounding box, which the camera frames.
     bounds: (Vec3, Vec3),
-    /// The mesh tables as morph targets, for the page's GPU path.
-    morph: morph::MorphSet,
-    /// Per mesh, [`MESH_MATRIX_FLOATS`]: what [`Player::evaluate_weights`]
+    /// Per FAT, its tables' variable and factor: what
+    /// [`Player::evaluate_inputs`] last wrote.
+    table_inputs: Vec<f32>,
+    /// Per mesh, [`MESH_MATRIX_FLOATS`]: what [`Player::evaluate_inputs`]
     /// last wrote.
     mesh_matrices: Vec<f32>,
 }
@@ -196,9 +216,8 @@ impl Player {
             });
             total += m.positions.len();
         }
-        let morph = morph::MorphSet::new(model, &engine, &vertex_offsets);
         let mut p = Player {
-            morph,
+            table_inputs: vec![0.0; model.fats.len() * 2],
             mesh_matrices: vec![0.0; model.meshes.len() * MESH_MATRIX_FLOATS],
             engine,
             face,
@@ -227,28 +246,22 @@ impl Player {
     }
 
     /// Plays a `.fap` text file (`name` is what errors call it).
+    #[cfg(feature = "fap-text")]
     pub fn load_fap(&mut self, bytes: &[u8], name: &str) -> Result<(), WebError> {
-        let mut reader =
-            fap_codec::text::FapFileReader::with_path(bytes, Some(std::path::PathBuf::from(name)))?;
-        let fps = reader.header().fps;
-        let declared = reader.header().frame_count;
-        let mut frames = Vec::new();
-        while let Some(f) = reader.next_numbered() {
-            if frames.len() >= MAX_SEQUENCE_FRAMES {
-                return Err(WebError::TooLong);
-            }
-            frames.push(f?.frame);
-        }
-        let (fps_num, fps_den) = StreamInfo::fps_fraction(fps).unwrap_or((25, 1));
-        let duration_us = (declared > 0)
-            .then(|| (declared as f64 * 1e6 * fps_den as f64 / fps_num as f64) as i64)
-            .or_else(|| frames.last().map(|f| f.time_us));
+        let (info, frames) = fap_text(bytes, name)?;
+        self.load_frames(info, frames)
+    }
+
+    /// Plays a compact sequence ([`sequence`]: what `facekit-fap.wasm`
+    /// makes of a `.fap` file for the page's core).
+    pub fn load_compact_sequence(&mut self, bytes: &[u8]) -> Result<(), WebError> {
+        let (info, frames) = sequence::read(bytes)?;
+        self.load_frames(info, frames)
+    }
+
+    fn load_frames(&mut self, info: StreamInfo, frames: Vec<FapFrame>) -> Result<(), WebError> {
         self.load_source(Frames {
-            info: StreamInfo {
-                fps_num,
-                fps_den,
-                duration_us,
-            },
+            info,
             frames: frames.into_iter(),
         })
     }
@@ -283,8 +296,16 @@ impl Player {
     pub fn load_stream(&mut self, bytes: &[u8], name: &str) -> Result<(), WebError> {
         if bytes.starts_with(&[0, 0, 1]) {
             self.load_fba(bytes)
+        } else if bytes.starts_with(sequence::MAGIC) {
+            self.load_compact_sequence(bytes)
         } else {
-            self.load_fap(bytes, name)
+            #[cfg(feature = "fap-text")]
+            return self.load_fap(bytes, name);
+            #[cfg(not(feature = "fap-text"))]
+            {
+                let _ = name;
+                Err(WebError::NoFapText)
+            }
         }
     }
 
@@ -366,15 +387,21 @@ impl Player {
         (time_s.max(0.0) * self.fps + 1e-6).floor() as u32
     }
 
-    /// The GPU path's [`Player::evaluate`]: the state at `time_s`, each
-    /// morph target's weight ([`Player::morph`]) and each mesh's matrices
-    /// ([`Player::mesh_matrices`]), without deforming anything on the CPU;
-    /// returns the number of the sequence frame shown. [`Player::positions`]
-    /// and [`Player::normals`] are left as they were.
-    pub fn evaluate_weights(&mut self, time_s: f64) -> u32 {
+    /// The GPU path's [`Player::evaluate`]: the state at `time_s`, the
+    /// FAT mesh tables' inputs ([`Player::table_inputs`], from which
+    /// [`morph::MorphSet::set_weights`] weights the morph targets) and each
+    /// mesh's matrices ([`Player::mesh_matrices`]), without deforming
+    /// anything on the CPU; returns the number of the sequence frame shown.
+    /// [`Player::positions`] and [`Player::normals`] are left as they were.
+    pub fn evaluate_inputs(&mut self, time_s: f64) -> u32 {
         self.state = self.state_at(time_s);
-        let inputs: Vec<player::TableInput> = self.engine.table_inputs(&self.state).collect();
-        self.morph.set_weights(&inputs);
+        for (input, out) in self
+            .engine
+            .table_inputs(&self.state)
+            .zip(self.table_inputs.chunks_exact_mut(2))
+        {
+            out.copy_from_slice(&[input.variable, input.factor]);
+        }
         self.engine.update_transforms(&self.state, &mut self.face);
         for (world, out) in self
             .face
@@ -389,14 +416,15 @@ impl Player {
         (time_s.max(0.0) * self.fps + 1e-6).floor() as u32
     }
 
-    /// The mesh tables as morph targets, with the weights
-    /// [`Player::evaluate_weights`] last set.
-    pub fn morph(&self) -> &morph::MorphSet {
-        &self.morph
+    /// Per FAT (the model's order), the variable and the factor of its mesh
+    /// tables ([`player::TableInput`]) that [`Player::evaluate_inputs`] last
+    /// wrote: two floats a FAT.
+    pub fn table_inputs(&self) -> &[f32] {
+        &self.table_inputs
     }
 
     /// Per mesh, [`MESH_MATRIX_FLOATS`] floats: the world and normal
-    /// matrices [`Player::evaluate_weights`] last wrote.
+    /// matrices [`Player::evaluate_inputs`] last wrote.
     pub fn mesh_matrices(&self) -> &[f32] {
         &self.mesh_matrices
     }
@@ -544,6 +572,35 @@ impl Player {
             }
         }
     }
+}
+
+/// The frames of a `.fap` text file (`name` is what errors call it) and
+/// the stream's rate and duration.
+#[cfg(feature = "fap-text")]
+pub fn fap_text(bytes: &[u8], name: &str) -> Result<(StreamInfo, Vec<FapFrame>), WebError> {
+    let mut reader =
+        fap_codec::text::FapFileReader::with_path(bytes, Some(std::path::PathBuf::from(name)))?;
+    let fps = reader.header().fps;
+    let declared = reader.header().frame_count;
+    let mut frames = Vec::new();
+    while let Some(f) = reader.next_numbered() {
+        if frames.len() >= MAX_SEQUENCE_FRAMES {
+            return Err(WebError::TooLong);
+        }
+        frames.push(f?.frame);
+    }
+    let (fps_num, fps_den) = StreamInfo::fps_fraction(fps).unwrap_or((25, 1));
+    let duration_us = (declared > 0)
+        .then(|| (declared as f64 * 1e6 * fps_den as f64 / fps_num as f64) as i64)
+        .or_else(|| frames.last().map(|f| f.time_us));
+    Ok((
+        StreamInfo {
+            fps_num,
+            fps_den,
+            duration_us,
+        },
+        frames,
+    ))
 }
 
 fn normal_matrix(world: Mat4) -> Mat4 {

@@ -11,6 +11,13 @@
 //! reads them. The positions the vertex shader forms are the engine's (up to
 //! the order of float additions).
 //!
+//! The page computes the targets once per face in the lazily loaded
+//! `facekit-gpu.wasm` (feature `gpu-module`, [`MorphSet::to_bytes`]) and
+//! the weights each frame in `js/gpu.js` (the arithmetic of
+//! [`MorphSet::set_weights`], in `Math.fround` steps) from the core's
+//! [`crate::Player::table_inputs`]: the core wasm, which every page loads,
+//! carries none of it.
+//!
 //! The deltas are stored per vertex (CSR), not per target: a target touches
 //! a few hundred of the face's vertices, so dense per-target textures (as
 //! three.js keeps them) would hold mostly zeros (hundreds of megabytes for
@@ -25,10 +32,11 @@
 //! and where tables combine it is the first-order approximation that
 //! `player/gltf` writes into GLB morph targets as well.
 
+use crate::WebError;
 use fat::FaceModel;
 use fat::eval::Segment;
 use glam::Vec3;
-use player::{Engine, TableInput};
+use player::Engine;
 
 /// Floats per entry: position delta x, y, z, the target's number, then the
 /// normal delta x, y, z and a zero (two RGBA32F texels).
@@ -77,6 +85,20 @@ pub struct MorphSet {
 }
 
 impl MorphSet {
+    /// The targets of `model`'s mesh tables, its meshes' vertices one after
+    /// the other as [`crate::Player`] lays them out; an error when the
+    /// engine refuses the model.
+    pub fn of_model(model: &FaceModel) -> Result<MorphSet, WebError> {
+        let engine = Engine::new(model)?;
+        let mut offsets = Vec::with_capacity(model.meshes.len());
+        let mut total = 0;
+        for m in &model.meshes {
+            offsets.push(total);
+            total += m.positions.len();
+        }
+        Ok(MorphSet::new(model, &engine, &offsets))
+    }
+
     /// The targets of `model`'s mesh tables; `vertex_offsets` says where
     /// each mesh starts in the flat vertex arrays.
     pub fn new(model: &FaceModel, engine: &Engine, vertex_offsets: &[usize]) -> MorphSet {
@@ -213,17 +235,14 @@ impl MorphSet {
         &self.weights
     }
 
-    /// Each target's weight for the FAT inputs of one frame
-    /// ([`Engine::table_inputs`], in the model's FAT order).
-    pub fn set_weights(&mut self, inputs: &[TableInput]) {
+    /// Each target's weight for the FAT inputs of one frame: per FAT in the
+    /// model's order, its tables' variable and factor
+    /// ([`Engine::table_inputs`], as [`crate::Player::table_inputs`] holds
+    /// them). `js/gpu.js` does the same arithmetic in the page.
+    pub fn set_weights(&mut self, inputs: &[f32]) {
         self.weights.fill(0.0);
         for t in &self.tables {
-            let Some(&TableInput {
-                variable: x,
-                factor,
-                ..
-            }) = inputs.get(t.fat)
-            else {
+            let Some(&[x, factor]) = inputs.get(t.fat * 2..t.fat * 2 + 2) else {
                 continue;
             };
             if x == 0.0 || factor == 0.0 {
@@ -236,6 +255,39 @@ impl MorphSet {
                 }
             }
         }
+    }
+
+    /// The targets as `facekit-gpu.wasm` hands them to `js/gpu.js`, 4-byte
+    /// little-endian words: the counts of FATs, targets, vertices, entries
+    /// and tables (u32); per table its FAT, zero border, first target and
+    /// border count (u32), then its borders (f32); per vertex its first
+    /// entry and entry count (u32, [`MorphSet::ranges`]); the entries
+    /// ([`ENTRY_FLOATS`] f32 each); the neutral positions and normals (3
+    /// f32 a vertex each). `fat_count` is the model's number of FATs (the
+    /// length of the inputs [`MorphSet::set_weights`] reads, halved).
+    pub fn to_bytes(&self, fat_count: usize) -> Vec<u8> {
+        let vertices = self.ranges.len() / 2;
+        let mut words: Vec<u32> = vec![
+            fat_count as u32,
+            self.target_count as u32,
+            vertices as u32,
+            self.entries.len() as u32,
+            self.tables.len() as u32,
+        ];
+        for t in &self.tables {
+            words.extend([
+                t.fat as u32,
+                t.zero as u32,
+                t.first_target,
+                t.borders.len() as u32,
+            ]);
+            words.extend(t.borders.iter().map(|b| b.to_bits()));
+        }
+        words.extend(&self.ranges);
+        for f in [self.entries(), &self.neutral, &self.neutral_normals] {
+            words.extend(f.iter().map(|x| x.to_bits()));
+        }
+        words.iter().flat_map(|w| w.to_le_bytes()).collect()
     }
 
     /// The positions and (unnormalised) normals the vertex shader forms

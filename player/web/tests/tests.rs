@@ -9,5 +9,7 @@ mod compact;
 mod morph;
 #[path = "tests/player.rs"]
 mod player;
+#[path = "tests/sequence.rs"]
+mod sequence;
 #[path = "tests/server.rs"]
 mod server;

@@ -278,11 +278,21 @@ try {
   // Drawn by the GPU path (the FAT mesh tables in the vertex shader; on
   // SwiftShader 'auto' would choose the CPU path), then by the CPU path
   // (the engine deforms, vertices uploaded).
-  result.gpuPath = await page.evaluate(() => {
+  // The first switch to the GPU path fetches its module (gpu.js,
+  // facekit-gpu.wasm): the CPU path draws until it is there, the promise
+  // resolves once the GPU path draws.
+  result.gpuPath = await page.evaluate(async () => {
     const p = window.facekitPlayer;
-    p.setRenderer('gpu');
+    const frames = p.stats.frames;
+    const pending = p.setRenderer('gpu');
+    const before = p.gpu;
     p.renderNow();
-    return p.gpu;
+    const drewBefore = p.stats.frames > frames;
+    await pending;
+    p.renderNow();
+    const modules = performance.getEntriesByType('resource').map((e) => e.name.split('/').pop())
+      .filter((n) => n === 'gpu.js' || n === 'facekit-gpu.wasm');
+    return { before, drewBefore, after: p.gpu, modules };
   });
   await canvas.screenshot({ path: join(outDir, 'frame.png') });
   result.cpuPath = await page.evaluate(() => {

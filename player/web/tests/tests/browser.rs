@@ -287,7 +287,25 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     // The chosen frame matches facekit-render's, drawn by the GPU path (the
     // page's default: FAT mesh tables as morph targets in the vertex
     // shader) and by the CPU path (the engine deforms, vertices uploaded).
-    assert_eq!(r["gpuPath"], true, "the page draws with the GPU path");
+    let g = &r["gpuPath"];
+    assert_eq!(
+        g["before"], false,
+        "the CPU path draws until the GPU path's module is there: {g}"
+    );
+    assert_eq!(g["drewBefore"], true, "{g}");
+    assert_eq!(g["after"], true, "the page draws with the GPU path: {g}");
+    let mut modules: Vec<&str> = g["modules"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter_map(Value::as_str)
+        .collect();
+    modules.sort_unstable();
+    assert_eq!(
+        modules,
+        ["facekit-gpu.wasm", "gpu.js"],
+        "the GPU path's module, fetched once: {g}"
+    );
     assert_eq!(r["cpuPath"], true, "the page switches to the CPU path");
     assert_eq!(
         r["softwareGl"], true,

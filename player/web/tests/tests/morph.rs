@@ -2,14 +2,17 @@
 //! positions the vertex shader forms are the CPU path's, and its normals
 //! are close to the engine's.
 
+use facekit_web::morph::MorphSet;
 use facekit_web::{MESH_MATRIX_FLOATS, Player};
 use glam::{Mat3, Mat4, Vec3};
 
 /// World positions and unit world normals the GPU path draws at `time_s`
-/// (the vertex shader's arithmetic, done here on the CPU).
-fn gpu_frame(p: &mut Player, time_s: f64) -> (Vec<Vec3>, Vec<Vec3>) {
-    p.evaluate_weights(time_s);
-    let (local, normals) = p.morph().apply();
+/// (the core's inputs, the weights gpu.js forms from them, the vertex
+/// shader's arithmetic, done here on the CPU).
+fn gpu_frame(p: &mut Player, m: &mut MorphSet, time_s: f64) -> (Vec<Vec3>, Vec<Vec3>) {
+    p.evaluate_inputs(time_s);
+    m.set_weights(p.table_inputs());
+    let (local, normals) = m.apply();
     let mut pos = Vec::new();
     let mut nor = Vec::new();
     let mut v = 0;
@@ -33,7 +36,7 @@ fn gpu_frame(p: &mut Player, time_s: f64) -> (Vec<Vec3>, Vec<Vec3>) {
 fn the_gpu_paths_positions_are_the_engines_and_its_normals_close() {
     let mut cpu = Player::demo();
     let mut gpu = Player::demo();
-    let m = gpu.morph();
+    let mut m = MorphSet::of_model(&facekit_demo::face()).unwrap();
     eprintln!(
         "morph targets {}, entries {} ({} KB), vertices {}, max entries a vertex {}",
         m.target_count(),
@@ -47,7 +50,7 @@ fn the_gpu_paths_positions_are_the_engines_and_its_normals_close() {
     let mut count = 0usize;
     for &t in &[0.0, 0.5, 1.3, 2.6, 4.1, 5.5] {
         cpu.evaluate(t);
-        let (pos, nor) = gpu_frame(&mut gpu, t);
+        let (pos, nor) = gpu_frame(&mut gpu, &mut m, t);
         assert_eq!(gpu.state(), cpu.state(), "{t} s");
         let scale = {
             let (lo, hi) = cpu.bounds();
