@@ -75,8 +75,15 @@ export class FacePlayer extends EventTarget {
    * resolves.
    */
   setRenderer(kind: Renderer): Promise<void>;
-  /** Frames drawn and the milliseconds spent evaluating (GPU path: table inputs and matrices), uploading (GPU path: weights and the morph pass) and issuing draws. */
-  readonly stats: { frames: number; evaluateMs: number; uploadMs: number; drawMs: number };
+  /** Frames drawn and the milliseconds spent evaluating (GPU path: table inputs and matrices), uploading (GPU path: weights and the morph pass) and issuing draws; pushStream's calls, bytes and frames decoded (each frame once). */
+  readonly stats: {
+    frames: number; evaluateMs: number; uploadMs: number; drawMs: number;
+    streamPushes: number; streamBytes: number; streamFrames: number;
+  };
+  /** Whether a pushed stream is still arriving (the face waits at its end). */
+  streaming: boolean;
+  /** While set and giving a time (s), the frame time each frame (a stream's heard sound: FaceStream.heardTime). */
+  clock: (() => number | null) | null;
   /** The neutral face's bounding box, which the camera frames. */
   readonly bounds: { min: [number, number, number]; max: [number, number, number] };
 
@@ -99,6 +106,8 @@ export class FacePlayer extends EventTarget {
   addMark(time: number, name: string): void;
   /** Plays a FAP stream (.fap text, read by the lazily loaded facekit-fap.wasm, an .fba bitstream or a compact sequence "FKS1", told apart by content) from its start (paused until play()). */
   loadFap(source: Uint8Array | ArrayBuffer | string | URL): Promise<void>;
+  /** The next bytes of an FBA stream as they arrive: `begin` its first (the sequence is replaced), `end` its last. */
+  pushStream(bytes: Uint8Array, begin: boolean, end: boolean): void;
   /** Plays the built-in demo sequence from its start. */
   playDemo(): void;
   play(): void;

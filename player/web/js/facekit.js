@@ -180,7 +180,8 @@ export class FacePlayer extends EventTarget {
     this.fovY = options.fovY ?? (30 * Math.PI) / 180;
     this.margin = options.margin ?? 0.08;
     this.light = options.light ?? [-0.4, 0.5, 1.0];
-    this.stats = { frames: 0, evaluateMs: 0, uploadMs: 0, drawMs: 0 };
+    // streamFrames: frames decoded from pushStream's bytes (each once).
+    this.stats = { frames: 0, evaluateMs: 0, uploadMs: 0, drawMs: 0, streamPushes: 0, streamBytes: 0, streamFrames: 0 };
     this.lastFrame = -1;
     this.lastViseme = -1;
     this.dirty = true;
@@ -330,6 +331,27 @@ export class FacePlayer extends EventTarget {
       this._fail(e);
     }
     this.seek(0);
+  }
+
+  /**
+   * Appends the next bytes of an FBA stream as they arrive (stream.js):
+   * only the frames they complete are decoded, the decoder's state kept.
+   * `begin`: its first bytes (they replace the sequence); `end`: its last.
+   * While it streams, the face waits at the end of what has come.
+   */
+  pushStream(bytes, begin, end) {
+    const s = this.stats;
+    try {
+      putInput(this.x, bytes);
+      s.streamFrames += this._check(this.x.fk_stream_push(this.handle, begin | (end << 1)));
+    } catch (e) {
+      this.streaming = false;
+      this._fail(e);
+    }
+    s.streamPushes += 1;
+    s.streamBytes += bytes.length;
+    this.streaming = !end;
+    this.dirty = true;
   }
 
   /** Plays the built-in demo sequence from its start. */
@@ -613,10 +635,15 @@ export class FacePlayer extends EventTarget {
         const a = this.audio;
         // The sound's clock drives the frames while it plays.
         if (a && a.node) t = a.s0 + (this.audioContext.currentTime - a.t0);
+        // Or a stream's sound (stream.js): the time of what is heard now.
+        const c = this.clock?.();
+        if (c !== null && c >= 0) t = c;
         const from = this._markFrom ?? this.time;
         const d = this.duration;
         if (t >= d) {
-          if (this.loop && d > 0) {
+          if (this.streaming) {
+            t = d; // more frames are on their way
+          } else if (this.loop && d > 0) {
             t %= d;
           } else {
             t = d;

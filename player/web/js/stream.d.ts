@@ -61,6 +61,9 @@ export class FaceStream extends EventTarget {
   constructor(player: FacePlayer, options?: FaceStreamOptions);
   readonly meta: StreamMeta | null;
   readonly summary: StreamSummary | null;
+  /** FBA bytes and records handed to the player (it decodes each frame once). */
+  readonly fbaBytes: number;
+  readonly fbaRecords: number;
   /** Opus packets received, their record bytes, and packets decoded. */
   readonly opusPackets: number;
   readonly opusBytes: number;
@@ -69,6 +72,8 @@ export class FaceStream extends EventTarget {
   readonly audioScheduled: ScheduledSound[];
   /** The sound's media time now, once Opus sound plays; else null. */
   audioTime(): number | null;
+  /** The media time of the sound heard now (the clock less the output latency); the face's clock while Opus sound plays. */
+  heardTime(): number | null;
   /** A stream of the served folder, e.g. `/streams/talk.fba`. */
   play(path: string): Promise<StreamSummary | null>;
   /** Text said through the server's espeak plugin (POST /say). */
@@ -80,8 +85,6 @@ export class FaceStream extends EventTarget {
   wavBlob(): Blob;
 }
 
-/** The FBA bytes that decode now (complete groups and the end code), or null. */
-export function decodablePrefix(fba: Uint8Array, from?: number): Uint8Array | null;
 /** Whether this browser decodes Opus (WebCodecs AudioDecoder). */
 export function opusSupported(): Promise<boolean>;
 /** Whole records off the front of `bytes`, and the bytes left over. */

@@ -17,7 +17,6 @@ const TAG_OPUS = 0x4f; // O
 const TAG_FBA = 0x46; // F
 const TAG_END = 0x45; // E
 const TAG_ERROR = 0x58; // X
-const END_CODE = [0, 0, 1, 0xb1];
 const OPUS_CLOCK_HZ = 48000;
 
 /**
@@ -51,27 +50,6 @@ class Bytes {
     this.length += part.length;
   }
   view() { return this.buf.subarray(0, this.length); }
-}
-
-/**
- * The FBA bytes that decode now: up to the last plane start code that opens
- * a group of frames (not the first), then the end code; null before a second
- * group has begun. Each group opens with a byte-aligned `00 00 01 BB`.
- */
-export function decodablePrefix(fba, from = 0) {
-  let last = -1;
-  let groups = 0;
-  for (let i = 0; i + 3 < fba.length; i++) {
-    if (fba[i] === 0 && fba[i + 1] === 0 && fba[i + 2] === 1 && fba[i + 3] === 0xbb) {
-      groups += 1;
-      if (groups >= 2 && i > from) last = i;
-    }
-  }
-  if (last < 0) return null;
-  const out = new Uint8Array(last + 4);
-  out.set(fba.subarray(0, last));
-  out.set(END_CODE, last);
-  return out;
 }
 
 /** Splits whole records off `bytes`: [records, bytes left over]. */
@@ -114,7 +92,10 @@ export class FaceStream extends EventTarget {
   }
 
   _reset() {
-    this.fba = new Bytes();
+    // FBA bytes and records handed to the player, which decodes each
+    // frame once, as its bytes arrive.
+    this.fbaBytes = 0;
+    this.fbaRecords = 0;
     this.wav = new Bytes();
     // Opus: packets received and decoded, the sounds scheduled
     // ({media, at, duration} in seconds: media time, AudioContext time).
@@ -122,7 +103,6 @@ export class FaceStream extends EventTarget {
     this.opusBytes = 0;
     this.audioDecoded = 0;
     this.audioScheduled = [];
-    this.loadedAt = 0;
     this.meta = null;
     this.summary = null;
     this.started = false;
@@ -180,6 +160,8 @@ export class FaceStream extends EventTarget {
   /** Stops what is arriving (a new say() does this itself). */
   stop() {
     this._generation += 1;
+    // The face plays on to the end of what has arrived.
+    this.player.streaming = false;
     if (this._abort) this._abort.abort();
     if (this._ws) this._ws.close();
     this._stopAudio();
@@ -247,14 +229,11 @@ export class FaceStream extends EventTarget {
         this.opusBytes += payload.length;
         if (this._opusReady) this._opusReady.then((o) => o && o.packets(payload));
         break;
-      case TAG_FBA: {
-        this.fba.push(payload);
-        const prefix = decodablePrefix(this.fba.view(), this.loadedAt);
-        if (prefix) this._load(prefix, generation, false);
+      case TAG_FBA:
+        this._push(payload, generation, false);
         break;
-      }
       case TAG_END:
-        this._load(this.fba.view().slice(), generation, true, json());
+        this._push(new Uint8Array(0), generation, true, json());
         break;
       case TAG_ERROR:
         this._error(json().error);
@@ -264,34 +243,31 @@ export class FaceStream extends EventTarget {
     }
   }
 
-  /** Hands the FBA bytes so far to the player, keeping its place in time. */
-  _load(bytes, generation, last, summary) {
-    this.loadedAt = bytes.length - 4;
+  /**
+   * Hands the stream's next FBA bytes to the player, which decodes the
+   * frames they complete and holds them after the others; the face's clock
+   * runs on meanwhile (it waits at the end of what has come).
+   */
+  _push(bytes, generation, last, summary) {
+    const begin = this.fbaRecords === 0;
+    this.fbaRecords += 1;
+    this.fbaBytes += bytes.length;
     this._chain = this._chain.then(async () => {
-      if (generation !== this._generation) return;
-      const p = this.player;
-      // The face's clock runs on while the bytes load (a live stream loads
-      // every few frames): it resumes where it is by then, and keeps
-      // running, since play() would restart it and lose a tick each load.
-      const ran = this.started && p.playing;
-      const before = performance.now();
-      const t = this.started ? p.time : 0;
       // The face waits for the Opus player before it starts, so that the
       // sound starts with it.
       if (!this.started && this._opusReady) await this._opusReady;
-      await p.loadFap(bytes);
-      // Once Opus sound plays, its clock is the face's time (read after the
-      // load, which took a while).
-      const at = this.audioTime() ?? (ran ? t + (performance.now() - before) / 1000 : t);
-      p.seek(at);
-      if (at < p.duration && !p.playing) p.play();
-      if (!this.started) {
+      if (generation !== this._generation) return;
+      const p = this.player;
+      p.pushStream(bytes, begin, last);
+      if (!this.started && (p.duration > 0 || last)) {
         this.started = true;
+        p.seek(0);
+        p.play();
         const latencyMs = performance.now() - this.startedAt;
         this.dispatchEvent(new CustomEvent('firstframe', { detail: { latencyMs } }));
-        this._startAudio(t);
+        this._startAudio(0);
       }
-      this.dispatchEvent(new CustomEvent('chunk', { detail: { frames: Math.round(p.duration * p.fps), bytes: bytes.length } }));
+      this.dispatchEvent(new CustomEvent('chunk', { detail: { frames: Math.round(p.duration * p.fps), bytes: this.fbaBytes } }));
       if (last) {
         this.summary = summary;
         this.dispatchEvent(new CustomEvent('end', { detail: summary }));
@@ -307,10 +283,24 @@ export class FaceStream extends EventTarget {
     return this._opusSound ? this._opusSound.time() : null;
   }
 
+  /**
+   * The media time of the sound heard now: the Web Audio clock less the
+   * output latency (getOutputTimestamp: the clock's time at the speaker
+   * and when that was); null before Opus sound plays. The face's clock.
+   */
+  heardTime() {
+    const a = this.audioTime();
+    if (a === null) return null;
+    const ts = this.audioContext.getOutputTimestamp?.();
+    if (!ts || !(ts.performanceTime > 0)) return a - (this.audioContext.outputLatency || 0);
+    return a - this.audioContext.currentTime + ts.contextTime + (performance.now() - ts.performanceTime) / 1000;
+  }
+
   async _startAudio(at) {
     if (!this.audioWanted || !this.meta) return;
     if (this.meta.audio === 'opus') {
       if (this._opusReady) this._opusReady.then((o) => o && o.start(at));
+      this.player.clock = () => this.heardTime();
       return;
     }
     if (this.meta.audio !== 'wav') return;
@@ -338,6 +328,7 @@ export class FaceStream extends EventTarget {
       this._audioNode = null;
     }
     if (this._opusSound) this._opusSound.stop();
+    this.player.clock = null;
     this._opusSound = null;
     this._opusReady = null;
   }

@@ -294,3 +294,19 @@ pub extern "C" fn fk_table_inputs(handle: u32) -> *const f32 {
 pub extern "C" fn fk_mesh_matrices(handle: u32) -> *const f32 {
     with_player(handle, |p| p.mesh_matrices().as_ptr()).unwrap_or(std::ptr::null())
 }
+
+/// Appends the input buffer's bytes to the FBA stream that player `handle`
+/// plays as it arrives (`Player::push_stream`): `flags` 1 begins a new
+/// stream (replacing the sequence), 2 gives its last bytes. The number of
+/// frames these bytes completed, or -1.
+#[unsafe(no_mangle)]
+pub extern "C" fn fk_stream_push(handle: u32, flags: u32) -> i32 {
+    let bytes = take_input();
+    match with_player(handle, |p| {
+        p.push_stream(&bytes, flags & 1 != 0, flags & 2 != 0)
+    }) {
+        Some(Ok(n)) => n as i32,
+        Some(Err(e)) => fail(e),
+        None => fail(format!("no player {handle}")),
+    }
+}

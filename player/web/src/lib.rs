@@ -58,6 +58,7 @@ pub mod compact;
     )
 ))]
 mod face_module;
+pub mod feed;
 pub mod morph;
 pub mod sequence;
 
@@ -106,6 +107,10 @@ pub enum WebError {
     /// The sequence has more frames than [`MAX_SEQUENCE_FRAMES`].
     #[error("the FAP sequence has more than {MAX_SEQUENCE_FRAMES} frames")]
     TooLong,
+    /// Bytes pushed after no stream's first ones (or after the stream
+    /// ended, failed, or another sequence replaced it).
+    #[error("stream.fba: no stream begun (push its first bytes with begin)")]
+    NoStream,
     /// A FAP number, viseme, expression or value pushed from the page is
     /// out of range.
     #[error("{0}")]
@@ -159,6 +164,9 @@ pub struct Player {
     /// Per mesh, [`MESH_MATRIX_FLOATS`]: what [`Player::evaluate_inputs`]
     /// last wrote.
     mesh_matrices: Vec<f32>,
+    /// The stream arriving into the sequence ([`Player::push_stream`]),
+    /// until it ends or another sequence replaces it.
+    stream: Option<feed::FbaFeed>,
 }
 
 /// Floats per mesh in [`Player::mesh_matrices`]: the world matrix (16,
@@ -233,6 +241,7 @@ impl Player {
             indices,
             draws,
             bounds: (Vec3::ZERO, Vec3::ZERO),
+            stream: None,
         };
         p.write_arrays();
         p.bounds = bounds_of(&p.positions);
@@ -263,32 +272,47 @@ impl Player {
         self.load_source(Frames {
             info,
             frames: frames.into_iter(),
+            more: false,
         })
     }
 
     /// Plays an MPEG-4 FBA bitstream (`.fba`, as `facekit encode` writes).
+    /// (A stream all of whose bytes are here: the page's streams arrive
+    /// through [`Player::push_stream`], whose decoding this shares.) A
+    /// malformed stream leaves the sequence as it was.
     pub fn load_fba(&mut self, bytes: &[u8]) -> Result<(), WebError> {
-        let mut decoder = fap_codec::fba::Decoder::new(bytes)?;
-        let mut frames = Vec::new();
-        while let Some(f) = decoder.next_frame()? {
-            if frames.len() >= MAX_SEQUENCE_FRAMES {
-                return Err(WebError::TooLong);
-            }
-            frames.push(f);
+        self.stream = None;
+        let before = (
+            std::mem::take(&mut self.times),
+            std::mem::take(&mut self.states),
+            self.fps,
+            self.duration_s,
+        );
+        let done = feed::FbaFeed::default().push(self, bytes, true);
+        if done.is_err() {
+            (self.times, self.states, self.fps, self.duration_s) = before;
         }
-        let (fps_num, fps_den) = decoder
-            .params()
-            .map_or((25, 1), |p| (p.fps_num.max(1), p.fps_den.max(1)));
-        let period_us = 1_000_000 * i64::from(fps_den) / i64::from(fps_num);
-        let duration_us = frames.last().map(|f| f.time_us + period_us);
-        self.load_source(Frames {
-            info: StreamInfo {
-                fps_num,
-                fps_den,
-                duration_us,
-            },
-            frames: frames.into_iter(),
-        })
+        done.map(drop)
+    }
+
+    /// The next bytes of an FBA stream as they arrive (any cut: a record
+    /// of `facekit serve`'s): only the frames they complete are decoded
+    /// ([`feed::FbaFeed`]) and appended to the sequence. `begin`: the
+    /// stream's first bytes, which replace the sequence; `end`: its last.
+    /// Returns how many frames these bytes completed. After an error, or
+    /// once another sequence is loaded, the stream is over
+    /// ([`WebError::NoStream`] until a new one begins).
+    pub fn push_stream(&mut self, bytes: &[u8], begin: bool, end: bool) -> Result<usize, WebError> {
+        let mut feed = match self.stream.take() {
+            _ if begin => feed::FbaFeed::default(),
+            Some(f) => f,
+            None => return Err(WebError::NoStream),
+        };
+        let done = feed.push(self, bytes, end);
+        if done.is_ok() && !end {
+            self.stream = Some(feed);
+        }
+        done
     }
 
     /// Plays a FAP stream given as bytes: an FBA bitstream when it opens
@@ -334,6 +358,7 @@ impl Player {
                     .last()
                     .map_or(0.0, |&t| t as f64 * 1e-6 + 1.0 / self.fps)
             });
+        self.stream = None;
         self.times = times;
         self.states = states;
         Ok(())
@@ -622,10 +647,12 @@ fn bounds_of(positions: &[f32]) -> (Vec3, Vec3) {
     }
 }
 
-/// Frames read into memory, played as a source.
+/// Frames read into memory, played as a source; `more`: more will come
+/// (`Pending` after these: [`feed::FbaFeed`]).
 struct Frames {
     info: StreamInfo,
     frames: std::vec::IntoIter<FapFrame>,
+    more: bool,
 }
 
 impl FapSource for Frames {
@@ -634,6 +661,7 @@ impl FapSource for Frames {
     }
 
     fn pull(&mut self) -> Result<Pull, SourceError> {
-        Ok(self.frames.next().map_or(Pull::End, Pull::Frame))
+        let end = if self.more { Pull::Pending } else { Pull::End };
+        Ok(self.frames.next().map_or(end, Pull::Frame))
     }
 }
