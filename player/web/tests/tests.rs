@@ -5,6 +5,8 @@
 mod browser;
 #[path = "tests/compact.rs"]
 mod compact;
+#[path = "tests/feed.rs"]
+mod feed;
 #[path = "tests/morph.rs"]
 mod morph;
 #[path = "tests/player.rs"]
