@@ -181,6 +181,9 @@ try {
   // move it.
   if (opt.glb) {
     await page.route('**/test-face.glb', (route) => route.fulfill({ body: readFileSync(opt.glb), contentType: 'model/gltf-binary' }));
+    // The same GLB through facekit-gltf's compaction (KHR_mesh_quantization
+    // + EXT_meshopt_compression, what `facekit convert --compact` writes).
+    await page.route('**/test-face-compact.glb', (route) => route.fulfill({ body: readFileSync(opt.compactGlb), contentType: 'model/gltf-binary' }));
     result.glb = await page.evaluate(async () => {
       const p = window.facekitPlayer;
       const gl = p.gl;
@@ -212,6 +215,16 @@ try {
       const jaw = pixels();
       p.clearFaps();
       const out = { kind: p.faceKind, loadMs, vertexCount, neutral: compare(glb, demo), jaw: compare(jaw, glb) };
+      // The compact GLB draws as the plain one, neutral and with the jaw open.
+      await p.load('../test-face-compact.glb');
+      const compactGlb = pixels();
+      p.setFaps({ 3: 700 });
+      const compactJaw = pixels();
+      p.clearFaps();
+      out.compact = {
+        kind: p.faceKind, vertexCount: p.vertexCount,
+        neutral: compare(compactGlb, glb), jaw: compare(compactJaw, jaw), moved: compare(compactJaw, compactGlb),
+      };
       await p.loadFace('demo');
       return out;
     });

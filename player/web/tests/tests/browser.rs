@@ -130,6 +130,12 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     let glb = facekit_gltf::write_glb(&face, &player::Engine::new(&face).unwrap(), None).unwrap();
     let glb_path = out_dir.join("demo-face.glb");
     std::fs::write(&glb_path, &glb.bytes).unwrap();
+    // And compacted as `facekit convert --compact` writes it.
+    let compact =
+        facekit_gltf::compact::compact(&glb.bytes, facekit_gltf::compact::Compaction::ALL).unwrap();
+    assert!(compact.summary.meshopt_views > 0 && compact.summary.quantized_meshes > 0);
+    let compact_glb_path = out_dir.join("demo-face-compact.glb");
+    std::fs::write(&compact_glb_path, &compact.bytes).unwrap();
     // An FBA bitstream of the demo's first second, and what the engine
     // plays from it natively at 0.6 s.
     let frames: Vec<fat::FapFrame> = (0..25).map(facekit_demo::DemoSequence::frame).collect();
@@ -149,6 +155,7 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
         "pageShot": page_shot.as_ref().map(|p| p.to_string_lossy().into_owned()),
         "phoneShot": phone_shot.as_ref().map(|p| p.to_string_lossy().into_owned()),
         "glb": glb_path.to_string_lossy(),
+        "compactGlb": compact_glb_path.to_string_lossy(),
     });
     let out = Command::new("node")
         .arg(scripts.join("run.mjs"))
@@ -265,6 +272,22 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     assert!(
         g["jaw"]["same"].as_f64().unwrap() < 0.999,
         "FAP 3 moves the GLB's face: {g}"
+    );
+    // The compact GLB (quantised, meshopt-compressed) draws as the plain
+    // one, neutral and with the jaw open, and FAP 3 moves it.
+    let c = &g["compact"];
+    assert_eq!(c["kind"], "glb", "{c}");
+    assert_eq!(c["vertexCount"], g["vertexCount"], "{c}");
+    for k in ["neutral", "jaw"] {
+        let same = c[k]["same"].as_f64().unwrap();
+        assert!(
+            same >= 0.99,
+            "compact vs plain GLB, {k}, pixels within 24: {c}"
+        );
+    }
+    assert!(
+        c["moved"]["same"].as_f64().unwrap() < 0.999,
+        "FAP 3 moves the compact GLB's face: {c}"
     );
 
     // A sound drives the frame time: the time advanced while it played,
