@@ -102,11 +102,19 @@ fn check_decoded_once(s: &Value, fba: &[u8], frames: &[fat::FapFrame]) {
     assert_eq!(s["summary"]["fba_bytes"].as_u64(), Some(fba.len() as u64));
     let records = s["fbaRecords"].as_u64().unwrap();
     assert_eq!(stats["streamPushes"].as_u64(), Some(records), "{stats}");
-    // Frames decoded: each of the stream's once (loading the stream so
-    // far again at each record decodes far more).
+    // Frames decoded: each of the bitstream's once (loading the stream so
+    // far again at each record decodes far more). The server leaves out the
+    // frames a linearly interpolating player shows exactly (`frames_sent`).
+    let decoded = fap_codec::fba::decode(fba).unwrap();
+    assert_eq!(
+        s["summary"]["frames_sent"].as_u64(),
+        Some(decoded.len() as u64),
+        "{}",
+        s["summary"]
+    );
     assert_eq!(
         stats["streamFrames"].as_u64(),
-        Some(u64::from(FRAMES)),
+        Some(decoded.len() as u64),
         "frames decoded by {records} pushes: {stats}"
     );
     // The records came in pieces while the face played: several chunk
@@ -131,22 +139,39 @@ fn check_decoded_once(s: &Value, fba: &[u8], frames: &[fat::FapFrame]) {
     let duration = s["duration"].as_f64().unwrap();
     assert!((duration - f64::from(FRAMES) / 25.0).abs() < 1e-6, "{s}");
     assert_eq!(s["endTime"].as_f64(), Some(duration));
-    // What the page holds at each frame is the whole stream's decoding
-    // (a FAP a frame leaves out holds its value).
-    let decoded = fap_codec::fba::decode(fba).unwrap();
+    // What the page holds at each frame is the whole stream's decoding (a
+    // FAP a frame leaves out holds its value; a frame left out of the
+    // bitstream is the line between the frames either side of it).
     let faps = s["faps"].as_array().unwrap();
-    assert_eq!((faps.len(), decoded.len()), (frames.len(), frames.len()));
-    let mut held = [0.0f32; 2];
-    for (k, (f, d)) in faps.iter().zip(&decoded).enumerate() {
+    assert_eq!(faps.len(), frames.len());
+    let mut held = Vec::with_capacity(decoded.len());
+    let mut value = [0.0f32; 2];
+    for d in &decoded {
         for (i, fap) in [3, 48].into_iter().enumerate() {
             if d.mask.contains(fap) {
-                held[i] = d.values[fap - 1];
+                value[i] = d.values[fap - 1];
             }
+        }
+        held.push((d.time_us, value));
+    }
+    for (k, f) in faps.iter().enumerate() {
+        let t = k as i64 * 40_000;
+        let after = held.partition_point(|&(time, _)| time < t);
+        let want = match held.get(after) {
+            Some(&(time, v)) if time == t => v,
+            Some(&(t1, v1)) if after > 0 => {
+                let (t0, v0) = held[after - 1];
+                let a = (t - t0) as f32 / (t1 - t0) as f32;
+                [v0[0] + a * (v1[0] - v0[0]), v0[1] + a * (v1[1] - v0[1])]
+            }
+            _ => panic!("frame {k} at {t} us: not inside the decoded stream"),
+        };
+        for (i, fap) in [3, 48].into_iter().enumerate() {
             let page = f[i].as_f64().unwrap();
-            let want = f64::from(held[i]);
             assert!(
-                (page - want).abs() < 1e-3,
-                "frame {k}, FAP {fap}: page {page}, engine {want}"
+                (page - f64::from(want[i])).abs() < 1e-3,
+                "frame {k}, FAP {fap}: page {page}, engine {}",
+                want[i]
             );
         }
     }

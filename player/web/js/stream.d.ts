@@ -3,7 +3,10 @@ import type { FacePlayer } from './facekit.js';
 
 /** The `E` record: what a stream sent. */
 export interface StreamSummary {
+  /** Frames of the stream. */
   frames: number;
+  /** Frames in its FBA bitstream: those a linearly interpolating player shows exactly are left out. */
+  frames_sent: number;
   fba_bytes: number;
   audio_bytes: number;
   duration_s: number;
