@@ -371,9 +371,7 @@ impl Document {
                         FieldValue::MFFloat(crate::types::decode_f32s(b, body.start, body.end))
                     }
                     FieldType::MFVec3f | FieldType::MFColor => {
-                        let v = crate::types::decode_f32s(b, body.start, body.end);
-                        let a: Vec<[f32; 3]> =
-                            v.chunks_exact(3).map(|c| [c[0], c[1], c[2]]).collect();
+                        let a = crate::types::decode_f32x3s(b, body.start, body.end);
                         if ty == FieldType::MFColor {
                             FieldValue::MFColor(a)
                         } else {

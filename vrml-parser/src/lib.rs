@@ -255,6 +255,16 @@ pub fn parse_bytes(bytes: &[u8], file: &str, limits: &Limits) -> Result<Document
     parse_decoded(bytes.to_vec(), file, limits)
 }
 
+/// [`parse_bytes`] for bytes the caller gives away: plain text is parsed in the
+/// same buffer, so a large file is held once rather than twice (the copy
+/// [`parse_bytes`] makes was 77 MB for a 1M-vertex grid).
+pub fn parse_owned_bytes(bytes: Vec<u8>, file: &str, limits: &Limits) -> Result<Document, Error> {
+    if bytes.len() > limits.max_input || bytes.starts_with(&[0x1f, 0x8b]) {
+        return parse_bytes(&bytes, file, limits);
+    }
+    parse_decoded(bytes, file, limits)
+}
+
 /// Reads and parses a file with the default [`Limits`].
 pub fn load(path: impl AsRef<std::path::Path>) -> Result<Document, Error> {
     load_with(path, &Limits::default())

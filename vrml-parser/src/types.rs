@@ -787,6 +787,26 @@ pub(crate) fn decode_f32s(b: &[u8], start: usize, end: usize) -> Vec<f32> {
     out
 }
 
+/// Decodes an MFVec3f / MFColor straight into triples (the count was checked
+/// to be a multiple of three), without a flat `Vec<f32>` copied into them.
+pub(crate) fn decode_f32x3s(b: &[u8], start: usize, end: usize) -> Vec<[f32; 3]> {
+    let mut out = Vec::with_capacity((end - start) / 24);
+    let mut triple = [0f32; 3];
+    let mut k = 0;
+    for_each_token(b, start, end, |tok| {
+        triple[k] = fast_f32(tok).unwrap_or_else(|| {
+            let s = std::str::from_utf8(tok).unwrap_or("0");
+            s.parse::<f32>().unwrap_or(f32::NAN)
+        });
+        k += 1;
+        if k == 3 {
+            out.push(triple);
+            k = 0;
+        }
+    });
+    out
+}
+
 /// Splits already validated number text into its tokens (blanks, commas and comments between).
 #[inline]
 fn for_each_token(b: &[u8], start: usize, end: usize, mut f: impl FnMut(&[u8])) {

@@ -84,7 +84,7 @@ pub fn convert(
         Ok(b) => b,
         Err(e) => return Some(Err(e)),
     };
-    let doc = match load_scene(&bytes, input, model) {
+    let doc = match load_scene(bytes, input, model) {
         Ok(d) => d,
         Err(e) => return Some(Err(fail::invalid(e))),
     };
@@ -95,9 +95,18 @@ pub fn convert(
         Ok(o) => o,
         Err(e) => return Some(Err(e)),
     };
-    Some(export_one(&doc, input, model, &options).and_then(|done| {
+    let scene = match doc.scene() {
+        Ok(s) => s,
+        Err(e) => return Some(Err(fail::invalid(e))),
+    };
+    // The document (the whole text) is not needed once the scene is built:
+    // freed before the GLB is made, so the two are never held together.
+    let load_warnings: Vec<String> = doc.warnings().iter().map(|w| w.to_string()).collect();
+    drop(doc);
+    Some(export_one(&scene, input, model, &options).and_then(|done| {
+        drop(scene);
         let quiet = crate::check::quiet();
-        for w in doc.warnings().iter().filter(|_| !quiet) {
+        for w in load_warnings.iter().filter(|_| !quiet) {
             eprintln!("warning: {w}");
         }
         for w in done.warnings.iter().filter(|_| !quiet) {
@@ -107,10 +116,14 @@ pub fn convert(
         for image in &done.images {
             write(&beside(output, &image.name), &image.bytes)?;
         }
-        write(
-            output,
-            &crate::compact::apply(&done.bytes, compaction, model)?,
-        )?;
+        match compaction {
+            // Written from the exporter's buffer, not from a copy of it.
+            None => write(output, &done.bytes)?,
+            Some(_) => write(
+                output,
+                &crate::compact::apply(&done.bytes, compaction, model)?,
+            )?,
+        }
         say!("{}", note(&done.summary));
         Ok(())
     }))
@@ -133,11 +146,18 @@ fn policy_for(input: &Path) -> facekit_io::ReadPolicy {
 /// Inline and EXTERNPROTO urls name, confined to the model's folder tree;
 /// what cannot be loaded is a warning in `Document::warnings` and left out.
 fn load_scene(
-    bytes: &[u8],
+    bytes: Vec<u8>,
     input: &Path,
     label: &str,
 ) -> std::result::Result<vrml_parser::Document, fat::import::ImportError> {
-    let mut doc = fat::import::vrml::parse(bytes, label)?;
+    // `fat::import::vrml::parse`'s reading (lenient, the MPEG-4 face nodes
+    // admitted) on bytes handed over, so the file is held once, not twice.
+    let limits = vrml_parser::Limits {
+        mpeg4_face_nodes: true,
+        ..vrml_parser::Limits::lenient()
+    };
+    let mut doc = vrml_parser::parse_owned_bytes(bytes, label, &limits)
+        .map_err(|e| fat::import::vrml::parse_error(&e, label))?;
     let mut resolver = facekit_io::resolve::ConfinedResolver::new(label, policy_for(input));
     doc.resolve(&mut resolver);
     Ok(doc)
@@ -146,15 +166,14 @@ fn load_scene(
 /// The scene of a parsed file as GLB, its textures read from the file's
 /// folder tree (and `--allow-path` folders) by facekit-io's confined reader.
 fn export_one(
-    doc: &vrml_parser::Document,
+    scene: &vrml_parser::Scene,
     input: &Path,
     label: &str,
     options: &vrml_gltf::ExportOptions,
 ) -> Result<vrml_gltf::Export> {
-    let scene = doc.scene().map_err(fail::invalid)?;
     let policy = policy_for(input);
     let mut loader = |url: &str| policy.read(url).map_err(|e| chain(&e));
-    vrml_gltf::export_glb(&scene, options, &mut loader)
+    vrml_gltf::export_glb(scene, options, &mut loader)
         .map_err(|e| fail::invalid(anyhow::anyhow!("{label}: {e}")))
 }
 
@@ -341,7 +360,7 @@ fn one_of_batch(
 ) -> std::result::Result<usize, String> {
     let label = file.display().to_string();
     let bytes = facekit_io::read_file(file).map_err(|e| chain(&e))?;
-    let doc = load_scene(&bytes, file, &label).map_err(|e| e.to_string())?;
+    let doc = load_scene(bytes, file, &label).map_err(|e| e.to_string())?;
     if let Some(parent) = out.parent() {
         std::fs::create_dir_all(parent).map_err(|e| format!("{}: {e}", parent.display()))?;
     }
@@ -351,7 +370,8 @@ fn one_of_batch(
         return Ok(opened.warnings.len());
     }
     let options = scene_args.options(out).map_err(|f| f.error.to_string())?;
-    let done = export_one(&doc, file, &label, &options).map_err(|f| f.error.to_string())?;
+    let scene = doc.scene().map_err(|e| e.to_string())?;
+    let done = export_one(&scene, file, &label, &options).map_err(|f| f.error.to_string())?;
     for image in &done.images {
         facekit_io::write_atomically(&beside(out, &image.name), &image.bytes)
             .map_err(|e| chain(&e))?;

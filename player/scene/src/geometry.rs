@@ -149,8 +149,13 @@ fn indexed_face_set(cx: &GeometryCtx<'_>, id: NodeId, n: &SceneNode) -> Result<P
     let np = mesh.points.len();
     let mut face = 0usize;
     let mut start = 0usize;
-    let mut corner_pos: Vec<usize> = Vec::new();
-    let mut corner_face: Vec<usize> = Vec::new();
+    // Where each corner was written and which face it is, for the index
+    // lists of colours, normals and texture coordinates: only kept when the
+    // node has one (for a 2M-triangle grid without, they were 96 MB).
+    let per_corner = colors.is_some() || normals.is_some() || uvs.is_some();
+    let mut corner_pos: Vec<u32> = Vec::new();
+    let mut corner_face: Vec<u32> = Vec::new();
+    mesh.corners.reserve(coord_index.len());
     for end in 0..=coord_index.len() {
         if end < coord_index.len() && coord_index[end] >= 0 {
             continue;
@@ -159,8 +164,11 @@ fn indexed_face_set(cx: &GeometryCtx<'_>, id: NodeId, n: &SceneNode) -> Result<P
         if !run.is_empty() || end < coord_index.len() {
             if run.len() >= 3 && run.iter().all(|&i| (i as usize) < np) {
                 mesh.face(run.iter().map(|&i| i as u32));
-                corner_pos.extend(start..end);
-                corner_face.extend(std::iter::repeat_n(face, run.len()));
+                if per_corner {
+                    // In range: `cx.budget` bounds the index count.
+                    corner_pos.extend(start as u32..end as u32);
+                    corner_face.extend(std::iter::repeat_n(face as u32, run.len()));
+                }
             } else {
                 mesh.skipped_faces += 1;
             }
@@ -174,9 +182,9 @@ fn indexed_face_set(cx: &GeometryCtx<'_>, id: NodeId, n: &SceneNode) -> Result<P
                 corner_index(
                     per_vertex,
                     index,
-                    corner_pos[c],
+                    corner_pos[c] as usize,
                     mesh.corners[c],
-                    corner_face[c],
+                    corner_face[c] as usize,
                 )
             })
             .collect()
@@ -209,7 +217,11 @@ fn indexed_face_set(cx: &GeometryCtx<'_>, id: NodeId, n: &SceneNode) -> Result<P
     if let Some(a) = uvs_attr {
         mesh.uvs = a;
     }
-    let mut prim = triangles(&mesh);
+    let mut prim = if cx.keep_mesh {
+        crate::mesh::animated_triangles(&mesh)
+    } else {
+        triangles(&mesh)
+    };
     if cx.keep_mesh {
         prim.poly = Some(Box::new(mesh));
     }

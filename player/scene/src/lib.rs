@@ -1108,6 +1108,7 @@ impl Exporter<'_> {
             .clone()
             .unwrap_or_else(|| scene.node(lead).type_name.clone());
         let mut targets = Vec::with_capacity(keys.len());
+        let mut rings = None;
         for k in 0..keys.len() {
             let points = frame_of(coord_i, 0, k);
             let normal_values = frame_of(normal_i, 1, k);
@@ -1116,9 +1117,14 @@ impl Exporter<'_> {
                 None => Vec::new(),
             };
             let normal_deltas = if prim.mode == Mode::Triangles {
-                mesh::frame_normals(prim, points.as_deref(), normal_values.as_deref())
-                    .map(|normals| morph::vertex_deltas(&prim.normals, &normals))
-                    .unwrap_or_default()
+                mesh::frame_normals(
+                    prim,
+                    points.as_deref(),
+                    normal_values.as_deref(),
+                    &mut rings,
+                )
+                .map(|normals| morph::vertex_deltas(&prim.normals, &normals))
+                .unwrap_or_default()
             } else {
                 Vec::new()
             };

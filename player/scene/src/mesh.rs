@@ -40,8 +40,8 @@ pub struct Prim {
     /// Faces left out (an index out of range, fewer than three corners).
     pub skipped_faces: usize,
     /// For each vertex, the polygon corner it was made from (empty for
-    /// lines and points): how a frame of an animated mesh finds the normal
-    /// each vertex takes.
+    /// lines and points, and for geometry no interpolator animates): how a
+    /// frame of an animated mesh finds the normal each vertex takes.
     pub(crate) vertex_corner: Vec<u32>,
     /// The polygons the triangles were cut from, kept where the geometry is
     /// animated (the normals of every key frame are made from it).
@@ -96,8 +96,9 @@ pub struct PolyMesh {
     /// The corners of every face, face after face (point indices, checked
     /// to be in range by whoever builds the mesh).
     pub corners: Vec<u32>,
-    /// Where each face starts in `corners`, and one past the last face.
-    pub face_starts: Vec<usize>,
+    /// Where each face starts in `corners`, and one past the last face
+    /// (`u32`: the vertex budget keeps the corners far below 2^32).
+    pub face_starts: Vec<u32>,
     pub normals: Attr<Vec3>,
     pub colors: Attr<Vec3>,
     /// Texture coordinates in VRML's convention (t up).
@@ -122,7 +123,7 @@ impl PolyMesh {
     /// Adds one face by its point indices.
     pub fn face(&mut self, corners: impl IntoIterator<Item = u32>) {
         self.corners.extend(corners);
-        self.face_starts.push(self.corners.len());
+        self.face_starts.push(self.corners.len() as u32);
     }
 
     pub fn faces(&self) -> usize {
@@ -130,7 +131,7 @@ impl PolyMesh {
     }
 
     fn face_range(&self, f: usize) -> std::ops::Range<usize> {
-        self.face_starts[f]..self.face_starts[f + 1]
+        self.face_starts[f] as usize..self.face_starts[f + 1] as usize
     }
 }
 
@@ -167,78 +168,236 @@ fn unit_or_up(v: Vec3) -> Vec3 {
 /// point.
 const PAIRWISE_LIMIT: usize = 64;
 
-/// Corner normals by VRML's creaseAngle rule: a corner takes the
-/// (area-weighted) mean of the normals of the faces around its point whose
-/// normal is within `crease` of its own face's.
-fn crease_normals(mesh: &PolyMesh, face_normals: &[Vec3]) -> Vec<Vec3> {
-    let nf = mesh.faces();
-    let mut out = vec![Vec3::ZERO; mesh.corners.len()];
-    if mesh.crease_angle <= 0.0 {
-        for (f, &n) in face_normals.iter().enumerate() {
-            for c in mesh.face_range(f) {
-                out[c] = unit_or_up(n);
+/// The normal of each corner, worked out point by point when the rule is
+/// set up and held once per point where all the point's corners agree (a
+/// smooth surface: every point of a 2M-triangle grid), per corner only
+/// where they differ: a `Vec3` for each of a 2M-triangle grid's 6M corners
+/// (72 MB) was the largest allocation of a conversion. A corner's normal
+/// depends only on its point and its face (VRML's creaseAngle rule looks
+/// at the faces around the point), so nothing is lost.
+pub(crate) struct CornerNormals<'m> {
+    corners: &'m [u32],
+    rule: NormalRule<'m>,
+}
+
+enum NormalRule<'m> {
+    /// The mesh's own `normal` values (by the mesh's normal index), the
+    /// face's normal where an index is out of range.
+    Given {
+        index: &'m [u32],
+        values: &'m [Vec3],
+        face_normals: Vec<Vec3>,
+    },
+    /// `creaseAngle` 0: every corner takes its face's normal.
+    Flat(Vec<Vec3>),
+    /// `creaseAngle` π or more: every corner takes the summed normal of
+    /// the faces around its point, summed once per point (per corner, a
+    /// point shared by a million faces would cost a million squared).
+    Smooth {
+        sum: Vec<Vec3>,
+        face_normals: Vec<Vec3>,
+    },
+    Crease(PointNormals),
+}
+
+/// The creaseAngle normals by point: where each point's entries start in
+/// `entries`, and one past the last point. A point whose corners all take
+/// one normal has one entry (face `u32::MAX`); any other point has an entry
+/// per corner, (face, normal) in face order.
+struct PointNormals {
+    start: Vec<u32>,
+    entries: Vec<(u32, Vec3)>,
+}
+
+/// The faces around every point, in face order: what the creaseAngle rule
+/// looks at. The same for every key frame of a morph (only the points
+/// move), so made once for all of them.
+pub(crate) struct Rings {
+    /// Where each point's faces start in `around`, and one past the last.
+    start: Vec<u32>,
+    around: Vec<u32>,
+}
+
+impl Rings {
+    fn new(mesh: &PolyMesh, np: usize) -> Rings {
+        // A counting sort by point.
+        let mut start = vec![0u32; np + 1];
+        for &p in &mesh.corners {
+            start[p as usize + 1] += 1;
+        }
+        for i in 0..np {
+            start[i + 1] += start[i];
+        }
+        let mut fill = start.clone();
+        let mut around = vec![0u32; mesh.corners.len()];
+        for f in 0..mesh.faces() {
+            for &p in &mesh.corners[mesh.face_range(f)] {
+                let slot = &mut fill[p as usize];
+                around[*slot as usize] = f as u32;
+                *slot += 1;
             }
         }
-        return out;
+        Rings { start, around }
     }
-    // The corners of every point.
-    let mut start = vec![0u32; mesh.points.len() + 1];
-    for &p in &mesh.corners {
-        start[p as usize + 1] += 1;
-    }
-    for i in 0..mesh.points.len() {
-        start[i + 1] += start[i];
-    }
-    let mut fill = start.clone();
-    let mut around = vec![(0u32, 0u32); mesh.corners.len()];
-    for f in 0..nf {
-        for c in mesh.face_range(f) {
-            let p = mesh.corners[c] as usize;
-            around[fill[p] as usize] = (c as u32, f as u32);
-            fill[p] += 1;
-        }
-    }
-    let cos_crease = mesh.crease_angle.min(std::f32::consts::PI).cos();
-    let smooth_all = mesh.crease_angle >= std::f32::consts::PI;
-    let dir: Vec<Vec3> = face_normals.iter().map(|n| n.normalize_or_zero()).collect();
-    for p in 0..mesh.points.len() {
-        let ring = &around[start[p] as usize..start[p + 1] as usize];
-        if smooth_all {
-            let sum: Vec3 = ring.iter().map(|&(_, f)| face_normals[f as usize]).sum();
-            for &(c, f) in ring {
-                out[c as usize] = unit_or(sum, face_normals[f as usize]);
-            }
-        } else if ring.len() <= PAIRWISE_LIMIT {
-            for &(c, f) in ring {
-                let own = dir[f as usize];
-                let sum: Vec3 = ring
+}
+
+/// Newell's normal of every face (area-weighted, as written or flipped by
+/// `ccw FALSE`), of the faces as `points` place them.
+fn face_normals(mesh: &PolyMesh, points: &[Vec3]) -> Vec<Vec3> {
+    (0..mesh.faces())
+        .map(|f| {
+            let n = newell(
+                mesh.corners[mesh.face_range(f)]
                     .iter()
-                    .filter(|&&(_, g)| g == f || own.dot(dir[g as usize]) >= cos_crease)
-                    .map(|&(_, g)| face_normals[g as usize])
-                    .sum();
-                out[c as usize] = unit_or(sum, face_normals[f as usize]);
+                    .map(|&p| points[p as usize]),
+            );
+            if mesh.ccw { n } else { -n }
+        })
+        .collect()
+}
+
+impl<'m> CornerNormals<'m> {
+    pub(crate) fn new(mesh: &'m PolyMesh) -> CornerNormals<'m> {
+        CornerNormals::with(mesh, &mesh.points, &mesh.normals.values, &mut None)
+    }
+
+    /// The normals of `mesh` with its points moved to `points` and its
+    /// normal values replaced by `normal_values` (a key frame of a morph),
+    /// without a copy of the mesh; `rings` is made on first use and kept
+    /// for the next frame.
+    pub(crate) fn with(
+        mesh: &'m PolyMesh,
+        points: &[Vec3],
+        normal_values: &'m [Vec3],
+        rings: &mut Option<Rings>,
+    ) -> CornerNormals<'m> {
+        let fnorm = face_normals(mesh, points);
+        let rule = if mesh.normals.is_some() {
+            NormalRule::Given {
+                index: &mesh.normals.index,
+                values: normal_values,
+                face_normals: fnorm,
+            }
+        } else if mesh.crease_angle <= 0.0 {
+            NormalRule::Flat(fnorm)
+        } else if mesh.crease_angle >= std::f32::consts::PI {
+            let mut sum = vec![Vec3::ZERO; points.len()];
+            for (f, &n) in fnorm.iter().enumerate() {
+                for &p in &mesh.corners[mesh.face_range(f)] {
+                    sum[p as usize] += n;
+                }
+            }
+            NormalRule::Smooth {
+                sum,
+                face_normals: fnorm,
             }
         } else {
-            let mut seeds: Vec<(Vec3, Vec3)> = Vec::new();
-            let mut which = Vec::with_capacity(ring.len());
-            for &(_, f) in ring {
-                let own = dir[f as usize];
-                let k = match seeds.iter().position(|s| s.0.dot(own) >= cos_crease) {
-                    Some(k) => k,
-                    None => {
-                        seeds.push((own, Vec3::ZERO));
-                        seeds.len() - 1
-                    }
-                };
-                seeds[k].1 += face_normals[f as usize];
-                which.push(k);
+            let rings = rings.get_or_insert_with(|| Rings::new(mesh, points.len()));
+            NormalRule::Crease(point_normals(mesh, rings, &fnorm))
+        };
+        CornerNormals {
+            corners: &mesh.corners,
+            rule,
+        }
+    }
+
+    /// The normal (unit length) of corner `c`, which belongs to face `f`.
+    pub(crate) fn get(&self, c: usize, f: usize) -> Vec3 {
+        match &self.rule {
+            NormalRule::Given {
+                index,
+                values,
+                face_normals,
+            } => match values.get(index[c] as usize) {
+                Some(&n) => unit_or(n, Vec3::Y),
+                None => unit_or_up(face_normals[f]),
+            },
+            NormalRule::Flat(face_normals) => unit_or_up(face_normals[f]),
+            NormalRule::Smooth { sum, face_normals } => {
+                unit_or(sum[self.corners[c] as usize], face_normals[f])
             }
-            for (&(c, f), &k) in ring.iter().zip(&which) {
-                out[c as usize] = unit_or(seeds[k].1, face_normals[f as usize]);
+            NormalRule::Crease(k) => {
+                let p = self.corners[c] as usize;
+                let own = &k.entries[k.start[p] as usize..k.start[p + 1] as usize];
+                match own {
+                    [(u32::MAX, n)] => *n,
+                    _ => {
+                        let at = own.partition_point(|&(g, _)| (g as usize) < f);
+                        own.get(at).map_or(Vec3::Y, |&(_, n)| n)
+                    }
+                }
             }
         }
     }
-    out
+}
+
+/// VRML's creaseAngle rule, point by point: a corner takes the
+/// (area-weighted) sum of the normals of the faces around its point whose
+/// direction is within the crease angle of its own face's, made unit.
+fn point_normals(mesh: &PolyMesh, rings: &Rings, fnorm: &[Vec3]) -> PointNormals {
+    let np = rings.start.len() - 1;
+    let mut start = Vec::with_capacity(np + 1);
+    start.push(0u32);
+    let cos_crease = mesh.crease_angle.min(std::f32::consts::PI).cos();
+    let mut entries = Vec::with_capacity(np);
+    let (mut dirs, mut ring_normals) = (Vec::new(), Vec::new());
+    for p in 0..np {
+        let ring = &rings.around[rings.start[p] as usize..rings.start[p + 1] as usize];
+        ring_normals.clear();
+        if ring.len() <= PAIRWISE_LIMIT {
+            dirs.clear();
+            dirs.extend(ring.iter().map(|&g| fnorm[g as usize].normalize_or_zero()));
+            for (i, &f) in ring.iter().enumerate() {
+                let own = dirs[i];
+                let sum: Vec3 = ring
+                    .iter()
+                    .zip(&dirs)
+                    .filter(|&(&g, &d)| g == f || own.dot(d) >= cos_crease)
+                    .map(|(&g, _)| fnorm[g as usize])
+                    .sum();
+                ring_normals.push((f, unit_or(sum, fnorm[f as usize])));
+            }
+        } else {
+            clustered(ring, fnorm, cos_crease, &mut ring_normals);
+        }
+        let bits = |n: Vec3| n.to_array().map(f32::to_bits);
+        match ring_normals.first() {
+            Some(&(_, n)) if ring_normals.iter().all(|&(_, m)| bits(m) == bits(n)) => {
+                entries.push((u32::MAX, n));
+            }
+            _ => entries.extend_from_slice(&ring_normals),
+        }
+        // In range: there are no more entries than corners.
+        start.push(entries.len() as u32);
+    }
+    entries.shrink_to_fit();
+    PointNormals { start, entries }
+}
+
+/// The normals around a point with many faces: each face joins the first
+/// cluster whose seed (the first face of the cluster) is within the crease
+/// angle of its own, and takes the cluster's summed normal; one pass, so a
+/// point shared by a million faces costs a million steps times the clusters.
+fn clustered(ring: &[u32], face_normals: &[Vec3], cos_crease: f32, out: &mut Vec<(u32, Vec3)>) {
+    let mut seeds: Vec<(Vec3, Vec3)> = Vec::new();
+    let mut which = Vec::with_capacity(ring.len());
+    for &f in ring {
+        let own = face_normals[f as usize].normalize_or_zero();
+        let k = match seeds.iter().position(|s| s.0.dot(own) >= cos_crease) {
+            Some(k) => k,
+            None => {
+                seeds.push((own, Vec3::ZERO));
+                seeds.len() - 1
+            }
+        };
+        seeds[k].1 += face_normals[f as usize];
+        which.push(k);
+    }
+    out.extend(
+        ring.iter()
+            .zip(&which)
+            .map(|(&f, &k)| (f, unit_or(seeds[k].1, face_normals[f as usize]))),
+    );
 }
 
 fn unit_or(v: Vec3, fallback: Vec3) -> Vec3 {
@@ -251,20 +410,23 @@ fn unit_or(v: Vec3, fallback: Vec3) -> Vec3 {
 }
 
 /// Cuts a face into triangles (corner numbers within the face), wound like
-/// the face: a triangle as it is, a convex quad by its shorter diagonal,
-/// anything else through `fat`'s constrained Delaunay triangulator.
-fn cut(points: &[Vec3]) -> Vec<[usize; 3]> {
+/// the face, into `out` (cleared first; reused from face to face, so the
+/// common triangles and quads allocate nothing): a triangle as it is, a
+/// convex quad by its shorter diagonal, anything else through `fat`'s
+/// constrained Delaunay triangulator.
+fn cut(points: &[Vec3], out: &mut Vec<[usize; 3]>) {
+    out.clear();
     match points.len() {
-        0..=2 => Vec::new(),
-        3 => vec![[0, 1, 2]],
+        0..=2 => {}
+        3 => out.push([0, 1, 2]),
         4 if convex_quad(points) => {
             if points[0].distance_squared(points[2]) <= points[1].distance_squared(points[3]) {
-                vec![[0, 1, 2], [0, 2, 3]]
+                out.extend([[0, 1, 2], [0, 2, 3]]);
             } else {
-                vec![[0, 1, 3], [1, 2, 3]]
+                out.extend([[0, 1, 3], [1, 2, 3]]);
             }
         }
-        _ => fat::import::triangulate::triangulate_polygon(points).unwrap_or_default(),
+        _ => out.extend(fat::import::triangulate::triangulate_polygon(points).unwrap_or_default()),
     }
 }
 
@@ -281,68 +443,149 @@ fn convex_quad(p: &[Vec3]) -> bool {
     })
 }
 
+/// How many vertices made from one point are found by walking the point's
+/// chain before the rest go to a hash map: one to a few in any real mesh,
+/// but a hostile file can give one point a million distinct normals.
+const CHAIN_LIMIT: u32 = 16;
+
+/// The vertices made so far, found by the point they were made from: each
+/// point keeps a chain of its vertices (`first`, `next`), so welding
+/// corners costs two `u32` per point and vertex instead of a hash map entry
+/// per vertex (a 1M-vertex grid spent a third of its conversion hashing).
+struct Welder {
+    /// The newest vertex of each point (`u32::MAX`: none yet).
+    first: Vec<u32>,
+    /// For each vertex, the next older vertex of the same point.
+    next: Vec<u32>,
+    /// The vertices of points whose chain is full ([`CHAIN_LIMIT`]).
+    overflow: HashMap<(u32, [u32; 3], u32, u32), u32>,
+}
+
 /// The mesh as one indexed triangle primitive: faces triangulated, normals
 /// generated by the crease angle where none are given, `ccw FALSE` turned
 /// into glTF's counter-clockwise fronts, corners that agree in every
-/// attribute merged into one vertex.
+/// attribute merged into one vertex (numbered in the order their first
+/// corner comes).
 pub fn triangles(mesh: &PolyMesh) -> Prim {
+    triangulate(mesh, false)
+}
+
+/// [`triangles`] for a mesh whose points or normals an interpolator moves:
+/// also [`Prim::vertex_corner`], which [`frame_normals`] needs.
+pub(crate) fn animated_triangles(mesh: &PolyMesh) -> Prim {
+    triangulate(mesh, true)
+}
+
+fn triangulate(mesh: &PolyMesh, keep_corners: bool) -> Prim {
     let nf = mesh.faces();
+    let np = mesh.points.len();
     let mut prim = Prim::empty(Mode::Triangles);
     prim.double_sided = !mesh.solid;
     prim.skipped_faces = mesh.skipped_faces;
-    let normals = corner_normals(mesh);
+    let normals = CornerNormals::new(mesh);
     let has_colors = mesh.colors.is_some();
     let has_uvs = mesh.uvs.is_some();
-    let mut seen: HashMap<(u32, [u32; 3], u32, u32), u32> = HashMap::new();
-    let mut corner_vertex = vec![0u32; mesh.corners.len()];
-    for (c, &p) in mesh.corners.iter().enumerate() {
-        let n = normals[c];
-        let col = if has_colors {
-            mesh.colors.index[c]
-        } else {
-            u32::MAX
-        };
-        let uv = if has_uvs { mesh.uvs.index[c] } else { u32::MAX };
-        let key = (p, n.to_array().map(f32::to_bits), col, uv);
-        let next = prim.positions.len() as u32;
-        let v = *seen.entry(key).or_insert(next);
-        if v == next {
-            prim.positions.push(mesh.points[p as usize]);
-            prim.normals.push(n);
-            prim.source_point.push(p);
-            prim.vertex_corner.push(c as u32);
-            if has_colors {
-                let c = mesh
-                    .colors
-                    .values
-                    .get(col as usize)
-                    .copied()
-                    .unwrap_or(Vec3::ONE);
-                prim.colors.push(c);
-            }
-            if has_uvs {
-                let t = mesh
-                    .uvs
-                    .values
-                    .get(uv as usize)
-                    .copied()
-                    .unwrap_or(Vec2::ZERO);
-                prim.uvs.push(Vec2::new(t.x, 1.0 - t.y));
-            }
-        }
-        corner_vertex[c] = v;
+    // Each vertex's colour and texture coordinate index, to weld by.
+    let (mut vertex_col, mut vertex_uv) = (Vec::new(), Vec::new());
+    prim.normals.reserve(np);
+    prim.source_point.reserve(np);
+    if keep_corners {
+        prim.vertex_corner.reserve(np);
     }
+    prim.indices
+        .reserve(3 * mesh.corners.len().saturating_sub(2 * nf));
+    let mut weld = Welder {
+        first: vec![u32::MAX; np],
+        next: Vec::with_capacity(np),
+        overflow: HashMap::new(),
+    };
+    let mut face_vertex: Vec<u32> = Vec::new();
     let mut pts = Vec::new();
+    let mut tris = Vec::new();
     for f in 0..nf {
         let r = mesh.face_range(f);
+        face_vertex.clear();
+        for c in r.clone() {
+            let p = mesh.corners[c];
+            let n = normals.get(c, f);
+            let bits = n.to_array().map(f32::to_bits);
+            let col = if has_colors {
+                mesh.colors.index[c]
+            } else {
+                u32::MAX
+            };
+            let uv = if has_uvs { mesh.uvs.index[c] } else { u32::MAX };
+            let same = |v: u32| {
+                let v = v as usize;
+                prim.normals[v].to_array().map(f32::to_bits) == bits
+                    && (!has_colors || vertex_col[v] == col)
+                    && (!has_uvs || vertex_uv[v] == uv)
+            };
+            let mut found = None;
+            let mut walked = 0;
+            let mut v = weld.first[p as usize];
+            while v != u32::MAX {
+                if same(v) {
+                    found = Some(v);
+                    break;
+                }
+                walked += 1;
+                v = weld.next[v as usize];
+            }
+            let key = (p, bits, col, uv);
+            if found.is_none() && walked >= CHAIN_LIMIT {
+                found = weld.overflow.get(&key).copied();
+            }
+            let v = match found {
+                Some(v) => v,
+                None => {
+                    let v = prim.normals.len() as u32;
+                    if walked < CHAIN_LIMIT {
+                        weld.next.push(weld.first[p as usize]);
+                        weld.first[p as usize] = v;
+                    } else {
+                        weld.next.push(u32::MAX);
+                        weld.overflow.insert(key, v);
+                    }
+                    prim.normals.push(n);
+                    prim.source_point.push(p);
+                    if keep_corners {
+                        prim.vertex_corner.push(c as u32);
+                    }
+                    if has_colors {
+                        vertex_col.push(col);
+                        let c = mesh
+                            .colors
+                            .values
+                            .get(col as usize)
+                            .copied()
+                            .unwrap_or(Vec3::ONE);
+                        prim.colors.push(c);
+                    }
+                    if has_uvs {
+                        vertex_uv.push(uv);
+                        let t = mesh
+                            .uvs
+                            .values
+                            .get(uv as usize)
+                            .copied()
+                            .unwrap_or(Vec2::ZERO);
+                        prim.uvs.push(Vec2::new(t.x, 1.0 - t.y));
+                    }
+                    v
+                }
+            };
+            face_vertex.push(v);
+        }
         pts.clear();
         pts.extend(
             mesh.corners[r.clone()]
                 .iter()
                 .map(|&p| mesh.points[p as usize]),
         );
-        for t in cut(&pts) {
-            let [a, b, c] = t.map(|k| corner_vertex[r.start + k]);
+        cut(&pts, &mut tris);
+        for t in &tris {
+            let [a, b, c] = t.map(|k| face_vertex[k]);
             if mesh.ccw {
                 prim.indices.extend([a, b, c]);
             } else {
@@ -350,37 +593,31 @@ pub fn triangles(mesh: &PolyMesh) -> Prim {
             }
         }
     }
+    // The positions last, once the normals' and the welder's tables are
+    // freed, so that they are not all held at once (the peak of a
+    // conversion is here).
+    drop((normals, weld, vertex_col, vertex_uv));
+    prim.positions = prim
+        .source_point
+        .iter()
+        .map(|&p| mesh.points[p as usize])
+        .collect();
     prim
 }
 
 /// The normal of every corner: the mesh's own `normal` values where it has
 /// them, otherwise VRML's creaseAngle rule over the faces as the points
 /// place them (so a key frame of a morph gets the normals it would have).
+#[cfg(test)]
 pub(crate) fn corner_normals(mesh: &PolyMesh) -> Vec<Vec3> {
-    let nf = mesh.faces();
-    let face_normals: Vec<Vec3> = (0..nf)
-        .map(|f| {
-            let n = newell(
-                mesh.corners[mesh.face_range(f)]
-                    .iter()
-                    .map(|&p| mesh.points[p as usize]),
-            );
-            if mesh.ccw { n } else { -n }
-        })
-        .collect();
-    if mesh.normals.is_some() {
-        mesh.normals
-            .index
-            .iter()
-            .enumerate()
-            .map(|(c, &i)| match mesh.normals.values.get(i as usize) {
-                Some(&n) => unit_or(n, Vec3::Y),
-                None => unit_or_up(face_normals[face_of(mesh, c)]),
-            })
-            .collect()
-    } else {
-        crease_normals(mesh, &face_normals)
+    let normals = CornerNormals::new(mesh);
+    let mut out = Vec::with_capacity(mesh.corners.len());
+    for f in 0..mesh.faces() {
+        for c in mesh.face_range(f) {
+            out.push(normals.get(c, f));
+        }
     }
+    out
 }
 
 /// The normal each vertex of `prim` has in one key frame of an animated
@@ -390,30 +627,27 @@ pub(crate) fn frame_normals(
     prim: &Prim,
     points: Option<&[Vec3]>,
     normal_values: Option<&[Vec3]>,
+    rings: &mut Option<Rings>,
 ) -> Option<Vec<Vec3>> {
-    let poly = prim.poly.as_deref()?;
-    let mut mesh = poly.clone();
-    if let Some(p) = points {
-        let n = mesh.points.len();
-        if p.len() < n {
-            return None;
-        }
-        mesh.points.copy_from_slice(&p[..n]);
-    }
-    if let Some(n) = normal_values {
-        mesh.normals.values = n.to_vec();
-    }
-    let normals = corner_normals(&mesh);
+    let mesh = prim.poly.as_deref()?;
+    let points = match points {
+        Some(p) if p.len() < mesh.points.len() => return None,
+        Some(p) => &p[..mesh.points.len()],
+        None => &mesh.points,
+    };
+    let values = normal_values.unwrap_or(&mesh.normals.values);
+    // Only the corners a vertex was made from: a frame's normals for
+    // every corner would be made and all but one per vertex dropped.
+    let normals = CornerNormals::with(mesh, points, values, rings);
     Some(
         prim.vertex_corner
             .iter()
-            .map(|&c| normals[c as usize])
+            .map(|&c| {
+                let f = mesh.face_starts.partition_point(|&s| s <= c) - 1;
+                normals.get(c as usize, f)
+            })
             .collect(),
     )
-}
-
-fn face_of(mesh: &PolyMesh, corner: usize) -> usize {
-    mesh.face_starts.partition_point(|&s| s <= corner) - 1
 }
 
 /// VRML's default texture coordinates of an IndexedFaceSet or Extrusion
@@ -513,6 +747,137 @@ mod tests {
             })
             .sum();
         assert_eq!(area, 3.0);
+    }
+
+    /// A fan of `n` triangles around point 0, each tilted its own way, so
+    /// that with creaseAngle 0 point 0 makes `n` vertices: past the
+    /// welder's chain limit.
+    fn tilted_fan(n: usize) -> PolyMesh {
+        let mut points = vec![Vec3::ZERO];
+        for i in 0..=n {
+            let a = i as f32 / n as f32 * std::f32::consts::TAU;
+            points.push(Vec3::new(a.cos(), a.sin(), 0.1 * i as f32));
+        }
+        let mut m = PolyMesh::new(points);
+        for i in 0..n as u32 {
+            m.face([0, i + 1, i + 2]);
+        }
+        m
+    }
+
+    /// VRML's creaseAngle rule corner by corner, as plainly as it reads:
+    /// the reference the point-by-point tables are held to.
+    fn crease_by_corner(m: &PolyMesh) -> Vec<Vec3> {
+        let fnorm = face_normals(m, &m.points);
+        let cos = m.crease_angle.cos();
+        let mut out = Vec::new();
+        for f in 0..m.faces() {
+            for c in m.face_range(f) {
+                let p = m.corners[c];
+                let own = fnorm[f].normalize_or_zero();
+                let sum: Vec3 = (0..m.faces())
+                    .flat_map(|g| m.corners[m.face_range(g)].iter().map(move |&q| (g, q)))
+                    .filter(|&(g, q)| {
+                        q == p && (g == f || own.dot(fnorm[g].normalize_or_zero()) >= cos)
+                    })
+                    .map(|(g, _)| fnorm[g])
+                    .sum();
+                out.push(unit_or(sum, fnorm[f]));
+            }
+        }
+        out
+    }
+
+    #[test]
+    fn crease_normals_by_point_agree_with_the_rule_by_corner() {
+        // A fan whose faces tilt apart (the hub's corners differ) and a
+        // flat strip (its corners agree: one normal a point).
+        let mut strip = PolyMesh::new(
+            (0..8)
+                .map(|i| Vec3::new((i / 2) as f32, (i % 2) as f32, 0.0))
+                .collect(),
+        );
+        for i in 0..3u32 {
+            strip.face([2 * i, 2 * i + 2, 2 * i + 3, 2 * i + 1]);
+        }
+        for (mut m, crease) in [(tilted_fan(12), 0.3), (tilted_fan(12), 1.2), (strip, 0.5)] {
+            m.crease_angle = crease;
+            let want = crease_by_corner(&m);
+            let got = corner_normals(&m);
+            let bits = |v: &[Vec3]| {
+                v.iter()
+                    .map(|n| n.to_array().map(f32::to_bits))
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(bits(&got), bits(&want), "crease {crease}");
+            if crease == 0.3 {
+                // Point 0 is every face's first corner: its corners differ.
+                let hub: Vec<Vec3> = (0..m.faces()).map(|f| got[m.face_range(f).start]).collect();
+                assert!(
+                    hub.windows(2).any(|w| w[0] != w[1]),
+                    "the hub is a mixed point"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn frame_normals_with_the_rings_kept_agree_with_each_frame_alone() {
+        let mut m = tilted_fan(12);
+        m.crease_angle = 0.6;
+        let mut prim = animated_triangles(&m);
+        prim.poly = Some(Box::new(m.clone()));
+        let frames: Vec<Vec<Vec3>> = (0..3)
+            .map(|k| {
+                m.points
+                    .iter()
+                    .map(|p| *p + Vec3::new(0.0, 0.0, 0.2 * k as f32 * p.x))
+                    .collect()
+            })
+            .collect();
+        let mut rings = None;
+        for frame in &frames {
+            let kept = frame_normals(&prim, Some(frame), None, &mut rings).unwrap();
+            let alone = frame_normals(&prim, Some(frame), None, &mut None).unwrap();
+            let mut moved = m.clone();
+            moved.points = frame.clone();
+            let by_corner = crease_by_corner(&moved);
+            let want: Vec<Vec3> = prim
+                .vertex_corner
+                .iter()
+                .map(|&c| by_corner[c as usize])
+                .collect();
+            assert_eq!(kept, alone);
+            assert_eq!(kept, want);
+        }
+        assert!(rings.is_some(), "the rings are kept for the next frame");
+    }
+
+    #[test]
+    fn welding_agrees_with_a_hash_map_past_the_chain_limit() {
+        for (n, crease) in [(8, 0.0), (200, 0.0), (200, 0.5), (200, 3.2)] {
+            let mut m = tilted_fan(n);
+            m.crease_angle = crease;
+            let p = triangles(&m);
+            // The weld as a plain map from (point, normal) to the vertex,
+            // numbered in corner order.
+            let normals = corner_normals(&m);
+            let mut seen = HashMap::new();
+            let mut want = Vec::new();
+            for (c, &pt) in m.corners.iter().enumerate() {
+                let key = (pt, normals[c].to_array().map(f32::to_bits));
+                let next = seen.len() as u32;
+                want.push(*seen.entry(key).or_insert(next));
+            }
+            assert_eq!(p.positions.len(), seen.len(), "n {n} crease {crease}");
+            assert_eq!(p.indices, want, "n {n} crease {crease}");
+            for (v, &pt) in p.source_point.iter().enumerate() {
+                assert_eq!(p.positions[v], m.points[pt as usize]);
+            }
+        }
+        let flat = triangles(&tilted_fan(200));
+        let hub = flat.source_point.iter().filter(|&&p| p == 0).count();
+        assert_eq!(hub, 200, "every face its own normal at the hub");
     }
 
     #[test]
