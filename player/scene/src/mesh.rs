@@ -347,6 +347,24 @@ fn point_normals(mesh: &PolyMesh, rings: &Rings, fnorm: &[Vec3]) -> PointNormals
         if ring.len() <= PAIRWISE_LIMIT {
             dirs.clear();
             dirs.extend(ring.iter().map(|&g| fnorm[g as usize].normalize_or_zero()));
+            // The common case, a smooth surface: every face within the
+            // crease angle of every other, so every corner sums the whole
+            // ring (in the same order, so to the same bits).
+            let all_within = ring.iter().zip(&dirs).enumerate().all(|(i, (&f, &own))| {
+                ring[i + 1..]
+                    .iter()
+                    .zip(&dirs[i + 1..])
+                    .all(|(&g, &d)| g == f || own.dot(d) >= cos_crease)
+            });
+            if all_within {
+                let sum: Vec3 = ring.iter().map(|&g| fnorm[g as usize]).sum();
+                let n = sum.normalize_or_zero();
+                if n != Vec3::ZERO && n.is_finite() {
+                    entries.push((u32::MAX, n));
+                    start.push(entries.len() as u32);
+                    continue;
+                }
+            }
             for (i, &f) in ring.iter().enumerate() {
                 let own = dirs[i];
                 let sum: Vec3 = ring
