@@ -7,7 +7,9 @@
 //! binary parses the command line, shows progress and turns errors into exit
 //! codes (see [`fail::Kind`]).
 
-#![forbid(unsafe_code)]
+// Unsafe code only in `huge_pages` (the global allocator, which cannot be
+// written without it).
+#![deny(unsafe_code)]
 
 /// `println!` that treats a closed stdout (`facekit info m.wrl | head`) as
 /// the reader's choice: the run ends quietly instead of panicking.
@@ -24,6 +26,8 @@ mod compact;
 mod compose;
 mod convert_stream;
 mod fail;
+#[allow(unsafe_code)]
+mod huge_pages;
 mod load;
 mod mix;
 mod morphs;
