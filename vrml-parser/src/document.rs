@@ -206,6 +206,38 @@ pub struct Document {
     /// For a document read from the X3D XML encoding: where each part of its classic
     /// transcoding came from, so positions found later (the scene's budget) are the XML's.
     pub(crate) xml: Option<std::sync::Arc<crate::x3d::Origin>>,
+    /// Large number fields decoded while the parser checked their text, until the scene takes
+    /// them; the text stays what the writer and every other reader use.
+    pub(crate) decoded: DecodedArrays,
+}
+
+/// Decoded large MFInt32 / MFVec3f / MFColor values by the start of their body text. Behind a
+/// lock so that [`Document::scene`] (which borrows the document) can move each out once
+/// instead of decoding the text a second time; a value already taken is decoded from the text.
+#[derive(Debug, Default)]
+pub(crate) struct DecodedArrays(
+    std::sync::Mutex<std::collections::HashMap<usize, crate::types::Decoded>>,
+);
+
+impl DecodedArrays {
+    fn map(
+        &self,
+    ) -> std::sync::MutexGuard<'_, std::collections::HashMap<usize, crate::types::Decoded>> {
+        // A panic elsewhere cannot leave a map half-changed: insert and remove are whole.
+        self.0.lock().unwrap_or_else(|e| e.into_inner())
+    }
+    pub(crate) fn insert(&mut self, at: usize, v: crate::types::Decoded) {
+        self.0
+            .get_mut()
+            .unwrap_or_else(|e| e.into_inner())
+            .insert(at, v);
+    }
+}
+
+impl Clone for DecodedArrays {
+    fn clone(&self) -> Self {
+        DecodedArrays(std::sync::Mutex::new(self.map().clone()))
+    }
 }
 
 /// A read-only view of one node of a [`Document`].
@@ -358,6 +390,21 @@ impl Document {
 
     pub(crate) fn slice(&self, s: Span) -> &str {
         &self.text[s.start..s.end]
+    }
+
+    /// [`Document::decode`], moving the value out if the parser already decoded it.
+    pub(crate) fn take_decoded(&self, ty: FieldType, shape: &Shape) -> FieldValue {
+        use crate::types::Decoded;
+        if let Shape::Numbers { body, .. } = shape {
+            let taken = self.decoded.map().remove(&body.start);
+            match (ty, taken) {
+                (FieldType::MFInt32, Some(Decoded::I32(v))) => return FieldValue::MFInt32(v),
+                (FieldType::MFVec3f, Some(Decoded::F32x3(v))) => return FieldValue::MFVec3f(v),
+                (FieldType::MFColor, Some(Decoded::F32x3(v))) => return FieldValue::MFColor(v),
+                _ => {}
+            }
+        }
+        self.decode(ty, shape)
     }
 
     /// Decodes a value shape into a typed value.

@@ -402,7 +402,7 @@ impl<'d> Expander<'d> {
                             };
                             doc.decode(f.ty, &kept)
                         }
-                        _ => doc.decode(f.ty, shape),
+                        _ => doc.take_decoded(f.ty, shape),
                     };
                     self.value(v, memo, b)?
                 }

@@ -499,6 +499,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         open: Vec::new(),
         holes: &holes,
         holes_used: 0,
+        decoded: Default::default(),
     };
     let mut statements = Vec::new();
     let file_pair = pairs
@@ -549,6 +550,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         units,
         warnings,
         omit,
+        decoded,
         ..
     } = b;
     Ok(Document {
@@ -570,6 +572,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         text,
         original,
         xml: None,
+        decoded,
     })
 }
 
@@ -710,6 +713,8 @@ struct Builder<'t> {
     open: Vec<(NodeId, bool)>,
     holes: &'t Holes,
     holes_used: usize,
+    /// The large number fields decoded while checked (see [`crate::types::check_decode`]).
+    decoded: crate::document::DecodedArrays,
 }
 
 /// One field of the node type being filled: what the type says about a name.
@@ -1448,11 +1453,14 @@ impl<'t> Builder<'t> {
             self.recover(e, "the value is left out of the scene")?;
             dropped = true;
         }
-        let (vspan, shape) = self.field_value(vp)?;
+        let (vspan, shape, decoded) = self.field_value_as(vp, Some(ty))?;
         let mut ty = ty;
         if let Err(e) = self.check_value(ty, &shape, vspan) {
             self.recover(e, "the field is left out of the scene")?;
             dropped = true;
+        }
+        if let (Some(v), false, Shape::Numbers { body, .. }) = (decoded, dropped, &shape) {
+            self.decoded.insert(body.start, v);
         }
         if dropped {
             // Typed by its shape, so that decoding it never reads what is not there.
@@ -1986,6 +1994,19 @@ impl<'t> Builder<'t> {
 
     /// Reads a `field_value` pair into its shape.
     fn field_value(&mut self, p: Pair<'t, Rule>) -> R<(Span, Shape)> {
+        self.field_value_as(p, None)
+            .map(|(span, shape, _)| (span, shape))
+    }
+
+    /// [`Self::field_value`] for a field of type `ty`: a large number array of a type
+    /// [`crate::types::check_decode`] decodes comes back decoded too, from the one pass that
+    /// checks it.
+    fn field_value_as(
+        &mut self,
+        p: Pair<'t, Rule>,
+        ty: Option<FieldType>,
+    ) -> R<(Span, Shape, Option<crate::types::Decoded>)> {
+        let mut decoded = None;
         let inner = p.into_inner().next().expect("grammar: value");
         let span = self.span_of(&inner);
         let shape = match inner.as_rule() {
@@ -2011,9 +2032,12 @@ impl<'t> Builder<'t> {
                 {
                     self.holes_used += 1;
                 }
-                self.numbers(body, true)?
+                let want = ty.filter(|_| body.end - body.start >= HOLE_MIN);
+                let (shape, d) = self.numbers(body, true, want)?;
+                decoded = d;
+                shape
             }
-            Rule::num_run => self.numbers(span, false)?,
+            Rule::num_run => self.numbers(span, false, None)?.0,
             Rule::string => Shape::Strings {
                 items: vec![span],
                 bracketed: false,
@@ -2081,19 +2105,33 @@ impl<'t> Builder<'t> {
             }
             _ => Shape::Null,
         };
-        Ok((span, shape))
+        Ok((span, shape, decoded))
     }
 
-    fn numbers(&self, body: Span, bracketed: bool) -> R<Shape> {
-        let stats = crate::types::validate_numbers(self.text.as_bytes(), body.start, body.end);
+    /// The shape of number text; with `want`, also its values as that type where
+    /// [`crate::types::check_decode`] decodes it.
+    fn numbers(
+        &self,
+        body: Span,
+        bracketed: bool,
+        want: Option<FieldType>,
+    ) -> R<(Shape, Option<crate::types::Decoded>)> {
+        let (b, s, e) = (self.text.as_bytes(), body.start, body.end);
+        let stats = match want {
+            Some(ty) => crate::types::check_decode(b, s, e, ty),
+            None => crate::types::validate_numbers(b, s, e).map(|st| (st, None)),
+        };
         match stats {
-            Ok(st) if !(st.floats && st.hex) => Ok(Shape::Numbers {
-                count: st.count,
-                bracketed,
-                ints: !st.floats,
-                hex: st.hex,
-                body,
-            }),
+            Ok((st, decoded)) if !(st.floats && st.hex) => Ok((
+                Shape::Numbers {
+                    count: st.count,
+                    bracketed,
+                    ints: !st.floats,
+                    hex: st.hex,
+                    body,
+                },
+                decoded,
+            )),
             Ok(_) => {
                 let o = body.start;
                 Err(self.err(

@@ -680,6 +680,40 @@ pub(crate) struct NumStats {
     pub hex: bool,
 }
 
+impl Digits {
+    #[inline(always)]
+    fn digit(&mut self, c: u8) {
+        // As in fast_f32: leading zeros are not significant.
+        if self.m != 0 || c != b'0' {
+            self.sig += 1;
+            self.m = self.m.wrapping_mul(10).wrapping_add(u64::from(c - b'0'));
+        }
+    }
+    /// The f32 [`f32_token`] gives for this token, without reading it again where
+    /// [`fast_f32`] would take its fast path (the same digits, the same arithmetic).
+    #[inline(always)]
+    fn f32(self, tok: &[u8], kind: NumKind) -> f32 {
+        if kind != NumKind::Hex
+            && !self.e
+            && self.sig <= 7
+            && let Some(v) = f32_from_digits(self.neg, self.m as u32, self.exp)
+        {
+            return v;
+        }
+        f32_token(tok)
+    }
+    /// The i32 [`i32_token`] gives for this token (a decimal integer).
+    #[inline(always)]
+    fn i32(self, tok: &[u8], kind: NumKind) -> i32 {
+        // fast_int's bound: at most 12 digits, so the i64 is exact.
+        if kind == NumKind::Int && self.int_digits <= 12 {
+            let v = self.m as i64;
+            return (if self.neg { -v } else { v }) as i32;
+        }
+        i32_token(tok)
+    }
+}
+
 #[inline(always)]
 fn is_blank(c: u8) -> bool {
     matches!(c, b' ' | b'\t' | b'\r' | b'\n' | b',')
@@ -688,6 +722,36 @@ fn is_blank(c: u8) -> bool {
 /// The fast path of number checking: one pass over `b[start..end]`, no allocation; on a bad
 /// token, its offset. Accepts exactly what [`lex_number`] accepts, between blanks and comments.
 pub(crate) fn validate_numbers(b: &[u8], start: usize, end: usize) -> Result<NumStats, usize> {
+    check_numbers(b, start, end, |_, _, _| {})
+}
+
+/// What [`check_numbers`] worked out of a decimal token while lexing it, so that decoding it
+/// need not read it again: the digits as [`fast_f32`] and [`fast_int`] would gather them.
+#[derive(Clone, Copy)]
+struct Digits {
+    neg: bool,
+    /// The significant digits (leading zeros skipped) as one integer; wraps past 19 of them.
+    m: u64,
+    /// How many significant digits.
+    sig: u32,
+    /// How many digit characters before any `.` (leading zeros too).
+    int_digits: usize,
+    /// Minus the number of digits after the `.`.
+    exp: i32,
+    /// An exponent was written (`e`/`E`).
+    e: bool,
+}
+
+/// [`validate_numbers`] handing each token it accepted, and its kind, to `f`: the one pass a
+/// large array is both checked and decoded in. The tokens are exactly those
+/// [`for_each_token`] splits checked text into.
+#[inline(always)]
+fn check_numbers(
+    b: &[u8],
+    start: usize,
+    end: usize,
+    mut f: impl FnMut(&[u8], NumKind, Digits),
+) -> Result<NumStats, usize> {
     let b = &b[..end];
     let n = end;
     let mut i = start;
@@ -707,6 +771,15 @@ pub(crate) fn validate_numbers(b: &[u8], start: usize, end: usize) -> Result<Num
             continue;
         }
         let s = i;
+        let mut kind = NumKind::Int;
+        let mut d = Digits {
+            neg: c == b'-',
+            m: 0,
+            sig: 0,
+            int_digits: 0,
+            exp: 0,
+            e: false,
+        };
         if c == b'+' || c == b'-' {
             i += 1;
         }
@@ -720,21 +793,27 @@ pub(crate) fn validate_numbers(b: &[u8], start: usize, end: usize) -> Result<Num
                 return Err(s);
             }
             st.hex = true;
+            kind = NumKind::Hex;
         } else {
             let ds = i;
             while i < n && b[i].is_ascii_digit() {
+                d.digit(b[i]);
                 i += 1;
             }
+            d.int_digits = i - ds;
             let mut digits = i > ds;
             if i < n && b[i] == b'.' {
                 let fs = i + 1;
                 let mut j = fs;
                 while j < n && b[j].is_ascii_digit() {
+                    d.digit(b[j]);
+                    d.exp -= 1;
                     j += 1;
                 }
                 if digits || j > fs {
                     digits = true;
                     st.floats = true;
+                    kind = NumKind::Float;
                     i = j;
                 }
             }
@@ -753,12 +832,15 @@ pub(crate) fn validate_numbers(b: &[u8], start: usize, end: usize) -> Result<Num
                 if j > es {
                     i = j;
                     st.floats = true;
+                    kind = NumKind::Float;
+                    d.e = true;
                 }
             }
         }
         if i < n && !is_blank(b[i]) && b[i] != b'#' {
             return Err(s);
         }
+        f(&b[s..i], kind, d);
         st.count += 1;
     }
     Ok(st)
@@ -794,10 +876,7 @@ pub(crate) fn decode_f32x3s(b: &[u8], start: usize, end: usize) -> Vec<[f32; 3]>
     let mut triple = [0f32; 3];
     let mut k = 0;
     for_each_token(b, start, end, |tok| {
-        triple[k] = fast_f32(tok).unwrap_or_else(|| {
-            let s = std::str::from_utf8(tok).unwrap_or("0");
-            s.parse::<f32>().unwrap_or(f32::NAN)
-        });
+        triple[k] = f32_token(tok);
         k += 1;
         if k == 3 {
             out.push(triple);
@@ -805,6 +884,61 @@ pub(crate) fn decode_f32x3s(b: &[u8], start: usize, end: usize) -> Vec<[f32; 3]>
         }
     });
     out
+}
+
+#[inline]
+fn f32_token(tok: &[u8]) -> f32 {
+    fast_f32(tok).unwrap_or_else(|| {
+        let s = std::str::from_utf8(tok).unwrap_or("0");
+        s.parse::<f32>().unwrap_or(f32::NAN)
+    })
+}
+
+/// A large array decoded in the pass that checked it (see [`check_decode`]).
+#[derive(Clone, Debug, PartialEq)]
+pub(crate) enum Decoded {
+    I32(Vec<i32>),
+    F32x3(Vec<[f32; 3]>),
+}
+
+/// [`validate_numbers`] that also decodes the body as `ty` (MFInt32, MFVec3f or MFColor; any
+/// other type only checks). The values are those [`decode_i32s`] / [`decode_f32x3s`] give;
+/// they mean something only if the stats then pass the field's type check (a float token in
+/// an MFInt32 array, a hex one in an MFVec3f array, or a count not a multiple of three make
+/// that check fail, and the values are dropped).
+pub(crate) fn check_decode(
+    b: &[u8],
+    start: usize,
+    end: usize,
+    ty: FieldType,
+) -> Result<(NumStats, Option<Decoded>), usize> {
+    match ty {
+        FieldType::MFInt32 => {
+            let mut out = Vec::with_capacity((end - start) / 4);
+            let st = check_numbers(b, start, end, |tok, kind, d| {
+                out.push(match kind {
+                    NumKind::Float => 0,
+                    _ => d.i32(tok, kind),
+                })
+            })?;
+            Ok((st, Some(Decoded::I32(out))))
+        }
+        FieldType::MFVec3f | FieldType::MFColor => {
+            let mut out = Vec::with_capacity((end - start) / 24);
+            let mut triple = [0f32; 3];
+            let mut k = 0;
+            let st = check_numbers(b, start, end, |tok, kind, d| {
+                triple[k] = d.f32(tok, kind);
+                k += 1;
+                if k == 3 {
+                    out.push(triple);
+                    k = 0;
+                }
+            })?;
+            Ok((st, Some(Decoded::F32x3(out))))
+        }
+        _ => Ok((validate_numbers(b, start, end)?, None)),
+    }
 }
 
 /// Splits already validated number text into its tokens (blanks, commas and comments between).
@@ -874,6 +1008,12 @@ fn fast_f32(tok: &[u8]) -> Option<f32> {
         }
         i += 1;
     }
+    f32_from_digits(neg, m, exp)
+}
+
+/// The end of [`fast_f32`]: at most 7 significant digits `m` times ten to `exp`.
+#[inline(always)]
+fn f32_from_digits(neg: bool, m: u32, exp: i32) -> Option<f32> {
     let v = m as f32;
     let v = if exp >= 0 {
         v * *POW10_F32.get(exp as usize)?
@@ -907,19 +1047,22 @@ fn fast_int(tok: &[u8]) -> Option<i64> {
 /// Decodes an i32 array directly.
 pub(crate) fn decode_i32s(b: &[u8], start: usize, end: usize) -> Vec<i32> {
     let mut out = Vec::with_capacity((end - start) / 4);
-    for_each_token(b, start, end, |tok| {
-        let v = fast_int(tok).unwrap_or_else(|| {
-            let s = std::str::from_utf8(tok).unwrap_or("0");
-            let kind = if s.contains(['x', 'X']) {
-                NumKind::Hex
-            } else {
-                NumKind::Int
-            };
-            number_value(s, kind) as i64
-        });
-        out.push(v as i32);
-    });
+    for_each_token(b, start, end, |tok| out.push(i32_token(tok)));
     out
+}
+
+#[inline]
+fn i32_token(tok: &[u8]) -> i32 {
+    let v = fast_int(tok).unwrap_or_else(|| {
+        let s = std::str::from_utf8(tok).unwrap_or("0");
+        let kind = if s.contains(['x', 'X']) {
+            NumKind::Hex
+        } else {
+            NumKind::Int
+        };
+        number_value(s, kind) as i64
+    });
+    v as i32
 }
 
 /// Reads the inside of a string literal (between the quotes), undoing `\"` and `\\`.
@@ -989,6 +1132,115 @@ mod tests {
             );
         }
         assert_eq!(validate_numbers(b"1 2 x3", 0, 6), Err(4));
+    }
+
+    #[test]
+    fn checking_while_decoding_gives_what_the_two_passes_give() {
+        let texts: [&[u8]; 6] = [
+            b"1 -2 0x1F # c 1.5\n +7, 2147483648 -0X10 12345678901234",
+            b"1 -2.5e3,.5 # 0x1\n +7. 1e-40 3.4028236e38 0.1234567891",
+            b"1 2 3, 4 5",
+            b"1 2 x3",
+            b"1e 2",
+            b"",
+        ];
+        // Every spelling: signs, integer parts, fractions, exponents, each value's bits compared.
+        let mut all = Vec::new();
+        for sign in ["", "-", "+"] {
+            for int in [
+                "",
+                "0",
+                "7",
+                "000123",
+                "1234567",
+                "12345678",
+                "999999999999",
+                "1234567890123",
+                "99999999999999999999999",
+            ] {
+                for frac in [
+                    "",
+                    ".",
+                    ".5",
+                    ".0001",
+                    ".1234567",
+                    ".00000000001",
+                    ".10000000",
+                ] {
+                    for exp in ["", "e3", "E-2"] {
+                        let tok = format!("{sign}{int}{frac}{exp}");
+                        if validate_numbers(tok.as_bytes(), 0, tok.len()).is_ok() {
+                            all.push(tok);
+                        }
+                    }
+                }
+            }
+        }
+        let ints: Vec<&String> = all
+            .iter()
+            .filter(|t| !t.contains(['.', 'e', 'E']))
+            .collect();
+        assert!(
+            ints.len() > 20 && all.len() > 300,
+            "{} {}",
+            ints.len(),
+            all.len()
+        );
+        let ints = ints
+            .iter()
+            .map(|s| s.as_str())
+            .collect::<Vec<_>>()
+            .join(" ");
+        while all.len() % 3 != 0 {
+            all.push("1".to_string());
+        }
+        let floats = all.join(",\n");
+        let (ib, fb) = (ints.as_bytes(), floats.as_bytes());
+        let Ok((_, Some(Decoded::I32(v)))) = check_decode(ib, 0, ib.len(), FieldType::MFInt32)
+        else {
+            panic!()
+        };
+        assert_eq!(v, decode_i32s(ib, 0, ib.len()));
+        let Ok((_, Some(Decoded::F32x3(v)))) = check_decode(fb, 0, fb.len(), FieldType::MFVec3f)
+        else {
+            panic!()
+        };
+        let bits = |v: Vec<[f32; 3]>| {
+            v.into_iter()
+                .flatten()
+                .map(f32::to_bits)
+                .collect::<Vec<_>>()
+        };
+        assert_eq!(bits(v), bits(decode_f32x3s(fb, 0, fb.len())));
+        for t in texts {
+            let n = t.len();
+            let seen = std::str::from_utf8(t).unwrap();
+            for ty in [FieldType::MFInt32, FieldType::MFVec3f, FieldType::MFFloat] {
+                let got = check_decode(t, 0, n, ty);
+                assert_eq!(
+                    got.as_ref().map(|g| g.0).map_err(|e| *e),
+                    validate_numbers(t, 0, n),
+                    "{seen} as {ty}"
+                );
+                let Ok((st, d)) = got else { continue };
+                match (ty, d) {
+                    (FieldType::MFInt32, Some(Decoded::I32(v))) if !st.floats => {
+                        assert_eq!(v, decode_i32s(t, 0, n), "{seen}")
+                    }
+                    (FieldType::MFVec3f, Some(Decoded::F32x3(v))) if !st.hex => {
+                        let bits = |v: Vec<[f32; 3]>| {
+                            v.into_iter()
+                                .flatten()
+                                .map(f32::to_bits)
+                                .collect::<Vec<_>>()
+                        };
+                        assert_eq!(bits(v), bits(decode_f32x3s(t, 0, n)), "{seen}")
+                    }
+                    (FieldType::MFFloat, d) => assert_eq!(d, None),
+                    _ => {}
+                }
+            }
+        }
     }
 
     #[test]

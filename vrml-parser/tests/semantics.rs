@@ -171,3 +171,60 @@ fn proto_instances_keep_their_interface_values() {
         "not an instance"
     );
 }
+
+/// Large number arrays are decoded while the parser checks them and the scene takes those
+/// values; they must be the values the text gives, every time a scene is built, and the
+/// document must still write back its text.
+#[test]
+fn large_number_arrays_read_the_same_decoded_at_parse_time() {
+    let n = 2000;
+    let mut text = String::from(
+        "#VRML V2.0 utf8\nShape { geometry DEF F IndexedFaceSet {\n coord Coordinate { point [\n",
+    );
+    for i in 0..n {
+        text.push_str(&format!(" {i}.5 -{i}e-3 1{i},\n"));
+    }
+    text.push_str(" ] }\n color Color { color [ ");
+    for i in 0..n {
+        text.push_str(&format!("0.{i} 1 0 # c {i}\n"));
+    }
+    text.push_str("] }\n coordIndex [ ");
+    for i in 0..n {
+        text.push_str(&format!("{i} 0x{i:X} -{i}, # c\n"));
+    }
+    text.push_str("-1 ] } }\n");
+    let doc = parse(&text, "big.wrl").unwrap();
+    assert_eq!(doc.write_lossless(), text);
+    let f = doc.find_def("F").unwrap();
+    let from_text = f.field("coordIndex").unwrap();
+    let FieldValue::MFInt32(ix) = &from_text else {
+        panic!("{from_text:?}")
+    };
+    assert_eq!(ix.len(), 3 * n + 1);
+    assert_eq!(ix[3 * 7..3 * 7 + 3], [7, 7, -7]);
+    let first = doc.scene().unwrap();
+    let second = doc.scene().unwrap();
+    for scene in [&first, &second] {
+        let shape = scene.node(scene.roots[0]);
+        let Some(FieldValue::SFNode(Some(g))) = shape.field("geometry") else {
+            panic!("{shape:?}")
+        };
+        let g = scene.node(*g);
+        assert_eq!(g.field("coordIndex"), Some(&from_text));
+        let Some(FieldValue::SFNode(Some(c))) = g.field("coord") else {
+            panic!("{g:?}")
+        };
+        let Some(FieldValue::MFVec3f(p)) = scene.node(*c).field("point") else {
+            panic!()
+        };
+        assert_eq!(p.len(), n);
+        assert_eq!(p[3], [3.5, -3e-3, 13.0]);
+        let Some(FieldValue::SFNode(Some(c))) = g.field("color") else {
+            panic!("{g:?}")
+        };
+        let Some(FieldValue::MFColor(c)) = scene.node(*c).field("color") else {
+            panic!()
+        };
+        assert_eq!(c[12], [0.12, 1.0, 0.0]);
+    }
+}
