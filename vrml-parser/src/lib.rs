@@ -184,6 +184,12 @@ pub struct Limits {
     pub max_resolve_depth: usize,
     /// Most bytes all the files [`Document::resolve`] loads may have together. Default 256 MiB.
     pub max_resolve_bytes: usize,
+    /// Keep the values of large MFInt32 / MFVec3f / MFColor fields (4 KiB of text or more)
+    /// decoded by the pass that checks their text, for [`Document::scene`] to move out instead
+    /// of decoding the text again: for a reader that builds the scene once (`facekit convert`:
+    /// a tenth of its time on a large mesh). Default false: a reader that only checks, prints
+    /// or writes the document back would hold the values (up to twice the text) for nothing.
+    pub keep_decoded_arrays: bool,
 }
 
 impl Default for Limits {
@@ -199,6 +205,7 @@ impl Default for Limits {
             mode: Mode::Strict,
             max_resolve_depth: 16,
             max_resolve_bytes: 256 << 20,
+            keep_decoded_arrays: false,
         }
     }
 }

@@ -491,6 +491,7 @@ pub(crate) fn build(text: String, file: &str, limits: &Limits) -> R<Document> {
         depth: 0,
         max_depth: limits.max_depth,
         mpeg4_face_nodes: limits.mpeg4_face_nodes,
+        keep_decoded_arrays: limits.keep_decoded_arrays,
         lenient,
         warnings,
         warnings_left_out: 0,
@@ -699,6 +700,8 @@ struct Builder<'t> {
     depth: usize,
     max_depth: usize,
     mpeg4_face_nodes: bool,
+    /// [`Limits::keep_decoded_arrays`].
+    keep_decoded_arrays: bool,
     /// [`crate::Mode::Lenient`]: recoverable problems become warnings.
     lenient: bool,
     warnings: Vec<Warning>,
@@ -2032,7 +2035,8 @@ impl<'t> Builder<'t> {
                 {
                     self.holes_used += 1;
                 }
-                let want = ty.filter(|_| body.end - body.start >= HOLE_MIN);
+                let want =
+                    ty.filter(|_| self.keep_decoded_arrays && body.end - body.start >= HOLE_MIN);
                 let (shape, d) = self.numbers(body, true, want)?;
                 decoded = d;
                 shape

@@ -193,7 +193,18 @@ fn large_number_arrays_read_the_same_decoded_at_parse_time() {
         text.push_str(&format!("{i} 0x{i:X} -{i}, # c\n"));
     }
     text.push_str("-1 ] } }\n");
-    let doc = parse(&text, "big.wrl").unwrap();
+    // Kept (as `facekit convert` asks) and not (the default: decoded from the text).
+    for keep in [true, false] {
+        let limits = vrml_parser::Limits {
+            keep_decoded_arrays: keep,
+            ..vrml_parser::Limits::default()
+        };
+        let doc = vrml_parser::parse_bytes(text.as_bytes(), "big.wrl", &limits).unwrap();
+        same_values_every_time(&doc, &text, n);
+    }
+}
+
+fn same_values_every_time(doc: &vrml_parser::Document, text: &str, n: usize) {
     assert_eq!(doc.write_lossless(), text);
     let f = doc.find_def("F").unwrap();
     let from_text = f.field("coordIndex").unwrap();

@@ -154,6 +154,8 @@ fn load_scene(
     // admitted) on bytes handed over, so the file is held once, not twice.
     let limits = vrml_parser::Limits {
         mpeg4_face_nodes: true,
+        // The scene is built once, right after: its large arrays come from the check's pass.
+        keep_decoded_arrays: true,
         ..vrml_parser::Limits::lenient()
     };
     let mut doc = vrml_parser::parse_owned_bytes(bytes, label, &limits)
