@@ -103,8 +103,8 @@ pub fn convert(
     // freed before the GLB is made, so the two are never held together.
     let load_warnings: Vec<String> = doc.warnings().iter().map(|w| w.to_string()).collect();
     drop(doc);
-    Some(export_one(&scene, input, model, &options).and_then(|done| {
-        drop(scene);
+    // The scene goes to the exporter, which makes the meshes in its arrays.
+    Some(export_one(scene, input, model, &options).and_then(|done| {
         let quiet = crate::check::quiet();
         for w in load_warnings.iter().filter(|_| !quiet) {
             eprintln!("warning: {w}");
@@ -168,14 +168,14 @@ fn load_scene(
 /// The scene of a parsed file as GLB, its textures read from the file's
 /// folder tree (and `--allow-path` folders) by facekit-io's confined reader.
 fn export_one(
-    scene: &vrml_parser::Scene,
+    scene: vrml_parser::Scene,
     input: &Path,
     label: &str,
     options: &vrml_gltf::ExportOptions,
 ) -> Result<vrml_gltf::Export> {
     let policy = policy_for(input);
     let mut loader = |url: &str| policy.read(url).map_err(|e| chain(&e));
-    vrml_gltf::export_glb(scene, options, &mut loader)
+    vrml_gltf::export_glb_owned(scene, options, &mut loader)
         .map_err(|e| fail::invalid(anyhow::anyhow!("{label}: {e}")))
 }
 
@@ -373,7 +373,7 @@ fn one_of_batch(
     }
     let options = scene_args.options(out).map_err(|f| f.error.to_string())?;
     let scene = doc.scene().map_err(|e| e.to_string())?;
-    let done = export_one(&scene, file, &label, &options).map_err(|f| f.error.to_string())?;
+    let done = export_one(scene, file, &label, &options).map_err(|f| f.error.to_string())?;
     for image in &done.images {
         facekit_io::write_atomically(&beside(out, &image.name), &image.bytes)
             .map_err(|e| chain(&e))?;

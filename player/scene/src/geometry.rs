@@ -1,10 +1,12 @@
 //! The VRML97 geometry nodes as primitives (ISO/IEC 14772-1 6.x; texture
 //! mappings as the standard gives them for each node).
 
+use std::cell::{Cell, RefCell};
+use std::collections::HashMap;
 use std::f32::consts::{PI, TAU};
 
 use glam::{Quat, Vec2, Vec3};
-use vrml_parser::{NodeId, Scene, SceneNode};
+use vrml_parser::{FieldValue, NodeId, Scene, SceneNode};
 
 use crate::fields::*;
 use crate::mesh::{Attr, Mode, PolyMesh, Prim, default_uvs, triangles};
@@ -25,9 +27,109 @@ pub(crate) struct GeometryCtx<'a> {
     pub keep_mesh: bool,
     /// The font Text is drawn with, if one was given.
     pub font: Option<&'a [u8]>,
+    /// Arrays taken out of an owned scene for the meshes to be made in.
+    pub lent: Option<&'a Lent>,
+}
+
+/// The large arrays of the IndexedFaceSets that nothing else in a scene
+/// refers to (the node's `coordIndex`, its Coordinate's `point`), taken out
+/// of a scene the exporter owns ([`crate::export_glb_owned`]) so that a
+/// node's mesh is made in them instead of beside a copy: the corners are
+/// compacted in the index list's own buffer, and the points become the
+/// mesh's points. For a 250,000-point grid (gen_big_wrl grid 500) the peak
+/// RSS of `facekit convert` went from 50 MB to 37 MB.
+#[derive(Default)]
+pub(crate) struct Lent(RefCell<HashMap<NodeId, LentFaces>>);
+
+struct LentFaces {
+    coord_index: Vec<i32>,
+    points: Vec<[f32; 3]>,
+}
+
+impl Lent {
+    /// Takes the arrays of every IndexedFaceSet that is written once in
+    /// the scene (one parent field, no ROUTE), whose Coordinate is too and
+    /// is not one that `keep` names (deformed by displacers). Shared or
+    /// animated nodes keep theirs: another reader looks at them again.
+    pub(crate) fn take(scene: &mut Scene, keep: &HashMap<NodeId, Vec<NodeId>>) -> Lent {
+        let mut refs = vec![0u32; scene.nodes.len()];
+        let mut count = |v: &FieldValue| match v {
+            FieldValue::SFNode(Some(id)) => refs[id.0 as usize] += 1,
+            FieldValue::MFNode(ids) => ids.iter().for_each(|id| refs[id.0 as usize] += 1),
+            _ => {}
+        };
+        scene
+            .nodes
+            .iter()
+            .flat_map(|n| &n.fields)
+            .for_each(|(_, v)| count(v));
+        scene
+            .interfaces
+            .values()
+            .flatten()
+            .for_each(|(_, v)| count(v));
+        for id in scene
+            .roots
+            .iter()
+            .chain(scene.routes.iter().flat_map(|r| [&r.from, &r.to]))
+        {
+            // A ROUTE end is read by the animation export: never lent.
+            refs[id.0 as usize] += 2;
+        }
+        let once = |id: NodeId| refs[id.0 as usize] == 1;
+        let mut lent = HashMap::new();
+        for i in 0..scene.nodes.len() {
+            let id = NodeId(i as u32);
+            let n = &scene.nodes[i];
+            if n.type_name != "IndexedFaceSet" || !once(id) {
+                continue;
+            }
+            let Some(c) = node(n, "coord").filter(|&c| once(c) && !keep.contains_key(&c)) else {
+                continue;
+            };
+            if scene.nodes[c.0 as usize].type_name != "Coordinate" {
+                continue;
+            }
+            let Some(coord_index) = take_field(&mut scene.nodes[i], "coordIndex", |v| match v {
+                FieldValue::MFInt32(v) => Some(std::mem::take(v)),
+                _ => None,
+            }) else {
+                continue;
+            };
+            let points = take_field(&mut scene.nodes[c.0 as usize], "point", |v| match v {
+                FieldValue::MFVec3f(v) => Some(std::mem::take(v)),
+                _ => None,
+            })
+            .unwrap_or_default();
+            lent.insert(
+                id,
+                LentFaces {
+                    coord_index,
+                    points,
+                },
+            );
+        }
+        Lent(RefCell::new(lent))
+    }
+}
+
+fn take_field<T>(
+    n: &mut SceneNode,
+    name: &str,
+    take: impl FnOnce(&mut FieldValue) -> Option<T>,
+) -> Option<T> {
+    n.fields
+        .iter_mut()
+        .find(|(f, _)| f == name)
+        .and_then(|(_, v)| take(v))
 }
 
 impl GeometryCtx<'_> {
+    /// The arrays lent for IndexedFaceSet `id`, once.
+    fn take_lent(&self, id: NodeId) -> Option<LentFaces> {
+        self.lent.and_then(|l| l.0.borrow_mut().remove(&id))
+    }
+
     pub(crate) fn budget(&self, id: NodeId, wanted: u128) -> Result<(), ExportError> {
         if wanted > self.max_vertices as u128 {
             return Err(ExportError::Budget {
@@ -100,6 +202,29 @@ fn points_of(scene: &Scene, n: &SceneNode, field: &str) -> Vec<Vec3> {
         .unwrap_or_default()
 }
 
+/// The faces of a `coordIndex` list of `len` entries (`at` reads one):
+/// `face(Some((start, end)))` for each run between -1s with at least three
+/// corners, all below `np`; `face(None)` for a face left out (fewer corners,
+/// an index out of range, or an empty run before a -1).
+fn face_runs(
+    len: usize,
+    at: impl Fn(usize) -> i32,
+    np: usize,
+    mut face: impl FnMut(Option<(usize, usize)>),
+) {
+    let mut start = 0usize;
+    for end in 0..=len {
+        if end < len && at(end) >= 0 {
+            continue;
+        }
+        if end > start || end < len {
+            let ok = end - start >= 3 && (start..end).all(|k| (at(k) as usize) < np);
+            face(ok.then_some((start, end)));
+        }
+        start = end + 1;
+    }
+}
+
 /// Which value a corner takes: per vertex (parallel index list, or the
 /// coordinate index) or per face (index list by face, or the face number).
 fn corner_index(per_vertex: bool, index: &[i32], pos: usize, point: u32, face: usize) -> u32 {
@@ -119,9 +244,20 @@ fn corner_index(per_vertex: bool, index: &[i32], pos: usize, point: u32, face: u
 
 fn indexed_face_set(cx: &GeometryCtx<'_>, id: NodeId, n: &SceneNode) -> Result<Prim, ExportError> {
     let scene = cx.scene;
-    let points = points_of(scene, n, "coord");
-    let coord_index = ints(n, "coordIndex");
-    cx.budget(id, coord_index.len() as u128)?;
+    let lent = cx.take_lent(id);
+    let (points, mut own_index) = match lent {
+        // The same layout ([f32; 3] and Vec3 are 12 bytes, aligned to 4),
+        // so collected in place, in the array's own buffer.
+        Some(l) => (
+            l.points.into_iter().map(Vec3::from).collect(),
+            Some(l.coord_index),
+        ),
+        None => (points_of(scene, n, "coord"), None),
+    };
+    let index_len = own_index
+        .as_ref()
+        .map_or_else(|| ints(n, "coordIndex").len(), Vec::len);
+    cx.budget(id, index_len as u128)?;
     let mut mesh = PolyMesh::new(points);
     mesh.ccw = bool_or(n, "ccw", true);
     mesh.solid = bool_or(n, "solid", true);
@@ -147,34 +283,66 @@ fn indexed_face_set(cx: &GeometryCtx<'_>, id: NodeId, n: &SceneNode) -> Result<P
     let tex_index = ints(n, "texCoordIndex");
 
     let np = mesh.points.len();
-    let mut face = 0usize;
-    let mut start = 0usize;
+    let mut face = 0u32;
     // Where each corner was written and which face it is, for the index
     // lists of colours, normals and texture coordinates: only kept when the
     // node has one (for a 2M-triangle grid without, they were 96 MB).
     let per_corner = colors.is_some() || normals.is_some() || uvs.is_some();
     let mut corner_pos: Vec<u32> = Vec::new();
     let mut corner_face: Vec<u32> = Vec::new();
-    mesh.corners.reserve(coord_index.len());
-    for end in 0..=coord_index.len() {
-        if end < coord_index.len() && coord_index[end] >= 0 {
-            continue;
-        }
-        let run = &coord_index[start..end];
-        if !run.is_empty() || end < coord_index.len() {
-            if run.len() >= 3 && run.iter().all(|&i| (i as usize) < np) {
-                mesh.face(run.iter().map(|&i| i as u32));
-                if per_corner {
-                    // In range: `cx.budget` bounds the index count.
-                    corner_pos.extend(start as u32..end as u32);
-                    corner_face.extend(std::iter::repeat_n(face as u32, run.len()));
-                }
-            } else {
-                mesh.skipped_faces += 1;
+    let mut written = |run: Option<(usize, usize)>, mesh: &mut PolyMesh| {
+        match run {
+            // In range: `cx.budget` bounds the index count.
+            Some((start, end)) if per_corner => {
+                corner_pos.extend(start as u32..end as u32);
+                corner_face.extend(std::iter::repeat_n(face, end - start));
             }
-            face += 1;
+            Some(_) => {}
+            None => mesh.skipped_faces += 1,
         }
-        start = end + 1;
+        face += 1;
+    };
+    match own_index.take() {
+        Some(mut index) => {
+            // Each face's corners moved down over the -1s and the faces
+            // left out (a face never starts past where it was written),
+            // then the list is the corner list.
+            let cells = Cell::from_mut(&mut index[..]).as_slice_of_cells();
+            let mut w = 0usize;
+            face_runs(
+                cells.len(),
+                |k| cells[k].get(),
+                np,
+                |run| {
+                    if let Some((start, end)) = run {
+                        for k in start..end {
+                            cells[w].set(cells[k].get());
+                            w += 1;
+                        }
+                        mesh.face_starts.push(w as u32);
+                    }
+                    written(run, &mut mesh);
+                },
+            );
+            index.truncate(w);
+            mesh.corners = index.into_iter().map(|i| i as u32).collect();
+            mesh.corners.shrink_to_fit();
+        }
+        None => {
+            let coord_index = ints(n, "coordIndex");
+            mesh.corners.reserve(coord_index.len());
+            face_runs(
+                coord_index.len(),
+                |k| coord_index[k],
+                np,
+                |run| {
+                    if let Some((start, end)) = run {
+                        mesh.face(coord_index[start..end].iter().map(|&i| i as u32));
+                    }
+                    written(run, &mut mesh);
+                },
+            );
+        }
     }
     let which = |per_vertex: bool, index: &[i32]| -> Vec<u32> {
         (0..mesh.corners.len())
@@ -793,10 +961,80 @@ mod tests {
             max_vertices: 1 << 20,
             keep_mesh: false,
             font: None,
+            lent: None,
         };
         let mut w = Vec::new();
         let g = node(scene.node(scene.roots[0]), "geometry").unwrap();
         build(&cx, g, &mut w).unwrap().unwrap()
+    }
+
+    fn by_def(scene: &Scene, def: &str) -> NodeId {
+        let i = scene
+            .nodes
+            .iter()
+            .position(|n| n.def.as_deref() == Some(def));
+        NodeId(i.unwrap() as u32)
+    }
+
+    /// An owned scene lends the arrays of a face set written once, not those
+    /// of one written twice (USE), of a shared Coordinate or of a routed
+    /// one; and the mesh made in lent arrays is the mesh made from the
+    /// scene, faces left out, per-face colours and texture coordinates
+    /// included.
+    #[test]
+    fn lent_arrays_make_the_same_mesh_and_only_where_nothing_else_reads_them() {
+        let text = "#VRML V2.0 utf8
+Shape { appearance Appearance { texture PixelTexture { image 1 1 1 0xFF } }
+  geometry DEF ONCE IndexedFaceSet {
+  coord Coordinate { point [0 0 0, 1 0 0, 1 1 0, 0 1 0, 2 0 0, 2 1 0.5] }
+  coordIndex [0 1 2 3 -1, -1, 0 1 -1, 0 1 9 -1, 1 4 5 2 -1, 3 2 1]
+  color Color { color [1 0 0, 0 1 0] } colorPerVertex FALSE colorIndex [1 0 1 0 1 0]
+  creaseAngle 0.5 } }
+Shape { geometry IndexedFaceSet { coord DEF SHARED Coordinate { point [0 0 0, 1 0 0, 1 1 0] }
+  coordIndex [0 1 2] } }
+Shape { geometry IndexedFaceSet { coord USE SHARED coordIndex [2 1 0] } }
+Shape { geometry DEF TWICE IndexedFaceSet { coord Coordinate { point [0 0 0, 1 0 0, 1 1 0] }
+  coordIndex [0 1 2] } }
+Shape { geometry USE TWICE }
+Shape { geometry DEF MOVED_FACES IndexedFaceSet {
+  coord DEF MOVED Coordinate { point [0 0 0, 1 0 0, 1 1 0] } coordIndex [0 1 2] } }
+DEF CI CoordinateInterpolator { key [0 1] keyValue [0 0 0, 1 0 0, 1 1 0, 0 0 0, 1 0 0, 1 1 1] }
+ROUTE CI.value_changed TO MOVED.set_point
+";
+        let scene = scene_of(text);
+        let mut owned = scene.clone();
+        let lent = Lent::take(&mut owned, &HashMap::new());
+        let once = by_def(&scene, "ONCE");
+        assert_eq!(
+            lent.0.borrow().keys().copied().collect::<Vec<_>>(),
+            vec![once]
+        );
+        // Taken out of the owned scene, left in the other.
+        assert!(ints(owned.node(once), "coordIndex").is_empty());
+        assert_eq!(ints(scene.node(once), "coordIndex").len(), 21);
+        for shared in ["SHARED", "TWICE", "MOVED"] {
+            let id = by_def(&owned, shared);
+            assert_eq!(owned.node(id), scene.node(id), "{shared} was changed");
+        }
+        let cx = |scene, lent| GeometryCtx {
+            scene,
+            textured: true,
+            segments: 16,
+            max_vertices: 1 << 20,
+            keep_mesh: false,
+            font: None,
+            lent,
+        };
+        let mut w = Vec::new();
+        let from_scene = build(&cx(&scene, None), once, &mut w).unwrap().unwrap();
+        let from_lent = build(&cx(&owned, Some(&lent)), once, &mut w)
+            .unwrap()
+            .unwrap();
+        assert_eq!(from_scene.skipped_faces, 3);
+        assert!(!from_scene.colors.is_empty() && !from_scene.uvs.is_empty());
+        assert_eq!(from_lent, from_scene);
+        // Lent once: the arrays now belong to the mesh that was made.
+        assert!(lent.0.borrow().is_empty());
     }
 
     fn bounds(p: &Prim) -> (Vec3, Vec3) {
@@ -849,6 +1087,7 @@ mod tests {
                 max_vertices: 1 << 20,
                 keep_mesh: false,
                 font: None,
+                lent: None,
             },
             &SceneNode {
                 type_name: "Sphere".into(),

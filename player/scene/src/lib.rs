@@ -334,6 +334,8 @@ struct Written {
 
 pub(crate) struct Exporter<'a> {
     pub scene: &'a Scene,
+    /// What [`export_glb_owned`] took out of the scene for the meshes.
+    lent: Option<&'a geometry::Lent>,
     pub options: &'a ExportOptions,
     pub loader: &'a mut dyn TextureLoader,
     pub doc: glb::Doc,
@@ -380,8 +382,33 @@ pub fn export_glb(
     options: &ExportOptions,
     loader: &mut dyn TextureLoader,
 ) -> Result<Export, ExportError> {
+    export(scene, options, loader, None)
+}
+
+/// Exports `scene` as GLB, the same GLB as [`export_glb`], taking the scene
+/// for a caller that has no further use for it: the large arrays of an
+/// IndexedFaceSet that nothing else refers to (its `coordIndex`, its
+/// Coordinate's points) become the mesh's own buffers rather than being
+/// copied, so a large mesh is not held twice while it is converted.
+pub fn export_glb_owned(
+    mut scene: Scene,
+    options: &ExportOptions,
+    loader: &mut dyn TextureLoader,
+) -> Result<Export, ExportError> {
+    let displaced = displacers(&scene);
+    let lent = geometry::Lent::take(&mut scene, &displaced);
+    export(&scene, options, loader, Some(&lent))
+}
+
+fn export(
+    scene: &Scene,
+    options: &ExportOptions,
+    loader: &mut dyn TextureLoader,
+    lent: Option<&geometry::Lent>,
+) -> Result<Export, ExportError> {
     let mut ex = Exporter {
         scene,
+        lent,
         options,
         loader,
         doc: glb::Doc {
@@ -925,6 +952,7 @@ impl Exporter<'_> {
             max_vertices: left,
             keep_mesh: animated,
             font: self.options.font.as_deref(),
+            lent: self.lent,
         };
         let mut warnings = Vec::new();
         let built = geometry::build(&cx, g, &mut warnings);

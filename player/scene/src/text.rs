@@ -362,6 +362,7 @@ mod tests {
             max_vertices: 1 << 20,
             keep_mesh: false,
             font: None,
+            lent: None,
         };
         for c in ['o', 'B', '8', '@', 'l', 'T', 'g'] {
             let outline = font.outline(font.glyph_id(c)).unwrap();

@@ -7,7 +7,7 @@ use std::path::Path;
 use facekit_test_support as support;
 use glam::{Mat4, Vec3};
 use serde_json::Value;
-use vrml_gltf::{Budgets, ExportError, ExportOptions, NoTextures, export_glb};
+use vrml_gltf::{Budgets, ExportError, ExportOptions, NoTextures, export_glb, export_glb_owned};
 
 mod common;
 use common::*;
@@ -380,8 +380,9 @@ mod fixtures {
 mod corpus {
     use super::*;
 
-    /// Every corpus file the parser accepts converts, and every GLB passes
-    /// the validator with 0 errors; where three.js's VRMLLoader reads the
+    /// Every corpus file the parser accepts converts (to the same bytes
+    /// when the exporter takes the scene, `export_glb_owned`), and every GLB
+    /// passes the validator with 0 errors; where three.js's VRMLLoader reads the
     /// file and draws what facekit draws (no Switch, LOD, Billboard or
     /// Inline, which three.js leaves out), the triangle counts agree within
     /// 1 % and the bounding boxes within 1 % of the scene's size.
@@ -407,8 +408,14 @@ mod corpus {
             };
             let Ok(scene) = doc.scene() else { continue };
             parsed += 1;
+            let owned = export_glb_owned(scene.clone(), &ExportOptions::default(), &mut NoTextures);
             match export_glb(&scene, &ExportOptions::default(), &mut NoTextures) {
                 Ok(done) => {
+                    // Taking the scene (the meshes made in its arrays) changes nothing.
+                    match owned {
+                        Ok(o) if o.bytes == done.bytes => {}
+                        _ => failed.push(format!("{}: export_glb_owned differs", f.display())),
+                    }
                     converted += 1;
                     let glb = dir.join(format!("{i}.glb"));
                     std::fs::write(&glb, &done.bytes).unwrap();
