@@ -7,8 +7,11 @@
 
 use std::alloc::{GlobalAlloc, Layout, System};
 
-/// Blocks at least this large are advised.
-const LARGE: usize = 8 << 20;
+/// Blocks at least this large are advised: one huge page (2 MB), the least
+/// that can hold one. 8 MB left the 2-8 MB arrays of a mid-sized mesh (its
+/// points, face starts, normals) in small pages: grid 500's page faults
+/// 8,200-8,900 -> 5,200-5,800 at 2 MB, the same peak RSS.
+const LARGE: usize = 2 << 20;
 
 pub struct HugePages;
 
