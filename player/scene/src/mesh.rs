@@ -143,13 +143,19 @@ fn newell(points: impl Iterator<Item = Vec3> + Clone) -> Vec3 {
     let first = it.peek().copied();
     while let Some(p) = it.next() {
         let q = it.peek().copied().or(first).unwrap_or(p);
-        n += Vec3::new(
-            (p.y - q.y) * (p.z + q.z),
-            (p.z - q.z) * (p.x + q.x),
-            (p.x - q.x) * (p.y + q.y),
-        );
+        n += newell_term(p, q);
     }
     n
+}
+
+/// Newell's term of the edge from `p` to `q`.
+#[inline(always)]
+fn newell_term(p: Vec3, q: Vec3) -> Vec3 {
+    Vec3::new(
+        (p.y - q.y) * (p.z + q.z),
+        (p.z - q.z) * (p.x + q.x),
+        (p.x - q.x) * (p.y + q.y),
+    )
 }
 
 fn unit_or_up(v: Vec3) -> Vec3 {
@@ -246,11 +252,16 @@ impl Rings {
 fn face_normals(mesh: &PolyMesh, points: &[Vec3]) -> Vec<Vec3> {
     (0..mesh.faces())
         .map(|f| {
-            let n = newell(
-                mesh.corners[mesh.face_range(f)]
-                    .iter()
-                    .map(|&p| points[p as usize]),
-            );
+            let corners = &mesh.corners[mesh.face_range(f)];
+            let n = match *corners {
+                // A triangle (most faces): Newell's sum written out, the same
+                // terms added in the same order, so the same bits.
+                [a, b, c] => {
+                    let [a, b, c] = [a, b, c].map(|p| points[p as usize]);
+                    Vec3::ZERO + newell_term(a, b) + newell_term(b, c) + newell_term(c, a)
+                }
+                _ => newell(corners.iter().map(|&p| points[p as usize])),
+            };
             if mesh.ccw { n } else { -n }
         })
         .collect()
