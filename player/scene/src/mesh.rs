@@ -303,8 +303,7 @@ impl<'m> CornerNormals<'m> {
                 face_normals: fnorm,
             }
         } else {
-            let rings = rings.get_or_insert_with(|| Rings::new(mesh, points.len()));
-            NormalRule::Crease(point_normals(mesh, rings, &fnorm))
+            NormalRule::Crease(point_normals(mesh, rings, &fnorm, points.len()))
         };
         CornerNormals {
             corners: &mesh.corners,
@@ -345,14 +344,82 @@ impl<'m> CornerNormals<'m> {
 /// VRML's creaseAngle rule, point by point: a corner takes the
 /// (area-weighted) sum of the normals of the faces around its point whose
 /// direction is within the crease angle of its own face's, made unit.
-fn point_normals(mesh: &PolyMesh, rings: &Rings, fnorm: &[Vec3]) -> PointNormals {
-    let np = rings.start.len() - 1;
+/// The normal of every point whose faces certainly all lie within the crease
+/// angle of each other, found in one pass over the faces, without the rings:
+/// every face's direction within half the angle (less a margin) of the
+/// point's first face's, so any two within the angle (less twice the margin,
+/// far more than the rounding of a dot product). Such a point's normal is
+/// its faces' normals summed in face order, the sum the ring rule makes, so
+/// the same bits. `Vec3::ZERO` for any other point (a crease near it, a
+/// degenerate face, no face): the rings decide those. `None` for a crease
+/// angle within 0.1 of 0 or of pi, where the margin would not hold.
+fn certainly_smooth(mesh: &PolyMesh, fnorm: &[Vec3], np: usize) -> Option<Vec<Vec3>> {
+    const MARGIN: f32 = 0.01;
+    let angle = mesh.crease_angle;
+    if !(0.1..=std::f32::consts::PI - 0.1).contains(&angle) {
+        return None;
+    }
+    let cos_half = (angle / 2.0 - MARGIN).cos();
+    let mut sums = vec![Vec3::ZERO; np];
+    let mut first = vec![Vec3::ZERO; np];
+    let mut unsure = vec![false; np];
+    for (f, &n) in fnorm.iter().enumerate() {
+        let dir = n.normalize_or_zero();
+        for &p in &mesh.corners[mesh.face_range(f)] {
+            let p = p as usize;
+            sums[p] += n;
+            if dir == Vec3::ZERO {
+                unsure[p] = true;
+            } else if first[p] == Vec3::ZERO {
+                first[p] = dir;
+            } else if first[p].dot(dir) < cos_half {
+                unsure[p] = true;
+            }
+        }
+    }
+    for (p, sum) in sums.iter_mut().enumerate() {
+        let n = sum.normalize_or_zero();
+        *sum = if unsure[p] || first[p] == Vec3::ZERO || !n.is_finite() {
+            Vec3::ZERO
+        } else {
+            n
+        };
+    }
+    Some(sums)
+}
+
+fn point_normals(
+    mesh: &PolyMesh,
+    rings: &mut Option<Rings>,
+    fnorm: &[Vec3],
+    np: usize,
+) -> PointNormals {
+    let smooth = certainly_smooth(mesh, fnorm, np);
+    point_normals_with(mesh, rings, fnorm, np, smooth)
+}
+
+/// [`point_normals`] with the points `smooth` gives a normal to taken from
+/// it, all others (all, for `None`) from the rings.
+fn point_normals_with(
+    mesh: &PolyMesh,
+    rings: &mut Option<Rings>,
+    fnorm: &[Vec3],
+    np: usize,
+    smooth: Option<Vec<Vec3>>,
+) -> PointNormals {
     let mut start = Vec::with_capacity(np + 1);
     start.push(0u32);
     let cos_crease = mesh.crease_angle.min(std::f32::consts::PI).cos();
     let mut entries = Vec::with_capacity(np);
     let (mut dirs, mut ring_normals) = (Vec::new(), Vec::new());
     for p in 0..np {
+        if let Some(&n) = smooth.as_ref().map(|s| &s[p]).filter(|n| **n != Vec3::ZERO) {
+            entries.push((u32::MAX, n));
+            start.push(entries.len() as u32);
+            continue;
+        }
+        // Made on the first point that needs them, kept for a morph's next frame.
+        let rings = rings.get_or_insert_with(|| Rings::new(mesh, np));
         let ring = &rings.around[rings.start[p] as usize..rings.start[p + 1] as usize];
         ring_normals.clear();
         if ring.len() <= PAIRWISE_LIMIT {
@@ -704,6 +771,99 @@ pub fn default_uvs(points: &[Vec3]) -> Vec<Vec2> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The one-pass smooth-point test never changes a normal: on smooth
+    /// and creased surfaces, a fan past the pairwise limit, a degenerate
+    /// face, a face using a point twice, an unused point and two faces
+    /// just inside and just outside the crease angle, every point's
+    /// entries are bit for bit those of the ring rule alone, and the fast
+    /// path is taken for the smooth points.
+    #[test]
+    fn certainly_smooth_points_get_the_ring_rules_normals() {
+        let bits = |pn: &PointNormals| {
+            let e: Vec<(u32, [u32; 3])> = pn
+                .entries
+                .iter()
+                .map(|&(f, n)| (f, n.to_array().map(f32::to_bits)))
+                .collect();
+            (pn.start.clone(), e)
+        };
+        let mut meshes = Vec::new();
+        // A wavy grid (smooth) and the same grid folded along a line (a crease).
+        for fold in [0.0f32, 1.5] {
+            let n = 12;
+            let pts = (0..n * n)
+                .map(|k| {
+                    let (i, j) = ((k % n) as f32 / 4.0, (k / n) as f32 / 4.0);
+                    let y = 0.2 * (3.0 * i).sin() * (2.0 * j).cos() + fold * (i - 1.5).max(0.0);
+                    Vec3::new(i, y, j)
+                })
+                .collect();
+            let mut m = PolyMesh::new(pts);
+            for j in 0..n - 1 {
+                for i in 0..n - 1 {
+                    let a = (j * n + i) as u32;
+                    m.face([a, a + 1, a + 1 + n as u32]);
+                    m.face([a, a + 1 + n as u32, a + n as u32]);
+                }
+            }
+            meshes.push(m);
+        }
+        // A fan of 100 triangles around point 0 (a ring past the pairwise
+        // limit), gently curved; point 101 unused.
+        let mut pts = vec![Vec3::ZERO];
+        for k in 0..=100 {
+            let t = k as f32 / 100.0 * std::f32::consts::PI;
+            pts.push(Vec3::new(t.cos(), 0.05 * t.sin(), t.sin()));
+        }
+        pts.push(Vec3::new(5.0, 5.0, 5.0));
+        let mut fan = PolyMesh::new(pts);
+        for k in 1..=100u32 {
+            fan.face([0, k, k + 1]);
+        }
+        // A degenerate face and a face with a point twice.
+        fan.face([1, 2, 1]);
+        fan.face([3, 4, 3, 5]);
+        meshes.push(fan);
+        // Two faces meeting at an angle just inside and just outside 0.5.
+        for angle in [0.5f32 - 2e-3, 0.5 - 2e-5, 0.5 + 2e-5] {
+            let mut m = PolyMesh::new(vec![
+                Vec3::new(0.0, 0.0, 0.0),
+                Vec3::new(0.0, 0.0, 1.0),
+                Vec3::new(1.0, 0.0, 0.0),
+                Vec3::new(-angle.cos(), angle.sin(), 0.0),
+            ]);
+            m.face([0, 1, 2]);
+            m.face([0, 3, 1]);
+            meshes.push(m);
+        }
+        // Three faces at point 0 tilted 0, +0.4 and -0.4 from the first:
+        // each within 0.5 of the first, but the last two 0.8 apart.
+        let mut pts = vec![Vec3::ZERO];
+        let mut m = PolyMesh::new(Vec::new());
+        for t in [0.0f32, 0.4, -0.4] {
+            let k = pts.len() as u32;
+            pts.push(Vec3::X);
+            pts.push(Vec3::new(0.0, t.sin(), t.cos()));
+            m.face([0, k, k + 1]);
+        }
+        m.points = pts;
+        meshes.push(m);
+        let mut fast = 0;
+        for (k, mut m) in meshes.into_iter().enumerate() {
+            for crease in [0.5f32, 1.0, 2.5] {
+                m.crease_angle = crease;
+                let fnorm = face_normals(&m, &m.points);
+                let np = m.points.len();
+                let smooth = certainly_smooth(&m, &fnorm, np).unwrap();
+                fast += smooth.iter().filter(|n| **n != Vec3::ZERO).count();
+                let with = point_normals_with(&m, &mut None, &fnorm, np, Some(smooth));
+                let rings_only = point_normals_with(&m, &mut None, &fnorm, np, None);
+                assert_eq!(bits(&with), bits(&rings_only), "mesh {k}, crease {crease}");
+            }
+        }
+        assert!(fast > 400, "the fast path was taken for {fast} points");
+    }
 
     fn square() -> PolyMesh {
         let mut m = PolyMesh::new(vec![
