@@ -51,6 +51,23 @@ unsafe impl GlobalAlloc for HugePages {
     }
 }
 
+/// Blocks of 1 MB or more are mapped on their own and unmapped when freed,
+/// for the whole run. glibc's default moves that threshold up to the
+/// largest block freed so far, so after the VRML text (18.8 MB for grid
+/// 500) is freed every later array comes from the heap, whose top is not
+/// given back: what a conversion freed stayed resident, and its peak RSS
+/// was that of its allocation order, not of what it held (grid 500 42.1 ->
+/// 38.4 MB with the threshold fixed, the same time).
+pub fn return_freed_blocks() {
+    #[cfg(all(target_os = "linux", target_env = "gnu"))]
+    // SAFETY: mallopt only sets an allocator parameter (taking glibc's arena
+    // lock); it is called before any thread is started, and no memory is
+    // read or written through a pointer.
+    unsafe {
+        libc::mallopt(libc::M_MMAP_THRESHOLD, 1 << 20);
+    }
+}
+
 /// Asks for huge pages over the 2 MB-aligned part of a large block.
 #[cfg(target_os = "linux")]
 fn advise(p: *mut u8, len: usize) {

@@ -273,6 +273,7 @@ pub enum ImportKind {
 }
 
 fn main() -> ExitCode {
+    huge_pages::return_freed_blocks();
     let cli = match Cli::try_parse() {
         Ok(cli) => cli,
         Err(e) => {
