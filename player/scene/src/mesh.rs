@@ -341,9 +341,6 @@ impl<'m> CornerNormals<'m> {
     }
 }
 
-/// VRML's creaseAngle rule, point by point: a corner takes the
-/// (area-weighted) sum of the normals of the faces around its point whose
-/// direction is within the crease angle of its own face's, made unit.
 /// The normal of every point whose faces certainly all lie within the crease
 /// angle of each other, found in one pass over the faces, without the rings:
 /// every face's direction within half the angle (less a margin) of the
@@ -388,6 +385,11 @@ fn certainly_smooth(mesh: &PolyMesh, fnorm: &[Vec3], np: usize) -> Option<Vec<Ve
     Some(sums)
 }
 
+/// VRML's creaseAngle rule, point by point: a corner takes the
+/// (area-weighted) sum of the normals of the faces around its point whose
+/// direction is within the crease angle of its own face's, made unit.
+/// `rings` is made when a point needs it (not every point is
+/// [`certainly_smooth`]) and kept for the next key frame.
 fn point_normals(
     mesh: &PolyMesh,
     rings: &mut Option<Rings>,
