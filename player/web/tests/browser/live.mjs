@@ -9,30 +9,16 @@
 //
 // FRAMES: how many frames the page must hold before it stops the stream.
 import { chromium } from 'playwright-core';
-import { spawn } from 'node:child_process';
+import { startServe } from './facekit-serve.mjs';
 
 const [bin, folder, web, port, frames] = process.argv.slice(2);
 const result = { errors: [], console: [] };
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 // Bounds against a hang on a slow machine; never timing assertions.
 const READY_MS = 60000;
 const LIVE_MS = 60000;
 
-const server = spawn(bin, ['serve', folder, '--port', '0', '--web', web, '--live-plugin', 'livelink'],
-  { stdio: ['ignore', 'pipe', 'pipe'] });
-let serverOut = '';
-let serverErr = '';
-server.stderr.on('data', (d) => { serverErr += d; });
-const exited = new Promise((resolve) => server.on('exit', (code, signal) => resolve({ code, signal })));
-const base = await new Promise((resolve, reject) => {
-  const timer = setTimeout(() => reject(new Error(`facekit serve printed no URL: ${serverOut} ${serverErr}`)), READY_MS);
-  server.stdout.on('data', (d) => {
-    serverOut += d;
-    const m = serverOut.match(/http:\/\/127\.0\.0\.1:(\d+)\//);
-    if (m) { clearTimeout(timer); resolve(`http://127.0.0.1:${m[1]}`); }
-  });
-  server.on('exit', () => reject(new Error(`facekit serve exited: ${serverErr}`)));
-});
+const served = await startServe(bin, [folder, '--port', '0', '--web', web, '--live-plugin', 'livelink'], READY_MS);
+const base = served.base;
 
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
@@ -96,10 +82,7 @@ try {
   result.failure = String(e.stack ?? e);
 } finally {
   await browser.close();
-  server.kill('SIGTERM');
-  const timer = sleep(20000).then(() => 'timeout');
-  result.serverExit = await Promise.race([exited, timer]);
-  if (result.serverExit === 'timeout') server.kill('SIGKILL');
-  result.serverErr = serverErr;
+  result.serverExit = await served.stop();
+  result.serverErr = served.stderr();
 }
 console.log(JSON.stringify(result));

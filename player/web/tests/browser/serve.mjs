@@ -6,27 +6,13 @@
 //
 // FOLDER holds STREAM_PATH (an .fba); WEB_DIR is player/web with pkg/ built.
 import { chromium } from 'playwright-core';
-import { spawn } from 'node:child_process';
+import { startServe } from './facekit-serve.mjs';
 
 const [bin, folder, web, streamPath] = process.argv.slice(2);
 const result = { errors: [], console: [] };
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
-// Port 0: the server picks a free port and prints its URL.
-const server = spawn(bin, ['serve', folder, '--port', '0', '--web', web], { stdio: ['ignore', 'pipe', 'pipe'] });
-let serverOut = '';
-let serverErr = '';
-server.stderr.on('data', (d) => { serverErr += d; });
-const exited = new Promise((resolve) => server.on('exit', (code, signal) => resolve({ code, signal })));
-const base = await new Promise((resolve, reject) => {
-  const timer = setTimeout(() => reject(new Error(`facekit serve printed no URL: ${serverOut} ${serverErr}`)), 60000);
-  server.stdout.on('data', (d) => {
-    serverOut += d;
-    const m = serverOut.match(/http:\/\/127\.0\.0\.1:(\d+)\//);
-    if (m) { clearTimeout(timer); resolve(`http://127.0.0.1:${m[1]}`); }
-  });
-  server.on('exit', () => reject(new Error(`facekit serve exited: ${serverErr}`)));
-});
+const served = await startServe(bin, [folder, '--port', '0', '--web', web], 60000);
+const base = served.base;
 result.base = base;
 
 const browser = await chromium.launch({
@@ -133,9 +119,6 @@ try {
   result.failure = String(e.stack ?? e);
 } finally {
   await browser.close();
-  server.kill('SIGTERM');
-  const timer = sleep(20000).then(() => 'timeout');
-  result.serverExit = await Promise.race([exited, timer]);
-  if (result.serverExit === 'timeout') server.kill('SIGKILL');
+  result.serverExit = await served.stop();
 }
 console.log(JSON.stringify(result));

@@ -16,28 +16,15 @@
 //
 //   node stream.mjs FACEKIT_BIN FOLDER WEB_DIR STREAM_PATH TEXT
 import { chromium } from 'playwright-core';
-import { spawn } from 'node:child_process';
+import { startServe } from './facekit-serve.mjs';
 
 const [bin, folder, web, streamPath, text] = process.argv.slice(2);
 const result = { errors: [], console: [] };
-const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 // Bounds against a hang on a slow machine; never timing assertions.
 const READY_MS = 120000;
 
-const server = spawn(bin, ['serve', folder, '--port', '0', '--web', web], { stdio: ['ignore', 'pipe', 'pipe'] });
-let serverOut = '';
-let serverErr = '';
-server.stderr.on('data', (d) => { serverErr += d; });
-const exited = new Promise((resolve) => server.on('exit', (code, signal) => resolve({ code, signal })));
-const base = await new Promise((resolve, reject) => {
-  const timer = setTimeout(() => reject(new Error(`facekit serve printed no URL: ${serverOut} ${serverErr}`)), READY_MS);
-  server.stdout.on('data', (d) => {
-    serverOut += d;
-    const m = serverOut.match(/http:\/\/127\.0\.0\.1:(\d+)\//);
-    if (m) { clearTimeout(timer); resolve(`http://127.0.0.1:${m[1]}`); }
-  });
-  server.on('exit', () => reject(new Error(`facekit serve exited: ${serverErr}`)));
-});
+const served = await startServe(bin, [folder, '--port', '0', '--web', web], READY_MS);
+const base = served.base;
 
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
@@ -110,8 +97,8 @@ try {
     offline: false, latency: 0, downloadThroughput: -1, uploadThroughput: -1,
   });
   // The FBA the server coded for that stream, as one file.
-  const served = await fetch(`${base}${streamPath}?format=fba`);
-  result.servedFba = served.ok ? Array.from(new Uint8Array(await served.arrayBuffer())) : `HTTP ${served.status}`;
+  const fbaReply = await fetch(`${base}${streamPath}?format=fba`);
+  result.servedFba = fbaReply.ok ? Array.from(new Uint8Array(await fbaReply.arrayBuffer())) : `HTTP ${fbaReply.status}`;
 
   // Opus say(): the face's time at each frame event against the sound's.
   result.sync = await page.evaluate(async ([text, readyMs]) => {
@@ -149,9 +136,6 @@ try {
   result.failure = String(e.stack ?? e);
 } finally {
   await browser.close();
-  server.kill('SIGTERM');
-  const timer = sleep(20000).then(() => 'timeout');
-  result.serverExit = await Promise.race([exited, timer]);
-  if (result.serverExit === 'timeout') server.kill('SIGKILL');
+  result.serverExit = await served.stop();
 }
 console.log(JSON.stringify(result));
