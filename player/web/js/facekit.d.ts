@@ -23,6 +23,10 @@ export interface FacePlayerOptions {
   light?: [number, number, number];
   /** 'gpu': the FAT mesh tables applied in the vertex shader as morph targets; 'cpu': the engine deforms and the page uploads vertices each frame; 'auto' (default): 'cpu' on a software rasteriser (SwiftShader, llvmpipe), where it measured faster, else 'gpu'. */
   renderer?: Renderer;
+  /** Multisampled edges: true, false, or 'auto' (default): off on a software rasteriser, where it made a frame about three times as slow, and on screens of devicePixelRatio 2 or more, else on. */
+  antialias?: boolean | 'auto';
+  /** Keep the drawing buffer after it is shown, so that toDataURL or readPixels outside a frame see the face (false, WebGL's default: keeping it costs a copy a frame). */
+  preserveDrawingBuffer?: boolean;
 }
 
 /** Where the face is deformed: see FacePlayerOptions.renderer. */
@@ -66,6 +70,8 @@ export class FacePlayer extends EventTarget {
   readonly renderer: Renderer;
   /** Whether the WebGL implementation is a software rasteriser (by WEBGL_debug_renderer_info). */
   readonly softwareGl: boolean;
+  /** Whether the canvas multisamples (FacePlayerOptions.antialias as resolved). */
+  readonly antialias: boolean;
   /** Whether the GPU path draws (it needs its module, gpu.js with facekit-gpu.wasm, loaded, and the morph entries to fit one texture). */
   readonly gpu: boolean;
   /**

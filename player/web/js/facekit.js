@@ -144,6 +144,39 @@ void main() {
   colour = vec4(clamp(uDiffuse * (uAmbient * 0.5 + lambert) + spec + uEmissive, 0.0, 1.0), 1.0);
 }`;
 
+/** Whether `gl` is a software rasteriser (SwiftShader, llvmpipe), by WEBGL_debug_renderer_info. */
+function isSoftwareGl(gl) {
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  return /swiftshader|llvmpipe|software/i.test(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : '');
+}
+
+// Whether this page's WebGL2 is a software rasteriser, asked once of a
+// throwaway 1-pixel context (a canvas's context attributes are fixed when it
+// is made, so the player's own context cannot be asked first).
+let softwareProbe;
+function probeSoftwareGl() {
+  if (softwareProbe === undefined) {
+    const c = typeof OffscreenCanvas === 'function' ? new OffscreenCanvas(1, 1) : document.createElement('canvas');
+    const gl = c.getContext('webgl2');
+    softwareProbe = gl ? isSoftwareGl(gl) : false;
+    gl?.getExtension('WEBGL_lose_context')?.loseContext();
+  }
+  return softwareProbe;
+}
+
+/**
+ * Whether to multisample: `true` and `false` as given; 'auto' leaves it
+ * off where it costs most and shows least: on a software rasteriser, where
+ * 4x MSAA made a frame of the demo face about three times as slow
+ * (README), and on screens of two or more device pixels a CSS pixel (phones),
+ * whose pixels are small enough that edges barely step.
+ */
+function antialiasFor(choice) {
+  if (choice !== 'auto') return !!choice;
+  if ((globalThis.devicePixelRatio ?? 1) >= 2) return false;
+  return !probeSoftwareGl();
+}
+
 function compile(gl, type, text) {
   const s = gl.createShader(type);
   gl.shaderSource(s, text);
@@ -188,7 +221,11 @@ export class FacePlayer extends EventTarget {
     this.ended = false;
     this.marks = [];
     this.audio = null;
-    const gl = canvas.getContext('webgl2', { antialias: true, preserveDrawingBuffer: true });
+    // Multisampling as options.antialias says ('auto' by default: see
+    // antialiasFor). The drawing buffer is not kept after it is shown
+    // unless asked (WebGL's default): keeping it costs a copy a frame.
+    this.antialias = antialiasFor(options.antialias ?? 'auto');
+    const gl = canvas.getContext('webgl2', { antialias: this.antialias, preserveDrawingBuffer: !!options.preserveDrawingBuffer });
     if (!gl) throw new Error('WebGL2 is not available');
     this.gl = gl;
     const link = (vs, fs) => {
@@ -219,8 +256,7 @@ export class FacePlayer extends EventTarget {
     // llvmpipe), where the vertex shader runs on the same CPU and measured
     // slower than the wasm's sparse deformation (README), else the GPU path.
     this.renderer = options.renderer ?? 'auto';
-    const info = gl.getExtension('WEBGL_debug_renderer_info');
-    this.softwareGl = /swiftshader|llvmpipe|software/i.test(info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : '');
+    this.softwareGl = isSoftwareGl(gl);
     this._tick = this._tick.bind(this);
     this._raf = requestAnimationFrame(this._tick);
   }

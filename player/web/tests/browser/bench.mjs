@@ -11,14 +11,20 @@
 // - phone: what DevTools' device mode sets through CDP (412 x 915 at DPR
 //   2.625, mobile, touch) with Emulation.setCPUThrottlingRate 4, the demo
 //   page's own canvas (480 px, shown 396 px wide).
+// FACEKIT_BENCH_ANTIALIAS=1 (or 0) forces the page's multisampling on (or
+// off) instead of the player's 'auto' (off on SwiftShader and at DPR >= 2).
 // Frames drawn by the player's requestAnimationFrame loop are counted over
 // SECONDS (5) after a second of warm-up, then a bare requestAnimationFrame
-// loop in the same page gives the browser's own ceiling; on a CPU-only
+// loop in the same page gives the browser's own ceiling, and one clearing
+// the canvas to a new colour each frame the ceiling for a canvas that
+// changes every frame (the compositor's share); on a CPU-only
 // machine the ratio is the figure to read, not the absolute rate. The
 // main thread's share of a frame (the part CPU throttling slows: the wasm's
 // evaluation, the upload, issuing the draws) is timed in the page, and the
 // whole of a frame by drawing and reading a pixel back (which waits for
-// SwiftShader, in the unthrottled GPU process). Memory:
+// SwiftShader, in the unthrottled GPU process), then the draw alone, whole
+// and at a 1-pixel viewport (the triangles' share: vertex shading and set-up
+// with no pixel filled). Memory:
 // CDP Performance.getMetrics (JS heap), the wasm memory, and the PSS of
 // every process of the browser (Linux smaps_rollup).
 import { chromium } from 'playwright-core';
@@ -84,7 +90,8 @@ async function run(renderer, phone) {
   const errors = [];
   page.on('pageerror', (e) => errors.push(String(e)));
   page.on('console', (m) => { if (m.type() === 'error') errors.push(m.text()); });
-  await page.goto(`${base}/demo/index.html?autoplay=0&loop=1&renderer=${renderer}${phone ? '' : '&size=256'}`);
+  const aa = process.env.FACEKIT_BENCH_ANTIALIAS ? `&antialias=${process.env.FACEKIT_BENCH_ANTIALIAS}` : '';
+  await page.goto(`${base}/demo/index.html?autoplay=0&loop=1&renderer=${renderer}${phone ? '' : '&size=256'}${aa}`);
   await page.waitForFunction(() => window.facekitReady === true, null, { timeout: 120000 });
   const cdp = await context.newCDPSession(page);
   if (phone) {
@@ -112,9 +119,26 @@ async function run(renderer, phone) {
     const b0 = performance.now();
     await sleep(2000);
     on = false;
+    const bareFps = bare / ((performance.now() - b0) / 1000);
+    // The ceiling for a canvas that changes every frame: the same loop
+    // clearing the player's canvas to a new colour (the compositor's and
+    // SwiftShader's work for a changed canvas, without the face).
+    const gl = p.gl;
+    let cleared = 0;
+    on = true;
+    const g = () => {
+      cleared++;
+      gl.clearColor((cleared % 64) / 64, 0.2, 0.3, 1);
+      gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
+      if (on) requestAnimationFrame(g);
+    };
+    requestAnimationFrame(g);
+    const c0 = performance.now();
+    await sleep(2000);
+    on = false;
+    const clearFps = cleared / ((performance.now() - c0) / 1000);
     // The whole cost of one frame, the GPU's work included: draw, then read
     // a pixel back, which waits until the drawing is done (median of 9).
-    const gl = p.gl;
     const px = new Uint8Array(4);
     gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
     const costs = [];
@@ -126,17 +150,39 @@ async function run(renderer, phone) {
       costs.push(performance.now() - c0);
     }
     costs.sort((a, b) => a - b);
+    // The draw alone (the frame's meshes drawn again, no evaluation), whole
+    // and with a 1-pixel viewport: what the rasteriser spends on the
+    // triangles (vertex shading, set-up, clipping) before any pixel.
+    const drawn = (viewport) => {
+      const own = gl.viewport;
+      if (viewport) gl.viewport = () => own.call(gl, 0, 0, 1, 1);
+      const t = [];
+      for (let i = 0; i < 9; i++) {
+        const c0 = performance.now();
+        p._draw();
+        gl.readPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+        t.push(performance.now() - c0);
+      }
+      gl.viewport = own;
+      return t.sort((a, b) => a - b)[4];
+    };
+    const drawOnlyMs = drawn(false);
+    const trianglesOnlyMs = drawn(true);
     const per = (k) => (n > 0 ? (s1[k] - s0[k]) / n : null);
     return {
       gpu: p.gpu,
+      antialias: p.antialias,
       canvas: p.canvas.width,
       frames: n,
       fps: n / dt,
-      bareRafFps: bare / ((performance.now() - b0) / 1000),
+      bareRafFps: bareFps,
+      clearRafFps: clearFps,
       evaluateMs: per('evaluateMs'),
       uploadMs: per('uploadMs'),
       drawMs: per('drawMs'),
       syncFrameMs: costs[4],
+      drawOnlyMs,
+      trianglesOnlyMs,
       wasmMemoryBytes: p.x.memory.buffer.byteLength,
     };
   }, seconds);
@@ -161,9 +207,9 @@ try {
       r.view = phone ? 'phone 4x' : 'desktop';
       out.runs.push(r);
       const f = (v) => (v == null ? '-' : v.toFixed(2));
-      console.log(`${r.view.padEnd(8)} ${renderer} (gpu path ${r.gpu}, canvas ${r.canvas} px): ${f(r.fps)} fps (bare rAF ${f(r.bareRafFps)} fps, ratio ${f(r.fps / r.bareRafFps)}); ` +
+      console.log(`${r.view.padEnd(8)} ${renderer} (gpu path ${r.gpu}, canvas ${r.canvas} px, antialias ${r.antialias}): ${f(r.fps)} fps (bare rAF ${f(r.bareRafFps)} fps, ratio ${f(r.fps / r.bareRafFps)}; canvas cleared each frame ${f(r.clearRafFps)} fps, ratio ${f(r.fps / r.clearRafFps)}); ` +
         `main thread per frame: evaluate ${f(r.evaluateMs)} ms, upload ${f(r.uploadMs)} ms, issue draws ${f(r.drawMs)} ms; ` +
-        `a frame drawn and waited for ${f(r.syncFrameMs)} ms; ` +
+        `a frame drawn and waited for ${f(r.syncFrameMs)} ms (its draw alone ${f(r.drawOnlyMs)} ms, at a 1-pixel viewport ${f(r.trianglesOnlyMs)} ms); ` +
         `JS heap ${mb(r.jsHeapUsedBytes)} (total ${mb(r.jsHeapTotalBytes)}), wasm ${mb(r.wasmMemoryBytes)}, ` +
         `browser PSS ${mb(r.browserPss?.total)} (renderer ${mb(r.browserPss?.byType.renderer)}, gpu ${mb(r.browserPss?.byType['gpu-process'])})` +
         (r.errors.length ? `; errors: ${r.errors.join(' | ')}` : ''));

@@ -146,7 +146,7 @@ try {
   // A phone-sized viewport with touch: a tap blinks (FAP 19 shut), a drag
   // turns the head (FAP 49).
   {
-    const phone = await browser.newContext({ viewport: { width: 412, height: 800 }, isMobile: true, hasTouch: true });
+    const phone = await browser.newContext({ viewport: { width: 412, height: 800 }, deviceScaleFactor: 2.625, isMobile: true, hasTouch: true });
     const pp = await openDemo(phone, 'size=320&autoplay=0&loop=1');
     const box = await pp.locator('#face').boundingBox();
     const cx = box.x + box.width / 2;
@@ -161,6 +161,7 @@ try {
     result.touchDragFap49 = await pp.evaluate(() => { const p = window.facekitPlayer; p.renderNow(); return p.fap(49); });
     await pc.send('Input.dispatchTouchEvent', { type: 'touchEnd', touchPoints: [] });
     result.phoneCanvasWidth = box.width;
+    result.phoneAntialias = await pp.evaluate(() => ({ dpr: devicePixelRatio, chosen: window.facekitPlayer.antialias, context: window.facekitPlayer.gl.getContextAttributes().antialias }));
     await phone.close();
   }
 
@@ -316,6 +317,24 @@ try {
   });
   await canvas.screenshot({ path: join(outDir, 'frame-cpu.png') });
   result.softwareGl = await page.evaluate(() => { const p = window.facekitPlayer; p.setRenderer('auto'); p.renderNow(); return p.softwareGl; });
+  // Multisampling: 'auto' leaves it off on SwiftShader (it made a frame
+  // about three times as slow), true asks for it; the drawing buffer is kept
+  // only when asked. Players made on canvases of their own, then dropped.
+  result.contexts = await page.evaluate(() => {
+    const Player = window.facekitPlayer.constructor;
+    const x = window.facekitPlayer.x;
+    const made = (options) => {
+      const q = new Player(document.createElement('canvas'), x, options);
+      const a = q.gl.getContextAttributes();
+      q.destroy();
+      return { chosen: q.antialias, antialias: a.antialias, preserveDrawingBuffer: a.preserveDrawingBuffer };
+    };
+    return {
+      page: made({}),
+      asked: made({ antialias: true, preserveDrawingBuffer: true }),
+      off: made({ antialias: false }),
+    };
+  });
 
   if (opt.measure) {
     // Frame rate while playing (looping), against a bare requestAnimationFrame

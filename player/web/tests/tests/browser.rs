@@ -334,6 +334,26 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
         r["softwareGl"], true,
         "SwiftShader is known as a software rasteriser ('auto' draws with the CPU path there)"
     );
+    let c = &r["contexts"];
+    // (antialias as resolved, the context's antialias, its preserveDrawingBuffer)
+    let made =
+        |k: &str| ["chosen", "antialias", "preserveDrawingBuffer"].map(|a| c[k][a].as_bool());
+    assert_eq!(
+        made("page"),
+        [Some(false); 3],
+        "'auto' draws without multisampling on SwiftShader, and the drawing buffer is not kept unless asked: {c}"
+    );
+    assert_eq!(
+        made("asked"),
+        [Some(true); 3],
+        "antialias: true and preserveDrawingBuffer: true are given to the context: {c}"
+    );
+    assert_eq!(c["off"]["antialias"], false, "antialias: false: {c}");
+    let a = &r["phoneAntialias"];
+    assert!(
+        a["dpr"].as_f64().unwrap() >= 2.0 && a["chosen"] == false && a["context"] == false,
+        "the phone page (DPR 2.625) draws without multisampling: {a}"
+    );
     let soft = software_frame(FRAME_TIME);
     let mut face_pixels = 0;
     for (shot, path) in [("frame.png", "GPU"), ("frame-cpu.png", "CPU")] {
