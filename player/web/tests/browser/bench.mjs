@@ -11,6 +11,10 @@
 // - phone: what DevTools' device mode sets through CDP (412 x 915 at DPR
 //   2.625, mobile, touch) with Emulation.setCPUThrottlingRate 4, the demo
 //   page's own canvas (480 px, shown 396 px wide).
+// A third run of the CPU path in each view issues every draw but makes
+// drawElements a no-op while the rate is counted: the page's frame rate
+// without SwiftShader's raster (a phone's GPU takes a millisecond or two for
+// the demo face), everything else of a frame as it is.
 // FACEKIT_BENCH_ANTIALIAS=1 (or 0) forces the page's multisampling on (or
 // off) instead of the player's 'auto' (off on SwiftShader and at DPR >= 2).
 // Frames drawn by the player's requestAnimationFrame loop are counted over
@@ -82,7 +86,7 @@ function browserPss() {
   return { total, byType };
 }
 
-async function run(renderer, phone) {
+async function run(renderer, phone, noRaster) {
   const context = await browser.newContext(phone
     ? { viewport: { width: 412, height: 915 }, deviceScaleFactor: 2.625, isMobile: true, hasTouch: true }
     : { viewport: { width: 800, height: 560 } });
@@ -99,9 +103,14 @@ async function run(renderer, phone) {
     await cdp.send('Emulation.setTouchEmulationEnabled', { enabled: true, maxTouchPoints: 5 });
     await cdp.send('Emulation.setCPUThrottlingRate', { rate: 4 });
   }
-  const r = await page.evaluate(async (secs) => {
+  const r = await page.evaluate(async ({ secs, noRaster }) => {
     const p = window.facekitPlayer;
     const sleep = (ms) => new Promise((res) => setTimeout(res, ms));
+    // 'no raster': every frame evaluated, uploaded and its draws issued,
+    // but drawElements a no-op: the page's frame rate without the
+    // rasteriser's work, which a phone's GPU does in a millisecond or two.
+    const drawElements = p.gl.drawElements;
+    if (noRaster) p.gl.drawElements = () => {};
     p.loop = true;
     p.playDemo();
     await sleep(1000);
@@ -111,6 +120,7 @@ async function run(renderer, phone) {
     const s1 = { ...p.stats };
     const dt = (performance.now() - w0) / 1000;
     p.pause();
+    p.gl.drawElements = drawElements;
     const n = s1.frames - s0.frames;
     let bare = 0;
     let on = true;
@@ -185,7 +195,7 @@ async function run(renderer, phone) {
       trianglesOnlyMs,
       wasmMemoryBytes: p.x.memory.buffer.byteLength,
     };
-  }, seconds);
+  }, { secs: seconds, noRaster });
   await cdp.send('Performance.enable');
   const { metrics } = await cdp.send('Performance.getMetrics');
   const m = Object.fromEntries(metrics.map((x) => [x.name, x.value]));
@@ -201,13 +211,13 @@ const mb = (b) => (b == null ? '-' : `${(b / 1048576).toFixed(1)} MB`);
 const out = { pssAtLaunch: browserPss(), runs: [] };
 try {
   for (const phone of [false, true]) {
-    for (const renderer of ['cpu', 'gpu']) {
-      const r = await run(renderer, phone);
-      r.renderer = renderer;
+    for (const [renderer, noRaster] of [['cpu', false], ['gpu', false], ['cpu', true]]) {
+      const r = await run(renderer, phone, noRaster);
+      r.renderer = noRaster ? `${renderer}, no raster` : renderer;
       r.view = phone ? 'phone 4x' : 'desktop';
       out.runs.push(r);
       const f = (v) => (v == null ? '-' : v.toFixed(2));
-      console.log(`${r.view.padEnd(8)} ${renderer} (gpu path ${r.gpu}, canvas ${r.canvas} px, antialias ${r.antialias}): ${f(r.fps)} fps (bare rAF ${f(r.bareRafFps)} fps, ratio ${f(r.fps / r.bareRafFps)}; canvas cleared each frame ${f(r.clearRafFps)} fps, ratio ${f(r.fps / r.clearRafFps)}); ` +
+      console.log(`${r.view.padEnd(8)} ${r.renderer} (gpu path ${r.gpu}, canvas ${r.canvas} px, antialias ${r.antialias}): ${f(r.fps)} fps (bare rAF ${f(r.bareRafFps)} fps, ratio ${f(r.fps / r.bareRafFps)}; canvas cleared each frame ${f(r.clearRafFps)} fps, ratio ${f(r.fps / r.clearRafFps)}); ` +
         `main thread per frame: evaluate ${f(r.evaluateMs)} ms, upload ${f(r.uploadMs)} ms, issue draws ${f(r.drawMs)} ms; ` +
         `a frame drawn and waited for ${f(r.syncFrameMs)} ms (its draw alone ${f(r.drawOnlyMs)} ms, at a 1-pixel viewport ${f(r.trianglesOnlyMs)} ms); ` +
         `JS heap ${mb(r.jsHeapUsedBytes)} (total ${mb(r.jsHeapTotalBytes)}), wasm ${mb(r.wasmMemoryBytes)}, ` +
