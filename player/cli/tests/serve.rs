@@ -3,8 +3,6 @@
 //! demo page plays a stream from it and a `say()` through the real
 //! espeak-ng plugin, and the script stops the server.
 
-use std::process::Command;
-
 use facekit_test_support::web::web_dir;
 use serde_json::Value;
 
@@ -71,7 +69,6 @@ fn the_page_plays_a_stream_and_says_text_from_facekit_serve() {
     let Some(chromium) = facekit_test_support::web::browser(TEST) else {
         return;
     };
-    let scripts = facekit_test_support::web::scripts_dir();
     plugin();
     facekit_test_support::web::build_package();
     // A folder with a face file and the demo's first four seconds as FBA.
@@ -85,23 +82,16 @@ fn the_page_plays_a_stream_and_says_text_from_facekit_serve() {
     std::fs::write(dir.as_path().join("demo.fba"), fba).unwrap();
     std::fs::write(dir.as_path().join("face.wrl"), "#VRML V2.0 utf8\n").unwrap();
 
-    let out = Command::new("node")
-        .arg(scripts.join("serve.mjs"))
-        .arg(env!("CARGO_BIN_EXE_facekit"))
-        .arg(dir.as_path())
-        .arg(web_dir())
-        .arg("/streams/demo.fba")
-        .env("CHROMIUM", &chromium)
-        .env_remove("FACEKIT_PLUGIN_PATH")
-        .output()
-        .expect("run node");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
-        panic!(
-            "serve.mjs printed no JSON ({e}):\n{stdout}\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
+    let r = facekit_test_support::web::run_script(
+        "serve.mjs",
+        &chromium,
+        &[
+            env!("CARGO_BIN_EXE_facekit").as_ref(),
+            dir.as_path().as_os_str(),
+            web_dir().as_os_str(),
+            "/streams/demo.fba".as_ref(),
+        ],
+    );
     let _ = std::fs::remove_dir_all(&dir);
     facekit_test_support::note(&format!("serve in the browser: {r}"));
     assert_eq!(r["failure"], Value::Null, "{}", r["failure"]);

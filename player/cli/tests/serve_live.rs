@@ -6,7 +6,6 @@
 //! (fap-livelink's `Sender`, written from the wire format) to the plugin's
 //! UDP port on loopback, bounded in packets and in time.
 
-use std::process::Command;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
@@ -92,7 +91,6 @@ fn the_page_plays_the_live_link_face_stream_from_facekit_serve() {
     let Some(chromium) = facekit_test_support::web::browser(TEST) else {
         return;
     };
-    let scripts = facekit_test_support::web::scripts_dir();
     plugin();
     facekit_test_support::web::build_package();
     let dir = std::env::temp_dir().join(format!("facekit-serve-live-{}", std::process::id()));
@@ -103,26 +101,20 @@ fn the_page_plays_the_live_link_face_stream_from_facekit_serve() {
         let port = free_port();
         let stop = Arc::new(AtomicBool::new(false));
         let sender = phone(port, stop.clone());
-        let out = Command::new("node")
-            .arg(scripts.join("live.mjs"))
-            .arg(env!("CARGO_BIN_EXE_facekit"))
-            .arg(&dir)
-            .arg(web_dir())
-            .arg(port.to_string())
-            .arg(FRAMES.to_string())
-            .env("CHROMIUM", &chromium)
-            .env_remove("FACEKIT_PLUGIN_PATH")
-            .output()
-            .expect("run node");
+        let (port_arg, frames_arg) = (port.to_string(), FRAMES.to_string());
+        let r = facekit_test_support::web::run_script(
+            "live.mjs",
+            &chromium,
+            &[
+                env!("CARGO_BIN_EXE_facekit").as_ref(),
+                dir.as_os_str(),
+                web_dir().as_os_str(),
+                port_arg.as_ref(),
+                frames_arg.as_ref(),
+            ],
+        );
         stop.store(true, Ordering::Relaxed);
         let sent = sender.join().unwrap();
-        let stdout = String::from_utf8_lossy(&out.stdout);
-        let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
-            panic!(
-                "live.mjs printed no JSON ({e}):\n{stdout}\n{}",
-                String::from_utf8_lossy(&out.stderr)
-            )
-        });
         // Another process took the port between free_port and the bind.
         let taken = r["live"]["events"].as_array().is_some_and(|e| {
             e.iter().any(|e| {

@@ -5,8 +5,6 @@
 //! network (CDP) so that its records come one by one while the face plays,
 //! and says text with Opus sound through the real espeak-ng plugin.
 
-use std::process::Command;
-
 use facekit_test_support::web::web_dir;
 use serde_json::Value;
 
@@ -29,7 +27,6 @@ fn the_page_decodes_a_served_stream_once_as_it_arrives_and_keeps_the_face_on_the
     let Some(chromium) = facekit_test_support::web::browser(TEST) else {
         return;
     };
-    let scripts = facekit_test_support::web::scripts_dir();
     facekit_test_support::build::plugin("fap-espeak-plugin", "fap-espeak");
     facekit_test_support::web::build_package();
     let dir = std::env::temp_dir().join(format!("facekit-web-stream-{}", std::process::id()));
@@ -42,24 +39,17 @@ fn the_page_decodes_a_served_stream_once_as_it_arrives_and_keeps_the_face_on_the
     std::fs::write(dir.join("demo.fba"), &fba).unwrap();
     write_wav(&dir.join("demo.wav"), f64::from(FRAMES) / 25.0);
 
-    let out = Command::new("node")
-        .arg(scripts.join("stream.mjs"))
-        .arg(env!("CARGO_BIN_EXE_facekit"))
-        .arg(&dir)
-        .arg(web_dir())
-        .arg("/streams/demo.fba")
-        .arg("Hello there. How are you today? The weather is fine.")
-        .env("CHROMIUM", &chromium)
-        .env_remove("FACEKIT_PLUGIN_PATH")
-        .output()
-        .expect("run node");
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
-        panic!(
-            "stream.mjs printed no JSON ({e}):\n{stdout}\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
+    let r = facekit_test_support::web::run_script(
+        "stream.mjs",
+        &chromium,
+        &[
+            env!("CARGO_BIN_EXE_facekit").as_ref(),
+            dir.as_os_str(),
+            web_dir().as_os_str(),
+            "/streams/demo.fba".as_ref(),
+            "Hello there. How are you today? The weather is fine.".as_ref(),
+        ],
+    );
     let _ = std::fs::remove_dir_all(&dir);
     facekit_test_support::note(&format!("web stream: {r}"));
     assert_eq!(r["failure"], Value::Null, "{}", r["failure"]);

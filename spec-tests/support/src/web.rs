@@ -2,7 +2,8 @@
 //! the skip-or-fail rule of headless Chromium and for building
 //! `player/web/pkg`.
 
-use std::path::PathBuf;
+use std::ffi::OsStr;
+use std::path::{Path, PathBuf};
 use std::process::Command;
 use std::sync::Mutex;
 
@@ -60,4 +61,26 @@ pub fn build_package() -> String {
             String::from_utf8_lossy(&out.stdout).trim().to_string()
         })
         .clone()
+}
+
+/// Runs `node <scripts_dir()>/script args...` with `CHROMIUM` set to
+/// `chromium` and without `FACEKIT_PLUGIN_PATH` (a `facekit serve` the
+/// script starts finds the plugins of this build by itself), and parses the
+/// one JSON object the script prints; none fails the test with the
+/// script's stdout and stderr.
+pub fn run_script<A: AsRef<OsStr>>(script: &str, chromium: &Path, args: &[A]) -> serde_json::Value {
+    let out = Command::new("node")
+        .arg(scripts_dir().join(script))
+        .args(args)
+        .env("CHROMIUM", chromium)
+        .env_remove("FACEKIT_PLUGIN_PATH")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run node {script}: {e}"));
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
+        panic!(
+            "{script} printed no JSON ({e}):\n{stdout}\n{}",
+            String::from_utf8_lossy(&out.stderr)
+        )
+    })
 }

@@ -8,7 +8,6 @@ use facekit_render::{Camera, RenderOptions, Renderer, Textures};
 use facekit_web::Player;
 use serde_json::Value;
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
 /// The frame compared, in seconds of the demo sequence: mid-speech, with
 /// the head turned and the mouth open.
@@ -114,7 +113,6 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
     let Some(chromium) = facekit_test_support::web::browser(TEST) else {
         return;
     };
-    let scripts = facekit_test_support::web::scripts_dir();
     let payload = facekit_test_support::web::build_package();
     facekit_test_support::note(&payload);
 
@@ -157,22 +155,16 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
         "glb": glb_path.to_string_lossy(),
         "compactGlb": compact_glb_path.to_string_lossy(),
     });
-    let out = Command::new("node")
-        .arg(scripts.join("run.mjs"))
-        .arg(server.url())
-        .arg(&out_dir)
-        .arg(options.to_string())
-        .env("CHROMIUM", &chromium)
-        .output()
-        .expect("run node");
+    let r = facekit_test_support::web::run_script(
+        "run.mjs",
+        &chromium,
+        &[
+            server.url().into(),
+            out_dir.clone().into_os_string(),
+            options.to_string().into(),
+        ],
+    );
     drop(server);
-    let stdout = String::from_utf8_lossy(&out.stdout);
-    let r: Value = serde_json::from_str(stdout.trim()).unwrap_or_else(|e| {
-        panic!(
-            "run.mjs printed no JSON ({e}):\n{stdout}\n{}",
-            String::from_utf8_lossy(&out.stderr)
-        )
-    });
     facekit_test_support::note(&format!("browser: {r}"));
     assert_eq!(r["failure"], Value::Null, "{}", r["failure"]);
     assert_eq!(r["errors"], serde_json::json!([]), "page errors");
