@@ -20,6 +20,13 @@ const FRAMES: u32 = 150;
 /// that work (on SwiftShader at 128 px under load, a few ms to tens).
 const IN_SYNC_S: f64 = 0.040;
 
+/// The face's time against the sound heard at the moment the frame's time
+/// was taken from the clock (the frame event's `at`): the two clocks are
+/// one, so they may differ only by the audio output timestamp's jitter
+/// between two readings. A face a frame's work late, or with a latency
+/// left out (`outputLatency`, 10-40 ms on phones), fails this.
+const SAME_CLOCK_S: f64 = 0.005;
+
 #[test]
 fn the_page_decodes_a_served_stream_once_as_it_arrives_and_keeps_the_face_on_the_heard_sound() {
     const TEST: &str =
@@ -177,15 +184,17 @@ fn check_sync(o: &Value) {
     // While both play: the sound heard, the face short of its last frame's
     // end (where it holds while the sound's tail plays on).
     let duration = o["duration"].as_f64().unwrap();
-    let frames: Vec<(f64, f64, f64)> = o["frames"]
+    // (face, heard at the event, heard when the time was taken, the raw Web Audio clock)
+    let frames: Vec<(f64, f64, f64, f64)> = o["frames"]
         .as_array()
         .unwrap()
         .iter()
         .filter_map(|f| {
             let heard = f["heard"].as_f64()?;
+            let at_time = f["heardAtTime"].as_f64()?;
             let face = f["face"].as_f64().unwrap();
             (heard > 0.0 && heard < sound_s && face < duration - 1e-6)
-                .then(|| (face, heard, f["clock"].as_f64().unwrap()))
+                .then(|| (face, heard, at_time, f["clock"].as_f64().unwrap()))
         })
         .collect();
     assert!(
@@ -193,19 +202,27 @@ fn check_sync(o: &Value) {
         "{} frames with the sound: {o}",
         frames.len()
     );
-    let worst = frames
-        .iter()
-        .map(|(face, heard, _)| (face - heard).abs())
-        .fold(0.0, f64::max);
+    let worst = |k: fn(&(f64, f64, f64, f64)) -> f64| {
+        frames
+            .iter()
+            .map(|f| (f.0 - k(f)).abs())
+            .fold(0.0, f64::max)
+    };
     facekit_test_support::note(&format!(
-        "face vs heard sound over {} frames: worst {:.1} ms",
+        "face vs heard sound over {} frames: worst {:.1} ms at the frame event, {:.2} ms when the frame's time was taken; the raw Web Audio clock {:.1} ms",
         frames.len(),
-        worst * 1000.0
+        worst(|f| f.1) * 1000.0,
+        worst(|f| f.2) * 1000.0,
+        worst(|f| f.3) * 1000.0,
     ));
-    for (face, heard, clock) in &frames {
+    for (face, heard, at_time, clock) in &frames {
         assert!(
             (face - heard).abs() <= IN_SYNC_S,
             "a frame of {face:.3} s drawn as {heard:.3} s was heard (Web Audio clock {clock:.3} s)"
+        );
+        assert!(
+            (face - at_time).abs() <= SAME_CLOCK_S,
+            "a frame of {face:.3} s taken from the clock as {at_time:.4} s was heard (Web Audio clock {clock:.3} s)"
         );
     }
 }

@@ -37,7 +37,8 @@ export type FaceSource = 'demo' | Uint8Array | ArrayBuffer | string | URL;
 /** What the face was loaded from. */
 export type FaceKind = 'demo' | 'glb' | 'vrml' | 'compact';
 
-export interface FrameDetail { index: number; time: number }
+/** The sequence frame drawn, the time shown, and when (performance.now()) that time was taken from the clock: the moment at which the face showed `time` (a sound's clock read then says how far face and sound are apart). */
+export interface FrameDetail { index: number; time: number; at: number }
 /** A named point of the sequence (setMarks) that the time passed. */
 export interface MarkDetail { name: string; time: number }
 export interface Mark { time: number; name: string }

@@ -415,6 +415,7 @@ export class FacePlayer extends EventTarget {
   /** Shows the sequence at `time` seconds. */
   seek(time) {
     this.time = Math.max(0, Math.min(time, this.duration));
+    this._timeAt = performance.now();
     this.ended = false;
     this.dirty = true;
     this._markFrom = this.time;
@@ -544,7 +545,7 @@ export class FacePlayer extends EventTarget {
     this.dirty = false;
     if (frame !== this.lastFrame) {
       this.lastFrame = frame;
-      this.dispatchEvent(new CustomEvent('frame', { detail: { index: frame, time: this.time } }));
+      this.dispatchEvent(new CustomEvent('frame', { detail: { index: frame, time: this.time, at: this._timeAt } }));
     }
     const v = x.fk_viseme(this.handle);
     if (v !== this.lastViseme) {
@@ -672,6 +673,8 @@ export class FacePlayer extends EventTarget {
         // The sound's clock drives the frames while it plays.
         if (a && a.node) t = a.s0 + (this.audioContext.currentTime - a.t0);
         // Or a stream's sound (stream.js): the time of what is heard now.
+        // When the time was taken goes with the frame event (detail.at).
+        this._timeAt = performance.now();
         const c = this.clock?.();
         if (c !== null && c >= 0) t = c;
         const from = this._markFrom ?? this.time;

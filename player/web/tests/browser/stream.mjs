@@ -113,8 +113,10 @@ try {
       if (origin === null || origin === undefined) return;
       const now = performance.now();
       const ts = ctx.getOutputTimestamp();
-      const heard = ts.performanceTime > 0 ? ts.contextTime + (now - ts.performanceTime) / 1000 - origin : null;
-      seen.frames.push({ face: e.detail.time, clock: ctx.currentTime - origin, heard, outputLatency: ctx.outputLatency });
+      const heardAt = (t) => (ts.performanceTime > 0 ? ts.contextTime + (t - ts.performanceTime) / 1000 - origin : null);
+      // The sound heard at the event, and at the moment the frame's time
+      // was taken from the clock (detail.at, before its evaluation and draw).
+      seen.frames.push({ face: e.detail.time, clock: ctx.currentTime - origin, heard: heardAt(now), heardAtTime: heardAt(e.detail.at), outputLatency: ctx.outputLatency });
     };
     p.addEventListener('frame', onFrame);
     s.addEventListener('meta', (e) => { seen.meta = e.detail; });
