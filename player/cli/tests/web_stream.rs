@@ -22,10 +22,12 @@ const IN_SYNC_S: f64 = 0.040;
 
 /// The face's time against the sound heard at the moment the frame's time
 /// was taken from the clock (the frame event's `at`): the two clocks are
-/// one, so they may differ only by the audio output timestamp's jitter
-/// between two readings. A face a frame's work late, or with a latency
-/// left out (`outputLatency`, 10-40 ms on phones), fails this.
-const SAME_CLOCK_S: f64 = 0.005;
+/// one, so they may differ only by how the audio output timestamp moved
+/// between two readings, up to a render quantum (128 samples, 2.7 ms at
+/// 48 kHz; measured 0.8-2.8 ms), so three quanta. A face 10 ms off fails
+/// this (tried), as does a latency left out (`outputLatency`, 10-40 ms
+/// on phones).
+const SAME_CLOCK_S: f64 = 0.008;
 
 #[test]
 fn the_page_decodes_a_served_stream_once_as_it_arrives_and_keeps_the_face_on_the_heard_sound() {
@@ -124,6 +126,23 @@ fn check_decoded_once(s: &Value, fba: &[u8], frames: &[fat::FapFrame]) {
         .map(|e| e["detail"]["frames"].as_u64().unwrap())
         .collect();
     assert!(chunks.len() >= 3, "records: {chunks:?}");
+    // Each chunk event also counts the frames decoded so far: growing,
+    // never past the frames covered (+1: a group's last frame decoded before
+    // the one it follows is interpolated), all of them by the end.
+    let decoded_so_far: Vec<u64> = s["events"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .filter(|e| e["name"] == "chunk")
+        .map(|e| e["detail"]["decoded"].as_u64().unwrap())
+        .collect();
+    assert!(
+        decoded_so_far.windows(2).all(|w| w[0] <= w[1])
+            && decoded_so_far.iter().zip(&chunks).all(|(d, f)| *d <= f + 1)
+            && decoded_so_far.last() == Some(&(decoded.len() as u64)),
+        "frames decoded at each chunk {decoded_so_far:?} against frames covered {chunks:?}, {} decoded in all",
+        decoded.len()
+    );
     assert!(
         chunks.windows(2).all(|w| w[0] <= w[1]) && chunks[0] < *chunks.last().unwrap(),
         "frames held as the records came: {chunks:?}"

@@ -113,8 +113,8 @@ export class FacePlayer extends EventTarget {
   addMark(time: number, name: string): void;
   /** Plays a FAP stream (.fap text, read by the lazily loaded facekit-fap.wasm, an .fba bitstream or a compact sequence "FKS1", told apart by content) from its start (paused until play()). */
   loadFap(source: Uint8Array | ArrayBuffer | string | URL): Promise<void>;
-  /** The next bytes of an FBA stream as they arrive: `begin` its first (the sequence is replaced), `end` its last. */
-  pushStream(bytes: Uint8Array, begin: boolean, end: boolean): void;
+  /** The next bytes of an FBA stream as they arrive: `begin` its first (the sequence is replaced), `end` its last. Returns the number of frames they completed and decoded. */
+  pushStream(bytes: Uint8Array, begin: boolean, end: boolean): number;
   /** Plays the built-in demo sequence from its start. */
   playDemo(): void;
   play(): void;

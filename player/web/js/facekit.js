@@ -374,12 +374,15 @@ export class FacePlayer extends EventTarget {
    * only the frames they complete are decoded, the decoder's state kept.
    * `begin`: its first bytes (they replace the sequence); `end`: its last.
    * While it streams, the face waits at the end of what has come.
+   * Returns the number of frames these bytes completed and decoded.
    */
   pushStream(bytes, begin, end) {
     const s = this.stats;
+    let decoded = 0;
     try {
       putInput(this.x, bytes);
-      s.streamFrames += this._check(this.x.fk_stream_push(this.handle, begin | (end << 1)));
+      decoded = this._check(this.x.fk_stream_push(this.handle, begin | (end << 1)));
+      s.streamFrames += decoded;
     } catch (e) {
       this.streaming = false;
       this._fail(e);
@@ -388,6 +391,7 @@ export class FacePlayer extends EventTarget {
     s.streamBytes += bytes.length;
     this.streaming = !end;
     this.dirty = true;
+    return decoded;
   }
 
   /** Plays the built-in demo sequence from its start. */

@@ -59,6 +59,16 @@ export interface FaceStreamOptions {
   audioOutput?: AudioNode;
 }
 
+/** The `chunk` event: the stream so far. */
+export interface ChunkDetail {
+  /** The time the stream covers, in frames (the last frame held may be one the player interpolates once the next group comes). */
+  frames: number;
+  /** Frames decoded from it (fewer than `frames` where the server left frames out). */
+  decoded: number;
+  /** FBA bytes handed to the player. */
+  bytes: number;
+}
+
 /** A stream from `facekit serve` played by a FacePlayer as it arrives. */
 export class FaceStream extends EventTarget {
   constructor(player: FacePlayer, options?: FaceStreamOptions);
@@ -67,6 +77,8 @@ export class FaceStream extends EventTarget {
   /** FBA bytes and records handed to the player (it decodes each frame once). */
   readonly fbaBytes: number;
   readonly fbaRecords: number;
+  /** Frames decoded from this stream so far (the server leaves out frames the player interpolates: see StreamSummary.frames_sent). */
+  readonly framesDecoded: number;
   /** Opus packets received, their record bytes, and packets decoded. */
   readonly opusPackets: number;
   readonly opusBytes: number;

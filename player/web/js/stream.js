@@ -67,7 +67,9 @@ export function splitRecords(bytes) {
 
 /**
  * A stream from `facekit serve` played by a FacePlayer. Events: `meta`
- * (what the stream holds), `chunk` ({frames so far, bytes}), `firstframe`
+ * (what the stream holds), `chunk` ({frames: the time the stream covers so
+ * far in frames; decoded: the frames decoded from it, fewer where the server
+ * left out frames the player interpolates; bytes}), `firstframe`
  * (the face starts moving; {latencyMs}), `end` ({frames, fba_bytes,
  * audio_bytes, duration_s}), `error` ({message}).
  */
@@ -96,6 +98,7 @@ export class FaceStream extends EventTarget {
     // frame once, as its bytes arrive.
     this.fbaBytes = 0;
     this.fbaRecords = 0;
+    this.framesDecoded = 0;
     this.wav = new Bytes();
     // Opus: packets received and decoded, the sounds scheduled
     // ({media, at, duration} in seconds: media time, AudioContext time).
@@ -258,7 +261,7 @@ export class FaceStream extends EventTarget {
       if (!this.started && this._opusReady) await this._opusReady;
       if (generation !== this._generation) return;
       const p = this.player;
-      p.pushStream(bytes, begin, last);
+      this.framesDecoded += p.pushStream(bytes, begin, last);
       if (!this.started && (p.duration > 0 || last)) {
         this.started = true;
         p.seek(0);
@@ -267,7 +270,7 @@ export class FaceStream extends EventTarget {
         this.dispatchEvent(new CustomEvent('firstframe', { detail: { latencyMs } }));
         this._startAudio(0);
       }
-      this.dispatchEvent(new CustomEvent('chunk', { detail: { frames: Math.round(p.duration * p.fps), bytes: this.fbaBytes } }));
+      this.dispatchEvent(new CustomEvent('chunk', { detail: { frames: Math.round(p.duration * p.fps), decoded: this.framesDecoded, bytes: this.fbaBytes } }));
       if (last) {
         this.summary = summary;
         this.dispatchEvent(new CustomEvent('end', { detail: summary }));
