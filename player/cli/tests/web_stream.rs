@@ -117,25 +117,26 @@ fn check_decoded_once(s: &Value, fba: &[u8], frames: &[fat::FapFrame]) {
         "frames decoded by {records} pushes: {stats}"
     );
     // The records came in pieces while the face played: several chunk
-    // events with growing frame counts, frames drawn before the end.
-    let chunks: Vec<u64> = s["events"]
+    // events with growing frame counts, frames drawn before the end. Each
+    // also counts the frames decoded so far: growing, at most one more than
+    // the frames covered (the time covered counts the intervals between
+    // frames: the first group's 25 frames cover 24; measured [0, 25, 50, 75,
+    // 99, 124, 124, 149] against [0, 24, 49, 74, 99, 124, 124, 150]), all of
+    // them by the end.
+    let (chunks, decoded_so_far): (Vec<u64>, Vec<u64>) = s["events"]
         .as_array()
         .unwrap()
         .iter()
         .filter(|e| e["name"] == "chunk")
-        .map(|e| e["detail"]["frames"].as_u64().unwrap())
-        .collect();
+        .map(|e| {
+            let d = &e["detail"];
+            (
+                d["frames"].as_u64().unwrap(),
+                d["decoded"].as_u64().unwrap(),
+            )
+        })
+        .unzip();
     assert!(chunks.len() >= 3, "records: {chunks:?}");
-    // Each chunk event also counts the frames decoded so far: growing,
-    // never past the frames covered (+1: a group's last frame decoded before
-    // the one it follows is interpolated), all of them by the end.
-    let decoded_so_far: Vec<u64> = s["events"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .filter(|e| e["name"] == "chunk")
-        .map(|e| e["detail"]["decoded"].as_u64().unwrap())
-        .collect();
     assert!(
         decoded_so_far.windows(2).all(|w| w[0] <= w[1])
             && decoded_so_far.iter().zip(&chunks).all(|(d, f)| *d <= f + 1)
