@@ -23,7 +23,7 @@ export interface FacePlayerOptions {
   light?: [number, number, number];
   /** 'gpu': the FAT mesh tables applied in the vertex shader as morph targets; 'cpu': the engine deforms and the page uploads vertices each frame; 'auto' (default): 'cpu' on a software rasteriser (SwiftShader, llvmpipe), where it measured faster, else 'gpu'. */
   renderer?: Renderer;
-  /** Multisampled edges: true, false, or 'auto' (default): off on a software rasteriser, where it made a frame about three times as slow, and on screens of devicePixelRatio 2 or more, else on. */
+  /** Multisampled edges: true, false, or 'auto' (default): off on a software rasteriser, where it made a frame two to three times as slow, and on screens of devicePixelRatio 2 or more, else on. */
   antialias?: boolean | 'auto';
   /** Keep the drawing buffer after it is shown, so that toDataURL or readPixels outside a frame see the face (false, WebGL's default: keeping it costs a copy a frame). */
   preserveDrawingBuffer?: boolean;

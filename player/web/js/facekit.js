@@ -167,7 +167,7 @@ function probeSoftwareGl() {
 /**
  * Whether to multisample: `true` and `false` as given; 'auto' leaves it
  * off where it costs most and shows least: on a software rasteriser, where
- * 4x MSAA made a frame of the demo face about three times as slow
+ * 4x MSAA made a frame of the demo face two to three times as slow
  * (README), and on screens of two or more device pixels a CSS pixel (phones),
  * whose pixels are small enough that edges barely step.
  */

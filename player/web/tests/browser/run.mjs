@@ -318,7 +318,7 @@ try {
   await canvas.screenshot({ path: join(outDir, 'frame-cpu.png') });
   result.softwareGl = await page.evaluate(() => { const p = window.facekitPlayer; p.setRenderer('auto'); p.renderNow(); return p.softwareGl; });
   // Multisampling: 'auto' leaves it off on SwiftShader (it made a frame
-  // about three times as slow), true asks for it; the drawing buffer is kept
+  // two to three times as slow), true asks for it; the drawing buffer is kept
   // only when asked. Players made on canvases of their own, then dropped.
   result.contexts = await page.evaluate(() => {
     const Player = window.facekitPlayer.constructor;
