@@ -56,9 +56,15 @@ await new Promise((r) => server.listen(0, '127.0.0.1', r));
 const base = `http://127.0.0.1:${server.address().port}`;
 
 const tag = `--facekit-bench=${process.pid}`;
+// The software GPU: SwiftShader (Chromium's own, the tests' one), or with
+// FACEKIT_BENCH_GL=llvmpipe Mesa's llvmpipe through ANGLE's EGL backend
+// (Debian's libegl-mesa0 and libgl1-mesa-dri).
+const glArgs = process.env.FACEKIT_BENCH_GL === 'llvmpipe'
+  ? ['--ignore-gpu-blocklist', '--use-gl=angle', '--use-angle=gl-egl', '--ozone-platform=headless']
+  : ['--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'];
 const browser = await chromium.launch({
   executablePath: process.env.CHROMIUM ?? '/usr/bin/chromium',
-  args: [tag, '--no-sandbox', '--use-gl=angle', '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  args: [tag, '--no-sandbox', ...glArgs],
 });
 
 // PSS of this browser's processes (the one with our tag and its children).
