@@ -13,8 +13,8 @@
 //   page's own canvas (480 px, shown 396 px wide).
 // A third run of the CPU path in each view issues every draw but makes
 // drawElements a no-op while the rate is counted: the page's frame rate
-// without SwiftShader's raster (a phone's GPU takes a millisecond or two for
-// the demo face), everything else of a frame as it is.
+// without the software rasteriser's raster (a phone's GPU takes a
+// millisecond or two for the demo face), everything else of a frame as it is.
 // FACEKIT_BENCH_ANTIALIAS=1 (or 0) forces the page's multisampling on (or
 // off) instead of the player's 'auto' (off on SwiftShader and at DPR >= 2).
 // Frames drawn by the player's requestAnimationFrame loop are counted over
