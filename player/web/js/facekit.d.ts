@@ -89,7 +89,7 @@ export class FacePlayer extends EventTarget {
   };
   /** Whether a pushed stream is still arriving (the face waits at its end). */
   streaming: boolean;
-  /** While set and giving a time (s), the frame time each frame (a stream's heard sound: FaceStream.heardTime). */
+  /** While set and giving a time (s), the frame time each frame (a stream's heard sound: FaceStream.heardTime); a time below 0 (the sound not heard yet) holds the face at 0. */
   clock: (() => number | null) | null;
   /** The neutral face's bounding box, which the camera frames. */
   readonly bounds: { min: [number, number, number]; max: [number, number, number] };

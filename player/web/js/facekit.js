@@ -679,8 +679,11 @@ export class FacePlayer extends EventTarget {
         // Or a stream's sound (stream.js): the time of what is heard now.
         // When the time was taken goes with the frame event (detail.at).
         this._timeAt = performance.now();
+        // Below 0 the sound is scheduled but not heard yet (it is still in
+        // the output latency): the face waits at the start for it rather
+        // than running on by the wall clock and jumping back once it is heard.
         const c = this.clock?.();
-        if (c !== null && c >= 0) t = c;
+        if (c !== null && c !== undefined) t = Math.max(c, 0);
         const from = this._markFrom ?? this.time;
         const d = this.duration;
         if (t >= d) {
