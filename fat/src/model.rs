@@ -53,6 +53,14 @@ pub struct Mesh {
     pub material: Material,
     /// The transform this mesh hangs under (index into `FaceModel::transforms`).
     pub parent: Option<usize>,
+    /// VRML97's `solid`: the surface is only ever seen from outside (the
+    /// side its triangles wind counter-clockwise on), so a renderer may
+    /// leave out the triangles it sees from behind; facekit's renderers do
+    /// (glTF: `doubleSided` false). `false`, the default for meshes built in
+    /// code and for formats without the notion, draws both sides, each lit:
+    /// nothing is hidden. VRML's IndexedFaceSet defaults to `TRUE`.
+    #[serde(default)]
+    pub solid: bool,
 }
 
 /// VRML97-style material.

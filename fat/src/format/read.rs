@@ -430,6 +430,8 @@ pub(crate) fn read_mesh<'a>(
         tex_triangles,
         material,
         parent: None,
+        // VRML97's default, as any VRML browser shows the file.
+        solid: g.boolean("solid", true)?,
     })
 }
 

@@ -279,6 +279,10 @@ impl Writer {
                 .map(|t| format!("{} {} {} -1", t[0], t[1], t[2])),
             ",",
         );
+        if !m.solid {
+            // VRML97 defaults to TRUE, which lets browsers hide back faces.
+            self.line(n + 2, "solid FALSE");
+        }
         if m.normals.is_empty() {
             // No normals stored: browsers smooth them like facekit does.
             self.line(n + 2, "creaseAngle 3.1416");

@@ -1199,6 +1199,8 @@ pub fn to_face_model(wfm: &Wfm, file: &str) -> Result<FaceModel, ImportError> {
             ..Material::default()
         },
         parent: None,
+        // The .wfm has no notion of sides: both are drawn.
+        solid: false,
     };
     // The face looks along +z; CANDIDE is one open mask (face, eyes and
     // mouth joined), so +z is its outside.

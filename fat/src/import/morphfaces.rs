@@ -474,6 +474,8 @@ pub fn import(files: &[(&str, &[u8])]) -> Result<MorphFaces, ImportError> {
                 ..Material::default()
             },
             parent: None,
+            // The morph faces carry no notion of sides: both are drawn.
+            solid: false,
         });
         locals.push(used);
     }

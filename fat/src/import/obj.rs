@@ -422,6 +422,8 @@ pub fn parse_obj(bytes: &[u8], file: &str, mtl: &[(&str, &[u8])]) -> Result<ObjS
                 .map(material_of)
                 .unwrap_or_default(),
             parent: None,
+            // OBJ has no notion of sides: both are drawn.
+            solid: false,
         });
         obj_vertices.push(used);
         offset += count;
@@ -495,6 +497,8 @@ pub fn parse_obj_mesh(
         tex_triangles,
         material,
         parent: None,
+        // OBJ has no notion of sides: both are drawn.
+        solid: false,
     };
     Ok((mesh, l.missing.into_iter().collect()))
 }

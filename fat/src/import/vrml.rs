@@ -652,6 +652,7 @@ impl Walker<'_> {
             tex_triangles,
             material,
             parent: None,
+            solid: boolean(geom, "solid", true),
         };
         if let Some(c) = coord {
             self.coords.push((c, m));

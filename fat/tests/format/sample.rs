@@ -45,6 +45,8 @@ pub fn sample_face() -> FaceModel {
             ..Material::default()
         },
         parent: Some(0),
+        // An open patch: both sides drawn (the file says solid FALSE).
+        solid: false,
     };
     let eye = Mesh {
         name: "left_eye".into(),
@@ -60,6 +62,7 @@ pub fn sample_face() -> FaceModel {
             ..Material::default()
         },
         parent: Some(1),
+        solid: true,
         ..Mesh::default()
     };
     let head = Transform {

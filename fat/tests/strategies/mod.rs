@@ -171,9 +171,10 @@ fn mesh(transform_count: usize) -> impl Strategy<Value = Mesh> {
             material(),
             proptest::option::of(0..transform_count.max(1)),
             any::<bool>(),
+            any::<bool>(),
         )
             .prop_flat_map(
-                move |(name, positions, nn, nt, triangles, material, parent, tex_tris)| {
+                move |(name, positions, nn, nt, triangles, material, parent, tex_tris, solid)| {
                     let ntri = triangles.len();
                     let tex_triangles = if nt > 0 && (tex_tris || nt < nv) {
                         vec([0..nt as u32, 0..nt as u32, 0..nt as u32], ntri).boxed()
@@ -190,6 +191,7 @@ fn mesh(transform_count: usize) -> impl Strategy<Value = Mesh> {
                             tex_triangles,
                             material: material.clone(),
                             parent: if transform_count == 0 { None } else { parent },
+                            solid,
                         },
                     )
                 },

@@ -412,3 +412,24 @@ mod sharing {
         assert!(err.to_string().contains("nodes"), "{err}");
     }
 }
+
+/// `solid` (VRML97's default TRUE) is kept on the mesh, for IndexedFaceSet
+/// and X3D's triangle sets alike.
+#[test]
+fn solid_is_kept_and_defaults_to_true() {
+    let text = "#VRML V2.0 utf8\n\
+        DEF Open Shape { geometry IndexedFaceSet { solid FALSE\n coord Coordinate { point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2] } }\n\
+        DEF Closed Shape { geometry IndexedFaceSet {\n coord Coordinate { point [0 0 0, 1 0 0, 0 1 0] } coordIndex [0 1 2] } }\n\
+        DEF Tris Shape { geometry IndexedTriangleSet { solid FALSE index [0 1 2]\n coord Coordinate { point [0 0 0, 1 0 0, 0 1 0] } } }\n";
+    let m = vrml::import(text.as_bytes(), "solid.wrl").unwrap();
+    let solid: Vec<(&str, bool)> = m
+        .meshes
+        .iter()
+        .map(|m| (m.name.as_str(), m.solid))
+        .collect();
+    assert_eq!(solid, [("Open", false), ("Closed", true), ("Tris", false)]);
+    // Through the face model file and back: unchanged.
+    let back = fat::format::read(fat::format::write(&m).unwrap(), "solid.wrl").unwrap();
+    let kept: Vec<bool> = back.meshes.iter().map(|m| m.solid).collect();
+    assert_eq!(kept, [false, true, false]);
+}

@@ -742,6 +742,26 @@ pub(crate) fn transforms() -> Vec<Transform> {
     ]
 }
 
+/// Whether a part is drawn one-sided (VRML's `solid`, glTF's single-sided
+/// material): the parts whose back no pose of the demo shows. The skin, lips
+/// and hair are seen from behind inside the opened mouth and at the ends of
+/// the head's turn, the eyelids and lashes at their rims, the neck at its
+/// cut; the eyes, teeth, tongue, mouth cavity and ears never are.
+/// facekit-render's `solid_demo` test checks that culling these changes no
+/// pixel of the demo sequence or of the head turned to the demo page's
+/// limits.
+pub(crate) fn solid(kind: Kind) -> bool {
+    matches!(
+        kind,
+        Kind::Eye(..)
+            | Kind::UpperTeeth
+            | Kind::LowerTeeth
+            | Kind::Tongue
+            | Kind::Cavity
+            | Kind::Ear(_)
+    )
+}
+
 /// The transform a part hangs from. The neck hangs from none: its FATs
 /// bend it with the head instead, so its cut end stays put.
 pub(crate) fn parent_of(kind: Kind, name: &str) -> Option<usize> {

@@ -56,7 +56,7 @@ pub use sequence::DemoSequence;
 
 use fats::{FatBuilder, composite};
 use fdp::build_fdp;
-use geometry::{build_head, parent_of, transforms};
+use geometry::{build_head, parent_of, solid, transforms};
 
 /// Length of the built-in sequence.
 pub const SEQUENCE_SECONDS: f32 = 6.0;
@@ -142,6 +142,7 @@ pub fn face() -> FaceModel {
             .iter()
             .map(|p| Mesh {
                 parent: parent_of(p.kind, &p.mesh.name),
+                solid: solid(p.kind),
                 ..p.mesh.clone()
             })
             .collect(),

@@ -22,7 +22,7 @@
 //!   animation;
 //! - materials as metallic-roughness from the VRML material, with the
 //!   texture embedded when [`write_glb_with_images`] is given its bytes
-//!   (PNG or JPEG);
+//!   (PNG or JPEG); `doubleSided` unless the mesh is `solid`;
 //! - an animation (when given samples): a `weights` channel per mesh node
 //!   and `translation` / `rotation` / `scale` channels for every node whose
 //!   transform moves, with linear interpolation between the samples.
@@ -754,6 +754,9 @@ pub fn write_glb_with_options(
         }
 
         let mut look = material(&mesh.material, &mesh.name);
+        // glTF culls back faces unless told otherwise; VRML's solid FALSE
+        // (and a mesh that never said) shows both sides.
+        look.double_sided = !mesh.solid;
         if textured
             && let Some(name) = &mesh.material.texture
             && let Some(bytes) = images.get(name)

@@ -532,3 +532,38 @@ fn every_glb_passes_the_khronos_validator_and_loads_in_three_js() {
     }
     let _ = std::fs::remove_dir_all(&scratch);
 }
+
+/// VRML's `solid` is glTF's single-sided material: a mesh that is not solid
+/// is written `doubleSided` (glTF viewers cull back faces otherwise), a
+/// solid one is not.
+#[test]
+fn meshes_that_are_not_solid_are_double_sided() {
+    let model = demo::face();
+    let engine = Engine::new(&model).expect("engine");
+    let glb = write_glb(&model, &engine, None).expect("GLB");
+    let parsed = parse(&glb.bytes);
+    let mut sides = (0, 0);
+    for mesh in &model.meshes {
+        let gm = parsed
+            .root
+            .meshes
+            .iter()
+            .find(|m| m.name.as_deref() == Some(mesh.name.as_str()))
+            .expect("a glTF mesh per mesh");
+        let material = gm.primitives[0].material.expect("a material").value();
+        assert_eq!(
+            parsed.root.materials[material].double_sided, !mesh.solid,
+            "{}",
+            mesh.name
+        );
+        if mesh.solid {
+            sides.0 += 1
+        } else {
+            sides.1 += 1
+        }
+    }
+    assert!(
+        sides.0 > 0 && sides.1 > 0,
+        "both kinds in the demo face: {sides:?}"
+    );
+}

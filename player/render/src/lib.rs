@@ -5,7 +5,9 @@
 //! coordinates and bilinear texture filtering. Everything runs on one
 //! thread in a fixed order, so the same frame gives the same pixels, and
 //! the PNG bytes are the same too. Surfaces are lit from both sides (a
-//! triangle seen from behind shows its lit back) and drawn opaque: material
+//! triangle seen from behind shows its lit back), except that a `solid`
+//! mesh's triangles seen from behind are not drawn (VRML97's back-face
+//! culling; glTF's single-sided materials), and drawn opaque: material
 //! transparency is not rendered.
 //!
 //! The cost of a render is bounded whatever the model: triangles that
@@ -357,6 +359,8 @@ struct MeshLook {
     ambient: f32,
     shininess: f32,
     texture: Option<usize>,
+    /// VRML's `solid`: triangles seen from behind are left out.
+    solid: bool,
 }
 
 /// Renders [`DeformedFace`]s of one model.
@@ -426,6 +430,7 @@ impl Renderer {
                     ambient: mat.ambient_intensity,
                     shininess: mat.shininess,
                     texture,
+                    solid: m.solid,
                 }
             })
             .collect();
@@ -681,11 +686,20 @@ impl Renderer {
                     }
                 })
                 .collect();
+            // Screen y points down, so a triangle wound counter-clockwise
+            // towards the camera has a negative edge function: a back face
+            // a positive one, unless the mesh's transform mirrors it.
+            let back = match (look.solid, world.determinant() < 0.0) {
+                (false, _) => 0.0,
+                (true, false) => 1.0,
+                (true, true) => -1.0,
+            };
             out.push(Projected {
                 look,
                 texture: look.texture.map(|i| &self.textures[i]),
                 verts,
                 first,
+                back,
             });
             first = next;
         }
@@ -802,6 +816,9 @@ struct Projected<'r> {
     texture: Option<&'r Texture>,
     verts: Vec<ScreenVertex>,
     first: u32,
+    /// The sign of [`edge`] for a triangle seen from behind, when its mesh
+    /// is solid (0: both sides are drawn).
+    back: f32,
 }
 
 /// The result of rasterising: per sample, the id of the nearest triangle.
@@ -1152,6 +1169,9 @@ impl Target {
                 let Some(v) = corners(m, tri) else {
                     continue;
                 };
+                if m.back != 0.0 && edge(v[0].screen, v[1].screen, v[2].screen) * m.back > 0.0 {
+                    continue;
+                }
                 if self.triangle(&v, m.first + ti as u32).is_err() {
                     return false;
                 }

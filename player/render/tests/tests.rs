@@ -121,6 +121,63 @@ fn a_moved_triangle_moves_in_the_image() {
     );
 }
 
+/// Red pixels of `m` (the scene's triangle) framed by its own neutral face.
+fn red_pixels(m: &FaceModel) -> usize {
+    let e = Engine::new(m).unwrap();
+    let r = Renderer::new(m, &Textures::new());
+    let cam = Camera::framing(&e.new_output(), &options());
+    let img = render(&e, &r, &cam, 0.0);
+    (0..img.height)
+        .flat_map(|y| (0..img.width).map(move |x| (x, y)))
+        .filter(|&(x, y)| is_red(img.pixel(x, y)))
+        .count()
+}
+
+/// VRML's `solid TRUE`: a triangle seen from behind is not drawn; a mesh
+/// that is not solid shows both sides; under a mirroring transform the
+/// front is still the side the triangle winds counter-clockwise on in the
+/// mesh's own coordinates (glTF: a negative determinant flips the winding).
+#[test]
+fn a_solid_mesh_hides_the_triangles_it_shows_from_behind() {
+    let with = |solid: bool, reversed: bool, mirrored: bool| {
+        let mut m = scene();
+        m.meshes[0].solid = solid;
+        if reversed {
+            m.meshes[0].triangles = vec![[0, 2, 1]];
+        }
+        if mirrored {
+            m.transforms.push(fat::Transform {
+                name: "mirror".into(),
+                scale: Vec3::new(-1.0, 1.0, 1.0),
+                ..Default::default()
+            });
+            m.meshes[0].parent = Some(0);
+        }
+        red_pixels(&m)
+    };
+    let front = with(true, false, false);
+    assert!(front > 100, "the front face is drawn: {front} pixels");
+    assert_eq!(
+        with(true, true, false),
+        0,
+        "a solid mesh's back face is not drawn"
+    );
+    assert_eq!(
+        with(false, true, false),
+        front,
+        "both sides of a mesh that is not solid"
+    );
+    assert_eq!(with(false, false, false), front);
+    // Mirrored, the written winding is clockwise on screen yet faces out
+    // (visibility is decided in the mesh's own coordinates).
+    assert_eq!(
+        with(true, false, true),
+        front,
+        "a mirrored front face is drawn"
+    );
+    assert_eq!(with(true, true, true), 0, "a mirrored back face is not");
+}
+
 #[test]
 fn the_nearer_surface_wins_whatever_the_order() {
     // The triangle is drawn before the quad behind it, yet stays visible;

@@ -54,7 +54,7 @@ async function compactBy(kind, bytes, name, base) {
 function faceKind(bytes) {
   const head = String.fromCharCode(...bytes.subarray(0, 4));
   if (head === 'glTF') return 'glb';
-  if (head === 'FKF1') return 'compact';
+  if (head === 'FKF2' || head === 'FKF1') return 'compact';
   return 'vrml'; // VRML97 text, UTF-16 or gzip: the VRML module tells
 }
 
@@ -587,15 +587,16 @@ export class FacePlayer extends EventTarget {
     this.draws = [];
     let bounds = null;
     for (let i = 0; i < x.fk_draw_count(h); i++) {
-      const d = new Float32Array(x.memory.buffer, x.fk_draw(h, i), 19).slice();
+      const d = new Float32Array(x.memory.buffer, x.fk_draw(h, i), 20).slice();
       this.draws.push({
         first: d[0], count: d[1],
         diffuse: d.subarray(2, 5), specular: d.subarray(5, 8), emissive: d.subarray(8, 11),
-        ambient: d[11], shininess: d[12],
+        ambient: d[11], shininess: d[12], solid: d[13] === 1,
       });
-      bounds = d.subarray(13, 19);
+      bounds = d.subarray(14, 20);
     }
-    if (!bounds) bounds = new Float32Array(x.memory.buffer, x.fk_draw(h, 0), 19).slice(13, 19);
+    if (!bounds) bounds = new Float32Array(x.memory.buffer, x.fk_draw(h, 0), 20).slice(14, 20);
+    this.anySolid = this.draws.some((d) => d.solid);
     this.bounds = { min: [bounds[0], bounds[1], bounds[2]], max: [bounds[3], bounds[4], bounds[5]] };
   }
 
@@ -641,7 +642,11 @@ export class FacePlayer extends EventTarget {
     gl.clearColor(r / 255, g / 255, b / 255, 1);
     gl.clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT);
     gl.enable(gl.DEPTH_TEST);
-    gl.disable(gl.CULL_FACE);
+    gl.cullFace(gl.BACK);
+    // A solid mesh's triangles seen from behind are left out (VRML's solid,
+    // glTF's single-sided materials); a mirroring transform turns its
+    // triangles' winding on screen, so its front is then the clockwise side.
+    const mirrored = this.anySolid ? new Uint8Array(this.x.memory.buffer, this.x.fk_mesh_mirrored(this.handle), this.draws.length) : null;
     gl.useProgram(this.prog);
     const f = 1 / Math.tan(this.fovY * 0.5);
     const { near, far } = c;
@@ -653,6 +658,12 @@ export class FacePlayer extends EventTarget {
     gl.bindVertexArray(this.vao);
     for (const [i, d] of this.draws.entries()) {
       if (d.count === 0) continue;
+      if (d.solid) {
+        gl.enable(gl.CULL_FACE);
+        gl.frontFace(mirrored[i] ? gl.CW : gl.CCW);
+      } else {
+        gl.disable(gl.CULL_FACE);
+      }
       const m = this.gpu ? this.matrices.subarray(i * 25, i * 25 + 25) : IDENTITY;
       gl.uniformMatrix4fv(this.u.uModel, false, m.subarray(0, 16));
       gl.uniformMatrix3fv(this.u.uNormalMatrix, false, m.subarray(16, 25));

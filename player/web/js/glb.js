@@ -399,6 +399,8 @@ export function glbToCompact(bytes, name = 'face.glb') {
           positions, indices, parent: ti, targets,
           diffuse: base.slice(0, 3), emissive: mat.emissiveFactor ?? [0, 0, 0],
           shininess: Math.max(0, Math.min(1, 1 - rough)), transparency: 1 - (base[3] ?? 1),
+          // glTF culls a material's back faces unless it is doubleSided.
+          solid: mat.doubleSided !== true,
         });
       });
     }
@@ -422,7 +424,7 @@ export function glbToCompact(bytes, name = 'face.glb') {
     }
   });
   const w = new Writer();
-  for (const c of 'FKF1') w.u8(c.charCodeAt(0));
+  for (const c of 'FKF2') w.u8(c.charCodeAt(0));
   w.str(name.replace(/\.glb$/i, ''));
   w.u32(meshes.length);
   for (const m of meshes) {
@@ -435,6 +437,7 @@ export function glbToCompact(bytes, name = 'face.glb') {
     w.fs(m.diffuse); w.fs([0.2, 0.2, 0.2]); w.fs(m.emissive);
     w.fs([0.2, m.shininess * 0.5, m.transparency]);
     w.i32(m.parent);
+    w.u8(m.solid ? 1 : 0);
   }
   w.u32(transforms.length);
   for (const t of transforms) {

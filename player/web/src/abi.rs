@@ -241,30 +241,30 @@ pub extern "C" fn fk_draw_count(handle: u32) -> u32 {
     with_player(handle, |p| p.draws().len() as u32).unwrap_or(0)
 }
 
-/// Draw `i` as 13 f32s: first index, index count, diffuse rgb, specular
-/// rgb, emissive rgb, ambient intensity, shininess; then the neutral
-/// bounds (min xyz, max xyz) as 6 more. An address valid until the next
-/// call of this function.
+/// Draw `i` as 14 f32s: first index, index count, diffuse rgb, specular
+/// rgb, emissive rgb, ambient intensity, shininess, solid (1 or 0); then
+/// the neutral bounds (min xyz, max xyz) as 6 more. An address valid until
+/// the next call of this function.
 #[unsafe(no_mangle)]
 pub extern "C" fn fk_draw(handle: u32, i: u32) -> *const f32 {
     let v = with_player(handle, |p| {
         let (min, max) = p.bounds();
-        let mut v = Vec::with_capacity(19);
+        let mut v = Vec::with_capacity(20);
         match p.draws().get(i as usize) {
             Some(d) => {
                 v.extend([d.first_index as f32, d.index_count as f32]);
                 v.extend(d.diffuse);
                 v.extend(d.specular);
                 v.extend(d.emissive);
-                v.extend([d.ambient, d.shininess]);
+                v.extend([d.ambient, d.shininess, f32::from(u8::from(d.solid))]);
             }
-            None => v.extend([0.0; 13]),
+            None => v.extend([0.0; 14]),
         }
         v.extend(min.to_array());
         v.extend(max.to_array());
         v
     })
-    .unwrap_or_else(|| vec![0.0; 19]);
+    .unwrap_or_else(|| vec![0.0; 20]);
     SCRATCH.with(|s| {
         let mut s = s.borrow_mut();
         *s = v;
@@ -293,6 +293,14 @@ pub extern "C" fn fk_table_inputs(handle: u32) -> *const f32 {
 #[unsafe(no_mangle)]
 pub extern "C" fn fk_mesh_matrices(handle: u32) -> *const f32 {
     with_player(handle, |p| p.mesh_matrices().as_ptr()).unwrap_or(std::ptr::null())
+}
+
+/// Per mesh, a byte: 1 when the last evaluation left its world matrix
+/// mirroring (`Player::mirrored`), so a solid mesh's front is its clockwise
+/// side on screen. The address.
+#[unsafe(no_mangle)]
+pub extern "C" fn fk_mesh_mirrored(handle: u32) -> *const u8 {
+    with_player(handle, |p| p.mirrored().as_ptr()).unwrap_or(std::ptr::null())
 }
 
 /// Appends the input buffer's bytes to the FBA stream that player `handle`

@@ -12,11 +12,11 @@
 //! Layout (`u32`/`i32`/`f32` little-endian; a string is a `u32` byte length
 //! and UTF-8 bytes; `parent` is -1 for none):
 //! ```text
-//! "FKF1"
+//! "FKF2"
 //! name: str
 //! meshes: u32, each: name str, positions u32 n + 3n f32, normals u32 n + 3n f32,
 //!     triangles u32 n + 3n u32, diffuse 3 f32, specular 3 f32, emissive 3 f32,
-//!     ambient f32, shininess f32, transparency f32, parent i32
+//!     ambient f32, shininess f32, transparency f32, parent i32, solid u8 (0 or 1)
 //! transforms: u32, each: name str, role u8 (0 Head, 1 LeftEye, 2 RightEye, 3 Jaw,
 //!     4 UpperTeeth, 5 LowerTeeth, 6 Tongue, 7 Other), parent i32,
 //!     translation 3 f32, rotation 4 f32, scale 3 f32, center 3 f32
@@ -32,7 +32,8 @@
 //!     fields u8 (bit 0 rotations, 1 translations, 2 scales), then 4n, 3n, 3n f32
 //! ```
 //! Texture coordinates, extra deformations and metadata are not carried: the
-//! page draws no textures yet.
+//! page draws no textures yet. "FKF1", the layout before meshes said whether
+//! they are solid, is still read (its meshes are not solid: both sides drawn).
 
 use fat::{
     FaceAnimationTable, FaceModel, Fapu, FatTarget, FeaturePoint, FeaturePointBinding, Material,
@@ -41,13 +42,16 @@ use fat::{
 use glam::Vec3;
 
 /// The first four bytes of a compact face.
-pub const MAGIC: &[u8; 4] = b"FKF1";
+pub const MAGIC: &[u8; 4] = b"FKF2";
+
+/// The first four bytes of the first layout, which had no `solid` byte.
+pub const MAGIC_V1: &[u8; 4] = b"FKF1";
 
 /// Why a compact face could not be read.
 #[derive(Debug, thiserror::Error)]
 pub enum CompactError {
-    /// The bytes do not start with [`MAGIC`].
-    #[error("face.fkf: not a compact face (expected \"FKF1\" at byte 0)")]
+    /// The bytes do not start with [`MAGIC`] (or [`MAGIC_V1`]).
+    #[error("face.fkf: not a compact face (expected \"FKF2\" or \"FKF1\" at byte 0)")]
     Magic,
     /// The bytes end inside a field.
     #[error("face.fkf: the data ends at byte {at}, inside {what}")]
@@ -159,9 +163,13 @@ pub fn target_by_name(name: &str) -> Option<FatTarget> {
 
 /// Reads a compact face.
 pub fn read(bytes: &[u8]) -> Result<FaceModel, CompactError> {
-    if !bytes.starts_with(MAGIC) {
+    let has_solid = if bytes.starts_with(MAGIC) {
+        true
+    } else if bytes.starts_with(MAGIC_V1) {
+        false
+    } else {
         return Err(CompactError::Magic);
-    }
+    };
     let mut r = Reader { bytes, at: 4 };
     let mut m = FaceModel {
         name: r.str("the name")?,
@@ -187,13 +195,26 @@ pub fn read(bytes: &[u8]) -> Result<FaceModel, CompactError> {
             transparency: r.f32(w)?,
             texture: None,
         };
+        let parent = r.parent("a mesh's parent")?;
+        let at = r.at;
+        let solid = match has_solid.then(|| r.u8("a mesh's solid flag")).transpose()? {
+            None | Some(0) => false,
+            Some(1) => true,
+            Some(_) => {
+                return Err(CompactError::Invalid {
+                    at,
+                    what: "expected a solid flag 0 or 1",
+                });
+            }
+        };
         m.meshes.push(Mesh {
             name,
             positions,
             normals,
             triangles,
             material,
-            parent: r.parent("a mesh's parent")?,
+            parent,
+            solid,
             ..Mesh::default()
         });
     }
@@ -389,6 +410,7 @@ pub fn write(model: &FaceModel) -> Vec<u8> {
         w.fs(&mat.emissive);
         w.fs(&[mat.ambient_intensity, mat.shininess, mat.transparency]);
         w.parent(m.parent);
+        w.u8(u8::from(m.solid));
     }
     w.u32(model.transforms.len() as u32);
     for t in &model.transforms {

@@ -135,6 +135,9 @@ pub struct MeshDraw {
     pub ambient: f32,
     /// VRML `shininess` (0..1; the exponent is 128 times it).
     pub shininess: f32,
+    /// The mesh is `solid`: its triangles seen from behind are not drawn
+    /// (which side is the front this frame: [`Player::mirrored`]).
+    pub solid: bool,
 }
 
 /// One face and one FAP sequence, evaluated for the page.
@@ -164,6 +167,9 @@ pub struct Player {
     /// Per mesh, [`MESH_MATRIX_FLOATS`]: what [`Player::evaluate_inputs`]
     /// last wrote.
     mesh_matrices: Vec<f32>,
+    /// Per mesh, 1 when its world matrix mirrors (a negative determinant):
+    /// what the last evaluation left.
+    mirrored: Vec<u8>,
     /// The stream arriving into the sequence ([`Player::push_stream`]),
     /// until it ends or another sequence replaces it.
     stream: Option<feed::FbaFeed>,
@@ -221,12 +227,14 @@ impl Player {
                 emissive: mat.emissive,
                 ambient: mat.ambient_intensity,
                 shininess: mat.shininess,
+                solid: m.solid,
             });
             total += m.positions.len();
         }
         let mut p = Player {
             table_inputs: vec![0.0; model.fats.len() * 2],
             mesh_matrices: vec![0.0; model.meshes.len() * MESH_MATRIX_FLOATS],
+            mirrored: vec![0; model.meshes.len()],
             engine,
             face,
             times: Vec::new(),
@@ -244,6 +252,7 @@ impl Player {
             stream: None,
         };
         p.write_arrays();
+        p.note_mirrors();
         p.bounds = bounds_of(&p.positions);
         Ok(p)
     }
@@ -409,7 +418,24 @@ impl Player {
         self.state = self.state_at(time_s);
         self.engine.evaluate(&self.state, &mut self.face);
         self.write_arrays();
+        self.note_mirrors();
         (time_s.max(0.0) * self.fps + 1e-6).floor() as u32
+    }
+
+    /// Which meshes the transforms now mirror: their triangles wind the
+    /// other way on screen, so the side a solid mesh culls turns too.
+    fn note_mirrors(&mut self) {
+        for (m, world) in self.mirrored.iter_mut().zip(&self.face.mesh_world) {
+            *m = u8::from(world.determinant() < 0.0);
+        }
+    }
+
+    /// Per mesh, 1 when the last [`Player::evaluate`] or
+    /// [`Player::evaluate_inputs`] left its world matrix mirroring (a
+    /// negative determinant, which turns its triangles' winding: a solid
+    /// mesh's front is then the clockwise side), else 0.
+    pub fn mirrored(&self) -> &[u8] {
+        &self.mirrored
     }
 
     /// The GPU path's [`Player::evaluate`]: the state at `time_s`, the
@@ -438,6 +464,7 @@ impl Player {
             let n = glam::Mat3::from_mat4(normal_matrix(*world));
             out[16..].copy_from_slice(&n.to_cols_array());
         }
+        self.note_mirrors();
         (time_s.max(0.0) * self.fps + 1e-6).floor() as u32
     }
 

@@ -421,6 +421,71 @@ try {
     await sp.screenshot({ path: opt.pageShot });
     await shot.close();
   }
+  // Back faces: a face of six quads (as a compact face) in a 3 x 2 grid,
+  // read back pixel by pixel. A solid mesh's quad shows only when it winds
+  // counter-clockwise towards the camera in its own coordinates, also
+  // under a transform that mirrors it; a mesh that is not solid shows both.
+  const cullPage = await openDemo(context, 'size=120&autoplay=0&loop=0');
+  result.culling = await cullPage.evaluate(async () => {
+    const p = window.facekitPlayer;
+    const out = [];
+    const u8 = (v) => out.push(v & 255);
+    const u32 = (v) => { for (let i = 0; i < 4; i++) out.push((v >>> (8 * i)) & 255); };
+    const f32 = (...vs) => { for (const v of vs) out.push(...new Uint8Array(new Float32Array([v]).buffer)); };
+    const str = (t) => { const b = new TextEncoder().encode(t); u32(b.length); out.push(...b); };
+    // name, centre as written, solid, wound clockwise, under the mirror.
+    const quads = [
+      ['front', [-2, 1], true, false, false], ['back', [0, 1], true, true, false],
+      ['twoSidedBack', [2, 1], false, true, false], ['mirroredFront', [2, -1], true, false, true],
+      ['mirroredBack', [0, -1], true, true, true], ['twoSidedFront', [2, -1], false, false, false],
+    ];
+    for (const c of 'FKF2') u8(c.charCodeAt(0));
+    str('culling');
+    u32(quads.length);
+    for (const [name, [cx, cy], solid, cw, mirrored] of quads) {
+      str(name);
+      u32(4);
+      for (const [dx, dy] of [[-0.4, -0.4], [0.4, -0.4], [0.4, 0.4], [-0.4, 0.4]]) f32(cx + dx, cy + dy, 0);
+      u32(0);
+      u32(2);
+      for (const i of cw ? [0, 2, 1, 0, 3, 2] : [0, 1, 2, 0, 2, 3]) u32(i);
+      f32(0.8, 0.8, 0.8, 0, 0, 0, 0, 0, 0, 0.2, 0.2, 0);
+      out.push(...new Uint8Array(new Int32Array([mirrored ? 0 : -1]).buffer));
+      u8(solid ? 1 : 0);
+    }
+    u32(1);
+    str('mirror');
+    u8(7);
+    out.push(...new Uint8Array(new Int32Array([-1]).buffer));
+    f32(0, 0, 0, 0, 0, 1, 0, -1, 1, 1, 0, 0, 0);
+    u32(0);
+    u8(0);
+    u32(0);
+    await p.loadFace(new Uint8Array(out));
+    const gl = p.gl;
+    const { eye, aspect } = p.camera();
+    const f = 1 / Math.tan(p.fovY * 0.5);
+    const w = p.canvas.width;
+    const h = p.canvas.height;
+    const seen = {};
+    for (const path of ['cpu', 'gpu']) {
+      await p.setRenderer(path);
+      p.renderNow();
+      const shown = { gpu: p.gpu };
+      const px = new Uint8Array(4);
+      for (const [name, [cx, cy], , , mirrored] of quads) {
+        // Where the quad's centre is seen (the mirror turns x).
+        const x = mirrored ? -cx : cx;
+        const sx = Math.round(((x - eye[0]) * f / aspect / eye[2] + 1) * 0.5 * w);
+        const sy = Math.round(((cy - eye[1]) * f / eye[2] + 1) * 0.5 * h);
+        gl.readPixels(sx, sy, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE, px);
+        shown[name] = [0, 1, 2].some((c) => Math.abs(px[c] - p.background[c]) > 8);
+      }
+      seen[path] = shown;
+    }
+    return { ...seen, kind: p.faceKind };
+  });
+  await cullPage.close();
   result.seen = await page.evaluate(() => ({ errors: window.seen.errors }));
   await context.close();
 } catch (e) {

@@ -346,6 +346,21 @@ fn the_page_plays_the_demo_is_driven_from_js_and_draws_what_facekit_render_draws
         a["dpr"].as_f64().unwrap() >= 2.0 && a["chosen"] == false && a["context"] == false,
         "the phone page (DPR 2.625) draws without multisampling: {a}"
     );
+    // A solid mesh's back faces are not drawn, by either path; the front
+    // is the counter-clockwise side in the mesh's own coordinates, also
+    // under a mirroring transform; both sides of a mesh that is not solid.
+    let k = &r["culling"];
+    assert_eq!(k["kind"], "compact", "{k}");
+    for (path, gpu) in [("cpu", false), ("gpu", true)] {
+        assert_eq!(
+            k[path],
+            serde_json::json!({
+                "gpu": gpu, "front": true, "back": false, "twoSidedBack": true,
+                "mirroredFront": true, "mirroredBack": false, "twoSidedFront": true,
+            }),
+            "the {path} path's culling: {k}"
+        );
+    }
     let soft = software_frame(FRAME_TIME);
     let mut face_pixels = 0;
     for (shot, path) in [("frame.png", "GPU"), ("frame-cpu.png", "CPU")] {

@@ -18,10 +18,11 @@ fn the_demo_face_survives_the_compact_form_and_plays_the_same() {
             (&b.positions, &b.normals, &b.triangles)
         );
         assert_eq!(
-            (a.parent, &a.material.diffuse),
-            (b.parent, &b.material.diffuse)
+            (a.parent, &a.material.diffuse, a.solid),
+            (b.parent, &b.material.diffuse, b.solid)
         );
     }
+    assert!(back.meshes.iter().any(|m| m.solid) && back.meshes.iter().any(|m| !m.solid));
     assert_eq!(back.transforms, face.transforms);
     assert_eq!(back.fdp, face.fdp);
     assert_eq!(back.fapu_override, face.fapu_override);
@@ -69,4 +70,39 @@ fn a_bad_compact_face_is_a_located_error_not_a_panic_or_a_huge_allocation() {
         Some(fat::FatTarget::Expression(1))
     );
     assert_eq!(compact::target_by_name("jawOpen"), None);
+}
+
+/// "FKF2" carries each mesh's `solid`; "FKF1" (before it did) still reads,
+/// its meshes drawn from both sides; a flag other than 0 or 1 is an error.
+#[test]
+fn the_solid_flag_and_the_first_layout() {
+    let mesh = fat::Mesh {
+        name: "quad".into(),
+        positions: vec![glam::Vec3::ZERO, glam::Vec3::X, glam::Vec3::Y],
+        triangles: vec![[0, 1, 2]],
+        solid: true,
+        ..Default::default()
+    };
+    let model = fat::FaceModel {
+        meshes: vec![mesh],
+        ..Default::default()
+    };
+    let v2 = compact::write(&model);
+    assert!(v2.starts_with(b"FKF2"));
+    assert!(compact::read(&v2).unwrap().meshes[0].solid);
+    // After the mesh: no transforms, no feature points, no FAPU, no FATs.
+    let flag = v2.len() - 14;
+    assert_eq!(v2[flag], 1);
+    let mut v1 = b"FKF1".to_vec();
+    v1.extend(&v2[4..flag]);
+    v1.extend(&v2[flag + 1..]);
+    let old = compact::read(&v1).unwrap();
+    assert_eq!(old.meshes[0].triangles, model.meshes[0].triangles);
+    assert!(!old.meshes[0].solid);
+    let mut bad = v2.clone();
+    bad[flag] = 2;
+    assert_eq!(
+        compact::read(&bad).unwrap_err().to_string(),
+        format!("face.fkf: byte {flag}: expected a solid flag 0 or 1")
+    );
 }
