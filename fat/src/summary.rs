@@ -10,7 +10,7 @@ use crate::{FaceModel, Fapu, FatTarget};
 pub struct ModelSummary {
     /// The model's name.
     pub name: String,
-    /// Per mesh: name, vertices, triangles, parent transform, texture.
+    /// Per mesh: name, vertices, triangles, parent transform, texture, solid.
     pub meshes: Vec<MeshSummary>,
     /// Per transform: name, role, pivot.
     pub transforms: Vec<String>,
@@ -49,6 +49,8 @@ pub struct MeshSummary {
     pub parent: Option<String>,
     /// The texture file its material names, if any.
     pub texture: Option<String>,
+    /// Whether it is [`crate::Mesh::solid`] (seen only from outside).
+    pub solid: bool,
 }
 
 impl FaceModel {
@@ -69,6 +71,7 @@ impl FaceModel {
                         .and_then(|p| self.transforms.get(p))
                         .map(|t| t.name.clone()),
                     texture: m.material.texture.clone(),
+                    solid: m.solid,
                 })
                 .collect(),
             transforms: self
@@ -120,9 +123,10 @@ impl fmt::Display for ModelSummary {
                 .texture
                 .as_deref()
                 .map_or(String::new(), |t| format!(", texture {t}"));
+            let solid = if m.solid { ", solid" } else { "" };
             writeln!(
                 w,
-                "  {:<16} {:>6} vertices {:>6} triangles  under {}{tex}",
+                "  {:<16} {:>6} vertices {:>6} triangles  under {}{tex}{solid}",
                 m.name,
                 m.vertices,
                 m.triangles,
