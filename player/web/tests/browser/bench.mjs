@@ -1,5 +1,6 @@
 // Frame rate and memory of the demo page, GPU path against CPU path, in
-// Debian's headless Chromium (SwiftShader WebGL2) through playwright-core.
+// Debian's headless Chromium (SwiftShader WebGL2; FACEKIT_BENCH_GL=llvmpipe
+// for Mesa's llvmpipe) through playwright-core.
 // A benchmark, not a test: it prints numbers and asserts nothing.
 //
 //   bash player/web/build.sh && node player/web/tests/browser/bench.mjs [SECONDS]
