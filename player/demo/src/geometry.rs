@@ -743,10 +743,13 @@ pub(crate) fn transforms() -> Vec<Transform> {
 }
 
 /// Whether a part is drawn one-sided (VRML's `solid`, glTF's single-sided
-/// material): the parts whose back no pose of the demo shows. The skin, lips
-/// and hair are seen from behind inside the opened mouth and at the ends of
-/// the head's turn, the eyelids and lashes at their rims, the neck at its
-/// cut; the eyes, teeth, tongue, mouth cavity and ears never are.
+/// material): the parts whose back no pose of the demo shows. Measured part
+/// by part (each culled alone): the skin shows its back inside the opened
+/// mouth (715 pixels over all the poses at 160 px), the hair, lips, neck
+/// and eyelids in a few poses (10 to 48 pixels each); the eyes, teeth,
+/// tongue, mouth cavity and ears never do. The eyebrows and lashes, thin
+/// parts laid on the skin and the lids, showed no back either but stay
+/// two-sided with them.
 /// facekit-render's `solid_demo` test checks that culling these changes no
 /// pixel of the demo sequence or of the head turned to the demo page's
 /// limits.
